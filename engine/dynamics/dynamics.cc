@@ -1,0 +1,281 @@
+// Instantiates the Newton-Euler recursions for double and for ceres::Jet (exact derivatives).
+// This is one of the two heavy translation units of the engine; keep Jet code here.
+#include "engine/dynamics/dynamics.h"
+
+#include <Eigen/Cholesky>
+#include <ceres/jet.h>
+
+#include "engine/dynamics/internal/recursion.h"
+#include "engine/util/demand.h"
+
+namespace dlcc::engine {
+namespace internal {
+
+// Forward-mode AD in chunks: the 3 dof + 1 inputs of f are seeded kChunk at a time.
+constexpr int kChunk = 8;
+using Jet = ceres::Jet<double, kChunk>;
+
+template <typename T>
+struct ScalarWorkspace {
+  Recursion<T> recursion;
+  Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic> M;
+  Eigen::Matrix<T, Eigen::Dynamic, 1> q, qd, qdd, tau, bias, column, unit, zero;
+  Eigen::LLT<Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>> llt;
+  explicit ScalarWorkspace(const Model& model)
+      : recursion(model),
+        M(model.dof(), model.dof()),
+        q(model.dof()),
+        qd(model.dof()),
+        qdd(model.dof()),
+        tau(model.dof()),
+        bias(model.dof()),
+        column(model.dof()),
+        unit(model.dof()),
+        zero(Eigen::Matrix<T, Eigen::Dynamic, 1>::Zero(model.dof())),
+        llt(model.dof()) {}
+};
+
+struct DynamicsWorkspaces {
+  ScalarWorkspace<double> real;
+  ScalarWorkspace<Jet> jet;
+  explicit DynamicsWorkspaces(const Model& model) : real(model), jet(model) {}
+};
+
+namespace {
+
+// M(q) by dof passes of Newton-Euler with q' = 0, no gravity, q'' = unit vectors.
+// Requires Positions() to have run for q.
+template <typename T>
+void MassMatrixFromPositions(const Model& model, const T& m_l, ScalarWorkspace<T>& ws) {
+  const int n = model.dof();
+  for (int j = 0; j < n; ++j) {
+    ws.unit.setZero();
+    ws.unit[j] = T(1.0);
+    Motion(model, ws.zero.data(), ws.unit.data(), false, ws.recursion);
+    Forces(model, m_l, true, ws.recursion, ws.column.data());
+    ws.M.col(j) = ws.column;
+  }
+  // Symmetrise the round-off.
+  ws.M = (0.5 * (ws.M + ws.M.transpose())).eval();
+}
+
+// f(q, q', tau, m_l) with all inputs already in ws.q, ws.qd, ws.tau; result in ws.qdd.
+template <typename T>
+void ForwardDynamicsInWorkspace(const Model& model, const T& m_l, ScalarWorkspace<T>& ws) {
+  Positions(model, ws.q.data(), ws.recursion);
+  Motion(model, ws.qd.data(), static_cast<const T*>(nullptr), true, ws.recursion);
+  Forces(model, m_l, true, ws.recursion, ws.bias.data());
+  MassMatrixFromPositions(model, m_l, ws);
+  ws.llt.compute(ws.M);
+  ws.qdd = ws.llt.solve(ws.tau - ws.bias);
+}
+
+}  // namespace
+}  // namespace internal
+
+using internal::Jet;
+using internal::kChunk;
+
+DynamicsData::DynamicsData(const Model& model)
+    : impl_(std::make_unique<internal::DynamicsWorkspaces>(model)) {}
+DynamicsData::~DynamicsData() = default;
+DynamicsData::DynamicsData(DynamicsData&&) noexcept = default;
+DynamicsData& DynamicsData::operator=(DynamicsData&&) noexcept = default;
+
+ForwardDynamicsJacobians::ForwardDynamicsJacobians(int dof)
+    : qdd(dof), d_q(dof, dof), d_qd(dof, dof), d_tau(dof, dof), d_m_l(dof) {}
+
+ToolKinematics::ToolKinematics(int dof) : jacobian(3, dof) {}
+
+void InverseDynamics(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                     const Ref<const VectorXd>& qd, const Ref<const VectorXd>& qdd, double m_l,
+                     Ref<VectorXd> tau) {
+  auto& r = data.workspaces().real.recursion;
+  internal::Positions(model, q.data(), r);
+  internal::Motion(model, qd.data(), qdd.data(), true, r);
+  internal::Forces(model, m_l, true, r, tau.data());
+}
+
+void InverseDynamicsSplit(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                          const Ref<const VectorXd>& qd, const Ref<const VectorXd>& qdd,
+                          Ref<VectorXd> tau_0, Ref<VectorXd> tau_p) {
+  auto& r = data.workspaces().real.recursion;
+  internal::Positions(model, q.data(), r);
+  internal::Motion(model, qd.data(), qdd.data(), true, r);
+  internal::Forces(model, 0.0, true, r, tau_0.data());
+  internal::Forces(model, 1.0, false, r, tau_p.data());
+}
+
+void MassMatrix(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q, double m_l,
+                Ref<MatrixXd> M) {
+  auto& ws = data.workspaces().real;
+  internal::Positions(model, q.data(), ws.recursion);
+  internal::MassMatrixFromPositions(model, m_l, ws);
+  M = ws.M;
+}
+
+void ForwardDynamics(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                     const Ref<const VectorXd>& qd, const Ref<const VectorXd>& tau, double m_l,
+                     Ref<VectorXd> qdd) {
+  auto& ws = data.workspaces().real;
+  ws.q = q;
+  ws.qd = qd;
+  ws.tau = tau;
+  internal::ForwardDynamicsInWorkspace(model, m_l, ws);
+  qdd = ws.qdd;
+}
+
+void ForwardDynamicsDerivatives(const Model& model, DynamicsData& data,
+                                const Ref<const VectorXd>& q, const Ref<const VectorXd>& qd,
+                                const Ref<const VectorXd>& tau, double m_l,
+                                ForwardDynamicsJacobians* out) {
+  DLCC_DEMAND(out != nullptr);
+  auto& ws = data.workspaces().jet;
+  const int n = model.dof();
+  const int inputs = 3 * n + 1;  // q, q', tau, m_l
+  if (out->qdd.size() != n) *out = ForwardDynamicsJacobians(n);
+  for (int first = 0; first < inputs; first += kChunk) {
+    Jet m_l_jet(m_l);
+    for (int k = 0; k < n; ++k) {
+      ws.q[k] = Jet(q[k]);
+      ws.qd[k] = Jet(qd[k]);
+      ws.tau[k] = Jet(tau[k]);
+    }
+    for (int d = 0; d < kChunk && first + d < inputs; ++d) {
+      const int input = first + d;
+      if (input < n) {
+        ws.q[input].v[d] = 1.0;
+      } else if (input < 2 * n) {
+        ws.qd[input - n].v[d] = 1.0;
+      } else if (input < 3 * n) {
+        ws.tau[input - 2 * n].v[d] = 1.0;
+      } else {
+        m_l_jet.v[d] = 1.0;
+      }
+    }
+    internal::ForwardDynamicsInWorkspace(model, m_l_jet, ws);
+    for (int d = 0; d < kChunk && first + d < inputs; ++d) {
+      const int input = first + d;
+      for (int row = 0; row < n; ++row) {
+        const double value = ws.qdd[row].v[d];
+        if (input < n) {
+          out->d_q(row, input) = value;
+        } else if (input < 2 * n) {
+          out->d_qd(row, input - n) = value;
+        } else if (input < 3 * n) {
+          out->d_tau(row, input - 2 * n) = value;
+        } else {
+          out->d_m_l[row] = value;
+        }
+      }
+    }
+  }
+  for (int row = 0; row < n; ++row) out->qdd[row] = ws.qdd[row].a;
+}
+
+namespace {
+
+// World-frame position, velocity and gravity-offset acceleration of the tool point, after
+// Positions() and Motion() ran on r.
+void ToolMotion(const Model& model, const internal::Recursion<double>& r, Eigen::Vector3d* p,
+                Eigen::Vector3d* v, Eigen::Vector3d* a_offset) {
+  const int b = model.tool.body;
+  const Eigen::Vector3d& o = model.tool.offset_m;
+  *p = r.world_p[b] + r.world_R[b] * o;
+  *v = r.world_R[b] * (r.v[b] + r.w[b].cross(o));
+  *a_offset = r.world_R[b] * internal::PointAcceleration(r, b, Eigen::Vector3d(o));
+}
+
+void ToolJacobian(const Model& model, const internal::Recursion<double>& r,
+                  const Eigen::Vector3d& tool_p, Ref<MatrixXd> jacobian) {
+  jacobian.setZero();
+  // A dof moves the tool when its body is the tool body or one of its ancestors.
+  for (int i = model.tool.body; i >= 0; i = model.bodies[i].parent) {
+    const Body& b = model.bodies[i];
+    if (b.dof < 0) continue;
+    const Eigen::Vector3d axis_world = r.world_R[i] * b.axis;
+    jacobian.col(b.dof) = axis_world.cross(tool_p - r.world_p[i]);
+  }
+}
+
+}  // namespace
+
+void ComputeToolKinematics(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                           const Ref<const VectorXd>& qd, const Ref<const VectorXd>& qdd,
+                           ToolKinematics* out) {
+  auto& r = data.workspaces().real.recursion;
+  internal::Positions(model, q.data(), r);
+  internal::Motion(model, qd.data(), qdd.data(), false, r);
+  ToolMotion(model, r, &out->position_m, &out->velocity_m_s, &out->acceleration_m_s2);
+  if (out->jacobian.cols() != model.dof()) out->jacobian.resize(3, model.dof());
+  ToolJacobian(model, r, out->position_m, out->jacobian);
+}
+
+void ComputeToolJacobian(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                         Eigen::Vector3d* position_m, Ref<MatrixXd> jacobian) {
+  auto& r = data.workspaces().real.recursion;
+  internal::Positions(model, q.data(), r);
+  const int b = model.tool.body;
+  *position_m = r.world_p[b] + r.world_R[b] * model.tool.offset_m;
+  ToolJacobian(model, r, *position_m, jacobian);
+}
+
+ZmpTerms ComputeZmp(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                    const Ref<const VectorXd>& qd, const Ref<const VectorXd>& qdd) {
+  DLCC_DEMAND(model.support.has_value());
+  auto& r = data.workspaces().real.recursion;
+  internal::Positions(model, q.data(), r);
+  internal::Motion(model, qd.data(), qdd.data(), true, r);
+  const double ground = model.support->ground_z_m;
+  ZmpTerms zmp;
+  // A point mass m at world position x with gravity-offset acceleration a contributes
+  // m (a_z x - a_x (z - ground)) to the numerator and m a_z to the denominator.
+  auto add_point = [&](double mass, const Eigen::Vector3d& x, const Eigen::Vector3d& a,
+                       double* numerator, double* denominator) {
+    *numerator += mass * (a.z() * x.x() - a.x() * (x.z() - ground));
+    *denominator += mass * a.z();
+  };
+  for (size_t i = 0; i < model.bodies.size(); ++i) {
+    const Body& b = model.bodies[i];
+    const Eigen::Vector3d c = b.inertia.com_m;
+    const Eigen::Vector3d x = r.world_p[i] + r.world_R[i] * c;
+    const Eigen::Vector3d a = r.world_R[i] * internal::PointAcceleration(r, static_cast<int>(i), c);
+    add_point(b.inertia.mass_kg, x, a, &zmp.numerator_0, &zmp.denominator_0);
+    // Rate of angular momentum about the COM; a rotation from +x towards +z is about -y, so
+    // the moment the ground must supply enters as -dL_y/dt (METHOD section 3).
+    const Eigen::Matrix3d& I = b.inertia.inertia_com_kgm2;
+    const Eigen::Vector3d L_dot = r.world_R[i] * (I * r.wd[i] + r.w[i].cross(I * r.w[i]));
+    zmp.numerator_0 -= L_dot.y();
+  }
+  Eigen::Vector3d p, v, a;
+  ToolMotion(model, r, &p, &v, &a);
+  add_point(model.tool.tip_mass_kg, p, a, &zmp.numerator_0, &zmp.denominator_0);
+  add_point(1.0, p, a, &zmp.numerator_p, &zmp.denominator_p);
+  const Eigen::Vector3d still = -model.gravity_m_s2;
+  for (const PointMass& m : model.support->static_masses) {
+    add_point(m.mass_kg, m.position_m, still, &zmp.numerator_0, &zmp.denominator_0);
+  }
+  return zmp;
+}
+
+double MechanicalEnergy(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                        const Ref<const VectorXd>& qd, double m_l) {
+  auto& r = data.workspaces().real.recursion;
+  internal::Positions(model, q.data(), r);
+  internal::Motion(model, qd.data(), static_cast<const double*>(nullptr), false, r);
+  double energy = 0.0;
+  auto point = [&](double mass, int i, const Eigen::Vector3d& offset) {
+    const Eigen::Vector3d x = r.world_p[i] + r.world_R[i] * offset;
+    const Eigen::Vector3d v = r.v[i] + r.w[i].cross(offset);  // body frame, same norm
+    energy += 0.5 * mass * v.squaredNorm() - mass * model.gravity_m_s2.dot(x);
+  };
+  for (size_t i = 0; i < model.bodies.size(); ++i) {
+    const Body& b = model.bodies[i];
+    point(b.inertia.mass_kg, static_cast<int>(i), b.inertia.com_m);
+    energy += 0.5 * r.w[i].dot(b.inertia.inertia_com_kgm2 * r.w[i]);
+  }
+  point(model.tool.tip_mass_kg + m_l, model.tool.body, model.tool.offset_m);
+  return energy;
+}
+
+}  // namespace dlcc::engine

@@ -1,0 +1,110 @@
+// Rigid-body dynamics and kinematics of a Model (model.h), in the world frame, SI units.
+//
+//   M(q, m_l) q'' + C(q, q', m_l) q' + G(q, m_l) = tau        (Eq. 1, D = I: every dof actuated)
+//
+// q, q', q'', tau have model.dof() entries, one per active joint; m_l is the payload in kg at the
+// tool point. Everything is computed by one recursive Newton-Euler pass (templated on the scalar
+// internally, so the same code runs with ceres::Jet for exact derivatives).
+//
+// Ownership and threads: a DynamicsData is the per-thread workspace for one Model; it must not be
+// shared between threads, while the Model may be. No function here allocates after the
+// DynamicsData was constructed, except the returned Eigen objects of the convenience overloads.
+#pragma once
+
+#include <memory>
+
+#include <Eigen/Core>
+
+#include "engine/model/model.h"
+
+namespace dlcc::engine {
+
+namespace internal {
+struct DynamicsWorkspaces;
+}  // namespace internal
+
+class DynamicsData {
+ public:
+  explicit DynamicsData(const Model& model);
+  ~DynamicsData();
+  DynamicsData(const DynamicsData&) = delete;
+  DynamicsData& operator=(const DynamicsData&) = delete;
+  DynamicsData(DynamicsData&&) noexcept;
+  DynamicsData& operator=(DynamicsData&&) noexcept;
+
+  internal::DynamicsWorkspaces& workspaces() { return *impl_; }
+
+ private:
+  std::unique_ptr<internal::DynamicsWorkspaces> impl_;
+};
+
+using Eigen::MatrixXd;
+using Eigen::Ref;
+using Eigen::VectorXd;
+
+// Inverse dynamics tau(q, q', q'', m_l), Newton-Euler. tau: dof entries, N m.
+void InverseDynamics(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                     const Ref<const VectorXd>& qd, const Ref<const VectorXd>& qdd, double m_l,
+                     Ref<VectorXd> tau);
+
+// The payload split of METHOD section 2: tau = tau_0 + m_l * tau_p, exactly.
+void InverseDynamicsSplit(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                          const Ref<const VectorXd>& qd, const Ref<const VectorXd>& qdd,
+                          Ref<VectorXd> tau_0, Ref<VectorXd> tau_p);
+
+// Joint-space mass matrix M(q, m_l), dof x dof, symmetric positive definite.
+void MassMatrix(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q, double m_l,
+                Ref<MatrixXd> M);
+
+// Forward dynamics q'' = f(q, q', tau, m_l) = M^-1 (tau - C q' - G) (Eq. 8).
+void ForwardDynamics(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                     const Ref<const VectorXd>& qd, const Ref<const VectorXd>& tau, double m_l,
+                     Ref<VectorXd> qdd);
+
+// f and its four Jacobians (Eq. 15-17), exact, by forward-mode automatic differentiation.
+struct ForwardDynamicsJacobians {
+  VectorXd qdd;     // f, dof
+  MatrixXd d_q;     // df/dq, dof x dof
+  MatrixXd d_qd;    // df/dq', dof x dof
+  MatrixXd d_tau;   // df/dtau, dof x dof (= M^-1)
+  VectorXd d_m_l;   // df/dm_l, dof
+  explicit ForwardDynamicsJacobians(int dof = 0);
+};
+void ForwardDynamicsDerivatives(const Model& model, DynamicsData& data,
+                                const Ref<const VectorXd>& q, const Ref<const VectorXd>& qd,
+                                const Ref<const VectorXd>& tau, double m_l,
+                                ForwardDynamicsJacobians* out);
+
+// The tool point's motion in the world frame.
+struct ToolKinematics {
+  Eigen::Vector3d position_m;
+  Eigen::Vector3d velocity_m_s;
+  Eigen::Vector3d acceleration_m_s2;  // true acceleration (gravity not included)
+  MatrixXd jacobian;                  // 3 x dof: velocity = jacobian * q'
+  explicit ToolKinematics(int dof = 0);
+};
+void ComputeToolKinematics(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                           const Ref<const VectorXd>& qd, const Ref<const VectorXd>& qdd,
+                           ToolKinematics* out);
+// Tool position and 3 x dof Jacobian only (what inverse kinematics needs).
+void ComputeToolJacobian(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                         Eigen::Vector3d* position_m, Ref<MatrixXd> jacobian);
+
+// Whole-robot ZMP in the sagittal plane (METHOD section 3), split by the payload:
+//   x_zmp(m_l) = (numerator_0 + m_l numerator_p) / (denominator_0 + m_l denominator_p).
+// Numerators in N m, denominators in N. Counts every body, the tip mass, the static masses.
+struct ZmpTerms {
+  double numerator_0 = 0.0, numerator_p = 0.0;
+  double denominator_0 = 0.0, denominator_p = 0.0;
+  double X(double m_l) const {
+    return (numerator_0 + m_l * numerator_p) / (denominator_0 + m_l * denominator_p);
+  }
+};
+ZmpTerms ComputeZmp(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                    const Ref<const VectorXd>& qd, const Ref<const VectorXd>& qdd);
+
+// Total mechanical energy (kinetic + potential, J) with the payload, for conservation tests.
+double MechanicalEnergy(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                        const Ref<const VectorXd>& qd, double m_l);
+
+}  // namespace dlcc::engine

@@ -1,0 +1,156 @@
+// Newton-Euler recursions templated on the scalar T (double or ceres::Jet). Internal: include
+// only from the few .cc files that instantiate it (it is heavy to compile with Jets).
+//
+// Body-frame quantities: w (angular velocity), v (origin velocity), wd (angular acceleration),
+// a (origin acceleration). With gravity on, the base accelerates at -g, so every `a` is the true
+// acceleration minus g ("gravity-offset"), which is what both Newton-Euler and the ZMP need.
+#pragma once
+
+#include <cmath>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "engine/model/model.h"
+
+namespace dlcc::engine::internal {
+
+template <typename T>
+using Vec3 = Eigen::Matrix<T, 3, 1>;
+template <typename T>
+using Mat3 = Eigen::Matrix<T, 3, 3>;
+
+template <typename T>
+struct Recursion {
+  std::vector<Mat3<T>> parent_R;  // parent_R_body
+  std::vector<Mat3<T>> world_R;   // world_R_body
+  std::vector<Vec3<T>> world_p;   // body origin in the world
+  std::vector<Vec3<T>> w, v, wd, a, f, n;
+  std::vector<char> moving;  // the body is in the subtree of an active joint
+
+  explicit Recursion(const Model& model) {
+    const size_t count = model.bodies.size();
+    parent_R.resize(count);
+    world_R.resize(count);
+    world_p.resize(count);
+    w.resize(count);
+    v.resize(count);
+    wd.resize(count);
+    a.resize(count);
+    f.resize(count);
+    n.resize(count);
+    moving.resize(count);
+    for (size_t i = 0; i < count; ++i) {
+      const Body& b = model.bodies[i];
+      moving[i] = b.dof >= 0 || (b.parent >= 0 && moving[b.parent]);
+    }
+  }
+};
+
+// Rodrigues' formula for a unit axis, valid for Jets.
+template <typename T>
+Mat3<T> Rotation(const Eigen::Vector3d& axis, const T& angle) {
+  using std::cos;
+  using std::sin;
+  Mat3<T> K;
+  K << T(0.0), T(-axis.z()), T(axis.y()), T(axis.z()), T(0.0), T(-axis.x()), T(-axis.y()),
+      T(axis.x()), T(0.0);
+  return Mat3<T>::Identity() + sin(angle) * K + (T(1.0) - cos(angle)) * (K * K);
+}
+
+// Orientations and positions of every body for joint angles q (dof entries).
+template <typename T>
+void Positions(const Model& model, const T* q, Recursion<T>& r) {
+  for (size_t i = 0; i < model.bodies.size(); ++i) {
+    const Body& b = model.bodies[i];
+    const Mat3<T> joint_R = b.parent_R_joint.template cast<T>();
+    r.parent_R[i] = b.dof >= 0 ? Mat3<T>(joint_R * Rotation<T>(b.axis, q[b.dof])) : joint_R;
+    if (b.parent < 0) {
+      r.world_R[i] = r.parent_R[i];
+      r.world_p[i] = b.parent_p_joint.template cast<T>();
+    } else {
+      r.world_R[i] = r.world_R[b.parent] * r.parent_R[i];
+      r.world_p[i] = r.world_p[b.parent] + r.world_R[b.parent] * b.parent_p_joint.template cast<T>();
+    }
+  }
+}
+
+// Velocities and accelerations; qd, qdd have dof entries (qdd may be null for zero).
+template <typename T>
+void Motion(const Model& model, const T* qd, const T* qdd, bool gravity, Recursion<T>& r) {
+  const Vec3<T> base_a = gravity ? Vec3<T>((-model.gravity_m_s2).template cast<T>())
+                                 : Vec3<T>(Vec3<T>::Zero());
+  for (size_t i = 0; i < model.bodies.size(); ++i) {
+    const Body& b = model.bodies[i];
+    const Mat3<T> Rt = r.parent_R[i].transpose();
+    const Vec3<T> p = b.parent_p_joint.template cast<T>();
+    if (b.parent < 0) {
+      r.w[i].setZero();
+      r.v[i].setZero();
+      r.wd[i].setZero();
+      r.a[i] = Rt * base_a;
+    } else {
+      const Vec3<T>& wp = r.w[b.parent];
+      const Vec3<T>& wdp = r.wd[b.parent];
+      r.w[i] = Rt * wp;
+      r.v[i] = Rt * (r.v[b.parent] + wp.cross(p));
+      r.wd[i] = Rt * wdp;
+      r.a[i] = Rt * (r.a[b.parent] + wdp.cross(p) + wp.cross(wp.cross(p)));
+    }
+    if (b.dof >= 0) {
+      const Vec3<T> axis = b.axis.template cast<T>();
+      const Vec3<T> spin = axis * qd[b.dof];
+      r.wd[i] += r.w[i].cross(spin);
+      if (qdd != nullptr) r.wd[i] += axis * qdd[b.dof];
+      r.w[i] += spin;
+    }
+  }
+}
+
+// Acceleration (body frame) of a point at `offset` on body i.
+template <typename T>
+Vec3<T> PointAcceleration(const Recursion<T>& r, int i, const Vec3<T>& offset) {
+  return r.a[i] + r.wd[i].cross(offset) + r.w[i].cross(r.w[i].cross(offset));
+}
+
+// Backward pass after Motion(): joint torques for payload m_l; tau has dof entries.
+// `with_bodies` false leaves out the links and tip mass, so only the payload acts (tau_p).
+template <typename T>
+void Forces(const Model& model, const T& m_l, bool with_bodies, Recursion<T>& r, T* tau) {
+  const int count = static_cast<int>(model.bodies.size());
+  for (int i = 0; i < count; ++i) {
+    if (!r.moving[i]) continue;
+    const Body& b = model.bodies[i];
+    r.f[i].setZero();
+    r.n[i].setZero();
+    if (with_bodies && b.inertia.mass_kg > 0.0) {
+      const Vec3<T> c = b.inertia.com_m.template cast<T>();
+      const Mat3<T> I = b.inertia.inertia_com_kgm2.template cast<T>();
+      const Vec3<T> F = PointAcceleration(r, i, c) * T(b.inertia.mass_kg);
+      r.f[i] = F;
+      r.n[i] = I * r.wd[i] + r.w[i].cross(I * r.w[i]) + c.cross(F);
+    } else if (with_bodies) {
+      const Mat3<T> I = b.inertia.inertia_com_kgm2.template cast<T>();
+      r.n[i] = I * r.wd[i] + r.w[i].cross(I * r.w[i]);
+    }
+    if (i == model.tool.body) {
+      const Vec3<T> o = model.tool.offset_m.template cast<T>();
+      const T point_mass = with_bodies ? T(model.tool.tip_mass_kg) + m_l : m_l;
+      const Vec3<T> F = PointAcceleration(r, i, o) * point_mass;
+      r.f[i] += F;
+      r.n[i] += o.cross(F);
+    }
+  }
+  for (int i = count - 1; i >= 0; --i) {
+    if (!r.moving[i]) continue;
+    const Body& b = model.bodies[i];
+    if (b.dof >= 0) tau[b.dof] = b.axis.template cast<T>().dot(r.n[i]);
+    if (b.parent >= 0 && r.moving[b.parent]) {
+      const Vec3<T> f_parent = r.parent_R[i] * r.f[i];
+      r.f[b.parent] += f_parent;
+      r.n[b.parent] += r.parent_R[i] * r.n[i] + b.parent_p_joint.template cast<T>().cross(f_parent);
+    }
+  }
+}
+
+}  // namespace dlcc::engine::internal

@@ -1,0 +1,334 @@
+#include "engine/given_path/given_path.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include "engine/util/demand.h"
+
+namespace dlcc::engine {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// A row counts as violated without payload when a - c exceeds this, relative to the row's size.
+constexpr double kViolationTolerance = 1e-9;
+// Sampled local minima within this fraction of the best of their constraint are refined.
+constexpr double kCandidateBand = 0.05;
+
+double Ratio(const ConstraintRow& row) { return row.b > 0.0 ? (row.c - row.a) / row.b : kInf; }
+
+double Violation(const ConstraintRow& row) {
+  const double scale = std::max({1.0, std::abs(row.a), std::abs(row.c)});
+  return (row.a - row.c) / scale;
+}
+
+bool DependsOnPayload(ConstraintKind kind) {
+  return kind == ConstraintKind::kTorqueSpeed || kind == ConstraintKind::kZmp;
+}
+
+std::string JointName(const Model& model, int joint) {
+  return joint >= 0 ? model.active_joint_names[joint] : std::string();
+}
+
+std::string Number(double value) {
+  std::ostringstream text;
+  text.precision(6);
+  text << value;
+  return text.str();
+}
+
+std::string Explain(const Model& model, const Certificate& c, bool infeasible) {
+  std::ostringstream text;
+  const std::string side = c.side == Side::kUpper ? "upper" : "lower";
+  const std::string joint = c.joint >= 0 ? " of joint " + JointName(model, c.joint) : "";
+  const std::string at = " at t = " + Number(c.time_s) + " s";
+  if (infeasible) {
+    text << "The trajectory violates the " << side << " " << ToString(c.constraint) << " bound"
+         << joint << at << " even without payload (by " << Number(c.value)
+         << " relative); no payload can be carried on it.";
+  } else {
+    text << "The payload is limited to " << Number(c.value) << " kg by the " << side << " "
+         << ToString(c.constraint) << " bound" << joint << at << ".";
+  }
+  return text.str();
+}
+
+// Golden-section search for the minimum of f on [lo, hi].
+template <typename F>
+std::pair<double, double> GoldenMinimum(F&& f, double lo, double hi, double tolerance) {
+  const double ratio = 0.5 * (std::sqrt(5.0) - 1.0);
+  double x1 = hi - ratio * (hi - lo), x2 = lo + ratio * (hi - lo);
+  double f1 = f(x1), f2 = f(x2);
+  while (hi - lo > tolerance) {
+    if (f1 <= f2) {
+      hi = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = hi - ratio * (hi - lo);
+      f1 = f(x1);
+    } else {
+      lo = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = lo + ratio * (hi - lo);
+      f2 = f(x2);
+    }
+  }
+  const double x = f1 <= f2 ? x1 : x2;
+  return {x, std::min(f1, f2)};
+}
+
+}  // namespace
+
+const char* ToString(ConstraintKind kind) {
+  switch (kind) {
+    case ConstraintKind::kTorqueSpeed:
+      return "torque_speed";
+    case ConstraintKind::kJointLimits:
+      return "joint_limits";
+    case ConstraintKind::kZmp:
+      return "zmp";
+    case ConstraintKind::kJerk:
+      return "jerk";
+  }
+  return "?";
+}
+
+const char* ToString(Side side) { return side == Side::kUpper ? "upper" : "lower"; }
+
+void EvaluateRows(const Model& model, DynamicsData& data, const ConstraintSet& constraints,
+                  const JointState& state, std::vector<ConstraintRow>* rows) {
+  const int n = model.dof();
+  rows->clear();
+  if (constraints.torque_speed) {
+    Eigen::VectorXd tau_0(n), tau_p(n);
+    InverseDynamicsSplit(model, data, state.q, state.qd, state.qdd, tau_0, tau_p);
+    for (int j = 0; j < n; ++j) {
+      const Motor& motor = model.motors[j];
+      // Eq. (36-38): tau <= k1 - k2 q' and -tau <= k1 + k2 q'.
+      rows->push_back({ConstraintKind::kTorqueSpeed, j, Side::kUpper, tau_0[j], tau_p[j],
+                       motor.UpperTorque(state.qd[j])});
+      rows->push_back({ConstraintKind::kTorqueSpeed, j, Side::kLower, -tau_0[j], -tau_p[j],
+                       -motor.LowerTorque(state.qd[j])});
+    }
+  }
+  if (constraints.zmp) {
+    DLCC_DEMAND(model.support.has_value());
+    const ZmpTerms z = ComputeZmp(model, data, state.q, state.qd, state.qdd);
+    // N <= x_toe D and x_heel D <= N, multiplied through by the positive denominator D.
+    const double toe = model.support->UpperX(), heel = model.support->LowerX();
+    rows->push_back({ConstraintKind::kZmp, -1, Side::kUpper, z.numerator_0 - toe * z.denominator_0,
+                     z.numerator_p - toe * z.denominator_p, 0.0});
+    rows->push_back({ConstraintKind::kZmp, -1, Side::kLower, heel * z.denominator_0 - z.numerator_0,
+                     heel * z.denominator_p - z.numerator_p, 0.0});
+  }
+  if (constraints.joint_limits) {
+    for (int j = 0; j < n; ++j) {
+      if (std::isfinite(model.q_upper_rad[j])) {
+        rows->push_back({ConstraintKind::kJointLimits, j, Side::kUpper, state.q[j], 0.0,
+                         model.q_upper_rad[j]});
+      }
+      if (std::isfinite(model.q_lower_rad[j])) {
+        rows->push_back({ConstraintKind::kJointLimits, j, Side::kLower, -state.q[j], 0.0,
+                         -model.q_lower_rad[j]});
+      }
+    }
+  }
+  if (constraints.jerk_max_rad_s3) {
+    for (int j = 0; j < n; ++j) {
+      const double limit = (*constraints.jerk_max_rad_s3)[j];
+      rows->push_back({ConstraintKind::kJerk, j, Side::kUpper, state.qddd[j], 0.0, limit});
+      rows->push_back({ConstraintKind::kJerk, j, Side::kLower, -state.qddd[j], 0.0, limit});
+    }
+  }
+}
+
+double StaticCapacity(const Model& model, DynamicsData& data, const Eigen::VectorXd& q) {
+  JointState rest;
+  rest.q = q;
+  rest.qd = rest.qdd = rest.qddd = Eigen::VectorXd::Zero(model.dof());
+  ConstraintSet torque_only;
+  torque_only.joint_limits = false;
+  std::vector<ConstraintRow> rows;
+  EvaluateRows(model, data, torque_only, rest, &rows);
+  double capacity = kInf;
+  for (const ConstraintRow& row : rows) {
+    if (row.a > row.c) return 0.0;
+    capacity = std::min(capacity, Ratio(row));
+  }
+  return capacity;
+}
+
+GivenPathResult SolveGivenPath(const Model& model, const Task& task,
+                               const ConstraintSet& constraints, const GivenPathOptions& options) {
+  DLCC_DEMAND(options.samples >= 2);
+  DLCC_DEMAND(!constraints.zmp || model.support.has_value());
+  GivenPathResult result;
+  result.samples = options.samples;
+  JointTrajectory trajectory(model, task);
+  std::vector<JointState> states;
+  if (auto failure = trajectory.Sample(options.samples, &states)) {
+    result.status = GivenPathResult::Status::kPathFailed;
+    result.explanation = failure->message;
+    result.path_failure = failure;
+    return result;
+  }
+  DynamicsData data(model);
+  const int n = model.dof();
+
+  // Rows at every sample; the row order is the same at every sample.
+  std::vector<std::vector<ConstraintRow>> rows(states.size());
+  for (size_t k = 0; k < states.size(); ++k) EvaluateRows(model, data, constraints, states[k], &rows[k]);
+  const size_t row_count = rows.front().size();
+
+  // Violations without payload.
+  Certificate worst_violation;
+  double worst = 0.0;
+  for (size_t k = 0; k < states.size(); ++k) {
+    for (const ConstraintRow& row : rows[k]) {
+      const double v = Violation(row);
+      if (v > kViolationTolerance && v > worst) {
+        worst = v;
+        worst_violation = {row.constraint, row.joint, states[k].t_s, row.side, v};
+      }
+    }
+  }
+
+  // Pass/fail margins.
+  for (size_t k = 0; k < states.size(); ++k) {
+    for (const ConstraintRow& row : rows[k]) {
+      const double margin = row.c - row.a;
+      if (row.constraint == ConstraintKind::kJointLimits) {
+        result.worst_joint_limit_margin_rad =
+            std::min(result.worst_joint_limit_margin_rad.value_or(kInf), margin);
+      } else if (row.constraint == ConstraintKind::kJerk) {
+        result.worst_jerk_margin_rad_s3 =
+            std::min(result.worst_jerk_margin_rad_s3.value_or(kInf), margin);
+      }
+    }
+  }
+  result.joint_limits_ok = result.worst_joint_limit_margin_rad.value_or(0.0) >= 0.0;
+  result.jerk_ok = result.worst_jerk_margin_rad_s3.value_or(0.0) >= 0.0;
+
+  // Per-row sampled minima, then refinement of the promising ones.
+  std::map<ConstraintKind, Certificate> best_by_kind;
+  std::map<ConstraintKind, double> sampled_best;
+  for (size_t r = 0; r < row_count; ++r) {
+    for (size_t k = 0; k < states.size(); ++k) {
+      const ConstraintRow& row = rows[k][r];
+      if (!DependsOnPayload(row.constraint)) continue;
+      auto it = sampled_best.find(row.constraint);
+      const double value = Ratio(row);
+      if (it == sampled_best.end() || value < it->second) sampled_best[row.constraint] = value;
+    }
+  }
+  std::vector<ConstraintRow> scratch;
+  JointState probe;
+  for (size_t r = 0; r < row_count; ++r) {
+    const ConstraintKind kind = rows.front()[r].constraint;
+    if (!DependsOnPayload(kind)) continue;
+    const double band = sampled_best[kind] * (1.0 + kCandidateBand);
+    for (size_t k = 0; k < states.size(); ++k) {
+      const double value = Ratio(rows[k][r]);
+      if (!std::isfinite(value) || value > band) continue;
+      const double left = k > 0 ? Ratio(rows[k - 1][r]) : kInf;
+      const double right = k + 1 < states.size() ? Ratio(rows[k + 1][r]) : kInf;
+      if (value > left || value > right) continue;  // not a sampled local minimum
+      Certificate candidate{kind, rows[k][r].joint, states[k].t_s, rows[k][r].side, value};
+      if (options.refine) {
+        const double lo = k > 0 ? states[k - 1].t_s : states[k].t_s;
+        const double hi = k + 1 < states.size() ? states[k + 1].t_s : states[k].t_s;
+        const Eigen::VectorXd seed = states[k].q;
+        auto ratio_at = [&](double t) {
+          if (trajectory.At(t, seed, &probe)) return kInf;
+          EvaluateRows(model, data, constraints, probe, &scratch);
+          return Ratio(scratch[r]);
+        };
+        if (hi > lo) {
+          const auto [t_min, v_min] = GoldenMinimum(ratio_at, lo, hi, options.refine_tolerance_s);
+          if (v_min < candidate.value) {
+            candidate.time_s = t_min;
+            candidate.value = v_min;
+          }
+        }
+      }
+      auto it = best_by_kind.find(kind);
+      if (it == best_by_kind.end() || candidate.value < it->second.value) best_by_kind[kind] = candidate;
+    }
+  }
+
+  if (best_by_kind.count(ConstraintKind::kTorqueSpeed) != 0) {
+    result.torque_speed_dlcc_kg = std::max(0.0, best_by_kind[ConstraintKind::kTorqueSpeed].value);
+    result.torque_only_dlcc_kg = result.torque_speed_dlcc_kg;
+  }
+  if (best_by_kind.count(ConstraintKind::kZmp) != 0) {
+    result.zmp_dlcc_kg = std::max(0.0, best_by_kind[ConstraintKind::kZmp].value);
+  }
+  // Torque-only: infeasible torque rows make it zero too.
+  for (size_t k = 0; k < states.size() && constraints.torque_speed; ++k) {
+    for (const ConstraintRow& row : rows[k]) {
+      if (row.constraint == ConstraintKind::kTorqueSpeed && Violation(row) > kViolationTolerance) {
+        result.torque_only_dlcc_kg = 0.0;
+      }
+    }
+  }
+
+  if (worst > 0.0) {
+    result.status = GivenPathResult::Status::kInfeasibleWithoutPayload;
+    result.dlcc_kg = 0.0;
+    result.limited_by = worst_violation;
+    result.explanation = Explain(model, worst_violation, true);
+  } else {
+    result.dlcc_kg = kInf;
+    for (const auto& [kind, certificate] : best_by_kind) {
+      if (certificate.value < result.dlcc_kg) {
+        result.dlcc_kg = certificate.value;
+        result.limited_by = certificate;
+      }
+    }
+    result.explanation = std::isfinite(result.dlcc_kg)
+                             ? Explain(model, result.limited_by, false)
+                             : "No enabled constraint depends on the payload: it is unbounded.";
+  }
+
+  if (constraints.torque_speed) {
+    result.static_capacity_start_kg = StaticCapacity(model, data, states.front().q);
+    result.static_capacity_end_kg = StaticCapacity(model, data, states.back().q);
+    result.static_capacity_kg =
+        std::min(*result.static_capacity_start_kg, *result.static_capacity_end_kg);
+  }
+
+  // Series at the DLCC.
+  const double m = std::isfinite(result.dlcc_kg) ? result.dlcc_kg : 0.0;
+  GivenPathSeries& s = result.series;
+  ToolKinematics tool(n);
+  Eigen::VectorXd tau_0(n), tau_p(n);
+  for (const JointState& state : states) {
+    s.t_s.push_back(state.t_s);
+    s.q.push_back(state.q);
+    s.qd.push_back(state.qd);
+    s.qdd.push_back(state.qdd);
+    s.qddd.push_back(state.qddd);
+    InverseDynamicsSplit(model, data, state.q, state.qd, state.qdd, tau_0, tau_p);
+    s.tau_Nm.push_back(tau_0 + m * tau_p);
+    Eigen::VectorXd lower(n), upper(n);
+    for (int j = 0; j < n; ++j) {
+      lower[j] = model.motors[j].LowerTorque(state.qd[j]);
+      upper[j] = model.motors[j].UpperTorque(state.qd[j]);
+    }
+    s.tau_lower_Nm.push_back(lower);
+    s.tau_upper_Nm.push_back(upper);
+    if (model.support) {
+      s.zmp_x_m.push_back(ComputeZmp(model, data, state.q, state.qd, state.qdd).X(m));
+      s.zmp_lower_m.push_back(model.support->LowerX());
+      s.zmp_upper_m.push_back(model.support->UpperX());
+    }
+    ComputeToolKinematics(model, data, state.q, state.qd, state.qdd, &tool);
+    s.ee_m.push_back(tool.position_m);
+  }
+  return result;
+}
+
+}  // namespace dlcc::engine

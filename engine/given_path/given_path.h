@@ -1,0 +1,99 @@
+// DLCC on a given trajectory ("DLCC I", METHOD section 4).
+//
+// On a prescribed q(t) every bound is affine in the payload, a_i(t) + m_l b_i(t) <= c_i(t), so
+//   DLCC = min over t, i with b_i(t) > 0 of (c_i(t) - a_i(t)) / b_i(t),
+// found on a dense time grid and refined between samples by a golden-section search on the
+// binding row. Rows with b_i = 0 (joint limits, jerk) are pass/fail: if any is violated, or any row
+// is violated with no payload at all, the trajectory is infeasible and the DLCC is 0.
+// The minimiser is the certificate: constraint, joint, time, side.
+// Thread-safe: a call owns all its state; the Model may be shared.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "engine/model/model.h"
+#include "engine/path/joint_trajectory.h"
+#include "engine/path/path.h"
+
+namespace dlcc::engine {
+
+enum class ConstraintKind { kTorqueSpeed, kJointLimits, kZmp, kJerk };
+enum class Side { kUpper, kLower };
+const char* ToString(ConstraintKind kind);
+const char* ToString(Side side);
+
+struct ConstraintSet {
+  bool torque_speed = true;  // -k1 - k2 q' <= tau <= k1 - k2 q' on every active joint
+  bool joint_limits = true;  // q_min <= q <= q_max where the model has limits
+  bool zmp = false;          // the ZMP stays on the support; requires model.support
+  std::optional<Eigen::VectorXd> jerk_max_rad_s3;  // |q'''| <= limit per joint, when set
+};
+
+struct GivenPathOptions {
+  // Time samples on [0, T], >= 11. More samples find narrow minima more surely; the refinement
+  // makes the value converge far faster than the grid alone.
+  int samples = 2001;
+  // Golden-section refinement of the binding rows between samples.
+  bool refine = true;
+  // Refinement stops when the bracket is this narrow (s).
+  double refine_tolerance_s = 1e-11;
+};
+
+struct Certificate {
+  ConstraintKind constraint = ConstraintKind::kTorqueSpeed;
+  int joint = -1;  // dof index; -1 for the ZMP
+  double time_s = 0.0;
+  Side side = Side::kUpper;
+  double value = 0.0;  // the DLCC this row allows (kg), or the violation for pass/fail rows
+};
+
+struct GivenPathSeries {
+  std::vector<double> t_s;
+  std::vector<Eigen::VectorXd> q, qd, qdd, qddd;
+  std::vector<Eigen::VectorXd> tau_Nm, tau_lower_Nm, tau_upper_Nm;  // tau at the DLCC
+  std::vector<double> zmp_x_m, zmp_lower_m, zmp_upper_m;           // empty without a support
+  std::vector<Eigen::Vector3d> ee_m;
+};
+
+struct GivenPathResult {
+  enum class Status { kOk, kInfeasibleWithoutPayload, kPathFailed };
+  Status status = Status::kOk;
+  double dlcc_kg = 0.0;
+  Certificate limited_by;
+  std::string explanation;                      // one sentence a user can read
+  std::optional<double> torque_only_dlcc_kg;    // torque-speed rows alone
+  std::optional<double> torque_speed_dlcc_kg;   // per constraint (same as torque-only)
+  std::optional<double> zmp_dlcc_kg;
+  // Largest payload held at rest at each end (torque rows at q' = q'' = 0); min of the two.
+  std::optional<double> static_capacity_start_kg, static_capacity_end_kg, static_capacity_kg;
+  bool joint_limits_ok = true;
+  std::optional<double> worst_joint_limit_margin_rad;  // min over samples of distance to a limit
+  bool jerk_ok = true;
+  std::optional<double> worst_jerk_margin_rad_s3;      // min over samples of limit - |q'''|
+  std::optional<PathFailure> path_failure;             // status kPathFailed
+  int samples = 0;
+  GivenPathSeries series;
+};
+
+GivenPathResult SolveGivenPath(const Model& model, const Task& task,
+                               const ConstraintSet& constraints, const GivenPathOptions& options);
+
+// Affine rows a + m_l b <= c of one joint state: the building block the solver minimises over,
+// public so that tests and the optimal-trajectory code can check the same rows independently.
+struct ConstraintRow {
+  ConstraintKind constraint;
+  int joint;
+  Side side;
+  double a, b, c;
+};
+void EvaluateRows(const Model& model, DynamicsData& data, const ConstraintSet& constraints,
+                  const JointState& state, std::vector<ConstraintRow>* rows);
+
+// Largest payload the robot holds at rest in configuration q (torque rows only).
+double StaticCapacity(const Model& model, DynamicsData& data, const Eigen::VectorXd& q);
+
+}  // namespace dlcc::engine

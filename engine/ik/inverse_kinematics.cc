@@ -1,0 +1,183 @@
+#include "engine/ik/inverse_kinematics.h"
+
+#include <cmath>
+#include <limits>
+
+#include <ceres/ceres.h>
+#include <ceres/tiny_solver.h>
+
+namespace dlcc::engine {
+namespace {
+
+// Ceres cost with the analytic position Jacobian.
+class ToolCost : public ceres::CostFunction {
+ public:
+  ToolCost(InverseKinematics* ik, const Eigen::Vector3d& target, int dof)
+      : ik_(ik), target_(target), dof_(dof) {
+    set_num_residuals(ik->residual_count());
+    mutable_parameter_block_sizes()->push_back(dof);
+  }
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(parameters[0], dof_);
+    Eigen::VectorXd r;
+    Eigen::MatrixXd J;
+    ik_->Evaluate(q, target_, &r, &J);
+    Eigen::Map<Eigen::VectorXd>(residuals, r.size()) = r;
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      // Ceres wants row-major residuals x parameters.
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+          jacobians[0], J.rows(), J.cols()) = J;
+    }
+    return true;
+  }
+
+ private:
+  InverseKinematics* ik_;
+  Eigen::Vector3d target_;
+  int dof_;
+};
+
+// TinySolver function: residuals and column-major Jacobian.
+struct TinyToolFunction {
+  using Scalar = double;
+  enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = Eigen::Dynamic };
+  InverseKinematics* ik;
+  Eigen::Vector3d target;
+  int dof;
+  int NumResiduals() const { return ik->residual_count(); }
+  int NumParameters() const { return dof; }
+  bool operator()(const double* parameters, double* residuals, double* jacobian) const {
+    const Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(parameters, dof);
+    Eigen::VectorXd r;
+    Eigen::MatrixXd J;
+    ik->Evaluate(q, target, &r, jacobian != nullptr ? &J : nullptr);
+    Eigen::Map<Eigen::VectorXd>(residuals, r.size()) = r;
+    if (jacobian != nullptr) Eigen::Map<Eigen::MatrixXd>(jacobian, J.rows(), J.cols()) = J;
+    return true;
+  }
+};
+
+}  // namespace
+
+InverseKinematics::InverseKinematics(const Model& model, std::array<bool, 3> constrained,
+                                     IkOptions options)
+    : model_(model),
+      constrained_(constrained),
+      residual_count_(static_cast<int>(constrained[0]) + static_cast<int>(constrained[1]) +
+                      static_cast<int>(constrained[2])),
+      options_(options),
+      data_(model),
+      full_jacobian_(3, model.dof()) {}
+
+InverseKinematics::~InverseKinematics() = default;
+
+void InverseKinematics::Evaluate(const Eigen::VectorXd& q, const Eigen::Vector3d& target,
+                                 Eigen::VectorXd* residual, Eigen::MatrixXd* jacobian) {
+  Eigen::Vector3d p;
+  ComputeToolJacobian(model_, data_, q, &p, full_jacobian_);
+  residual->resize(residual_count_);
+  if (jacobian != nullptr) jacobian->resize(residual_count_, model_.dof());
+  int row = 0;
+  for (int k = 0; k < 3; ++k) {
+    if (!constrained_[k]) continue;
+    (*residual)[row] = p[k] - target[k];
+    if (jacobian != nullptr) jacobian->row(row) = full_jacobian_.row(k);
+    ++row;
+  }
+}
+
+bool InverseKinematics::WithinLimits(const Eigen::VectorXd& q) const {
+  for (int k = 0; k < model_.dof(); ++k) {
+    if (q[k] < model_.q_lower_rad[k] || q[k] > model_.q_upper_rad[k]) return false;
+  }
+  return true;
+}
+
+IkResult InverseKinematics::SolveBounded(const Eigen::Vector3d& target,
+                                         const Eigen::VectorXd& seed) {
+  const int n = model_.dof();
+  IkResult result;
+  result.q = seed;
+  for (int k = 0; k < n; ++k) {
+    result.q[k] = std::clamp(result.q[k], model_.q_lower_rad[k], model_.q_upper_rad[k]);
+  }
+  ceres::Problem::Options problem_options;
+  problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  problem.AddResidualBlock(new ToolCost(this, target, n), nullptr, result.q.data());
+  for (int k = 0; k < n; ++k) {
+    if (std::isfinite(model_.q_lower_rad[k])) {
+      problem.SetParameterLowerBound(result.q.data(), k, model_.q_lower_rad[k]);
+    }
+    if (std::isfinite(model_.q_upper_rad[k])) {
+      problem.SetParameterUpperBound(result.q.data(), k, model_.q_upper_rad[k]);
+    }
+  }
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_QR;
+  solver_options.max_num_iterations = options_.max_iterations;
+  solver_options.function_tolerance = 1e-16;
+  solver_options.gradient_tolerance = 1e-16;
+  solver_options.parameter_tolerance = 1e-14;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem, &summary);
+  Eigen::VectorXd r;
+  Evaluate(result.q, target, &r, nullptr);
+  result.residual_m = r.norm();
+  result.converged = result.residual_m <= options_.tolerance_m;
+  return result;
+}
+
+IkResult InverseKinematics::SolveGlobal(const Eigen::Vector3d& target,
+                                        const Eigen::VectorXd* seed) {
+  const int n = model_.dof();
+  std::vector<Eigen::VectorXd> seeds;
+  if (seed != nullptr) seeds.push_back(*seed);
+  // Deterministic further seeds: the middle of the range and points around it.
+  const double offsets[] = {0.0, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5, 2.0, -2.0};
+  for (double offset : offsets) {
+    Eigen::VectorXd s(n);
+    for (int k = 0; k < n; ++k) {
+      const double lo = std::isfinite(model_.q_lower_rad[k]) ? model_.q_lower_rad[k] : -M_PI;
+      const double hi = std::isfinite(model_.q_upper_rad[k]) ? model_.q_upper_rad[k] : M_PI;
+      // Alternate the sign per joint so that elbow-up and elbow-down starts both appear.
+      const double sign = (k % 2 == 0) ? 1.0 : -1.0;
+      s[k] = std::clamp(0.5 * (lo + hi) + sign * offset, lo, hi);
+    }
+    seeds.push_back(s);
+  }
+  IkResult best;
+  best.residual_m = std::numeric_limits<double>::infinity();
+  for (const Eigen::VectorXd& s : seeds) {
+    IkResult candidate = SolveBounded(target, s);
+    if (candidate.residual_m < best.residual_m) best = candidate;
+    if (best.converged) break;
+  }
+  return best;
+}
+
+IkResult InverseKinematics::Track(const Eigen::Vector3d& target, const Eigen::VectorXd& seed) {
+  TinyToolFunction function{this, target, model_.dof()};
+  ceres::TinySolver<TinyToolFunction> solver;
+  solver.options.max_num_iterations = options_.max_iterations;
+  solver.options.gradient_tolerance = 1e-16;
+  solver.options.parameter_tolerance = 1e-15;
+  solver.options.function_tolerance = 1e-16;
+  solver.options.cost_threshold = 0.5 * options_.tolerance_m * options_.tolerance_m * 1e-4;
+  Eigen::VectorXd q = seed;
+  solver.Solve(function, &q);
+  IkResult result;
+  result.q = q;
+  Eigen::VectorXd r;
+  Evaluate(q, target, &r, nullptr);
+  result.residual_m = r.norm();
+  result.converged = result.residual_m <= options_.tolerance_m && WithinLimits(q);
+  if (result.converged) return result;
+  IkResult bounded = SolveBounded(target, seed);
+  return bounded.converged ? bounded : (bounded.residual_m < result.residual_m ? bounded : result);
+}
+
+}  // namespace dlcc::engine

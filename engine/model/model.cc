@@ -1,0 +1,51 @@
+#include "engine/model/model.h"
+
+#include <cmath>
+#include <sstream>
+
+#include <Eigen/Geometry>
+
+namespace dlcc::engine {
+
+Eigen::Matrix3d AxisAngle(const Eigen::Vector3d& axis, double angle_rad) {
+  return Eigen::AngleAxisd(angle_rad, axis).toRotationMatrix();
+}
+
+bool Model::IsValid(std::string* why) const {
+  auto fail = [why](const std::string& message) {
+    if (why != nullptr) *why = message;
+    return false;
+  };
+  const int n = dof();
+  if (n < 1) return fail("model has no active joint");
+  if (static_cast<int>(motors.size()) != n || static_cast<int>(q_lower_rad.size()) != n ||
+      static_cast<int>(q_upper_rad.size()) != n ||
+      static_cast<int>(active_joint_names.size()) != n) {
+    return fail("per-dof arrays differ in size");
+  }
+  for (int i = 0; i < static_cast<int>(bodies.size()); ++i) {
+    const Body& b = bodies[i];
+    if (b.parent >= i) return fail("body " + b.name + " comes before its parent");
+    if (b.joint_type == JointType::kRevolute && std::abs(b.axis.norm() - 1.0) > 1e-12) {
+      return fail("joint " + b.joint_name + " has a non-unit axis");
+    }
+    if (b.inertia.mass_kg < 0.0) return fail("body " + b.name + " has negative mass");
+    if ((b.dof >= 0) != (b.joint_type == JointType::kRevolute)) {
+      return fail("joint " + b.joint_name + ": only active revolute joints carry a dof");
+    }
+  }
+  for (int k = 0; k < n; ++k) {
+    if (dof_body[k] < 0 || dof_body[k] >= static_cast<int>(bodies.size()) ||
+        bodies[dof_body[k]].dof != k) {
+      return fail("dof table inconsistent");
+    }
+    if (!(motors[k].stall_torque_Nm > 0.0) || !(motors[k].no_load_speed_rad_s > 0.0)) {
+      return fail("motor of " + active_joint_names[k] + " is not positive");
+    }
+    if (!(q_lower_rad[k] < q_upper_rad[k])) return fail("limits of " + active_joint_names[k]);
+  }
+  if (tool.body < 0 || tool.body >= static_cast<int>(bodies.size())) return fail("no tool body");
+  return true;
+}
+
+}  // namespace dlcc::engine

@@ -1,0 +1,96 @@
+// The robot model: an immutable kinematic tree of rigid bodies, built once per job and shared
+// read-only by every thread (each thread owns its own workspace, see dynamics/dynamics.h).
+//
+// Frames: every body has a frame; a body's joint frame sits at `parent_p_joint` with orientation
+// `parent_R_joint` in its parent's frame, and the body frame is the joint frame rotated by the
+// joint angle about `axis` (revolute) or not at all (fixed). The base frame is the world frame;
+// gravity points along -z. Bodies are stored parents-first.
+//
+// Degrees of freedom: the *active* joints are the ones the task moves (q has one entry per active
+// joint, in `active_joint_names` order). Every other joint was frozen at its held posture when the
+// model was built, so it is a fixed joint here, but its body still counts in the ZMP.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace dlcc::engine {
+
+enum class JointType { kRevolute, kFixed };
+
+// Rigid-body inertia in the body's frame.
+struct Inertia {
+  double mass_kg = 0.0;
+  Eigen::Vector3d com_m = Eigen::Vector3d::Zero();             // COM in the body frame
+  Eigen::Matrix3d inertia_com_kgm2 = Eigen::Matrix3d::Zero();  // about the COM, body axes
+};
+
+// DC motor torque-speed line (METHOD section 3): -k1 - k2 q' <= tau <= k1 - k2 q', k2 = k1 / w0.
+struct Motor {
+  double stall_torque_Nm = 0.0;      // k1
+  double no_load_speed_rad_s = 0.0;  // w0
+  double Slope() const { return stall_torque_Nm / no_load_speed_rad_s; }  // k2, N m s/rad
+  double UpperTorque(double qd) const { return stall_torque_Nm - Slope() * qd; }
+  double LowerTorque(double qd) const { return -stall_torque_Nm - Slope() * qd; }
+};
+
+struct Body {
+  std::string name;        // link name
+  std::string joint_name;  // name of the joint that connects it to its parent
+  int parent = -1;         // index into Model::bodies, -1 for the world
+  JointType joint_type = JointType::kFixed;
+  Eigen::Matrix3d parent_R_joint = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d parent_p_joint = Eigen::Vector3d::Zero();
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  // unit, body frame; revolute joints only
+  Inertia inertia;
+  int dof = -1;  // index into q for active joints, -1 otherwise
+};
+
+// A motionless point mass in the world frame (the rest of a body a planar chain does not model).
+struct PointMass {
+  double mass_kg = 0.0;
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+};
+
+// What stands under the robot for the ZMP (METHOD section 3): the support polygon's sagittal
+// extent [ankle_x - heel, ankle_x + toe] on the ground plane z = ground_z.
+struct Support {
+  double ankle_x_m = 0.0;
+  double ground_z_m = 0.0;
+  double heel_m = 0.0;
+  double toe_m = 0.0;
+  std::vector<PointMass> static_masses;
+  double LowerX() const { return ankle_x_m - heel_m; }
+  double UpperX() const { return ankle_x_m + toe_m; }
+};
+
+// The point on one body that carries the end-effector mass and the payload m_l.
+struct ToolPoint {
+  int body = -1;
+  Eigen::Vector3d offset_m = Eigen::Vector3d::Zero();  // in that body's frame
+  double tip_mass_kg = 0.0;                            // end effector, without the payload
+};
+
+struct Model {
+  std::string name;
+  std::vector<Body> bodies;  // parents before children
+  ToolPoint tool;
+  std::vector<std::string> active_joint_names;  // one per dof
+  std::vector<int> dof_body;                    // body index of each dof
+  std::vector<Motor> motors;                    // one per dof
+  std::vector<double> q_lower_rad, q_upper_rad; // one per dof; -inf/+inf when unlimited
+  std::optional<Support> support;
+  Eigen::Vector3d gravity_m_s2 = Eigen::Vector3d(0.0, 0.0, -9.81);
+
+  int dof() const { return static_cast<int>(dof_body.size()); }
+  // Checks the invariants every algorithm relies on; on failure says which in *why.
+  bool IsValid(std::string* why) const;
+};
+
+// Rotation about a unit axis by angle (Rodrigues).
+Eigen::Matrix3d AxisAngle(const Eigen::Vector3d& axis, double angle_rad);
+
+}  // namespace dlcc::engine

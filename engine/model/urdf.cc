@@ -1,0 +1,200 @@
+// URDF -> Model through urdfdom. urdfdom reports parse errors through console_bridge's global
+// output handler; we install a capturing handler for the duration of one parse, under a mutex.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <set>
+
+#include <Eigen/Geometry>
+#include <console_bridge/console.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include "engine/model/builders.h"
+
+namespace dlcc::engine {
+
+namespace {
+
+class CapturingHandler : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& text, console_bridge::LogLevel level, const char* /*filename*/,
+           int /*line*/) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN) {
+      if (!text_.empty()) text_ += "; ";
+      text_ += text;
+    }
+  }
+  const std::string& text() const { return text_; }
+
+ private:
+  std::string text_;
+};
+
+std::mutex& UrdfMutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+Eigen::Vector3d ToEigen(const urdf::Vector3& v) { return {v.x, v.y, v.z}; }
+
+Eigen::Matrix3d ToEigen(const urdf::Rotation& r) {
+  return Eigen::Quaterniond(r.w, r.x, r.y, r.z).normalized().toRotationMatrix();
+}
+
+bool IsRevolute(const urdf::Joint& joint) {
+  return joint.type == urdf::Joint::REVOLUTE || joint.type == urdf::Joint::CONTINUOUS;
+}
+
+}  // namespace
+
+ModelOrErrors BuildFromUrdf(const UrdfSpec& spec) {
+  std::vector<ModelError> errors;
+  urdf::ModelInterfaceSharedPtr urdf;
+  {
+    std::lock_guard<std::mutex> lock(UrdfMutex());
+    CapturingHandler handler;
+    console_bridge::useOutputHandler(&handler);
+    urdf = urdf::parseURDF(spec.xml);
+    console_bridge::restorePreviousOutputHandler();
+    if (!urdf) {
+      const std::string reason = handler.text().empty() ? "no reason given" : handler.text();
+      errors.push_back({ModelErrorKind::kInvalidUrdf, "xml", "URDF does not parse: " + reason});
+      return errors;
+    }
+  }
+  auto root = urdf->getRoot();
+  if (!root) {
+    errors.push_back({ModelErrorKind::kInvalidUrdf, "xml", "URDF has no root link"});
+    return errors;
+  }
+
+  // Validate names before building.
+  std::set<std::string> active(spec.active_joints.begin(), spec.active_joints.end());
+  for (size_t i = 0; i < spec.active_joints.size(); ++i) {
+    const std::string& name = spec.active_joints[i];
+    auto joint = urdf->getJoint(name);
+    const std::string where = "active_joints/" + std::to_string(i);
+    if (!joint) {
+      errors.push_back({ModelErrorKind::kUnknownJoint, where, "the URDF has no joint '" + name + "'"});
+    } else if (!IsRevolute(*joint)) {
+      errors.push_back({ModelErrorKind::kNotRevolute, where,
+                        "joint '" + name + "' is not revolute; only revolute joints can be active"});
+    }
+    if (spec.motors.find(name) == spec.motors.end()) {
+      errors.push_back({ModelErrorKind::kMissingMotor, "motors",
+                        "active joint '" + name + "' has no motor"});
+    }
+  }
+  for (const auto& [name, angle] : spec.posture_rad) {
+    auto joint = urdf->getJoint(name);
+    if (!joint) {
+      errors.push_back({ModelErrorKind::kUnknownJoint, "posture_rad/" + name,
+                        "the URDF has no joint '" + name + "'"});
+    } else if (active.count(name) != 0) {
+      errors.push_back({ModelErrorKind::kUnknownJoint, "posture_rad/" + name,
+                        "joint '" + name + "' is active; a posture is only for held joints"});
+    } else if (!IsRevolute(*joint) && joint->type != urdf::Joint::PRISMATIC) {
+      errors.push_back({ModelErrorKind::kNotRevolute, "posture_rad/" + name,
+                        "joint '" + name + "' is fixed; it has no posture"});
+    }
+  }
+  for (const auto& [name, motor] : spec.motors) {
+    if (active.count(name) == 0) {
+      errors.push_back({ModelErrorKind::kUnknownJoint, "motors/" + name,
+                        "'" + name + "' is not an active joint"});
+    }
+  }
+  if (!urdf->getLink(spec.tool_link)) {
+    errors.push_back({ModelErrorKind::kUnknownLink, "tool/link",
+                      "the URDF has no link '" + spec.tool_link + "'"});
+  }
+  if (!errors.empty()) return errors;
+
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  Model model;
+  model.name = spec.name;
+  model.dof_body.assign(spec.active_joints.size(), -1);
+  model.motors.resize(spec.active_joints.size());
+  model.q_lower_rad.assign(spec.active_joints.size(), -kInf);
+  model.q_upper_rad.assign(spec.active_joints.size(), kInf);
+  model.active_joint_names = spec.active_joints;
+
+  // Depth-first from the root; the root link itself is welded to the world.
+  struct Pending {
+    urdf::LinkConstSharedPtr link;
+    int parent_body;
+    Eigen::Matrix3d parent_R_joint;
+    Eigen::Vector3d parent_p_joint;
+    urdf::JointConstSharedPtr joint;
+  };
+  std::vector<Pending> stack;
+  stack.push_back({root, -1, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), nullptr});
+  while (!stack.empty()) {
+    Pending item = stack.back();
+    stack.pop_back();
+    Body body;
+    body.name = item.link->name;
+    body.parent = item.parent_body;
+    body.parent_R_joint = item.parent_R_joint;
+    body.parent_p_joint = item.parent_p_joint;
+    if (item.joint) {
+      const urdf::Joint& joint = *item.joint;
+      body.joint_name = joint.name;
+      const Eigen::Vector3d axis = ToEigen(joint.axis).normalized();
+      const auto active_it =
+          std::find(spec.active_joints.begin(), spec.active_joints.end(), joint.name);
+      if (active_it != spec.active_joints.end()) {
+        const int k = static_cast<int>(active_it - spec.active_joints.begin());
+        body.joint_type = JointType::kRevolute;
+        body.axis = axis;
+        body.dof = k;
+        model.dof_body[k] = static_cast<int>(model.bodies.size());
+        model.motors[k] = spec.motors.at(joint.name);
+        if (spec.use_urdf_limits && joint.type == urdf::Joint::REVOLUTE && joint.limits &&
+            joint.limits->lower < joint.limits->upper) {
+          model.q_lower_rad[k] = joint.limits->lower;
+          model.q_upper_rad[k] = joint.limits->upper;
+        }
+      } else {
+        // Held joint: freeze it at its posture.
+        const auto posture = spec.posture_rad.find(joint.name);
+        const double value = posture == spec.posture_rad.end() ? 0.0 : posture->second;
+        if (IsRevolute(joint)) {
+          body.parent_R_joint = body.parent_R_joint * AxisAngle(axis, value);
+        } else if (joint.type == urdf::Joint::PRISMATIC) {
+          body.parent_p_joint += body.parent_R_joint * axis * value;
+        } else if (joint.type != urdf::Joint::FIXED) {
+          errors.push_back({ModelErrorKind::kInvalidUrdf, "xml",
+                            "joint '" + joint.name + "' is floating or planar; not supported"});
+        }
+      }
+    } else {
+      body.joint_name = "world";
+    }
+    if (item.link->inertial) {
+      const urdf::Inertial& in = *item.link->inertial;
+      const Eigen::Matrix3d R = ToEigen(in.origin.rotation);
+      Eigen::Matrix3d I;
+      I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+      body.inertia.mass_kg = in.mass;
+      body.inertia.com_m = ToEigen(in.origin.position);
+      body.inertia.inertia_com_kgm2 = R * I * R.transpose();
+    }
+    const int index = static_cast<int>(model.bodies.size());
+    if (body.name == spec.tool_link) model.tool.body = index;
+    model.bodies.push_back(body);
+    for (const auto& child_joint : item.link->child_joints) {
+      auto child = urdf->getLink(child_joint->child_link_name);
+      const auto& origin = child_joint->parent_to_joint_origin_transform;
+      stack.push_back({child, index, ToEigen(origin.rotation), ToEigen(origin.position), child_joint});
+    }
+  }
+  if (!errors.empty()) return errors;
+  model.tool.offset_m = spec.tool_offset_m;
+  model.tool.tip_mass_kg = spec.tip_mass_kg;
+  model.support = internal::MakeSupport(spec.support);
+  return model;
+}
+
+}  // namespace dlcc::engine
