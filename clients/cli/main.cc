@@ -1,0 +1,38 @@
+// dlcc: the command line tool. `dlcc solve JOB.json` runs a job on this machine.
+#include <exception>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "clients/cli/solve_command.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"dlcc: dynamic load carrying capacity of robots (given path and, later, optimal)"};
+  app.require_subcommand(1);
+
+  dlcc::cli::SolveOptions solve;
+  bool no_series = false;
+  CLI::App* solve_command = app.add_subcommand(
+      "solve", "Solve a job locally and print the result JSON (exit 0 ok, 2 invalid job, 1 error)");
+  solve_command->add_option("job", solve.job_path, "job description (JSON file, - for stdin)")
+      ->required();
+  solve_command->add_option("--out", solve.out_dir,
+                            "also write result.json and given_path_series.csv into this folder");
+  solve_command->add_flag("--no-series", no_series, "leave the time series out of stdout");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    if (*solve_command) {
+      solve.with_series = !no_series;
+      return dlcc::cli::RunSolve(solve);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "dlcc: internal error: " << e.what() << "\n";
+    return 1;
+  }
+  return 1;
+}

@@ -1,0 +1,90 @@
+#include "clients/cli/solve_command.h"
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "engine/given_path/given_path.h"
+#include "jobs/job.h"
+#include "jobs/result_json.h"
+
+namespace dlcc::cli {
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitInternal = 1;
+constexpr int kExitInvalid = 2;
+
+void PrintProblems(const std::vector<jobs::Problem>& problems) {
+  nlohmann::json report = {{"type", "https://dlcc.example/problems/invalid-job"},
+                           {"title", "the job description is invalid"},
+                           {"problems", jobs::ProblemsToJson(problems)}};
+  std::cerr << report.dump(2) << "\n";
+}
+
+bool WriteFile(const std::filesystem::path& path, const std::string& text) {
+  // Write to a temporary name, then rename, so a reader never sees half a file.
+  const std::filesystem::path temporary = path.string() + ".tmp";
+  {
+    std::ofstream file(temporary, std::ios::binary);
+    file << text;
+    if (!file.good()) return false;
+  }
+  std::error_code error;
+  std::filesystem::rename(temporary, path, error);
+  return !error;
+}
+
+}  // namespace
+
+int RunSolve(const SolveOptions& options) {
+  std::string text;
+  if (options.job_path == "-") {
+    std::ostringstream buffer;
+    buffer << std::cin.rdbuf();
+    text = buffer.str();
+  } else {
+    std::ifstream file(options.job_path, std::ios::binary);
+    if (!file) {
+      std::cerr << "dlcc solve: cannot open " << options.job_path << "\n";
+      return kExitInvalid;
+    }
+    std::ostringstream buffer;
+    buffer << file.rdbuf();
+    text = buffer.str();
+  }
+  jobs::DecodeResult decoded = jobs::DecodeJobText(text);
+  if (!decoded.job) {
+    PrintProblems(decoded.problems);
+    return kExitInvalid;
+  }
+  const jobs::Job& job = *decoded.job;
+  const auto start = std::chrono::steady_clock::now();
+  engine::GivenPathResult given =
+      engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
+  jobs::Timings timings;
+  timings.given_path_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (given.status == engine::GivenPathResult::Status::kPathFailed) {
+    PrintProblems({{"/task/path", "unreachable", given.explanation}});
+    return kExitInvalid;
+  }
+  nlohmann::json result = jobs::ResultToJson(job, given, timings);
+  if (options.out_dir) {
+    const std::filesystem::path dir(*options.out_dir);
+    std::error_code error;
+    std::filesystem::create_directories(dir, error);
+    if (error || !WriteFile(dir / "result.json", result.dump(2) + "\n") ||
+        !WriteFile(dir / "given_path_series.csv", jobs::GivenPathSeriesCsv(job, given))) {
+      std::cerr << "dlcc solve: cannot write into " << dir << "\n";
+      return kExitInternal;
+    }
+  }
+  if (!options.with_series) result["given_path"].erase("series");
+  std::cout << result.dump(2) << "\n";
+  return kExitOk;
+}
+
+}  // namespace dlcc::cli

@@ -1,0 +1,45 @@
+// A job: a decoded, validated job description (docs/JOB_FORMAT.md) as plain engine structs.
+// Decoding collects every problem (problems.h); a Job exists only when there are none.
+// Thread-safe: DecodeJob has no shared state; a Job is immutable once made.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/given_path/given_path.h"
+#include "engine/model/model.h"
+#include "engine/path/path.h"
+#include "jobs/problems.h"
+
+namespace dlcc::jobs {
+
+inline constexpr std::string_view kJobSchema = "dlcc.job/1";
+inline constexpr std::string_view kResultSchema = "dlcc.result/1";
+
+struct Job {
+  std::string name;          // may be empty
+  std::string robot_label;   // preset name, "planar_chain" or "urdf"
+  engine::Model model;
+  engine::Task task;
+  engine::ConstraintSet constraints;
+  engine::GivenPathOptions given_path;
+  nlohmann::json description;  // the job as submitted
+};
+
+struct DecodeResult {
+  std::optional<Job> job;          // set exactly when problems is empty
+  std::vector<Problem> problems;
+};
+
+DecodeResult DecodeJob(const nlohmann::json& description);
+// Parses text first; a parse error is one `not_json` problem at pointer "".
+DecodeResult DecodeJobText(std::string_view text);
+
+// The problem list as a JSON array of {pointer, code, message}.
+nlohmann::json ProblemsToJson(const std::vector<Problem>& problems);
+
+}  // namespace dlcc::jobs

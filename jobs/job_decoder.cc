@@ -1,0 +1,567 @@
+// Job description -> Job. Follows docs/JOB_FORMAT.md key by key; what JSON Schema cannot say
+// (sizes that must agree, ordered limits, reachable endpoints) is checked here too.
+#include <cmath>
+#include <set>
+
+#include "engine/ik/inverse_kinematics.h"
+#include "engine/model/builders.h"
+#include "jobs/job.h"
+#include "jobs/json_reader.h"
+
+namespace dlcc::jobs {
+namespace {
+
+using internal::Bound;
+using internal::Json;
+using internal::ObjectReader;
+
+constexpr size_t kMaxLinks = 12;
+constexpr size_t kMaxPoints = 100;
+constexpr size_t kMaxNameLength = 200;
+constexpr size_t kMaxUrdfBytes = 1 << 20;
+constexpr double kMaxDuration_s = 3600.0;
+const Bound kPositive{0.0, true};
+const Bound kNonNegative{0.0, false};
+
+// A point [x, z] (planar) or [x, y, z].
+struct Point {
+  Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
+  int dimension = 0;
+};
+
+std::optional<Point> ReadPoint(const Json& value, const std::string& pointer, Problems* problems) {
+  auto numbers = internal::AsNumbers(value, pointer, 2, 3, std::nullopt, std::nullopt, problems);
+  if (!numbers) return std::nullopt;
+  Point p;
+  p.dimension = static_cast<int>(numbers->size());
+  p.xyz = p.dimension == 2 ? Eigen::Vector3d((*numbers)[0], 0.0, (*numbers)[1])
+                           : Eigen::Vector3d((*numbers)[0], (*numbers)[1], (*numbers)[2]);
+  return p;
+}
+
+std::optional<Eigen::Vector2d> ReadXZ(ObjectReader& reader, std::string_view key, bool required,
+                                      Problems* problems) {
+  const Json* value = reader.Get(key, required);
+  if (value == nullptr) return std::nullopt;
+  auto numbers = internal::AsNumbers(*value, reader.PointerTo(key), 2, 2, std::nullopt,
+                                     std::nullopt, problems);
+  if (!numbers) return std::nullopt;
+  return Eigen::Vector2d((*numbers)[0], (*numbers)[1]);
+}
+
+std::optional<engine::Motor> ReadMotor(const Json& value, const std::string& pointer,
+                                       Problems* problems) {
+  ObjectReader r(value, pointer, problems);
+  auto stall = r.Number("stall_torque_Nm", true, kPositive);
+  auto speed = r.Number("no_load_speed_rad_s", true, kPositive);
+  r.Finish();
+  if (!stall || !speed) return std::nullopt;
+  return engine::Motor{*stall, *speed};
+}
+
+std::optional<engine::SupportSpec> ReadSupport(const Json& value, const std::string& pointer,
+                                               Problems* problems) {
+  ObjectReader r(value, pointer, problems);
+  engine::SupportSpec support;
+  const size_t before = problems->size();
+  if (auto ankle = ReadXZ(r, "ankle_m", true, problems)) support.ankle_m = *ankle;
+  if (auto heel = r.Number("heel_m", true, kPositive)) support.heel_m = *heel;
+  if (auto toe = r.Number("toe_m", true, kPositive)) support.toe_m = *toe;
+  if (const Json* masses = r.Get("static_masses", false)) {
+    const std::string list_pointer = r.PointerTo("static_masses");
+    if (!masses->is_array()) {
+      problems->Add(list_pointer, "type", "must be an array, got " + internal::TypeName(*masses));
+    } else if (masses->size() > 100) {
+      problems->Add(list_pointer, "size", "must have at most 100 entries");
+    } else {
+      for (size_t i = 0; i < masses->size(); ++i) {
+        ObjectReader m((*masses)[i], JoinPointer(list_pointer, i), problems);
+        engine::StaticMassSpec spec;
+        if (auto mass = m.Number("mass_kg", true, kPositive)) spec.mass_kg = *mass;
+        if (auto com = ReadXZ(m, "com_m", true, problems)) spec.com_m = *com;
+        m.Finish();
+        support.static_masses.push_back(spec);
+      }
+    }
+  }
+  r.Finish();
+  if (problems->size() != before) return std::nullopt;
+  return support;
+}
+
+std::optional<engine::Model> ReadPlanarChain(const Json& value, const std::string& pointer,
+                                             Problems* problems) {
+  ObjectReader r(value, pointer, problems);
+  if (!r.ok()) return std::nullopt;
+  const size_t before = problems->size();
+  engine::PlanarChainSpec spec;
+  if (auto base = ReadXZ(r, "base_m", true, problems)) spec.base_m = *base;
+  if (auto tip = r.Number("tip_mass_kg", true, kNonNegative)) spec.tip_mass_kg = *tip;
+  if (const Json* support = r.Get("support", false)) {
+    spec.support = ReadSupport(*support, r.PointerTo("support"), problems);
+  }
+  if (const Json* links = r.Get("links", true)) {
+    const std::string links_pointer = r.PointerTo("links");
+    if (!links->is_array()) {
+      problems->Add(links_pointer, "type", "must be an array of links, got " +
+                                               internal::TypeName(*links));
+    } else if (links->empty() || links->size() > kMaxLinks) {
+      problems->Add(links_pointer, "size", "must have 1 to " + std::to_string(kMaxLinks) +
+                                               " links, got " + std::to_string(links->size()));
+    } else {
+      for (size_t i = 0; i < links->size(); ++i) {
+        ObjectReader l((*links)[i], JoinPointer(links_pointer, i), problems);
+        engine::PlanarLinkSpec link;
+        auto length = l.Number("length_m", true, kPositive);
+        if (length) link.length_m = *length;
+        if (auto mass = l.Number("mass_kg", true, kNonNegative)) link.mass_kg = *mass;
+        if (auto com = l.Number("com_m", true, kNonNegative)) {
+          link.com_m = *com;
+          if (length && *com > *length) {
+            problems->Add(l.PointerTo("com_m"), "out_of_range",
+                          "must be <= length_m (" + std::to_string(*length) + "), got " +
+                              std::to_string(*com));
+          }
+        }
+        if (auto inertia = l.Number("inertia_kgm2", true, kNonNegative)) link.inertia_kgm2 = *inertia;
+        if (const Json* joint = l.Get("joint", false)) {
+          ObjectReader j(*joint, l.PointerTo("joint"), problems);
+          auto lower = j.Number("lower_rad", true);
+          auto upper = j.Number("upper_rad", true);
+          j.Finish();
+          if (lower && upper) {
+            if (!(*lower < *upper)) {
+              problems->Add(j.PointerTo("upper_rad"), "order",
+                            "must be > lower_rad (" + std::to_string(*lower) + "), got " +
+                                std::to_string(*upper));
+            }
+            link.lower_rad = *lower;
+            link.upper_rad = *upper;
+          }
+        }
+        if (const Json* motor = l.Get("motor", true)) {
+          if (auto m = ReadMotor(*motor, l.PointerTo("motor"), problems)) link.motor = *m;
+        }
+        l.Finish();
+        spec.links.push_back(link);
+      }
+    }
+  }
+  r.Finish();
+  if (problems->size() != before) return std::nullopt;
+  return engine::BuildPlanarChain(spec);
+}
+
+std::string ModelErrorCode(engine::ModelErrorKind kind) {
+  switch (kind) {
+    case engine::ModelErrorKind::kInvalidUrdf:
+      return "invalid_urdf";
+    case engine::ModelErrorKind::kUnknownJoint:
+    case engine::ModelErrorKind::kNotRevolute:
+    case engine::ModelErrorKind::kUnknownLink:
+      return "unknown_joint";
+    case engine::ModelErrorKind::kMissingMotor:
+      return "required";
+  }
+  return "invalid_urdf";
+}
+
+std::optional<engine::Model> ReadUrdf(const Json& value, const std::string& pointer,
+                                      Problems* problems) {
+  ObjectReader r(value, pointer, problems);
+  if (!r.ok()) return std::nullopt;
+  const size_t before = problems->size();
+  engine::UrdfSpec spec;
+  if (auto xml = r.String("xml", true, kMaxUrdfBytes)) spec.xml = *xml;
+  if (const Json* active = r.Get("active_joints", true)) {
+    const std::string p = r.PointerTo("active_joints");
+    if (!active->is_array()) {
+      problems->Add(p, "type", "must be an array of joint names, got " + internal::TypeName(*active));
+    } else if (active->empty() || active->size() > kMaxLinks) {
+      problems->Add(p, "size", "must name 1 to " + std::to_string(kMaxLinks) + " joints, got " +
+                                   std::to_string(active->size()));
+    } else {
+      std::set<std::string> seen;
+      for (size_t i = 0; i < active->size(); ++i) {
+        const Json& name = (*active)[i];
+        if (!name.is_string() || name.get<std::string>().empty()) {
+          problems->Add(JoinPointer(p, i), "type", "must be a joint name");
+          continue;
+        }
+        if (!seen.insert(name.get<std::string>()).second) {
+          problems->Add(JoinPointer(p, i), "order", "repeats joint '" + name.get<std::string>() + "'");
+        }
+        spec.active_joints.push_back(name.get<std::string>());
+      }
+    }
+  }
+  if (const Json* posture = r.Get("posture_rad", false)) {
+    const std::string p = r.PointerTo("posture_rad");
+    if (!posture->is_object()) {
+      problems->Add(p, "type", "must be an object {joint name: angle}");
+    } else {
+      for (auto it = posture->begin(); it != posture->end(); ++it) {
+        if (auto angle = internal::AsNumber(it.value(), JoinPointer(p, it.key()), problems)) {
+          spec.posture_rad[it.key()] = *angle;
+        }
+      }
+    }
+  }
+  if (const Json* tool = r.Get("tool", true)) {
+    ObjectReader t(*tool, r.PointerTo("tool"), problems);
+    if (auto link = t.String("link", true, 200)) spec.tool_link = *link;
+    if (auto offset = t.Numbers("offset_m", true, 3, 3)) {
+      spec.tool_offset_m = Eigen::Vector3d((*offset)[0], (*offset)[1], (*offset)[2]);
+    }
+    t.Finish();
+  }
+  if (auto tip = r.Number("tip_mass_kg", true, kNonNegative)) spec.tip_mass_kg = *tip;
+  if (const Json* motors = r.Get("motors", true)) {
+    const std::string p = r.PointerTo("motors");
+    if (!motors->is_object()) {
+      problems->Add(p, "type", "must be an object {joint name: motor}");
+    } else {
+      for (auto it = motors->begin(); it != motors->end(); ++it) {
+        if (auto m = ReadMotor(it.value(), JoinPointer(p, it.key()), problems)) {
+          spec.motors[it.key()] = *m;
+        }
+      }
+    }
+  }
+  if (auto limits = r.Bool("use_urdf_limits", false)) spec.use_urdf_limits = *limits;
+  if (const Json* support = r.Get("support", false)) {
+    spec.support = ReadSupport(*support, r.PointerTo("support"), problems);
+  }
+  r.Finish();
+  if (problems->size() != before) return std::nullopt;
+  engine::ModelOrErrors built = engine::BuildFromUrdf(spec);
+  if (auto* errors = std::get_if<std::vector<engine::ModelError>>(&built)) {
+    for (const engine::ModelError& e : *errors) {
+      std::string where = pointer;
+      size_t start = 0;
+      while (start <= e.where.size()) {
+        const size_t slash = e.where.find('/', start);
+        const size_t end = slash == std::string::npos ? e.where.size() : slash;
+        where = JoinPointer(where, e.where.substr(start, end - start));
+        start = end + 1;
+      }
+      problems->Add(where, ModelErrorCode(e.kind), e.message);
+    }
+    return std::nullopt;
+  }
+  return std::get<engine::Model>(std::move(built));
+}
+
+std::optional<engine::Model> ReadRobot(const Json& value, Problems* problems,
+                                       std::string* label) {
+  ObjectReader r(value, "/robot", problems);
+  if (!r.ok()) return std::nullopt;
+  const int sources = static_cast<int>(r.Has("preset")) + static_cast<int>(r.Has("planar_chain")) +
+                      static_cast<int>(r.Has("urdf"));
+  if (sources != 1) {
+    problems->Add("/robot", "exclusive",
+                  "must name exactly one of preset, planar_chain, urdf; got " +
+                      std::to_string(sources));
+    return std::nullopt;
+  }
+  std::optional<engine::Model> model;
+  if (r.Has("preset")) {
+    if (auto name = r.Enum("preset", true, engine::PresetNames())) {
+      model = engine::BuildPreset(*name);
+      *label = *name;
+    }
+  } else if (const Json* chain = r.Get("planar_chain", false)) {
+    model = ReadPlanarChain(*chain, r.PointerTo("planar_chain"), problems);
+    *label = "planar_chain";
+  } else if (const Json* urdf = r.Get("urdf", false)) {
+    model = ReadUrdf(*urdf, r.PointerTo("urdf"), problems);
+    *label = "urdf";
+  }
+  r.Finish();
+  return model;
+}
+
+// Reads the path; `dimension` receives 2 or 3 for Cartesian paths, the joint count otherwise.
+std::optional<engine::Task> ReadPath(const Json& value, Problems* problems,
+                                     std::vector<std::string>* point_pointers) {
+  ObjectReader r(value, "/task/path", problems);
+  if (!r.ok()) return std::nullopt;
+  const size_t before = problems->size();
+  auto type = r.Enum("type", true, {"linear", "circular", "waypoints", "joint"});
+  engine::Task task;
+  if (!type) {
+    // Without a valid type the other keys cannot be judged; do not call them unknown.
+    return std::nullopt;
+  }
+  auto read_points = [&](std::string_view key, bool joint) -> std::vector<Eigen::VectorXd> {
+    std::vector<Eigen::VectorXd> points;
+    const Json* list = r.Get(key, true);
+    if (list == nullptr) return points;
+    const std::string p = r.PointerTo(key);
+    if (!list->is_array()) {
+      problems->Add(p, "type", "must be an array of points, got " + internal::TypeName(*list));
+      return points;
+    }
+    if (list->size() < 2 || list->size() > kMaxPoints) {
+      problems->Add(p, "size", "must have 2 to " + std::to_string(kMaxPoints) + " points, got " +
+                                   std::to_string(list->size()));
+      return points;
+    }
+    for (size_t i = 0; i < list->size(); ++i) {
+      const std::string item = JoinPointer(p, i);
+      auto numbers = internal::AsNumbers((*list)[i], item, joint ? 1 : 2, joint ? kMaxLinks : 3,
+                                         std::nullopt, std::nullopt, problems);
+      if (!numbers) continue;
+      Eigen::VectorXd v = Eigen::Map<Eigen::VectorXd>(numbers->data(), numbers->size());
+      if (!points.empty() && v.size() != points.front().size()) {
+        problems->Add(item, "size_mismatch",
+                      "has " + std::to_string(v.size()) + " coordinates, the first point " +
+                          std::to_string(points.front().size()));
+        continue;
+      }
+      if (!points.empty() && (v - points.back()).norm() == 0.0) {
+        problems->Add(item, "order", "repeats the previous point");
+        continue;
+      }
+      points.push_back(v);
+      point_pointers->push_back(item);
+    }
+    return points;
+  };
+  int dimension = 3;
+  if (*type == "linear") {
+    std::optional<Point> start, end;
+    if (const Json* v = r.Get("start_m", true)) start = ReadPoint(*v, r.PointerTo("start_m"), problems);
+    if (const Json* v = r.Get("end_m", true)) end = ReadPoint(*v, r.PointerTo("end_m"), problems);
+    if (start && end) {
+      if (start->dimension != end->dimension) {
+        problems->Add(r.PointerTo("end_m"), "size_mismatch",
+                      "has " + std::to_string(end->dimension) + " coordinates, start_m " +
+                          std::to_string(start->dimension));
+      } else if ((start->xyz - end->xyz).norm() == 0.0) {
+        problems->Add(r.PointerTo("end_m"), "order", "must differ from start_m");
+      }
+      dimension = start->dimension;
+      task.path = engine::Curve::Linear(start->xyz, end->xyz);
+      point_pointers->push_back(r.PointerTo("start_m"));
+      point_pointers->push_back(r.PointerTo("end_m"));
+    }
+  } else if (*type == "circular") {
+    std::optional<Point> center;
+    if (const Json* v = r.Get("center_m", true)) center = ReadPoint(*v, r.PointerTo("center_m"), problems);
+    auto radius = r.Number("radius_m", true, kPositive);
+    auto a0 = r.Number("start_angle_rad", true);
+    auto a1 = r.Number("end_angle_rad", true);
+    if (a0 && a1 && *a0 == *a1) {
+      problems->Add(r.PointerTo("end_angle_rad"), "order", "must differ from start_angle_rad");
+    }
+    if (center && radius && a0 && a1) {
+      dimension = center->dimension;
+      task.path = engine::Curve::Circular(center->xyz, *radius, *a0, *a1);
+      point_pointers->push_back(r.PointerTo("start_angle_rad"));
+      point_pointers->push_back(r.PointerTo("end_angle_rad"));
+    }
+  } else if (*type == "waypoints") {
+    auto points = read_points("points_m", false);
+    if (problems->size() == before && points.size() >= 2) {
+      dimension = static_cast<int>(points.front().size());
+      std::vector<Eigen::VectorXd> xyz;
+      for (const auto& p : points) {
+        xyz.push_back(dimension == 2 ? Eigen::Vector3d(p[0], 0.0, p[1])
+                                     : Eigen::Vector3d(p[0], p[1], p[2]));
+      }
+      task.path = engine::Curve::Spline(xyz);
+      // Keep only the endpoints' pointers for the reachability check.
+      *point_pointers = {point_pointers->front(), point_pointers->back()};
+    }
+  } else {
+    task.space = engine::Task::Space::kJoint;
+    auto points = read_points("points_rad", true);
+    if (problems->size() == before && points.size() >= 2) task.path = engine::Curve::Spline(points);
+  }
+  r.Finish();
+  if (problems->size() != before) return std::nullopt;
+  if (task.space == engine::Task::Space::kCartesian && dimension == 2) {
+    task.constrained = {true, false, true};
+  }
+  return task;
+}
+
+void CheckEndpoints(const engine::Model& model, const engine::Task& task,
+                    const std::vector<std::string>& point_pointers, Problems* problems) {
+  if (task.space != engine::Task::Space::kCartesian || point_pointers.size() < 2) return;
+  engine::InverseKinematics ik(model, task.constrained);
+  engine::CurveSample sample;
+  const double s_values[] = {0.0, 1.0};
+  for (int e = 0; e < 2; ++e) {
+    task.path.Evaluate(s_values[e], &sample);
+    const Eigen::Vector3d target = sample.value;
+    const Eigen::VectorXd* seed = (e == 0 && task.ik_seed_rad) ? &*task.ik_seed_rad : nullptr;
+    engine::IkResult result = ik.SolveGlobal(target, seed);
+    if (!result.converged) {
+      std::ostringstream text;
+      text.precision(6);
+      text << "the tool cannot reach (" << target.x() << ", ";
+      if (task.constrained[1]) text << target.y() << ", ";
+      text << target.z() << ") m within the joint limits: the closest reachable point is "
+           << result.residual_m << " m away";
+      problems->Add(e == 0 ? point_pointers.front() : point_pointers.back(), "unreachable",
+                    text.str());
+    }
+  }
+}
+
+}  // namespace
+
+nlohmann::json ProblemsToJson(const std::vector<Problem>& problems) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const Problem& p : problems) {
+    list.push_back({{"pointer", p.pointer}, {"code", p.code}, {"message", p.message}});
+  }
+  return list;
+}
+
+DecodeResult DecodeJobText(std::string_view text) {
+  nlohmann::json description;
+  try {
+    description = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    DecodeResult result;
+    result.problems.push_back({"", "not_json", std::string("the job is not JSON: ") + e.what()});
+    return result;
+  }
+  return DecodeJob(description);
+}
+
+DecodeResult DecodeJob(const nlohmann::json& description) {
+  Problems problems;
+  DecodeResult result;
+  ObjectReader top(description, "", &problems);
+  if (!top.ok()) {
+    result.problems = problems.list();
+    return result;
+  }
+  Job job;
+  job.description = description;
+  top.Enum("schema", true, {std::string(kJobSchema)});
+  if (auto name = top.String("name", false, kMaxNameLength)) job.name = *name;
+
+  std::optional<engine::Model> model;
+  if (const Json* robot = top.Get("robot", true)) model = ReadRobot(*robot, &problems, &job.robot_label);
+
+  std::optional<engine::Task> task;
+  std::vector<std::string> point_pointers;
+  std::optional<std::vector<double>> ik_seed;
+  if (const Json* task_json = top.Get("task", true)) {
+    ObjectReader t(*task_json, "/task", &problems);
+    if (const Json* path = t.Get("path", true)) task = ReadPath(*path, &problems, &point_pointers);
+    auto law = t.Enum("time_law", true, {"cubic", "quintic"});
+    auto duration = t.Number("duration_s", true, kPositive, Bound{kMaxDuration_s});
+    ik_seed = t.Numbers("ik_seed_rad", false, 1, kMaxLinks);
+    t.Finish();
+    if (task && law && duration) {
+      task->time_law = *law == "cubic" ? engine::TimeLaw::kCubic : engine::TimeLaw::kQuintic;
+      task->duration_s = *duration;
+    } else {
+      task.reset();
+    }
+  }
+
+  std::optional<bool> zmp;
+  std::optional<std::vector<double>> jerk;
+  const Json* jerk_json = nullptr;
+  if (const Json* constraints = top.Get("constraints", false)) {
+    ObjectReader c(*constraints, "/constraints", &problems);
+    if (auto v = c.Bool("torque_speed", false)) job.constraints.torque_speed = *v;
+    if (auto v = c.Bool("joint_limits", false)) job.constraints.joint_limits = *v;
+    zmp = c.Bool("zmp", false);
+    if ((jerk_json = c.Get("jerk_max_rad_s3", false)) != nullptr) {
+      if (jerk_json->is_array()) {
+        jerk = internal::AsNumbers(*jerk_json, "/constraints/jerk_max_rad_s3", 1, kMaxLinks,
+                                   kPositive, std::nullopt, &problems);
+      } else if (auto limit = internal::AsNumber(*jerk_json, "/constraints/jerk_max_rad_s3", &problems)) {
+        if (internal::InRange(*limit, kPositive, std::nullopt, "/constraints/jerk_max_rad_s3",
+                              &problems)) {
+          jerk = std::vector<double>{*limit};
+        }
+      }
+    }
+    c.Finish();
+  }
+  if (const Json* given = top.Get("given_path", false)) {
+    ObjectReader g(*given, "/given_path", &problems);
+    if (auto samples = g.Integer("samples", false, 11, 200001)) job.given_path.samples = *samples;
+    g.Finish();
+  }
+  top.Finish();
+
+  // Cross-field rules, once the parts they relate are valid.
+  if (model) {
+    const int n = model->dof();
+    if (zmp.value_or(false) && !model->support) {
+      problems.Add("/constraints/zmp", "no_support",
+                   "the robot has no support (foot), so there is no ZMP constraint to apply");
+    }
+    job.constraints.zmp = zmp.value_or(model->support.has_value());
+    if (!job.constraints.torque_speed && !job.constraints.zmp) {
+      problems.Add("/constraints/torque_speed", "required",
+                   "torque_speed or zmp must be on: no other constraint depends on the payload");
+    }
+    if (jerk) {
+      if (jerk_json->is_array() && static_cast<int>(jerk->size()) != n) {
+        problems.Add("/constraints/jerk_max_rad_s3", "size_mismatch",
+                     "must have one entry per active joint (" + std::to_string(n) + "), got " +
+                         std::to_string(jerk->size()));
+      } else {
+        job.constraints.jerk_max_rad_s3 =
+            jerk_json->is_array() ? Eigen::Map<Eigen::VectorXd>(jerk->data(), n).eval()
+                                  : Eigen::VectorXd::Constant(n, jerk->front());
+      }
+    }
+    if (ik_seed) {
+      if (static_cast<int>(ik_seed->size()) != n) {
+        problems.Add("/task/ik_seed_rad", "size_mismatch",
+                     "must have one entry per active joint (" + std::to_string(n) + "), got " +
+                         std::to_string(ik_seed->size()));
+      } else if (task) {
+        task->ik_seed_rad = Eigen::Map<Eigen::VectorXd>(ik_seed->data(), n);
+      }
+    }
+    if (task) {
+      if (task->space == engine::Task::Space::kJoint) {
+        for (size_t i = 0; i < point_pointers.size(); ++i) {
+          engine::CurveSample sample;
+          if (task->path.dimension() != n) {
+            problems.Add(point_pointers[i], "size_mismatch",
+                         "must have one angle per active joint (" + std::to_string(n) + "), got " +
+                             std::to_string(task->path.dimension()));
+          }
+        }
+      } else if (task->TaskDimension() != n) {
+        problems.Add("/task/path", "size_mismatch",
+                     "the path constrains " + std::to_string(task->TaskDimension()) +
+                         " coordinates but the robot has " + std::to_string(n) +
+                         " active joints; they must be equal ([x, z] points for 2 joints, "
+                         "[x, y, z] for 3)");
+      } else if (problems.empty()) {
+        CheckEndpoints(*model, *task, point_pointers, &problems);
+      }
+    }
+  }
+
+  if (!problems.empty()) {
+    result.problems = problems.list();
+    return result;
+  }
+  job.model = std::move(*model);
+  job.task = std::move(*task);
+  std::string why;
+  if (!job.model.IsValid(&why)) {
+    result.problems.push_back({"/robot", "invalid_model", why});
+    return result;
+  }
+  result.job = std::move(job);
+  return result;
+}
+
+}  // namespace dlcc::jobs
