@@ -1,0 +1,43 @@
+# Cross-module tests and benchmarks; unit tests live beside the code and are registered here so
+# that every test binary is declared in one place.
+if(DLCC_BUILD_TESTS)
+  set(DLCC_EXAMPLES_DIR ${PROJECT_SOURCE_DIR}/schemas/examples)
+
+  add_executable(engine_tests ${PROJECT_SOURCE_DIR}/engine/dynamics/dynamics_test.cc
+                              ${PROJECT_SOURCE_DIR}/engine/path/path_test.cc)
+  target_link_libraries(engine_tests PRIVATE dlcc_engine GTest::gtest_main
+    SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
+  target_compile_definitions(engine_tests PRIVATE
+    DLCC_ARM6_URDF="${PROJECT_SOURCE_DIR}/tests/models/arm6.urdf")
+  gtest_discover_tests(engine_tests PROPERTIES LABELS "unit;property")
+
+  add_executable(jobs_tests ${PROJECT_SOURCE_DIR}/jobs/job_decoder_test.cc)
+  target_link_libraries(jobs_tests PRIVATE dlcc_jobs GTest::gtest_main)
+  target_compile_definitions(jobs_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
+  gtest_discover_tests(jobs_tests PROPERTIES LABELS "unit")
+
+  add_executable(given_path_tests given_path_bisection_test.cc)
+  target_link_libraries(given_path_tests PRIVATE dlcc_jobs GTest::gtest_main)
+  target_compile_definitions(given_path_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
+  gtest_discover_tests(given_path_tests PROPERTIES LABELS "golden" DISCOVERY_TIMEOUT 60)
+
+  # The JSON Schema side of the contract: ajv on the same examples, and on real results.
+  find_program(NODE node)
+  if(NODE)
+    add_test(NAME schema_examples_ajv
+             COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/tests/schema/validate_examples.mjs)
+    set_tests_properties(schema_examples_ajv PROPERTIES LABELS "unit")
+    add_test(NAME cli_solve_end_to_end
+             COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/solve_test.sh $<TARGET_FILE:dlcc> ${NODE}
+                     ${PROJECT_SOURCE_DIR})
+    set_tests_properties(cli_solve_end_to_end PROPERTIES LABELS "integration")
+  else()
+    message(WARNING "node not found: the ajv schema tests are not registered")
+  endif()
+endif()
+
+if(DLCC_BUILD_BENCHMARKS)
+  add_executable(engine_bench bench/engine_bench.cc)
+  target_link_libraries(engine_bench PRIVATE dlcc_jobs benchmark::benchmark)
+  target_compile_definitions(engine_bench PRIVATE DLCC_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/schemas/examples")
+endif()

@@ -82,7 +82,7 @@ ModelOrErrors BuildFromUrdf(const UrdfSpec& spec) {
                         "joint '" + name + "' is not revolute; only revolute joints can be active"});
     }
     if (spec.motors.find(name) == spec.motors.end()) {
-      errors.push_back({ModelErrorKind::kMissingMotor, "motors",
+      errors.push_back({ModelErrorKind::kMissingMotor, "motors/" + name,
                         "active joint '" + name + "' has no motor"});
     }
   }

@@ -1,0 +1,387 @@
+// Property tests of the dynamics on a catalogue of models (2-link planar arm, a 3-link planar
+// chain, the biped10 preset, a 6-joint URDF arm): closed-form 2-link equations, M symmetric
+// positive definite, forward(inverse) = identity, Jet derivatives against central differences,
+// the payload term exactly affine, ZMP at rest = projected COM, the ZMP sign convention, and
+// energy conservation of the zero-torque dynamics integrated with SUNDIALS CVODES.
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <variant>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <cvodes/cvodes.h>
+#include <gtest/gtest.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include "engine/dynamics/dynamics.h"
+#include "engine/model/builders.h"
+
+namespace dlcc::engine {
+namespace {
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream file(path);
+  std::ostringstream text;
+  text << file.rdbuf();
+  return text.str();
+}
+
+Model Planar3() {
+  PlanarChainSpec spec;
+  spec.name = "planar3";
+  spec.base_m = {0.1, 0.3};
+  const double lengths[] = {0.4, 0.3, 0.2};
+  for (int i = 0; i < 3; ++i) {
+    PlanarLinkSpec link;
+    link.length_m = lengths[i];
+    link.mass_kg = 1.5 - 0.4 * i;
+    link.com_m = 0.45 * lengths[i];
+    link.inertia_kgm2 = 0.02 / (i + 1);
+    link.motor = {30.0, 3.0};
+    spec.links.push_back(link);
+  }
+  spec.tip_mass_kg = 0.3;
+  SupportSpec support;
+  support.ankle_m = {0.0, 0.0};
+  support.heel_m = 0.1;
+  support.toe_m = 0.15;
+  support.static_masses = {{2.0, {0.02, 0.5}}};
+  spec.support = support;
+  return BuildPlanarChain(spec);
+}
+
+Model Arm6() {
+  UrdfSpec spec;
+  spec.name = "arm6";
+  spec.xml = ReadFile(DLCC_ARM6_URDF);
+  for (int i = 1; i <= 6; ++i) {
+    const std::string joint = "j" + std::to_string(i);
+    spec.active_joints.push_back(joint);
+    spec.motors[joint] = Motor{100.0, 3.0};
+  }
+  spec.tool_link = "tool0";
+  spec.tool_offset_m = {0.0, 0.0, 0.05};
+  spec.tip_mass_kg = 0.4;
+  SupportSpec support;
+  support.ankle_m = {0.0, 0.0};
+  support.heel_m = 0.2;
+  support.toe_m = 0.2;
+  spec.support = support;
+  ModelOrErrors built = BuildFromUrdf(spec);
+  EXPECT_TRUE(std::holds_alternative<Model>(built));
+  return std::get<Model>(std::move(built));
+}
+
+struct Case {
+  std::string name;
+  Model model;
+};
+
+std::vector<Case> Catalogue() {
+  std::vector<Case> cases;
+  cases.push_back({"arm2", *BuildPreset("arm2")});
+  cases.push_back({"planar3", Planar3()});
+  cases.push_back({"biped10", *BuildPreset("biped10")});
+  cases.push_back({"arm6", Arm6()});
+  return cases;
+}
+
+struct RandomState {
+  Eigen::VectorXd q, qd, qdd, tau;
+  double m_l;
+};
+
+RandomState Draw(const Model& model, std::mt19937& rng) {
+  std::uniform_real_distribution<double> angle(-1.2, 1.2), speed(-2.0, 2.0), mass(0.0, 2.0);
+  const int n = model.dof();
+  RandomState s{Eigen::VectorXd(n), Eigen::VectorXd(n), Eigen::VectorXd(n), Eigen::VectorXd(n),
+                mass(rng)};
+  for (int k = 0; k < n; ++k) {
+    s.q[k] = angle(rng);
+    s.qd[k] = speed(rng);
+    s.qdd[k] = 3.0 * speed(rng);
+    s.tau[k] = 5.0 * speed(rng);
+  }
+  return s;
+}
+
+double RelativeError(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return (a - b).norm() / std::max(1.0, b.norm());
+}
+
+TEST(Dynamics, ModelsOfTheCatalogueAreValid) {
+  for (const Case& c : Catalogue()) {
+    std::string why;
+    EXPECT_TRUE(c.model.IsValid(&why)) << c.name << ": " << why;
+  }
+  EXPECT_EQ(BuildPreset("biped10")->dof(), 2);
+  EXPECT_EQ(BuildPreset("biped10")->bodies.size(), 14u);  // 11 revolute joints, 2 tools, root
+}
+
+// The textbook 2-link planar arm with a tip mass, written out by hand.
+TEST(Dynamics, NewtonEulerMatchesClosedFormTwoLinkArm) {
+  const Model model = *BuildPreset("arm2");
+  DynamicsData data(model);
+  std::mt19937 rng(7);
+  const double g = 9.81, l1 = 0.245, l2 = 0.245, m1 = 0.135, m2 = 0.135, r1 = 0.1225,
+               r2 = 0.1225, I1 = 0.054, I2 = 0.054;
+  for (int trial = 0; trial < 50; ++trial) {
+    const RandomState s = Draw(model, rng);
+    const double mt = 0.11 + s.m_l;
+    const double m2c = m2 + mt;                          // link 2 with the tip
+    const double m2r2 = m2 * r2 + mt * l2;               // its first moment about joint 2
+    const double d = I2 + m2 * r2 * r2 + mt * l2 * l2;   // its inertia about joint 2
+    const double a = I1 + m1 * r1 * r1 + m2c * l1 * l1;
+    const double b = m2r2 * l1;
+    const double c1 = std::cos(s.q[0]), c2 = std::cos(s.q[1]), s2 = std::sin(s.q[1]);
+    const double c12 = std::cos(s.q[0] + s.q[1]);
+    Eigen::Matrix2d M;
+    M << a + d + 2.0 * b * c2, d + b * c2, d + b * c2, d;
+    Eigen::Vector2d C(-b * s2 * (2.0 * s.qd[0] * s.qd[1] + s.qd[1] * s.qd[1]),
+                      b * s2 * s.qd[0] * s.qd[0]);
+    Eigen::Vector2d G(g * ((m1 * r1 + m2c * l1) * c1 + m2r2 * c12), g * m2r2 * c12);
+    const Eigen::Vector2d expected = M * s.qdd + C + G;
+    Eigen::VectorXd tau(2);
+    InverseDynamics(model, data, s.q, s.qd, s.qdd, s.m_l, tau);
+    EXPECT_LT(RelativeError(tau, expected), 1e-12) << tau.transpose() << " vs " << expected.transpose();
+    Eigen::MatrixXd Mq(2, 2);
+    MassMatrix(model, data, s.q, s.m_l, Mq);
+    EXPECT_LT(RelativeError(Mq, M), 1e-12);
+  }
+}
+
+TEST(Dynamics, MassMatrixIsSymmetricPositiveDefinite) {
+  std::mt19937 rng(11);
+  for (const Case& c : Catalogue()) {
+    DynamicsData data(c.model);
+    const int n = c.model.dof();
+    for (int trial = 0; trial < 20; ++trial) {
+      const RandomState s = Draw(c.model, rng);
+      Eigen::MatrixXd M(n, n);
+      MassMatrix(c.model, data, s.q, s.m_l, M);
+      // Raw Newton-Euler columns are symmetric to round-off before symmetrisation; check the
+      // result is positive definite and consistent with inverse dynamics.
+      EXPECT_LT((M - M.transpose()).norm(), 1e-12) << c.name;
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(M);
+      EXPECT_GT(eigen.eigenvalues().minCoeff(), 0.0) << c.name;
+      Eigen::VectorXd tau_a(n), tau_b(n), zero = Eigen::VectorXd::Zero(n);
+      InverseDynamics(c.model, data, s.q, s.qd, s.qdd, s.m_l, tau_a);
+      InverseDynamics(c.model, data, s.q, s.qd, zero, s.m_l, tau_b);
+      EXPECT_LT(RelativeError(tau_a - tau_b, M * s.qdd), 1e-11) << c.name;
+    }
+  }
+}
+
+TEST(Dynamics, ForwardOfInverseIsIdentity) {
+  std::mt19937 rng(13);
+  for (const Case& c : Catalogue()) {
+    DynamicsData data(c.model);
+    const int n = c.model.dof();
+    for (int trial = 0; trial < 20; ++trial) {
+      const RandomState s = Draw(c.model, rng);
+      Eigen::VectorXd tau(n), qdd(n);
+      InverseDynamics(c.model, data, s.q, s.qd, s.qdd, s.m_l, tau);
+      ForwardDynamics(c.model, data, s.q, s.qd, tau, s.m_l, qdd);
+      EXPECT_LT(RelativeError(qdd, s.qdd), 1e-10) << c.name;
+    }
+  }
+}
+
+TEST(Dynamics, PayloadTermIsExactlyAffine) {
+  std::mt19937 rng(17);
+  for (const Case& c : Catalogue()) {
+    DynamicsData data(c.model);
+    const int n = c.model.dof();
+    for (int trial = 0; trial < 20; ++trial) {
+      const RandomState s = Draw(c.model, rng);
+      Eigen::VectorXd tau_0(n), tau_p(n), tau(n);
+      InverseDynamicsSplit(c.model, data, s.q, s.qd, s.qdd, tau_0, tau_p);
+      for (double m : {0.0, 0.37, 1.0, 4.2}) {
+        InverseDynamics(c.model, data, s.q, s.qd, s.qdd, m, tau);
+        EXPECT_LT(RelativeError(tau, tau_0 + m * tau_p), 1e-13) << c.name << " m " << m;
+      }
+      // tau_p = J^T (a_tool - g) per kg (METHOD section 2).
+      ToolKinematics tool(n);
+      ComputeToolKinematics(c.model, data, s.q, s.qd, s.qdd, &tool);
+      const Eigen::VectorXd expected =
+          tool.jacobian.transpose() * (tool.acceleration_m_s2 - c.model.gravity_m_s2);
+      EXPECT_LT(RelativeError(tau_p, expected), 1e-12) << c.name;
+    }
+  }
+}
+
+TEST(Dynamics, JetDerivativesMatchCentralDifferences) {
+  std::mt19937 rng(19);
+  for (const Case& c : Catalogue()) {
+    DynamicsData data(c.model);
+    const int n = c.model.dof();
+    ForwardDynamicsJacobians jac(n);
+    for (int trial = 0; trial < 5; ++trial) {
+      const RandomState s = Draw(c.model, rng);
+      ForwardDynamicsDerivatives(c.model, data, s.q, s.qd, s.tau, s.m_l, &jac);
+      Eigen::VectorXd f(n), plus(n), minus(n);
+      ForwardDynamics(c.model, data, s.q, s.qd, s.tau, s.m_l, f);
+      EXPECT_LT(RelativeError(jac.qdd, f), 1e-12) << c.name;
+      const double h = 1e-5;
+      const double scale = std::max(1.0, f.norm());
+      auto check = [&](const Eigen::MatrixXd& analytic, int which, const char* label) {
+        for (int k = 0; k < (which == 3 ? 1 : n); ++k) {
+          RandomState p = s, m = s;
+          switch (which) {
+            case 0: p.q[k] += h; m.q[k] -= h; break;
+            case 1: p.qd[k] += h; m.qd[k] -= h; break;
+            case 2: p.tau[k] += h; m.tau[k] -= h; break;
+            default: p.m_l += h; m.m_l -= h; break;
+          }
+          ForwardDynamics(c.model, data, p.q, p.qd, p.tau, p.m_l, plus);
+          ForwardDynamics(c.model, data, m.q, m.qd, m.tau, m.m_l, minus);
+          const Eigen::VectorXd numeric = (plus - minus) / (2.0 * h);
+          EXPECT_LT((analytic.col(k) - numeric).norm() / scale, 1e-7) << c.name << " d/d" << label << k;
+        }
+      };
+      check(jac.d_q, 0, "q");
+      check(jac.d_qd, 1, "qd");
+      check(jac.d_tau, 2, "tau");
+      check(jac.d_m_l, 3, "m_l");
+      // df/dtau is M^-1 exactly.
+      Eigen::MatrixXd M(n, n);
+      MassMatrix(c.model, data, s.q, s.m_l, M);
+      EXPECT_LT(RelativeError(jac.d_tau * M, Eigen::MatrixXd::Identity(n, n)), 1e-10) << c.name;
+    }
+  }
+}
+
+// An independent forward kinematics (Eigen AngleAxis, no Newton-Euler code) for COM positions.
+Eigen::Vector3d CenterOfMass(const Model& model, const Eigen::VectorXd& q, double m_l,
+                             double* total_mass) {
+  std::vector<Eigen::Isometry3d> pose(model.bodies.size());
+  Eigen::Vector3d moment = Eigen::Vector3d::Zero();
+  double mass = 0.0;
+  for (size_t i = 0; i < model.bodies.size(); ++i) {
+    const Body& b = model.bodies[i];
+    Eigen::Isometry3d joint = Eigen::Isometry3d::Identity();
+    joint.linear() = b.parent_R_joint;
+    joint.translation() = b.parent_p_joint;
+    if (b.dof >= 0) joint.rotate(Eigen::AngleAxisd(q[b.dof], b.axis));
+    pose[i] = b.parent < 0 ? joint : pose[b.parent] * joint;
+    moment += b.inertia.mass_kg * (pose[i] * b.inertia.com_m);
+    mass += b.inertia.mass_kg;
+  }
+  const double point = model.tool.tip_mass_kg + m_l;
+  moment += point * (pose[model.tool.body] * model.tool.offset_m);
+  mass += point;
+  if (model.support) {
+    for (const PointMass& s : model.support->static_masses) {
+      moment += s.mass_kg * s.position_m;
+      mass += s.mass_kg;
+    }
+  }
+  *total_mass = mass;
+  return moment / mass;
+}
+
+TEST(Dynamics, ZmpAtRestIsTheProjectedCenterOfMass) {
+  std::mt19937 rng(23);
+  for (const Case& c : Catalogue()) {
+    if (!c.model.support) continue;
+    DynamicsData data(c.model);
+    const int n = c.model.dof();
+    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
+    for (int trial = 0; trial < 10; ++trial) {
+      const RandomState s = Draw(c.model, rng);
+      double mass = 0.0;
+      const Eigen::Vector3d com = CenterOfMass(c.model, s.q, s.m_l, &mass);
+      const ZmpTerms zmp = ComputeZmp(c.model, data, s.q, zero, zero);
+      EXPECT_NEAR(zmp.X(s.m_l), com.x(), 1e-12) << c.name;
+      EXPECT_NEAR(zmp.denominator_0 + s.m_l * zmp.denominator_p, mass * 9.81, 1e-10) << c.name;
+    }
+  }
+}
+
+// METHOD section 3: spinning a body from +x towards +z about its fixed COM needs the ground to
+// push at x > 0: x_zmp = I alpha / (m g).
+TEST(Dynamics, ZmpSignOfAngularAcceleration) {
+  PlanarChainSpec spec;
+  spec.base_m = {0.0, 0.5};
+  PlanarLinkSpec link;
+  link.length_m = 0.2;
+  link.mass_kg = 2.0;
+  link.com_m = 0.0;  // COM on the joint axis: it does not move
+  link.inertia_kgm2 = 0.3;
+  link.motor = {10.0, 1.0};
+  spec.links.push_back(link);
+  SupportSpec support;
+  support.heel_m = support.toe_m = 0.1;
+  spec.support = support;
+  const Model model = BuildPlanarChain(spec);
+  DynamicsData data(model);
+  Eigen::VectorXd q(1), qd(1), qdd(1);
+  q << 0.3;
+  qd << 0.0;
+  qdd << 4.0;
+  const ZmpTerms zmp = ComputeZmp(model, data, q, qd, qdd);
+  EXPECT_NEAR(zmp.X(0.0), 0.3 * 4.0 / (2.0 * 9.81), 1e-12);
+}
+
+// Zero-torque dynamics integrated with CVODES (BDF, dense): energy must be conserved.
+struct EnergyProblem {
+  const Model* model;
+  DynamicsData* data;
+  double m_l;
+};
+
+int ZeroTorqueRhs(sunrealtype, N_Vector y, N_Vector ydot, void* user) {
+  auto* p = static_cast<EnergyProblem*>(user);
+  const int n = p->model->dof();
+  Eigen::Map<const Eigen::VectorXd> x(N_VGetArrayPointer(y), 2 * n);
+  Eigen::Map<Eigen::VectorXd> dx(N_VGetArrayPointer(ydot), 2 * n);
+  Eigen::VectorXd qdd(n);
+  ForwardDynamics(*p->model, *p->data, x.head(n), x.tail(n), Eigen::VectorXd::Zero(n), p->m_l, qdd);
+  dx.head(n) = x.tail(n);
+  dx.tail(n) = qdd;
+  return 0;
+}
+
+TEST(Dynamics, EnergyIsConservedUnderZeroTorqueWithCvodes) {
+  std::mt19937 rng(29);
+  for (const Case& c : Catalogue()) {
+    DynamicsData data(c.model);
+    const int n = c.model.dof();
+    const RandomState s = Draw(c.model, rng);
+    EnergyProblem problem{&c.model, &data, s.m_l};
+    SUNContext context;
+    ASSERT_EQ(SUNContext_Create(nullptr, &context), 0);
+    N_Vector y = N_VNew_Serial(2 * n, context);
+    Eigen::Map<Eigen::VectorXd> x(N_VGetArrayPointer(y), 2 * n);
+    x.head(n) = s.q;
+    x.tail(n) = 0.5 * s.qd;
+    const double e0 = MechanicalEnergy(c.model, data, x.head(n), x.tail(n), s.m_l);
+    void* cvode = CVodeCreate(CV_BDF, context);
+    ASSERT_EQ(CVodeInit(cvode, ZeroTorqueRhs, 0.0, y), CV_SUCCESS);
+    ASSERT_EQ(CVodeSStolerances(cvode, 1e-12, 1e-12), CV_SUCCESS);
+    SUNMatrix A = SUNDenseMatrix(2 * n, 2 * n, context);
+    SUNLinearSolver solver = SUNLinSol_Dense(y, A, context);
+    ASSERT_EQ(CVodeSetLinearSolver(cvode, solver, A), CV_SUCCESS);
+    ASSERT_EQ(CVodeSetUserData(cvode, &problem), CV_SUCCESS);
+    CVodeSetMaxNumSteps(cvode, 200000);
+    double t = 0.0;
+    ASSERT_EQ(CVode(cvode, 1.0, y, &t, CV_NORMAL), CV_SUCCESS) << c.name;
+    const double e1 = MechanicalEnergy(c.model, data, x.head(n), x.tail(n), s.m_l);
+    // Relative to the energy's scale (the kinetic plus the potential swing).
+    const double scale = std::max(std::abs(e0), 1.0);
+    EXPECT_LT(std::abs(e1 - e0) / scale, 1e-8) << c.name << " e0 " << e0 << " e1 " << e1;
+    CVodeFree(&cvode);
+    SUNLinSolFree(solver);
+    SUNMatDestroy(A);
+    N_VDestroy(y);
+    SUNContext_Free(&context);
+  }
+}
+
+}  // namespace
+}  // namespace dlcc::engine

@@ -1,0 +1,103 @@
+// The decoder against the shared example catalogue (schemas/examples): every valid example
+// decodes; every invalid one yields its declared {pointer, code}; nothing crashes on garbage.
+// tests/schema/validate_examples.mjs checks the same files with ajv against the JSON Schema.
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "jobs/job.h"
+
+namespace dlcc::jobs {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Read(const fs::path& path) {
+  std::ifstream file(path);
+  std::ostringstream text;
+  text << file.rdbuf();
+  return text.str();
+}
+
+std::vector<fs::path> Files(const std::string& folder) {
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::directory_iterator(fs::path(DLCC_EXAMPLES_DIR) / folder)) {
+    if (entry.path().extension() == ".json") files.push_back(entry.path());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+std::string Describe(const std::vector<Problem>& problems) {
+  std::string text;
+  for (const Problem& p : problems) text += "  " + p.pointer + " " + p.code + ": " + p.message + "\n";
+  return text;
+}
+
+TEST(JobDecoder, EveryValidExampleDecodes) {
+  const auto files = Files("valid");
+  ASSERT_GE(files.size(), 8u);
+  for (const fs::path& file : files) {
+    DecodeResult result = DecodeJobText(Read(file));
+    EXPECT_TRUE(result.job.has_value()) << file.filename() << "\n" << Describe(result.problems);
+  }
+}
+
+TEST(JobDecoder, EveryInvalidExampleGivesItsDeclaredProblems) {
+  const auto files = Files("invalid");
+  ASSERT_GE(files.size(), 30u);
+  for (const fs::path& file : files) {
+    const nlohmann::json example = nlohmann::json::parse(Read(file));
+    DecodeResult result = DecodeJob(example.at("job"));
+    EXPECT_FALSE(result.job.has_value()) << file.filename();
+    for (const auto& expected : example.at("expect")) {
+      const std::string pointer = expected.at("pointer");
+      const std::string code = expected.at("code");
+      bool found = false;
+      for (const Problem& p : result.problems) found = found || (p.pointer == pointer && p.code == code);
+      EXPECT_TRUE(found) << file.filename() << ": expected " << pointer << " " << code << ", got\n"
+                         << Describe(result.problems);
+    }
+    for (const Problem& p : result.problems) {
+      EXPECT_FALSE(p.message.empty()) << file.filename();
+      EXPECT_TRUE(p.pointer.empty() || p.pointer[0] == '/') << p.pointer;
+    }
+  }
+}
+
+TEST(JobDecoder, ReportsEveryProblemNotJustTheFirst) {
+  const std::string text = R"({"schema": "dlcc.job/1", "robot": {"preset": "arm2"},
+    "task": {"path": {"type": "linear", "start_m": [0.1, 0.1], "end_m": [0.2]},
+             "time_law": "septic", "duration_s": -1}, "colour": "red"})";
+  DecodeResult result = DecodeJobText(text);
+  ASSERT_FALSE(result.job);
+  std::set<std::string> pointers;
+  for (const Problem& p : result.problems) pointers.insert(p.pointer);
+  EXPECT_TRUE(pointers.count("/task/path/end_m"));
+  EXPECT_TRUE(pointers.count("/task/time_law"));
+  EXPECT_TRUE(pointers.count("/task/duration_s"));
+  EXPECT_TRUE(pointers.count("/colour"));
+}
+
+TEST(JobDecoder, GarbageNeverCrashes) {
+  const char* inputs[] = {"", "null", "[]", "42", "\"job\"", "{", "{\"schema\": null}",
+                          "{\"robot\": [], \"task\": 1}", "{\"robot\": {\"planar_chain\": {\"links\": [1, null, {}]}}}",
+                          "{\"robot\": {\"urdf\": {\"xml\": \"<robot>\", \"active_joints\": [1]}}}",
+                          "{\"task\": {\"path\": {\"type\": \"waypoints\", \"points_m\": [[1e308, 1e308], [\"a\"]]}}}",
+                          "{\"given_path\": {\"samples\": 1e20}}", "{\"constraints\": {\"jerk_max_rad_s3\": []}}"};
+  for (const char* input : inputs) {
+    DecodeResult result = DecodeJobText(input);
+    EXPECT_FALSE(result.job.has_value()) << input;
+    EXPECT_FALSE(result.problems.empty()) << input;
+  }
+  EXPECT_EQ(DecodeJobText("{").problems.front().code, "not_json");
+}
+
+TEST(JobDecoder, PointerEscapesTildeAndSlash) {
+  EXPECT_EQ(JoinPointer("/motors", "a/b~c"), "/motors/a~1b~0c");
+}
+
+}  // namespace
+}  // namespace dlcc::jobs

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# End to end: `dlcc solve` on every valid example (exit 0, result valid against
+# result.schema.json with ajv, CSV written), on invalid examples (exit 2, problem list on
+# stderr naming the declared pointer), and on a missing file (exit 2).
+set -euo pipefail
+dlcc=$1; node=$2; root=$3
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+passed=0; failed=0
+ok() { passed=$((passed+1)); }
+bad() { echo "FAIL: $*"; failed=$((failed+1)); }
+
+results=()
+for job in "$root"/schemas/examples/valid/*.json; do
+  name=$(basename "$job" .json)
+  if "$dlcc" solve "$job" --out "$work/$name" > "$work/$name.stdout"; then ok; else bad "$name exit $?"; continue; fi
+  [ -s "$work/$name/given_path_series.csv" ] && ok || bad "$name: no CSV"
+  cmp -s <("$node" -e 'const r=JSON.parse(require("fs").readFileSync(process.argv[1]));console.log(r.given_path.dlcc_kg)' "$work/$name/result.json") \
+         <("$node" -e 'const r=JSON.parse(require("fs").readFileSync(process.argv[1]));console.log(r.given_path.dlcc_kg)' "$work/$name.stdout") \
+    && ok || bad "$name: stdout and result.json differ"
+  results+=("$work/$name/result.json")
+done
+"$node" "$root/tests/schema/validate_examples.mjs" --result "${results[@]}" > "$work/ajv.log" 2>&1 && ok || { cat "$work/ajv.log"; bad "results fail result.schema.json"; }
+
+for example in "$root"/schemas/examples/invalid/*.json; do
+  name=$(basename "$example" .json)
+  "$node" -e 'const e=JSON.parse(require("fs").readFileSync(process.argv[1]));process.stdout.write(JSON.stringify(e.job))' "$example" > "$work/$name.job.json"
+  pointer=$("$node" -e 'const e=JSON.parse(require("fs").readFileSync(process.argv[1]));process.stdout.write(e.expect[0].pointer)' "$example")
+  set +e; "$dlcc" solve "$work/$name.job.json" > /dev/null 2> "$work/$name.stderr"; code=$?; set -e
+  if [ "$code" -ne 2 ]; then bad "$name: exit $code, expected 2"; continue; fi
+  "$node" -e 'const r=JSON.parse(require("fs").readFileSync(process.argv[1]));if(!r.problems.some(p=>p.pointer===process.argv[2]))process.exit(1)' "$work/$name.stderr" "$pointer" \
+    && ok || bad "$name: stderr does not name $pointer"
+done
+
+set +e; "$dlcc" solve "$work/does-not-exist.json" > /dev/null 2>&1; code=$?; set -e
+[ "$code" -eq 2 ] && ok || bad "missing file: exit $code"
+echo "{" > "$work/broken.json"
+set +e; "$dlcc" solve "$work/broken.json" > /dev/null 2> "$work/broken.stderr"; code=$?; set -e
+[ "$code" -eq 2 ] && grep -q not_json "$work/broken.stderr" && ok || bad "broken JSON: exit $code"
+
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ]
