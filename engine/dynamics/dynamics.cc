@@ -38,7 +38,9 @@ struct ScalarWorkspace {
 struct DynamicsWorkspaces {
   ScalarWorkspace<double> real;
   ScalarWorkspace<Jet> jet;
-  explicit DynamicsWorkspaces(const Model& model) : real(model), jet(model) {}
+  Eigen::MatrixXd inverse_dynamics_jacobian;  // dof x (2 dof + 1): d tau / d(q, q', m_l)
+  explicit DynamicsWorkspaces(const Model& model)
+      : real(model), jet(model), inverse_dynamics_jacobian(model.dof(), 2 * model.dof() + 1) {}
 };
 
 namespace {
@@ -130,16 +132,27 @@ void ForwardDynamicsDerivatives(const Model& model, DynamicsData& data,
                                 const Ref<const VectorXd>& tau, double m_l,
                                 ForwardDynamicsJacobians* out) {
   DLCC_DEMAND(out != nullptr);
-  auto& ws = data.workspaces().jet;
   const int n = model.dof();
-  const int inputs = 3 * n + 1;  // q, q', tau, m_l
   if (out->qdd.size() != n) *out = ForwardDynamicsJacobians(n);
+  // f itself, with M and its factorisation left in the real workspace.
+  auto& real = data.workspaces().real;
+  real.q = q;
+  real.qd = qd;
+  real.tau = tau;
+  internal::ForwardDynamicsInWorkspace(model, m_l, real);
+  out->qdd = real.qdd;
+  // Differentiating M(q) f + h(q, q') = tau at q'' = f gives df/dx = -M^-1 dID/dx for x in
+  // (q, q', m_l) and df/dtau = M^-1: one Jet pass of inverse dynamics instead of a Jet forward
+  // dynamics (n + 1 passes and a Jet Cholesky).
+  auto& ws = data.workspaces().jet;
+  auto& d_id = data.workspaces().inverse_dynamics_jacobian;  // n x (2n + 1)
+  const int inputs = 2 * n + 1;
+  for (int k = 0; k < n; ++k) ws.qdd[k] = Jet(real.qdd[k]);
   for (int first = 0; first < inputs; first += kChunk) {
     Jet m_l_jet(m_l);
     for (int k = 0; k < n; ++k) {
       ws.q[k] = Jet(q[k]);
       ws.qd[k] = Jet(qd[k]);
-      ws.tau[k] = Jet(tau[k]);
     }
     for (int d = 0; d < kChunk && first + d < inputs; ++d) {
       const int input = first + d;
@@ -147,30 +160,21 @@ void ForwardDynamicsDerivatives(const Model& model, DynamicsData& data,
         ws.q[input].v[d] = 1.0;
       } else if (input < 2 * n) {
         ws.qd[input - n].v[d] = 1.0;
-      } else if (input < 3 * n) {
-        ws.tau[input - 2 * n].v[d] = 1.0;
       } else {
         m_l_jet.v[d] = 1.0;
       }
     }
-    internal::ForwardDynamicsInWorkspace(model, m_l_jet, ws);
+    internal::Positions(model, ws.q.data(), ws.recursion);
+    internal::Motion(model, ws.qd.data(), ws.qdd.data(), true, ws.recursion);
+    internal::Forces(model, m_l_jet, true, ws.recursion, ws.tau.data());
     for (int d = 0; d < kChunk && first + d < inputs; ++d) {
-      const int input = first + d;
-      for (int row = 0; row < n; ++row) {
-        const double value = ws.qdd[row].v[d];
-        if (input < n) {
-          out->d_q(row, input) = value;
-        } else if (input < 2 * n) {
-          out->d_qd(row, input - n) = value;
-        } else if (input < 3 * n) {
-          out->d_tau(row, input - 2 * n) = value;
-        } else {
-          out->d_m_l[row] = value;
-        }
-      }
+      for (int row = 0; row < n; ++row) d_id(row, first + d) = ws.tau[row].v[d];
     }
   }
-  for (int row = 0; row < n; ++row) out->qdd[row] = ws.qdd[row].a;
+  out->d_q = -real.llt.solve(d_id.leftCols(n));
+  out->d_qd = -real.llt.solve(d_id.middleCols(n, n));
+  out->d_m_l = -real.llt.solve(d_id.col(2 * n));
+  out->d_tau = real.llt.solve(MatrixXd::Identity(n, n));
 }
 
 namespace {

@@ -242,7 +242,7 @@ GivenPathResult SolveGivenPath(const Model& model, const Task& task,
         const double hi = k + 1 < states.size() ? states[k + 1].t_s : states[k].t_s;
         const Eigen::VectorXd seed = states[k].q;
         auto ratio_at = [&](double t) {
-          if (trajectory.At(t, seed, &probe)) return kInf;
+          if (trajectory.At(t, seed, &probe, /*with_jerk=*/false)) return kInf;
           EvaluateRows(model, data, constraints, probe, &scratch);
           return Ratio(scratch[r]);
         };

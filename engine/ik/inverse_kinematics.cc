@@ -68,7 +68,10 @@ InverseKinematics::InverseKinematics(const Model& model, std::array<bool, 3> con
                       static_cast<int>(constrained[2])),
       options_(options),
       data_(model),
-      full_jacobian_(3, model.dof()) {}
+      full_jacobian_(3, model.dof()),
+      residual_(residual_count_),
+      jacobian_(residual_count_, model.dof()),
+      lu_(model.dof()) {}
 
 InverseKinematics::~InverseKinematics() = default;
 
@@ -160,6 +163,24 @@ IkResult InverseKinematics::SolveGlobal(const Eigen::Vector3d& target,
 }
 
 IkResult InverseKinematics::Track(const Eigen::Vector3d& target, const Eigen::VectorXd& seed) {
+  IkResult result;
+  if (residual_count_ == model_.dof()) {
+    // Square task (as many constrained coordinates as joints): plain Newton steps from the
+    // predicted seed converge quadratically, usually in one or two steps.
+    result.q = seed;
+    for (int iteration = 0; iteration < options_.max_iterations; ++iteration) {
+      Evaluate(result.q, target, &residual_, &jacobian_);
+      result.residual_m = residual_.norm();
+      if (result.residual_m <= options_.tolerance_m) break;
+      lu_.compute(jacobian_);
+      result.q -= lu_.solve(residual_);
+      if (!result.q.allFinite() || (result.q - seed).norm() > 1.0) break;  // diverging
+    }
+    Evaluate(result.q, target, &residual_, nullptr);
+    result.residual_m = residual_.norm();
+    result.converged = result.residual_m <= options_.tolerance_m && WithinLimits(result.q);
+    if (result.converged) return result;
+  }
   TinyToolFunction function{this, target, model_.dof()};
   ceres::TinySolver<TinyToolFunction> solver;
   solver.options.max_num_iterations = options_.max_iterations;
@@ -169,7 +190,6 @@ IkResult InverseKinematics::Track(const Eigen::Vector3d& target, const Eigen::Ve
   solver.options.cost_threshold = 0.5 * options_.tolerance_m * options_.tolerance_m * 1e-4;
   Eigen::VectorXd q = seed;
   solver.Solve(function, &q);
-  IkResult result;
   result.q = q;
   Eigen::VectorXd r;
   Evaluate(q, target, &r, nullptr);

@@ -1,12 +1,15 @@
 // Inverse kinematics of the tool point, with Ceres: a bounded least-squares solve (joint limits
-// respected) for a first point or a hard one, and Ceres' TinySolver (Levenberg-Marquardt, no
-// allocation) for continuation along a path, where the previous solution seeds the next so the
-// branch (elbow up or down) stays continuous.
+// respected) for a first point or a hard one; for continuation along a path, where the previous
+// solution seeds the next so the branch (elbow up or down) stays continuous, Newton steps on
+// square tasks and Ceres' TinySolver (Levenberg-Marquardt) otherwise, both falling back to the
+// bounded solve when they fail or leave the joint limits.
 // Not thread-safe: one InverseKinematics per thread; the Model may be shared.
 #pragma once
 
 #include <array>
 #include <memory>
+
+#include <Eigen/LU>
 
 #include <Eigen/Core>
 
@@ -57,6 +60,9 @@ class InverseKinematics {
   IkOptions options_;
   DynamicsData data_;
   Eigen::MatrixXd full_jacobian_;
+  Eigen::VectorXd residual_;  // scratch of Track()
+  Eigen::MatrixXd jacobian_;
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu_;
 };
 
 }  // namespace dlcc::engine

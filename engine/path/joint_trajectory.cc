@@ -121,27 +121,44 @@ std::optional<PathFailure> JointTrajectory::GeometryAt(double s, double t_s,
 }
 
 std::optional<PathFailure> JointTrajectory::At(double t_s, const Eigen::VectorXd& seed_q,
-                                               JointState* out) {
+                                               JointState* out, bool with_jerk) {
   const TimeLawValue law = EvaluateTimeLaw(task_.time_law, t_s, task_.duration_s);
   Geometry g;
   if (auto failure = GeometryAt(law.s, t_s, seed_q, &g)) return failure;
   Eigen::VectorXd q_sss;
   if (task_.space == Task::Space::kJoint) {
     q_sss = curve_.d3;
-  } else {
-    const double h = kThirdDerivativeStep;
-    Geometry plus, minus;
-    if (auto failure = GeometryAt(law.s + h, t_s, g.q + h * g.q_s, &plus)) return failure;
-    if (auto failure = GeometryAt(law.s - h, t_s, g.q - h * g.q_s, &minus)) return failure;
-    q_sss = (plus.q_ss - minus.q_ss) / (2.0 * h);
+  } else if (!with_jerk) {
+    q_sss = Eigen::VectorXd::Zero(model_.dof());
+  } else if (auto failure = ThirdDerivative(law.s, t_s, g, &q_sss)) {
+    return failure;
   }
+  last_ = g;
+  last_s_ = law.s;
+  Assemble(t_s, law, g, q_sss, out);
+  return std::nullopt;
+}
+
+std::optional<PathFailure> JointTrajectory::ThirdDerivative(double s, double t_s, const Geometry& g,
+                                                            Eigen::VectorXd* q_sss) {
+  // Second-order predictors make each of these a one-step Newton solve.
+  const double h = kThirdDerivativeStep;
+  const Eigen::VectorXd curvature = (0.5 * h * h) * g.q_ss;
+  Geometry plus, minus;
+  if (auto failure = GeometryAt(s + h, t_s, g.q + h * g.q_s + curvature, &plus)) return failure;
+  if (auto failure = GeometryAt(s - h, t_s, g.q - h * g.q_s + curvature, &minus)) return failure;
+  *q_sss = (plus.q_ss - minus.q_ss) / (2.0 * h);
+  return std::nullopt;
+}
+
+void JointTrajectory::Assemble(double t_s, const TimeLawValue& law, const Geometry& g,
+                               const Eigen::VectorXd& q_sss, JointState* out) {
   out->t_s = t_s;
   out->q = g.q;
   out->qd = g.q_s * law.s_t;
   out->qdd = g.q_ss * (law.s_t * law.s_t) + g.q_s * law.s_tt;
   out->qddd = q_sss * (law.s_t * law.s_t * law.s_t) + 3.0 * g.q_ss * (law.s_t * law.s_tt) +
               g.q_s * law.s_ttt;
-  return std::nullopt;
 }
 
 std::optional<PathFailure> JointTrajectory::Sample(int samples, std::vector<JointState>* out) {
@@ -149,12 +166,41 @@ std::optional<PathFailure> JointTrajectory::Sample(int samples, std::vector<Join
     if (auto failure = Start()) return failure;
   }
   out->resize(samples);
+  std::vector<Geometry> geometry(samples);
+  std::vector<TimeLawValue> laws(samples);
+  std::vector<double> times(samples);
   Eigen::VectorXd seed = start_q_;
   for (int k = 0; k < samples; ++k) {
-    const double t = task_.duration_s * static_cast<double>(k) / static_cast<double>(samples - 1);
-    if (auto failure = At(t, seed, &(*out)[k])) return failure;
-    seed = (*out)[k].q;
+    times[k] = task_.duration_s * static_cast<double>(k) / static_cast<double>(samples - 1);
+    laws[k] = EvaluateTimeLaw(task_.time_law, times[k], task_.duration_s);
+    if (k > 0) {
+      // Second-order predictor along the path from the previous sample.
+      const double ds = laws[k].s - laws[k - 1].s;
+      const Geometry& p = geometry[k - 1];
+      seed = p.q + ds * p.q_s + (0.5 * ds * ds) * p.q_ss;
+    }
+    if (auto failure = GeometryAt(laws[k].s, times[k], seed, &geometry[k])) return failure;
   }
+  // q_sss: a three-point difference of q_ss between neighbouring samples where they are far
+  // enough apart in s to be accurate, a local central difference elsewhere (the ends).
+  Eigen::VectorXd q_sss;
+  for (int k = 0; k < samples; ++k) {
+    const double h1 = k > 0 ? laws[k].s - laws[k - 1].s : 0.0;
+    const double h2 = k + 1 < samples ? laws[k + 1].s - laws[k].s : 0.0;
+    if (task_.space == Task::Space::kJoint) {
+      task_.path.Evaluate(laws[k].s, &curve_);
+      q_sss = curve_.d3;
+    } else if (h1 > kThirdDerivativeStep && h2 > kThirdDerivativeStep) {
+      q_sss = (-h2 / (h1 * (h1 + h2))) * geometry[k - 1].q_ss +
+              ((h2 - h1) / (h1 * h2)) * geometry[k].q_ss +
+              (h1 / (h2 * (h1 + h2))) * geometry[k + 1].q_ss;
+    } else if (auto failure = ThirdDerivative(laws[k].s, times[k], geometry[k], &q_sss)) {
+      return failure;
+    }
+    Assemble(times[k], laws[k], geometry[k], q_sss, &(*out)[k]);
+  }
+  last_ = geometry.back();
+  last_s_ = laws.back().s;
   return std::nullopt;
 }
 

@@ -1,7 +1,8 @@
 // A Task (path.h) turned into joint space: q(t), q'(t), q''(t), q'''(t) by inverse kinematics at
 // the path point and differential kinematics (METHOD section 4):
 //   J q_s = P_s,   J q_ss = P_ss - (dJ/ds) q_s,   q_sss by a central difference of q_ss,
-// then the chain rule through the time law s(t). Joint-space tasks are differentiated exactly.
+// then the chain rule through the time law s(t). Sample() differences q_ss between neighbouring
+// samples instead where they are far enough apart, which saves two IK solves per sample. Joint-space tasks are differentiated exactly.
 // Not thread-safe (owns an IK solver and a dynamics workspace); the Model may be shared.
 #pragma once
 
@@ -39,7 +40,9 @@ class JointTrajectory {
   const Eigen::VectorXd& start_q() const { return start_q_; }
 
   // The joint state at time t; `seed_q` is a nearby solution (the previous sample's q).
-  std::optional<PathFailure> At(double t_s, const Eigen::VectorXd& seed_q, JointState* out);
+  // Without `with_jerk` q''' is left zero, which saves two of the three IK solves.
+  std::optional<PathFailure> At(double t_s, const Eigen::VectorXd& seed_q, JointState* out,
+                                bool with_jerk = true);
 
   // The whole path on `samples` equally spaced times, each seeded by the previous one.
   std::optional<PathFailure> Sample(int samples, std::vector<JointState>* out);
@@ -50,6 +53,12 @@ class JointTrajectory {
   };
   std::optional<PathFailure> GeometryAt(double s, double t_s, const Eigen::VectorXd& seed,
                                         Geometry* out);
+  // q_sss at s by a central difference of q_ss over +-kThirdDerivativeStep.
+  std::optional<PathFailure> ThirdDerivative(double s, double t_s, const Geometry& g,
+                                             Eigen::VectorXd* q_sss);
+  // Chain rule through the time law.
+  static void Assemble(double t_s, const TimeLawValue& law, const Geometry& g,
+                       const Eigen::VectorXd& q_sss, JointState* out);
 
   const Model& model_;
   const Task& task_;
@@ -58,6 +67,8 @@ class JointTrajectory {
   ToolKinematics tool_;
   CurveSample curve_;
   Eigen::VectorXd start_q_;
+  Geometry last_;        // geometry of the last At(), for the next sample's predictor
+  double last_s_ = 0.0;
 };
 
 }  // namespace dlcc::engine

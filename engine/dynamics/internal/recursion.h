@@ -28,6 +28,9 @@ struct Recursion {
   std::vector<Vec3<T>> world_p;   // body origin in the world
   std::vector<Vec3<T>> w, v, wd, a, f, n;
   std::vector<char> moving;  // the body is in the subtree of an active joint
+  // Rodrigues terms pre-multiplied by the joint's fixed rotation: parent_R_body(q) =
+  // joint_R + sin(q) joint_R K + (1 - cos(q)) joint_R K^2, with K the axis' cross matrix.
+  std::vector<Eigen::Matrix3d> joint_RK, joint_RK2;
 
   explicit Recursion(const Model& model) {
     const size_t count = model.bodies.size();
@@ -41,31 +44,37 @@ struct Recursion {
     f.resize(count);
     n.resize(count);
     moving.resize(count);
+    joint_RK.resize(count);
+    joint_RK2.resize(count);
     for (size_t i = 0; i < count; ++i) {
       const Body& b = model.bodies[i];
       moving[i] = b.dof >= 0 || (b.parent >= 0 && moving[b.parent]);
+      Eigen::Matrix3d K;
+      K << 0.0, -b.axis.z(), b.axis.y(), b.axis.z(), 0.0, -b.axis.x(), -b.axis.y(), b.axis.x(), 0.0;
+      joint_RK[i] = b.parent_R_joint * K;
+      joint_RK2[i] = b.parent_R_joint * K * K;
     }
   }
 };
-
-// Rodrigues' formula for a unit axis, valid for Jets.
-template <typename T>
-Mat3<T> Rotation(const Eigen::Vector3d& axis, const T& angle) {
-  using std::cos;
-  using std::sin;
-  Mat3<T> K;
-  K << T(0.0), T(-axis.z()), T(axis.y()), T(axis.z()), T(0.0), T(-axis.x()), T(-axis.y()),
-      T(axis.x()), T(0.0);
-  return Mat3<T>::Identity() + sin(angle) * K + (T(1.0) - cos(angle)) * (K * K);
-}
 
 // Orientations and positions of every body for joint angles q (dof entries).
 template <typename T>
 void Positions(const Model& model, const T* q, Recursion<T>& r) {
   for (size_t i = 0; i < model.bodies.size(); ++i) {
     const Body& b = model.bodies[i];
-    const Mat3<T> joint_R = b.parent_R_joint.template cast<T>();
-    r.parent_R[i] = b.dof >= 0 ? Mat3<T>(joint_R * Rotation<T>(b.axis, q[b.dof])) : joint_R;
+    if (b.dof >= 0) {
+      using std::cos;
+      using std::sin;
+      const T s = sin(q[b.dof]), c = T(1.0) - cos(q[b.dof]);
+      for (int row = 0; row < 3; ++row) {
+        for (int col = 0; col < 3; ++col) {
+          r.parent_R[i](row, col) = T(b.parent_R_joint(row, col)) + s * r.joint_RK[i](row, col) +
+                                    c * r.joint_RK2[i](row, col);
+        }
+      }
+    } else {
+      r.parent_R[i] = b.parent_R_joint.template cast<T>();
+    }
     if (b.parent < 0) {
       r.world_R[i] = r.parent_R[i];
       r.world_p[i] = b.parent_p_joint.template cast<T>();
