@@ -529,10 +529,9 @@ DecodeResult DecodeJob(const nlohmann::json& description) {
     }
     if (task) {
       if (task->space == engine::Task::Space::kJoint) {
-        for (size_t i = 0; i < point_pointers.size(); ++i) {
-          engine::CurveSample sample;
-          if (task->path.dimension() != n) {
-            problems.Add(point_pointers[i], "size_mismatch",
+        if (task->path.dimension() != n) {
+          for (const std::string& point : point_pointers) {
+            problems.Add(point, "size_mismatch",
                          "must have one angle per active joint (" + std::to_string(n) + "), got " +
                              std::to_string(task->path.dimension()));
           }
