@@ -24,8 +24,15 @@ add_library(dlcc_engine
   path/path.cc
   path/joint_trajectory.cc
   given_path/given_path.cc
+  lp/lp.cc
+  lp/clp_solver.cc
+  lp/glpk_solver.cc
+  ilp/ilp.cc
+  ilp/starts.cc
+  study/optimal_study.cc
 )
 target_include_directories(dlcc_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dlcc_engine
   PUBLIC Eigen3::Eigen
-  PRIVATE dlcc_warnings Ceres::ceres urdfdom::urdfdom_model)
+  PUBLIC Threads::Threads
+  PRIVATE dlcc_warnings Ceres::ceres urdfdom::urdfdom_model PkgConfig::CLP dlcc_glpk)

@@ -21,6 +21,11 @@ if(DLCC_BUILD_TESTS)
   target_compile_definitions(given_path_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
   gtest_discover_tests(given_path_tests PROPERTIES LABELS "golden" DISCOVERY_TIMEOUT 60)
 
+  add_executable(optimal_tests optimal_study_test.cc)
+  target_link_libraries(optimal_tests PRIVATE dlcc_jobs GTest::gtest_main)
+  target_compile_definitions(optimal_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
+  gtest_discover_tests(optimal_tests PROPERTIES LABELS "golden" DISCOVERY_TIMEOUT 60)
+
   # The JSON Schema side of the contract: ajv on the same examples, and on real results.
   find_program(NODE node)
   if(NODE)

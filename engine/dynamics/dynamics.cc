@@ -230,36 +230,49 @@ ZmpTerms ComputeZmp(const Model& model, DynamicsData& data, const Ref<const Vect
   auto& r = data.workspaces().real.recursion;
   internal::Positions(model, q.data(), r);
   internal::Motion(model, qd.data(), qdd.data(), true, r);
-  const double ground = model.support->ground_z_m;
-  ZmpTerms zmp;
-  // A point mass m at world position x with gravity-offset acceleration a contributes
-  // m (a_z x - a_x (z - ground)) to the numerator and m a_z to the denominator.
-  auto add_point = [&](double mass, const Eigen::Vector3d& x, const Eigen::Vector3d& a,
-                       double* numerator, double* denominator) {
-    *numerator += mass * (a.z() * x.x() - a.x() * (x.z() - ground));
-    *denominator += mass * a.z();
-  };
-  for (size_t i = 0; i < model.bodies.size(); ++i) {
-    const Body& b = model.bodies[i];
-    const Eigen::Vector3d c = b.inertia.com_m;
-    const Eigen::Vector3d x = r.world_p[i] + r.world_R[i] * c;
-    const Eigen::Vector3d a = r.world_R[i] * internal::PointAcceleration(r, static_cast<int>(i), c);
-    add_point(b.inertia.mass_kg, x, a, &zmp.numerator_0, &zmp.denominator_0);
-    // Rate of angular momentum about the COM; a rotation from +x towards +z is about -y, so
-    // the moment the ground must supply enters as -dL_y/dt (METHOD section 3).
-    const Eigen::Matrix3d& I = b.inertia.inertia_com_kgm2;
-    const Eigen::Vector3d L_dot = r.world_R[i] * (I * r.wd[i] + r.w[i].cross(I * r.w[i]));
-    zmp.numerator_0 -= L_dot.y();
+  double terms[4];
+  internal::Zmp(model, r, terms);
+  return ZmpTerms{terms[0], terms[1], terms[2], terms[3]};
+}
+
+void ComputeZmpDerivatives(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                           const Ref<const VectorXd>& qd, const Ref<const VectorXd>& qdd,
+                           ZmpDerivatives* out) {
+  DLCC_DEMAND(model.support.has_value());
+  const int n = model.dof();
+  auto& ws = data.workspaces().jet;
+  for (auto* m : {&out->numerator_0, &out->numerator_p, &out->denominator_0, &out->denominator_p}) {
+    m->resize(3 * n);
   }
-  Eigen::Vector3d p, v, a;
-  ToolMotion(model, r, &p, &v, &a);
-  add_point(model.tool.tip_mass_kg, p, a, &zmp.numerator_0, &zmp.denominator_0);
-  add_point(1.0, p, a, &zmp.numerator_p, &zmp.denominator_p);
-  const Eigen::Vector3d still = -model.gravity_m_s2;
-  for (const PointMass& m : model.support->static_masses) {
-    add_point(m.mass_kg, m.position_m, still, &zmp.numerator_0, &zmp.denominator_0);
+  const int inputs = 3 * n;
+  Jet terms[4];
+  for (int first = 0; first < inputs; first += kChunk) {
+    for (int k = 0; k < n; ++k) {
+      ws.q[k] = Jet(q[k]);
+      ws.qd[k] = Jet(qd[k]);
+      ws.qdd[k] = Jet(qdd[k]);
+    }
+    for (int d = 0; d < kChunk && first + d < inputs; ++d) {
+      const int input = first + d;
+      if (input < n) {
+        ws.q[input].v[d] = 1.0;
+      } else if (input < 2 * n) {
+        ws.qd[input - n].v[d] = 1.0;
+      } else {
+        ws.qdd[input - 2 * n].v[d] = 1.0;
+      }
+    }
+    internal::Positions(model, ws.q.data(), ws.recursion);
+    internal::Motion(model, ws.qd.data(), ws.qdd.data(), true, ws.recursion);
+    internal::Zmp(model, ws.recursion, terms);
+    for (int d = 0; d < kChunk && first + d < inputs; ++d) {
+      out->numerator_0[first + d] = terms[0].v[d];
+      out->numerator_p[first + d] = terms[1].v[d];
+      out->denominator_0[first + d] = terms[2].v[d];
+      out->denominator_p[first + d] = terms[3].v[d];
+    }
   }
-  return zmp;
+  out->value = ZmpTerms{terms[0].a, terms[1].a, terms[2].a, terms[3].a};
 }
 
 double MechanicalEnergy(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,

@@ -103,6 +103,16 @@ struct ZmpTerms {
 ZmpTerms ComputeZmp(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
                     const Ref<const VectorXd>& qd, const Ref<const VectorXd>& qdd);
 
+// The ZMP terms and their exact gradients with respect to (q, q', q'') (3 dof entries each),
+// for linearising the ZMP rows of the optimal-trajectory LP.
+struct ZmpDerivatives {
+  ZmpTerms value;
+  Eigen::RowVectorXd numerator_0, numerator_p, denominator_0, denominator_p;
+};
+void ComputeZmpDerivatives(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                           const Ref<const VectorXd>& qd, const Ref<const VectorXd>& qdd,
+                           ZmpDerivatives* out);
+
 // Total mechanical energy (kinetic + potential, J) with the payload, for conservation tests.
 double MechanicalEnergy(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
                         const Ref<const VectorXd>& qd, double m_l);

@@ -163,4 +163,41 @@ void Forces(const Model& model, const T& m_l, bool with_bodies, Recursion<T>& r,
   }
 }
 
+// Whole-robot ZMP terms after Positions() and Motion() with gravity on (METHOD section 3):
+// out = {numerator_0, numerator_p, denominator_0, denominator_p} as in dynamics.h ZmpTerms.
+template <typename T>
+void Zmp(const Model& model, const Recursion<T>& r, T out[4]) {
+  const double ground = model.support->ground_z_m;
+  for (int k = 0; k < 4; ++k) out[k] = T(0.0);
+  // A point mass m at world position x with gravity-offset acceleration a contributes
+  // m (a_z x - a_x (z - ground)) to the numerator and m a_z to the denominator.
+  auto add_point = [&](const T& mass, const Vec3<T>& x, const Vec3<T>& a, T* numerator,
+                       T* denominator) {
+    *numerator += mass * (a.z() * x.x() - a.x() * (x.z() - ground));
+    *denominator += mass * a.z();
+  };
+  for (size_t i = 0; i < model.bodies.size(); ++i) {
+    const Body& b = model.bodies[i];
+    const Vec3<T> c = b.inertia.com_m.template cast<T>();
+    const Vec3<T> x = r.world_p[i] + r.world_R[i] * c;
+    const Vec3<T> a = r.world_R[i] * PointAcceleration(r, static_cast<int>(i), c);
+    add_point(T(b.inertia.mass_kg), x, a, &out[0], &out[2]);
+    // Rate of angular momentum about the COM; a rotation from +x towards +z is about -y, so
+    // the moment the ground must supply enters as -dL_y/dt.
+    const Mat3<T> I = b.inertia.inertia_com_kgm2.template cast<T>();
+    const Vec3<T> L_dot = r.world_R[i] * (I * r.wd[i] + r.w[i].cross(I * r.w[i]));
+    out[0] -= L_dot.y();
+  }
+  const int b = model.tool.body;
+  const Vec3<T> o = model.tool.offset_m.template cast<T>();
+  const Vec3<T> p = r.world_p[b] + r.world_R[b] * o;
+  const Vec3<T> a = r.world_R[b] * PointAcceleration(r, b, o);
+  add_point(T(model.tool.tip_mass_kg), p, a, &out[0], &out[2]);
+  add_point(T(1.0), p, a, &out[1], &out[3]);
+  const Vec3<T> still = (-model.gravity_m_s2).template cast<T>();
+  for (const PointMass& m : model.support->static_masses) {
+    add_point(T(m.mass_kg), m.position_m.template cast<T>(), still, &out[0], &out[2]);
+  }
+}
+
 }  // namespace dlcc::engine::internal

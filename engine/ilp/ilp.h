@@ -1,0 +1,105 @@
+// DLCC on the optimal trajectory by iterative linear programming (METHOD section 5, the paper's
+// Eq. 13-45), in the full-space ("sparse") form: the payload m_l, the torques tau(0..m-1) and the
+// states X(1..m) = [q; q'] are LP variables; the explicit Euler dynamics
+//   q(j+1) = q(j) + p q'(j),   q'(j+1) = q'(j) + p f(X(j), tau(j), m_l),   p = T / m
+// are equality rows, linearised about the current iterate with exact Jet derivatives; the
+// torque-speed bounds are exactly linear in (tau, q'); joint limits and the final state are
+// variable bounds; ZMP rows are linearised (with q'' = f linearised too); jerk rows are finite
+// differences of q'. Maximise m_l.
+//
+// What the paper leaves out, done here: every dynamics row has elastic slacks penalised in the
+// objective (an SL1 LP), so each LP is feasible; a box trust region on the scaled change of every
+// variable; a filter on (nonlinear defect, m_l) accepts or rejects each step; convergence needs
+// a small defect and either a small step or a stationary m_l (degenerate LPs); iteration and
+// time limits; a stop token checked every iteration; a progress callback.
+// Thread-safe: a call owns its state; the Model may be shared between concurrent calls.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <stop_token>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "engine/given_path/given_path.h"
+#include "engine/lp/lp.h"
+#include "engine/model/model.h"
+
+namespace dlcc::engine {
+
+// Values on the Euler grid: nodes 0..m for the state, intervals 0..m-1 for the torque.
+struct DiscreteTrajectory {
+  double duration_s = 1.0;
+  std::vector<Eigen::VectorXd> q, qd;  // m + 1 nodes
+  std::vector<Eigen::VectorXd> tau;    // m intervals
+  double m_l = 0.0;
+  int intervals() const { return static_cast<int>(tau.size()); }
+  double step_s() const { return duration_s / intervals(); }
+};
+
+enum class RowMode { kInLp, kPostCheck };
+
+struct IlpOptions {
+  int max_iterations = 50;       // LP solves at most
+  double tolerance = 1e-8;       // on the scaled defect and step
+  double time_limit_s = 300.0;   // wall clock per start
+  LpBackend lp = LpBackend::kClp;
+  RowMode zmp_mode = RowMode::kInLp;    // ZMP rows in the LP, or only checked afterwards
+  RowMode jerk_mode = RowMode::kInLp;   // jerk rows in the LP, or only checked afterwards
+  std::optional<double> static_bound_kg;  // m_l <= m_l+ (Eq. 34) when set
+  double initial_trust_radius = 1.0;  // scaled units: rad, no-load speeds, stall torques, kg
+  double elastic_penalty = 1e4;       // weight of the dynamics slacks against m_l
+  bool IsValid(std::string* why) const;
+};
+
+enum class IlpStatus { kConverged, kIterationLimit, kTimeLimit, kInfeasible, kCancelled, kLpFailure };
+const char* ToString(IlpStatus status);
+
+struct IlpIteration {
+  int iteration = 0;
+  double m_l = 0.0;
+  double step = 0.0;          // largest scaled change of any variable
+  double defect = 0.0;        // largest scaled nonlinear Euler defect after the step
+  double trust_radius = 0.0;
+  LpStatus lp_status = LpStatus::kOptimal;
+  bool accepted = false;
+  double elapsed_s = 0.0;
+};
+
+struct IlpResult {
+  IlpStatus status = IlpStatus::kLpFailure;
+  std::string stopped_by;   // which test ended it: "step", "stationary_m_l", "iteration_limit", ...
+  std::string explanation;  // a sentence for people
+  DiscreteTrajectory trajectory;
+  int iterations = 0;
+  std::vector<IlpIteration> history;
+  double defect = 0.0;          // final scaled defect
+  double max_violation = 0.0;   // largest violation of any constraint on the discrete model
+  std::string worst_constraint; // where that violation is
+  double time_s = 0.0;
+};
+
+using IlpProgress = std::function<void(const IlpIteration&)>;
+
+// `start` fixes the end states (its first and last node) and seeds the iteration. The end states
+// must be at rest.
+IlpResult SolveIlp(const Model& model, const ConstraintSet& constraints, const IlpOptions& options,
+                   const DiscreteTrajectory& start, std::stop_token stop = {},
+                   const IlpProgress& progress = {});
+
+// Constraint check of a discrete trajectory on the nonlinear Euler model: the largest violation
+// (in the constraint's unit) and where. Used after convergence and by tests.
+struct DiscreteCheck {
+  double max_violation = 0.0;
+  std::string where;
+  double defect = 0.0;  // largest unscaled velocity defect, rad/s
+};
+DiscreteCheck CheckDiscrete(const Model& model, const ConstraintSet& constraints,
+                            const DiscreteTrajectory& trajectory);
+
+// q'' at the nodes 0..m-1 (f of the node state and torque), for series and checks.
+std::vector<Eigen::VectorXd> NodeAccelerations(const Model& model, const DiscreteTrajectory& t);
+
+}  // namespace dlcc::engine

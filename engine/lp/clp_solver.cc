@@ -1,0 +1,87 @@
+// CLP behind LpSolver. dual() on a fresh ClpSimplex per solve: no signal handler, no globals,
+// so separate solvers are safe in separate threads (DEPENDENCIES.md).
+#include <cmath>
+#include <limits>
+
+#include <ClpSimplex.hpp>
+#include <CoinPackedMatrix.hpp>
+
+#include "engine/lp/lp.h"
+
+namespace dlcc::engine {
+namespace {
+
+double ToClp(double value) {
+  if (value == std::numeric_limits<double>::infinity()) return COIN_DBL_MAX;
+  if (value == -std::numeric_limits<double>::infinity()) return -COIN_DBL_MAX;
+  return value;
+}
+
+class ClpSolver : public LpSolver {
+ public:
+  LpSolution Solve(const LinearProgram& lp) override {
+    const int rows = lp.num_rows(), cols = lp.num_cols();
+    std::vector<int> row_index, col_index;
+    std::vector<double> values;
+    row_index.reserve(lp.entries.size());
+    col_index.reserve(lp.entries.size());
+    values.reserve(lp.entries.size());
+    for (const auto& e : lp.entries) {
+      row_index.push_back(e.row);
+      col_index.push_back(e.col);
+      values.push_back(e.value);
+    }
+    CoinPackedMatrix matrix(true, row_index.data(), col_index.data(), values.data(),
+                            static_cast<CoinBigIndex>(values.size()));
+    matrix.setDimensions(rows, cols);
+    std::vector<double> col_lower(cols), col_upper(cols), row_lower(rows), row_upper(rows);
+    for (int j = 0; j < cols; ++j) {
+      col_lower[j] = ToClp(lp.col_lower[j]);
+      col_upper[j] = ToClp(lp.col_upper[j]);
+    }
+    for (int i = 0; i < rows; ++i) {
+      row_lower[i] = ToClp(lp.row_lower[i]);
+      row_upper[i] = ToClp(lp.row_upper[i]);
+    }
+    ClpSimplex model;
+    model.setLogLevel(0);
+    model.loadProblem(matrix, col_lower.data(), col_upper.data(), lp.objective.data(),
+                      row_lower.data(), row_upper.data());
+    model.setOptimizationDirection(lp.maximize ? -1.0 : 1.0);
+    model.scaling(3);
+    model.setPrimalTolerance(1e-10);
+    model.setDualTolerance(1e-10);
+    model.dual();
+    LpSolution solution;
+    solution.iterations = model.numberIterations();
+    switch (model.status()) {
+      case 0:
+        solution.status = LpStatus::kOptimal;
+        break;
+      case 1:
+        solution.status = LpStatus::kInfeasible;
+        break;
+      case 2:
+        solution.status = LpStatus::kUnbounded;
+        break;
+      case 3:
+        solution.status = LpStatus::kIterationLimit;
+        break;
+      default:
+        solution.status = LpStatus::kNumericalFailure;
+        break;
+    }
+    if (solution.status == LpStatus::kOptimal) {
+      const double* x = model.primalColumnSolution();
+      solution.x.assign(x, x + cols);
+      solution.objective = model.objectiveValue();
+    }
+    return solution;
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<LpSolver> MakeClpSolver() { return std::make_unique<ClpSolver>(); }
+
+}  // namespace dlcc::engine

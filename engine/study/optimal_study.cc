@@ -1,0 +1,136 @@
+#include "engine/study/optimal_study.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <sstream>
+#include <thread>
+
+#include "engine/dynamics/dynamics.h"
+#include "engine/lp/lp.h"
+
+namespace dlcc::engine {
+
+Executor ThreadExecutor(int threads) {
+  return [threads](std::vector<std::function<void()>>& tasks) {
+    std::atomic<size_t> next{0};
+    auto worker = [&] {
+      for (size_t i = next++; i < tasks.size(); i = next++) tasks[i]();
+      ReleaseLpThreadResources();
+    };
+    const int count = std::max(1, std::min<int>(threads, static_cast<int>(tasks.size())));
+    std::vector<std::thread> pool;
+    for (int t = 1; t < count; ++t) pool.emplace_back(worker);
+    worker();
+    for (std::thread& thread : pool) thread.join();
+  };
+}
+
+namespace {
+
+double Distance(const DiscreteTrajectory& a, const DiscreteTrajectory& b) {
+  double distance = 0.0;
+  for (size_t j = 0; j < a.q.size(); ++j) {
+    distance = std::max(distance, (a.q[j] - b.q[j]).cwiseAbs().maxCoeff());
+  }
+  return distance;
+}
+
+std::string Kg(double value) {
+  std::ostringstream text;
+  text.precision(4);
+  text << std::fixed << value << " kg";
+  return text.str();
+}
+
+Agreement Compare(const std::vector<StartOutcome>& starts, int best, double tolerance) {
+  Agreement a;
+  a.total = static_cast<int>(starts.size());
+  a.agrees.assign(starts.size(), false);
+  if (best < 0) {
+    a.verdict = "No start converged.";
+    return a;
+  }
+  const DiscreteTrajectory& reference = starts[best].result.trajectory;
+  a.best_kg = reference.m_l;
+  double lo = a.best_kg, hi = a.best_kg;
+  std::ostringstream others;
+  for (size_t k = 0; k < starts.size(); ++k) {
+    const StartOutcome& s = starts[k];
+    if (s.error || s.result.status != IlpStatus::kConverged) {
+      others << " Start " << k + 1 << " (" << s.spec.label << ") "
+             << (s.error ? "could not be built" : std::string("ended ") + ToString(s.result.status))
+             << ".";
+      continue;
+    }
+    ++a.converged;
+    const double m = s.result.trajectory.m_l;
+    lo = std::min(lo, m);
+    hi = std::max(hi, m);
+    if (std::abs(m - a.best_kg) <= tolerance * std::max(1e-12, std::abs(a.best_kg))) {
+      a.agrees[k] = true;
+      ++a.agreeing;
+      a.max_distance_rad = std::max(a.max_distance_rad, Distance(s.result.trajectory, reference));
+    } else {
+      others << " Start " << k + 1 << " (" << s.spec.label << ") stopped at a local optimum of "
+             << Kg(m) << ".";
+    }
+  }
+  a.spread_kg = hi - lo;
+  std::ostringstream verdict;
+  verdict << a.agreeing << " of " << a.total << " starts agree on " << Kg(a.best_kg)
+          << " (within " << tolerance * 100.0 << "%)." << others.str();
+  a.verdict = verdict.str();
+  return a;
+}
+
+}  // namespace
+
+OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
+                                   const ConstraintSet& constraints,
+                                   const OptimalStudyOptions& options, double m_l_guess,
+                                   const Executor& executor, std::stop_token stop,
+                                   const StudyProgress& progress) {
+  OptimalStudyResult study;
+  study.starts.resize(options.starts.size());
+  IlpOptions ilp = options.ilp;
+  if (options.static_bound && constraints.torque_speed) {
+    // Eq. (34): the smaller static capacity of the two end configurations.
+    DiscreteTrajectory ends;
+    StartSpec line;
+    line.kind = StartKind::kJointLine;
+    if (!MakeStart(model, task, line, 2, 0.0, &ends)) {
+      DynamicsData data(model);
+      study.static_bound_kg = std::min(StaticCapacity(model, data, ends.q.front()),
+                                       StaticCapacity(model, data, ends.q.back()));
+      ilp.static_bound_kg = study.static_bound_kg;
+    }
+  }
+  std::vector<std::function<void()>> tasks;
+  for (size_t k = 0; k < options.starts.size(); ++k) {
+    tasks.push_back([&, k] {
+      StartOutcome& outcome = study.starts[k];
+      outcome.spec = options.starts[k];
+      DiscreteTrajectory start;
+      if (auto failure = MakeStart(model, task, outcome.spec, options.intervals, m_l_guess, &start)) {
+        outcome.error = failure->message;
+        return;
+      }
+      IlpProgress forward;
+      if (progress) forward = [&, k](const IlpIteration& it) { progress(static_cast<int>(k), it); };
+      outcome.result = SolveIlp(model, constraints, ilp, start, stop, forward);
+    });
+  }
+  executor(tasks);
+  for (size_t k = 0; k < study.starts.size(); ++k) {
+    const StartOutcome& s = study.starts[k];
+    if (s.error || s.result.status != IlpStatus::kConverged) continue;
+    if (study.best < 0 || s.result.trajectory.m_l > study.starts[study.best].result.trajectory.m_l) {
+      study.best = static_cast<int>(k);
+    }
+  }
+  study.agreement = Compare(study.starts, study.best, options.agreement_tolerance);
+  return study;
+}
+
+}  // namespace dlcc::engine

@@ -1,0 +1,65 @@
+// DLCC on the optimal trajectory ("DLCC II") from several starts: each start is an independent
+// ILP (ilp.h); they run in parallel on an executor the caller provides; the result compares them
+// (spread of m_l, largest distance between converged trajectories, which starts agree) and says
+// so in a sentence. Thread-safe; the Model and Task are shared read-only by the starts.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <stop_token>
+#include <string>
+#include <vector>
+
+#include "engine/given_path/given_path.h"
+#include "engine/ilp/ilp.h"
+#include "engine/ilp/starts.h"
+
+namespace dlcc::engine {
+
+// Runs every task and returns when all have finished.
+using Executor = std::function<void(std::vector<std::function<void()>>& tasks)>;
+// An executor of `threads` std::threads (>= 1), created per call.
+Executor ThreadExecutor(int threads);
+
+struct OptimalStudyOptions {
+  int intervals = 40;                          // m, Euler intervals (set points)
+  std::vector<StartSpec> starts = DefaultStarts();
+  IlpOptions ilp;
+  bool static_bound = true;                    // m_l <= the static capacity at both ends (Eq. 34)
+  double agreement_tolerance = 1e-3;           // relative difference of m_l to the best
+};
+
+struct StartOutcome {
+  StartSpec spec;
+  std::optional<std::string> error;  // the start could not be built (path out of reach)
+  IlpResult result;
+};
+
+struct Agreement {
+  int agreeing = 0;
+  int converged = 0;
+  int total = 0;
+  double best_kg = 0.0;
+  double spread_kg = 0.0;         // max - min m_l over converged starts
+  double max_distance_rad = 0.0;  // largest joint-angle distance between agreeing trajectories
+  std::vector<bool> agrees;       // per start
+  std::string verdict;
+};
+
+struct OptimalStudyResult {
+  std::vector<StartOutcome> starts;
+  int best = -1;  // index of the best converged start, -1 if none converged
+  Agreement agreement;
+  std::optional<double> static_bound_kg;
+};
+
+// Progress of one start: (start index, iteration record).
+using StudyProgress = std::function<void(int, const IlpIteration&)>;
+
+OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
+                                   const ConstraintSet& constraints,
+                                   const OptimalStudyOptions& options, double m_l_guess,
+                                   const Executor& executor, std::stop_token stop = {},
+                                   const StudyProgress& progress = {});
+
+}  // namespace dlcc::engine

@@ -1,0 +1,78 @@
+// DLCC on the optimal trajectory on the shipped examples: every start converges, the default
+// starts agree, DLCC II >= DLCC I, the constraints hold on the discrete model, and CLP and GLPK
+// reach the same optimum.
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "engine/given_path/given_path.h"
+#include "engine/study/optimal_study.h"
+#include "jobs/job.h"
+
+namespace dlcc {
+namespace {
+
+namespace fs = std::filesystem;
+
+jobs::Job Load(const std::string& name) {
+  std::ifstream file(fs::path(DLCC_EXAMPLES_DIR) / "valid" / name);
+  std::ostringstream text;
+  text << file.rdbuf();
+  jobs::DecodeResult decoded = jobs::DecodeJobText(text.str());
+  EXPECT_TRUE(decoded.job) << name;
+  return std::move(*decoded.job);
+}
+
+struct Solved {
+  engine::GivenPathResult given;
+  engine::OptimalStudyResult study;
+};
+
+Solved Solve(const jobs::Job& job, engine::LpBackend backend) {
+  Solved run;
+  run.given = engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
+  engine::OptimalStudyOptions options;
+  options.ilp.lp = backend;
+  run.study = engine::RunOptimalStudy(job.model, job.task, job.constraints, options,
+                                      run.given.dlcc_kg, engine::ThreadExecutor(2));
+  return run;
+}
+
+class OptimalStudy : public testing::TestWithParam<std::string> {};
+
+TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
+  const jobs::Job job = Load(GetParam());
+  const Solved run = Solve(job, engine::LpBackend::kClp);
+  ASSERT_GE(run.study.best, 0) << run.study.agreement.verdict;
+  for (const auto& s : run.study.starts) {
+    ASSERT_FALSE(s.error) << *s.error;
+    EXPECT_EQ(s.result.status, engine::IlpStatus::kConverged) << s.spec.label << ": " << s.result.explanation;
+    EXPECT_LE(s.result.iterations, 30) << s.spec.label;
+    EXPECT_LE(s.result.max_violation, 1e-6) << s.spec.label << " " << s.result.worst_constraint;
+    std::printf("%s %-32s %.9f kg, %d LPs, %s, %.3f s\n", GetParam().c_str(), s.spec.label.c_str(),
+                s.result.trajectory.m_l, s.result.iterations, s.result.stopped_by.c_str(), s.result.time_s);
+  }
+  EXPECT_EQ(run.study.agreement.agreeing, run.study.agreement.total) << run.study.agreement.verdict;
+  const double best = run.study.agreement.best_kg;
+  EXPECT_GE(best, run.given.dlcc_kg * (1.0 - 1e-6));
+  std::printf("%s: DLCC I %.6f, DLCC II %.6f, %s\n", GetParam().c_str(), run.given.dlcc_kg, best,
+              run.study.agreement.verdict.c_str());
+  // The other LP backend reaches the same optimum.
+  const Solved glpk = Solve(job, engine::LpBackend::kGlpk);
+  ASSERT_GE(glpk.study.best, 0);
+  EXPECT_NEAR(glpk.study.agreement.best_kg, best, 1e-8 * best);
+}
+
+INSTANTIATE_TEST_SUITE_P(Examples, OptimalStudy,
+                         testing::Values("arm2-line.json", "arm2-circle.json", "biped10-line.json",
+                                         "biped10-circle.json"),
+                         [](const auto& info) {
+                           std::string name = info.param.substr(0, info.param.size() - 5);
+                           std::replace(name.begin(), name.end(), '-', '_');
+                           return name;
+                         });
+
+}  // namespace
+}  // namespace dlcc
