@@ -2,6 +2,7 @@
 add_library(dlcc_jobs
   json_reader.cc
   job_decoder.cc
+  solver_decoder.cc
   result_json.cc
 )
 target_include_directories(dlcc_jobs PUBLIC ${PROJECT_SOURCE_DIR})

@@ -13,6 +13,7 @@
 #include "engine/given_path/given_path.h"
 #include "engine/model/model.h"
 #include "engine/path/path.h"
+#include "engine/study/optimal_study.h"
 #include "jobs/problems.h"
 
 namespace dlcc::jobs {
@@ -27,6 +28,10 @@ struct Job {
   engine::Task task;
   engine::ConstraintSet constraints;
   engine::GivenPathOptions given_path;
+  // The optimal trajectory (DLCC II): run unless solver.enabled is false.
+  bool optimal_enabled = true;
+  engine::OptimalStudyOptions optimal;
+  int threads = 2;  // parallel starts
   nlohmann::json description;  // the job as submitted
 };
 

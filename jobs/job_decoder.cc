@@ -7,6 +7,7 @@
 #include "engine/model/builders.h"
 #include "jobs/job.h"
 #include "jobs/json_reader.h"
+#include "jobs/solver_decoder.h"
 
 namespace dlcc::jobs {
 namespace {
@@ -475,6 +476,7 @@ DecodeResult DecodeJob(const nlohmann::json& description) {
     if (auto v = c.Bool("torque_speed", false)) job.constraints.torque_speed = *v;
     if (auto v = c.Bool("joint_limits", false)) job.constraints.joint_limits = *v;
     zmp = c.Bool("zmp", false);
+    internal::ReadConstraintModes(c, &job);
     if ((jerk_json = c.Get("jerk_max_rad_s3", false)) != nullptr) {
       if (jerk_json->is_array()) {
         jerk = internal::AsNumbers(*jerk_json, "/constraints/jerk_max_rad_s3", 1, kMaxLinks,
@@ -493,6 +495,8 @@ DecodeResult DecodeJob(const nlohmann::json& description) {
     if (auto samples = g.Integer("samples", false, 11, 200001)) job.given_path.samples = *samples;
     g.Finish();
   }
+  if (const Json* d = top.Get("discretization", false)) internal::ReadDiscretization(*d, &job, &problems);
+  if (const Json* s = top.Get("solver", false)) internal::ReadSolver(*s, &job, &problems);
   top.Finish();
 
   // Cross-field rules, once the parts they relate are valid.

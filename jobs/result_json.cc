@@ -3,6 +3,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "engine/dynamics/dynamics.h"
+
 namespace dlcc::jobs {
 namespace {
 
@@ -81,7 +83,7 @@ json GivenPathToJson(const Job& job, const engine::GivenPathResult& r) {
 }
 
 json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
-                  const Timings& timings) {
+                  const engine::OptimalStudyResult* optimal, const Timings& timings) {
   json out;
   out["schema"] = std::string(kResultSchema);
   if (!job.name.empty()) out["job_name"] = job.name;
@@ -89,8 +91,220 @@ json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
                   {"active_joints", job.model.active_joint_names},
                   {"dof", job.model.dof()}};
   out["given_path"] = GivenPathToJson(job, given_path);
+  json summary = {{"dlcc_given_path_kg", Number(given_path.dlcc_kg)}};
+  if (optimal != nullptr) {
+    out["optimal"] = OptimalToJson(job, *optimal);
+    if (optimal->best >= 0) {
+      const double best = optimal->agreement.best_kg;
+      summary["dlcc_optimal_kg"] = best;
+      if (given_path.dlcc_kg > 0.0) {
+        summary["gain_percent"] = 100.0 * (best - given_path.dlcc_kg) / given_path.dlcc_kg;
+      }
+    } else {
+      summary["dlcc_optimal_kg"] = nullptr;
+    }
+    summary["agreement"] = optimal->agreement.verdict;
+  }
+  out["summary"] = summary;
   out["timings"] = {{"given_path_s", timings.given_path_s}};
+  if (optimal != nullptr) out["timings"]["optimal_s"] = timings.optimal_s;
   return out;
+}
+
+namespace {
+
+json IlpResultSummary(const engine::StartOutcome& s) {
+  json out = {{"label", s.spec.label}, {"type", engine::ToString(s.spec.kind)}};
+  if (s.spec.kind == engine::StartKind::kPerturbed) {
+    out["of"] = engine::ToString(s.spec.base);
+    out["seed"] = s.spec.seed;
+    out["amplitude_rad"] = s.spec.amplitude_rad;
+  }
+  if (s.error) {
+    out["status"] = "start_failed";
+    out["explanation"] = *s.error;
+    out["dlcc_kg"] = nullptr;
+    return out;
+  }
+  const engine::IlpResult& r = s.result;
+  out["status"] = engine::ToString(r.status);
+  out["stopped_by"] = r.stopped_by;
+  out["dlcc_kg"] = r.trajectory.m_l;
+  out["iterations"] = r.iterations;
+  out["time_s"] = r.time_s;
+  out["defect"] = r.defect;
+  out["max_violation"] = r.max_violation;
+  out["worst_constraint"] = r.worst_constraint;
+  out["explanation"] = r.explanation;
+  return out;
+}
+
+json History(const engine::IlpResult& r) {
+  json out = json::array();
+  for (const engine::IlpIteration& it : r.history) {
+    out.push_back({{"iteration", it.iteration},
+                   {"dlcc_kg", it.m_l},
+                   {"step", it.step},
+                   {"defect", it.defect},
+                   {"trust_radius", it.trust_radius},
+                   {"accepted", it.accepted},
+                   {"lp_status", engine::ToString(it.lp_status)},
+                   {"elapsed_s", it.elapsed_s}});
+  }
+  return out;
+}
+
+// The series of a discrete trajectory: nodes 0..m for states, 0..m-1 for torques, q'' (= f),
+// ZMP, and m-1 finite-difference jerks.
+json TrajectoryToJson(const Job& job, const engine::DiscreteTrajectory& t) {
+  const engine::Model& model = job.model;
+  const int m = t.intervals(), n = model.dof();
+  const double p = t.step_s();
+  engine::DynamicsData data(model);
+  const std::vector<Eigen::VectorXd> qdd = engine::NodeAccelerations(model, t);
+  json out;
+  std::vector<double> nodes, starts;
+  for (int j = 0; j <= m; ++j) nodes.push_back(j * p);
+  for (int j = 0; j < m; ++j) starts.push_back(j * p);
+  out["t_s"] = nodes;
+  out["interval_t_s"] = starts;
+  out["q_rad"] = Rows(t.q);
+  out["qd_rad_s"] = Rows(t.qd);
+  out["qdd_rad_s2"] = Rows(qdd);
+  std::vector<Eigen::VectorXd> jerk, lower, upper;
+  for (int j = 0; j + 2 <= m; ++j) jerk.push_back((t.qd[j + 2] - 2.0 * t.qd[j + 1] + t.qd[j]) / (p * p));
+  out["qddd_rad_s3"] = Rows(jerk);
+  for (int j = 0; j < m; ++j) {
+    Eigen::VectorXd lo(n), hi(n);
+    for (int i = 0; i < n; ++i) {
+      lo[i] = model.motors[i].LowerTorque(t.qd[j][i]);
+      hi[i] = model.motors[i].UpperTorque(t.qd[j][i]);
+    }
+    lower.push_back(lo);
+    upper.push_back(hi);
+  }
+  out["tau_Nm"] = Rows(t.tau);
+  out["tau_lower_Nm"] = Rows(lower);
+  out["tau_upper_Nm"] = Rows(upper);
+  if (model.support) {
+    std::vector<double> zmp;
+    for (int j = 0; j < m; ++j) zmp.push_back(engine::ComputeZmp(model, data, t.q[j], t.qd[j], qdd[j]).X(t.m_l));
+    out["zmp_x_m"] = zmp;
+    out["zmp_lower_m"] = model.support->LowerX();
+    out["zmp_upper_m"] = model.support->UpperX();
+  }
+  json ee = json::array();
+  Eigen::Vector3d position;
+  Eigen::MatrixXd jacobian(3, n);
+  for (int j = 0; j <= m; ++j) {
+    engine::ComputeToolJacobian(model, data, t.q[j], &position, jacobian);
+    ee.push_back({position.x(), position.y(), position.z()});
+  }
+  out["ee_m"] = ee;
+  return out;
+}
+
+}  // namespace
+
+json OptimalToJson(const Job& job, const engine::OptimalStudyResult& study) {
+  json out;
+  out["set_points"] = job.optimal.intervals;
+  out["lp"] = engine::ToString(job.optimal.ilp.lp);
+  out["assembly"] = "sparse";
+  out["static_bound_kg"] = Optional(study.static_bound_kg);
+  json starts = json::array();
+  for (const engine::StartOutcome& s : study.starts) starts.push_back(IlpResultSummary(s));
+  out["starts"] = starts;
+  const engine::Agreement& a = study.agreement;
+  out["agreement"] = {{"agreeing", a.agreeing},      {"converged", a.converged},
+                      {"total", a.total},            {"best_kg", a.best_kg},
+                      {"spread_kg", a.spread_kg},    {"max_distance_rad", a.max_distance_rad},
+                      {"agrees", a.agrees},          {"tolerance", job.optimal.agreement_tolerance},
+                      {"verdict", a.verdict}};
+  if (study.best < 0) {
+    out["status"] = study.starts.empty() || study.starts.front().error
+                        ? "start_failed"
+                        : engine::ToString(study.starts.front().result.status);
+    out["dlcc_kg"] = nullptr;
+    out["explanation"] = study.starts.empty() ? "no starts" :
+        (study.starts.front().error ? *study.starts.front().error : study.starts.front().result.explanation);
+    return out;
+  }
+  const engine::IlpResult& best = study.starts[study.best].result;
+  out["status"] = engine::ToString(best.status);
+  out["dlcc_kg"] = best.trajectory.m_l;
+  out["best_start"] = study.starts[study.best].spec.label;
+  out["iterations"] = best.iterations;
+  out["explanation"] = best.explanation;
+  out["history"] = History(best);
+  out["trajectory"] = TrajectoryToJson(job, best.trajectory);
+  // Constraints left out of the LP are checked afterwards (the paper's behaviour).
+  json post = json::object();
+  auto post_check = [&](const char* name, engine::ConstraintSet only) {
+    const engine::DiscreteCheck check = engine::CheckDiscrete(job.model, only, best.trajectory);
+    post[name] = {{"max_violation", check.max_violation}, {"ok", check.max_violation <= 1e-6},
+                  {"where", check.where}};
+  };
+  engine::ConstraintSet none;
+  none.torque_speed = none.joint_limits = false;
+  if (job.constraints.zmp && job.optimal.ilp.zmp_mode == engine::RowMode::kPostCheck) {
+    engine::ConstraintSet only = none;
+    only.zmp = true;
+    post_check("zmp", only);
+  }
+  if (job.constraints.jerk_max_rad_s3 && job.optimal.ilp.jerk_mode == engine::RowMode::kPostCheck) {
+    engine::ConstraintSet only = none;
+    only.jerk_max_rad_s3 = job.constraints.jerk_max_rad_s3;
+    post_check("jerk", only);
+  }
+  if (!post.empty()) out["post_check"] = post;
+  return out;
+}
+
+std::string OptimalTrajectoryCsv(const Job& job, const engine::OptimalStudyResult& study) {
+  std::ostringstream csv;
+  if (study.best < 0) return "";
+  const engine::DiscreteTrajectory& t = study.starts[study.best].result.trajectory;
+  const std::vector<std::string>& joints = job.model.active_joint_names;
+  const std::vector<Eigen::VectorXd> qdd = engine::NodeAccelerations(job.model, t);
+  csv.precision(12);
+  csv << "t_s";
+  for (const char* c : {"q_%_rad", "qd_%_rad_s", "qdd_%_rad_s2", "tau_%_Nm"}) {
+    for (const std::string& joint : joints) {
+      std::string name(c);
+      name.replace(name.find('%'), 1, joint);
+      csv << "," << name;
+    }
+  }
+  csv << "\n";
+  for (int j = 0; j <= t.intervals(); ++j) {
+    csv << j * t.step_s();
+    for (int i = 0; i < job.model.dof(); ++i) csv << "," << t.q[j][i];
+    for (int i = 0; i < job.model.dof(); ++i) csv << "," << t.qd[j][i];
+    // The last node has no interval, so no acceleration or torque.
+    for (const auto* series : {&qdd, &t.tau}) {
+      for (int i = 0; i < job.model.dof(); ++i) {
+        csv << ",";
+        if (j < t.intervals()) csv << (*series)[j][i];
+      }
+    }
+    csv << "\n";
+  }
+  return csv.str();
+}
+
+std::string OptimalHistoryCsv(const engine::OptimalStudyResult& study) {
+  std::ostringstream csv;
+  csv.precision(12);
+  csv << "start,iteration,dlcc_kg,step,defect,trust_radius,accepted,lp_status\n";
+  for (const engine::StartOutcome& s : study.starts) {
+    for (const engine::IlpIteration& it : s.result.history) {
+      csv << '"' << s.spec.label << '"' << "," << it.iteration << "," << it.m_l << "," << it.step
+          << "," << it.defect << "," << it.trust_radius << "," << (it.accepted ? 1 : 0) << ","
+          << engine::ToString(it.lp_status) << "\n";
+    }
+  }
+  return csv.str();
 }
 
 std::string GivenPathSeriesCsv(const Job& job, const engine::GivenPathResult& r) {

@@ -7,20 +7,28 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/given_path/given_path.h"
+#include "engine/study/optimal_study.h"
 #include "jobs/job.h"
 
 namespace dlcc::jobs {
 
 struct Timings {
   double given_path_s = 0.0;
+  double optimal_s = 0.0;
 };
 
 nlohmann::json GivenPathToJson(const Job& job, const engine::GivenPathResult& result);
+nlohmann::json OptimalToJson(const Job& job, const engine::OptimalStudyResult& study);
+// `optimal` may be null when the job did not ask for the optimal trajectory.
 nlohmann::json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
-                            const Timings& timings);
+                            const engine::OptimalStudyResult* optimal, const Timings& timings);
 
 // One row per sample: t, then q, q', q'', q''', tau, tau bounds per joint, ZMP and its bounds
 // when the robot has a support, and the end-effector position. Header names carry units.
 std::string GivenPathSeriesCsv(const Job& job, const engine::GivenPathResult& result);
+// The best start's trajectory on the Euler grid, one row per node (torques of the interval that
+// starts there; the last node has none), and the iteration history of every start.
+std::string OptimalTrajectoryCsv(const Job& job, const engine::OptimalStudyResult& study);
+std::string OptimalHistoryCsv(const engine::OptimalStudyResult& study);
 
 }  // namespace dlcc::jobs

@@ -1,12 +1,14 @@
 #include "clients/cli/solve_command.h"
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
 
 #include "engine/given_path/given_path.h"
+#include "engine/study/optimal_study.h"
 #include "jobs/job.h"
 #include "jobs/result_json.h"
 
@@ -71,18 +73,32 @@ int RunSolve(const SolveOptions& options) {
     PrintProblems({{"/task/path", "unreachable", given.explanation}});
     return kExitInvalid;
   }
-  nlohmann::json result = jobs::ResultToJson(job, given, timings);
+  std::optional<engine::OptimalStudyResult> optimal;
+  if (job.optimal_enabled) {
+    const auto optimal_start = std::chrono::steady_clock::now();
+    const double guess = std::isfinite(given.dlcc_kg) ? given.dlcc_kg : 0.0;
+    optimal = engine::RunOptimalStudy(job.model, job.task, job.constraints, job.optimal, guess,
+                                      engine::ThreadExecutor(job.threads));
+    timings.optimal_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - optimal_start).count();
+  }
+  nlohmann::json result = jobs::ResultToJson(job, given, optimal ? &*optimal : nullptr, timings);
   if (options.out_dir) {
     const std::filesystem::path dir(*options.out_dir);
     std::error_code error;
     std::filesystem::create_directories(dir, error);
     if (error || !WriteFile(dir / "result.json", result.dump(2) + "\n") ||
-        !WriteFile(dir / "given_path_series.csv", jobs::GivenPathSeriesCsv(job, given))) {
+        !WriteFile(dir / "given_path_series.csv", jobs::GivenPathSeriesCsv(job, given)) ||
+        (optimal && !WriteFile(dir / "optimal_trajectory.csv", jobs::OptimalTrajectoryCsv(job, *optimal))) ||
+        (optimal && !WriteFile(dir / "optimal_history.csv", jobs::OptimalHistoryCsv(*optimal)))) {
       std::cerr << "dlcc solve: cannot write into " << dir << "\n";
       return kExitInternal;
     }
   }
-  if (!options.with_series) result["given_path"].erase("series");
+  if (!options.with_series) {
+    result["given_path"].erase("series");
+    if (result.contains("optimal")) result["optimal"].erase("trajectory");
+  }
   std::cout << result.dump(2) << "\n";
   return kExitOk;
 }

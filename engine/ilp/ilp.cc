@@ -397,10 +397,17 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
       continue;
     }
     const double previous_m = x_.m_l;
+    const double previous_defect = defect;
     filter_.push_back({defect, previous_m});
     x_ = std::move(trial);
     defect = trial_defect;
-    if (step >= 0.9 * radius) radius = std::min(2.0 * radius, kMaxTrustRadius);
+    if (defect > previous_defect && defect > options_.tolerance) {
+      // Accepted for its m_l but it made the defect worse: the linearisation is being trusted too
+      // far (a degenerate LP lets the trajectory wander). Tighten the box; this stops 2-cycles.
+      radius = std::max(std::min(radius, 0.5 * step), 10.0 * kMinTrustRadius);
+    } else if (step >= 0.9 * radius) {
+      radius = std::min(2.0 * radius, kMaxTrustRadius);
+    }
     const bool small_defect = defect <= options_.tolerance;
     const bool small_step = step <= options_.tolerance;
     stationary = std::abs(x_.m_l - previous_m) <= options_.tolerance * scales_.mass ? stationary + 1 : 0;

@@ -1,0 +1,89 @@
+#include "jobs/solver_decoder.h"
+
+#include <set>
+
+namespace dlcc::jobs::internal {
+namespace {
+
+constexpr int kMaxStarts = 16;
+
+engine::StartKind StartKindOf(const std::string& name) {
+  if (name == "joint_line") return engine::StartKind::kJointLine;
+  if (name == "perturbed") return engine::StartKind::kPerturbed;
+  return engine::StartKind::kGivenPath;
+}
+
+}  // namespace
+
+void ReadDiscretization(const Json& value, Job* job, Problems* problems) {
+  ObjectReader d(value, "/discretization", problems);
+  if (auto m = d.Integer("set_points", false, 2, 5000)) job->optimal.intervals = *m;
+  d.Finish();
+}
+
+void ReadSolver(const Json& value, Job* job, Problems* problems) {
+  ObjectReader s(value, "/solver", problems);
+  if (auto enabled = s.Bool("enabled", false)) job->optimal_enabled = *enabled;
+  engine::IlpOptions& ilp = job->optimal.ilp;
+  if (auto v = s.Integer("max_iterations", false, 1, 1000)) ilp.max_iterations = *v;
+  if (auto v = s.Number("tolerance", false, Bound{0.0, true}, Bound{1e-2})) ilp.tolerance = *v;
+  if (auto v = s.Number("time_limit_s", false, Bound{0.0, true}, Bound{86400.0})) ilp.time_limit_s = *v;
+  if (auto v = s.Enum("lp", false, {"clp", "glpk"})) {
+    ilp.lp = *v == "clp" ? engine::LpBackend::kClp : engine::LpBackend::kGlpk;
+  }
+  s.Enum("assembly", false, {"sparse"});
+  if (auto v = s.Integer("threads", false, 1, 64)) job->threads = *v;
+  if (auto v = s.Number("agreement_tolerance", false, Bound{0.0, true}, Bound{0.5})) {
+    job->optimal.agreement_tolerance = *v;
+  }
+  if (const Json* starts = s.Get("starts", false)) {
+    const std::string pointer = s.PointerTo("starts");
+    if (!starts->is_array()) {
+      problems->Add(pointer, "type", "must be an array of starts, got " + TypeName(*starts));
+    } else if (starts->empty() || starts->size() > kMaxStarts) {
+      problems->Add(pointer, "size", "must have 1 to " + std::to_string(kMaxStarts) +
+                                         " starts, got " + std::to_string(starts->size()));
+    } else {
+      std::vector<engine::StartSpec> specs;
+      std::set<std::string> labels;
+      for (size_t i = 0; i < starts->size(); ++i) {
+        ObjectReader r((*starts)[i], JoinPointer(pointer, i), problems);
+        engine::StartSpec spec;
+        auto type = r.Enum("type", true, {"given_path", "joint_line", "perturbed"});
+        if (type) spec.kind = StartKindOf(*type);
+        if (type && *type == "perturbed") {
+          if (auto of = r.Enum("of", false, {"given_path", "joint_line"})) spec.base = StartKindOf(*of);
+          if (auto seed = r.Integer("seed", false, 0, 2147483647)) spec.seed = static_cast<std::uint64_t>(*seed);
+          if (auto a = r.Number("amplitude_rad", false, Bound{0.0, true}, Bound{1.0})) spec.amplitude_rad = *a;
+        }
+        auto label = r.String("label", false, 100);
+        r.Finish();
+        if (!type) continue;
+        spec.label = label ? *label
+                           : (spec.kind == engine::StartKind::kPerturbed
+                                  ? std::string("perturbed(") + engine::ToString(spec.base) +
+                                        ", seed " + std::to_string(spec.seed) + ")"
+                                  : std::string(engine::ToString(spec.kind)));
+        if (!labels.insert(spec.label).second) {
+          problems->Add(JoinPointer(pointer, i), "order",
+                        "repeats the start '" + spec.label + "'; give it a distinct label or seed");
+        }
+        specs.push_back(spec);
+      }
+      job->optimal.starts = specs;
+    }
+  }
+  s.Finish();
+}
+
+void ReadConstraintModes(ObjectReader& c, Job* job) {
+  if (auto v = c.Bool("static_bound", false)) job->optimal.static_bound = *v;
+  if (auto v = c.Enum("zmp_mode", false, {"in_lp", "post_check"})) {
+    job->optimal.ilp.zmp_mode = *v == "in_lp" ? engine::RowMode::kInLp : engine::RowMode::kPostCheck;
+  }
+  if (auto v = c.Enum("jerk_mode", false, {"in_lp", "post_check"})) {
+    job->optimal.ilp.jerk_mode = *v == "in_lp" ? engine::RowMode::kInLp : engine::RowMode::kPostCheck;
+  }
+}
+
+}  // namespace dlcc::jobs::internal

@@ -1,0 +1,15 @@
+// Decoding of the optimal-trajectory part of a job: `discretization`, `solver` and the
+// constraint modes (docs/JOB_FORMAT.md). Internal to the job decoder.
+#pragma once
+
+#include "jobs/job.h"
+#include "jobs/json_reader.h"
+
+namespace dlcc::jobs::internal {
+
+void ReadDiscretization(const Json& value, Job* job, Problems* problems);
+void ReadSolver(const Json& value, Job* job, Problems* problems);
+// constraints.static_bound, constraints.zmp_mode, constraints.jerk_mode.
+void ReadConstraintModes(ObjectReader& constraints, Job* job);
+
+}  // namespace dlcc::jobs::internal
