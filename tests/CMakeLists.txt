@@ -4,7 +4,9 @@ if(DLCC_BUILD_TESTS)
   set(DLCC_EXAMPLES_DIR ${PROJECT_SOURCE_DIR}/schemas/examples)
 
   add_executable(engine_tests ${PROJECT_SOURCE_DIR}/engine/dynamics/dynamics_test.cc
-                              ${PROJECT_SOURCE_DIR}/engine/path/path_test.cc)
+                              ${PROJECT_SOURCE_DIR}/engine/path/path_test.cc
+                              ${PROJECT_SOURCE_DIR}/engine/lp/lp_test.cc
+                              ${PROJECT_SOURCE_DIR}/engine/ilp/ilp_test.cc)
   target_link_libraries(engine_tests PRIVATE dlcc_engine GTest::gtest_main
     SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
   target_compile_definitions(engine_tests PRIVATE
@@ -25,6 +27,11 @@ if(DLCC_BUILD_TESTS)
   target_link_libraries(optimal_tests PRIVATE dlcc_jobs GTest::gtest_main)
   target_compile_definitions(optimal_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
   gtest_discover_tests(optimal_tests PROPERTIES LABELS "golden" DISCOVERY_TIMEOUT 60)
+
+  add_executable(nlp_tests ${PROJECT_SOURCE_DIR}/engine/nlp/ipopt_crosscheck_test.cc)
+  target_link_libraries(nlp_tests PRIVATE dlcc_jobs GTest::gtest_main)
+  target_compile_definitions(nlp_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
+  gtest_discover_tests(nlp_tests PROPERTIES LABELS "golden" DISCOVERY_TIMEOUT 60)
 
   # The JSON Schema side of the contract: ajv on the same examples, and on real results.
   find_program(NODE node)

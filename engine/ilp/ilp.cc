@@ -17,6 +17,7 @@ constexpr double kFilterGamma = 1e-5;
 constexpr double kMaxTrustRadius = 10.0;
 constexpr double kMinTrustRadius = 1e-12;
 constexpr double kMaxPenalty = 1e10;
+constexpr double kMaxSpeedScale_rad_s = 10.0;
 
 // Column layout of the sparse LP.
 struct Layout {
@@ -40,29 +41,50 @@ Scales MakeScales(const Model& model, double m_l) {
   s.speed.resize(n);
   s.torque.resize(n);
   for (int i = 0; i < n; ++i) {
-    s.speed[i] = model.motors[i].no_load_speed_rad_s;
+    // A free-running motor (huge no-load speed) must not make velocity errors look free.
+    s.speed[i] = std::min(model.motors[i].no_load_speed_rad_s, kMaxSpeedScale_rad_s);
     s.torque[i] = model.motors[i].stall_torque_Nm;
   }
   s.mass = std::max(1.0, m_l);
   return s;
 }
 
-// Largest scaled nonlinear Euler defect of a trajectory.
-double Defect(const Model& model, DynamicsData& data, const DiscreteTrajectory& t,
-              const Scales& scales) {
+// Largest scaled infeasibility of a trajectory on the nonlinear Euler model: the dynamics
+// defect (rad, and velocity over its scale) and the violation of every constraint row the LP
+// carries (torque over the stall torque, ZMP over the foot length, jerk over its limit).
+double Infeasibility(const Model& model, const ConstraintSet& constraints,
+                     const IlpOptions& options, DynamicsData& data, const DiscreteTrajectory& t,
+                     const Scales& scales) {
   const int m = t.intervals(), n = model.dof();
   const double p = t.step_s();
   Eigen::VectorXd f(n);
-  double defect = 0.0;
+  double worst = 0.0;
+  const bool zmp = constraints.zmp && options.zmp_mode == RowMode::kInLp;
+  const bool jerk = constraints.jerk_max_rad_s3 && options.jerk_mode == RowMode::kInLp;
   for (int j = 0; j < m; ++j) {
     ForwardDynamics(model, data, t.q[j], t.qd[j], t.tau[j], t.m_l, f);
     for (int i = 0; i < n; ++i) {
-      defect = std::max(defect, std::abs(t.q[j + 1][i] - t.q[j][i] - p * t.qd[j][i]));
-      defect = std::max(defect,
-                        std::abs(t.qd[j + 1][i] - t.qd[j][i] - p * f[i]) / scales.speed[i]);
+      worst = std::max(worst, std::abs(t.q[j + 1][i] - t.q[j][i] - p * t.qd[j][i]));
+      worst = std::max(worst, std::abs(t.qd[j + 1][i] - t.qd[j][i] - p * f[i]) / scales.speed[i]);
+      if (constraints.torque_speed) {
+        const Motor& motor = model.motors[i];
+        const double load = t.tau[j][i] + motor.Slope() * t.qd[j][i];
+        worst = std::max(worst, (std::abs(load) - motor.stall_torque_Nm) / motor.stall_torque_Nm);
+      }
+      if (jerk && j + 2 <= m) {
+        const double limit = (*constraints.jerk_max_rad_s3)[i];
+        const double value = (t.qd[j + 2][i] - 2.0 * t.qd[j + 1][i] + t.qd[j][i]) / (p * p);
+        worst = std::max(worst, (std::abs(value) - limit) / limit);
+      }
+    }
+    if (zmp) {
+      const double x = ComputeZmp(model, data, t.q[j], t.qd[j], f).X(t.m_l);
+      const double foot = model.support->toe_m + model.support->heel_m;
+      worst = std::max(worst, (x - model.support->UpperX()) / foot);
+      worst = std::max(worst, (model.support->LowerX() - x) / foot);
     }
   }
-  return defect;
+  return worst;
 }
 
 // [lower, upper] of a variable: its natural bounds intersected with the trust box, never empty.
@@ -171,11 +193,13 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
     if (j == 0) *rhs -= coef * x_.qd[0][i];
     else lp.Add(row, layout_.Qd(j, i), coef);
   };
-  auto add_slacks = [&](int row) {
+  // Elastic slacks in the row's own scale: every row may be violated at a price, so every LP
+  // is feasible and a task that cannot be done shows up as slack that will not go away.
+  auto add_slacks = [&](int row, double scale) {
     const int plus = lp.AddColumn(0.0, kInf, -penalty);
     const int minus = lp.AddColumn(0.0, kInf, -penalty);
-    lp.Add(row, plus, 1.0);
-    lp.Add(row, minus, -1.0);
+    lp.Add(row, plus, scale);
+    lp.Add(row, minus, -scale);
   };
 
   // Linearised Euler dynamics (Eq. 13, 19-23).
@@ -189,7 +213,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
       add_q(row, j, i, -1.0, &rhs);
       add_qd(row, j, i, -p, &rhs);
       lp.row_lower[row] = lp.row_upper[row] = rhs;
-      add_slacks(row);
+      add_slacks(row, 1.0);
     }
     for (int i = 0; i < n; ++i) {
       // [q'(j+1) - q'(j) - p (f_q q + f_q' q' + f_tau tau + f_m m)] / w0 = p (f - f_x x_bar) / w0
@@ -207,7 +231,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
       }
       lp.Add(row, layout_.Mass(), -p * w * f.d_m_l[i]);
       lp.row_lower[row] = lp.row_upper[row] = rhs;
-      add_slacks(row);
+      add_slacks(row, 1.0);
     }
   }
 
@@ -223,6 +247,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
         add_qd(row, j, i, k2, &rhs);
         lp.row_lower[row] += rhs;
         lp.row_upper[row] += rhs;
+        add_slacks(row, k1);
       }
     }
   }
@@ -230,6 +255,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
   // ZMP (Eq. 32), linearised with q'' = f linearised too; rows divided by the denominator.
   if (constraints_.zmp && options_.zmp_mode == RowMode::kInLp) {
     const double toe = model_.support->UpperX(), heel = model_.support->LowerX();
+    const double foot = model_.support->toe_m + model_.support->heel_m;
     for (int j = 0; j < m; ++j) {
       const ZmpDerivatives& z = zmp_[j];
       const ForwardDynamicsJacobians& f = f_[j];
@@ -259,6 +285,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
         }
         lp.Add(row, layout_.Mass(), scale * c_m);
         lp.row_upper[row] = rhs;
+        add_slacks(row, foot);
       }
     }
     // The final node is at rest: the ZMP there is the COM, affine in m_l alone.
@@ -266,8 +293,10 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
     const ZmpTerms rest = ComputeZmp(model_, data_, x_.q[m], zero, zero);
     const int upper = lp.AddRow(-kInf, (toe * rest.denominator_0 - rest.numerator_0) / rest.denominator_0);
     lp.Add(upper, layout_.Mass(), (rest.numerator_p - toe * rest.denominator_p) / rest.denominator_0);
+    add_slacks(upper, foot);
     const int lower = lp.AddRow(-kInf, (rest.numerator_0 - heel * rest.denominator_0) / rest.denominator_0);
     lp.Add(lower, layout_.Mass(), (heel * rest.denominator_p - rest.numerator_p) / rest.denominator_0);
+    add_slacks(lower, foot);
   }
 
   // Jerk (Eq. 33) by finite differences of q': (q'(j+2) - 2 q'(j+1) + q'(j)) / p^2.
@@ -283,6 +312,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
         add_qd(row, j, i, c, &rhs);
         lp.row_lower[row] += rhs;
         lp.row_upper[row] += rhs;
+        add_slacks(row, limit);
       }
     }
   }
@@ -334,7 +364,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
   double radius = options_.initial_trust_radius;
   double penalty = options_.elastic_penalty;
   scales_ = MakeScales(model_, x_.m_l);
-  double defect = Defect(model_, data_, x_, scales_);
+  double defect = Infeasibility(model_, constraints_, options_, data_, x_, scales_);
   filter_.push_back({std::max(defect, 1.0) * 10.0, -kInf});  // cap on the defect
   int stationary = 0;
   for (int iteration = 1;; ++iteration) {
@@ -377,7 +407,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
       continue;
     }
     DiscreteTrajectory trial = Extract(solution.x);
-    const double trial_defect = Defect(model_, data_, trial, scales_);
+    const double trial_defect = Infeasibility(model_, constraints_, options_, data_, trial, scales_);
     const double step = Step(trial, x_);
     record.m_l = trial.m_l;
     record.step = step;

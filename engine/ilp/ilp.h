@@ -7,7 +7,8 @@
 // variable bounds; ZMP rows are linearised (with q'' = f linearised too); jerk rows are finite
 // differences of q'. Maximise m_l.
 //
-// What the paper leaves out, done here: every dynamics row has elastic slacks penalised in the
+// What the paper leaves out, done here: every row (dynamics and constraints) has elastic slacks
+// penalised in the
 // objective (an SL1 LP), so each LP is feasible; a box trust region on the scaled change of every
 // variable; a filter on (nonlinear defect, m_l) accepts or rejects each step; convergence needs
 // a small defect and either a small step or a stationary m_l (degenerate LPs); iteration and
@@ -61,7 +62,8 @@ struct IlpIteration {
   int iteration = 0;
   double m_l = 0.0;
   double step = 0.0;          // largest scaled change of any variable
-  double defect = 0.0;        // largest scaled nonlinear Euler defect after the step
+  double defect = 0.0;        // largest scaled infeasibility after the step: Euler defect and
+                              // constraint violation on the nonlinear model
   double trust_radius = 0.0;
   LpStatus lp_status = LpStatus::kOptimal;
   bool accepted = false;
@@ -75,7 +77,7 @@ struct IlpResult {
   DiscreteTrajectory trajectory;
   int iterations = 0;
   std::vector<IlpIteration> history;
-  double defect = 0.0;          // final scaled defect
+  double defect = 0.0;          // final scaled infeasibility (Euler defect, row violations)
   double max_violation = 0.0;   // largest violation of any constraint on the discrete model
   std::string worst_constraint; // where that violation is
   double time_s = 0.0;

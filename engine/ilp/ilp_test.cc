@@ -1,0 +1,106 @@
+// The ILP on problems whose answer is known: a rotor in a gravity-free plane with a (nearly)
+// constant-torque motor, whose largest payload for a rest-to-rest turn is bang-bang in closed
+// form, on the Euler grid exactly as in continuous time; an infeasible task; cancellation.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "engine/ilp/ilp.h"
+#include "engine/ilp/starts.h"
+#include "engine/model/builders.h"
+
+namespace dlcc::engine {
+namespace {
+
+// One link of length L, inertia J0 about its joint (COM on the joint), motor k1, no gravity.
+Model Rotor(double length, double inertia, double stall) {
+  PlanarChainSpec spec;
+  PlanarLinkSpec link;
+  link.length_m = length;
+  link.mass_kg = 1.0;
+  link.com_m = 0.0;
+  link.inertia_kgm2 = inertia;
+  link.motor = {stall, 1e6};  // no-load speed far away: the torque bound is constant
+  spec.links.push_back(link);
+  Model model = BuildPlanarChain(spec);
+  model.gravity_m_s2.setZero();
+  return model;
+}
+
+Task JointMove(double angle, double duration) {
+  Task task;
+  task.space = Task::Space::kJoint;
+  task.path = Curve::Spline({Eigen::VectorXd::Constant(1, 0.0), Eigen::VectorXd::Constant(1, angle)});
+  task.time_law = TimeLaw::kCubic;
+  task.duration_s = duration;
+  return task;
+}
+
+TEST(Ilp, ReachesTheBangBangOptimumOfARotor) {
+  // Rest to rest through theta in T with |tau| <= k1: the largest inertia is k1 T^2 / (4 theta),
+  // and on an even Euler grid bang-bang reaches exactly the same (sum of weights = (m/2)^2).
+  const double L = 0.5, J0 = 0.01, k1 = 2.0, theta = 1.0, T = 1.0;
+  const Model model = Rotor(L, J0, k1);
+  const Task task = JointMove(theta, T);
+  ConstraintSet constraints;
+  constraints.joint_limits = false;
+  DiscreteTrajectory start;
+  ASSERT_FALSE(MakeStart(model, task, StartSpec{}, 40, 0.5, &start));
+  IlpOptions options;
+  const IlpResult result = SolveIlp(model, constraints, options, start);
+  ASSERT_EQ(result.status, IlpStatus::kConverged) << result.explanation;
+  const double expected = (k1 * T * T / (4.0 * theta) - J0) / (L * L);
+  // The motor line's slope k1/w0 = 2e-6 N m s/rad shifts the answer by about 1e-6 relative.
+  EXPECT_NEAR(result.trajectory.m_l, expected, 1e-5 * expected);
+  EXPECT_LE(result.max_violation, 1e-6) << result.worst_constraint;
+}
+
+TEST(Ilp, InfeasibleTaskEndsWithAnExplanation) {
+  // 1.5 rad in 0.05 s: the motor cannot even move the bare arm.
+  const Model model = *BuildPreset("arm2");
+  Task task;
+  task.space = Task::Space::kJoint;
+  task.path = Curve::Spline({Eigen::Vector2d(0.0, 1.0), Eigen::Vector2d(1.5, 1.0)});
+  task.time_law = TimeLaw::kCubic;
+  task.duration_s = 0.05;
+  DiscreteTrajectory start;
+  ASSERT_FALSE(MakeStart(model, task, StartSpec{}, 20, 0.0, &start));
+  const IlpResult result = SolveIlp(model, ConstraintSet{}, IlpOptions{}, start);
+  EXPECT_EQ(result.status, IlpStatus::kInfeasible) << result.explanation;
+  EXPECT_NE(result.explanation.find("No trajectory"), std::string::npos) << result.explanation;
+}
+
+TEST(Ilp, StopTokenCancelsBeforeTheNextIteration) {
+  const Model model = *BuildPreset("arm2");
+  const Task task = [] {
+    Task t;
+    t.space = Task::Space::kJoint;
+    t.path = Curve::Spline({Eigen::Vector2d(0.0, 1.0), Eigen::Vector2d(1.0, 0.5)});
+    t.duration_s = 1.0;
+    return t;
+  }();
+  DiscreteTrajectory start;
+  ASSERT_FALSE(MakeStart(model, task, StartSpec{}, 20, 0.0, &start));
+  std::stop_source source;
+  int calls = 0;
+  const IlpResult result = SolveIlp(model, ConstraintSet{}, IlpOptions{}, start, source.get_token(),
+                                    [&](const IlpIteration&) {
+                                      ++calls;
+                                      source.request_stop();
+                                    });
+  EXPECT_EQ(result.status, IlpStatus::kCancelled);
+  EXPECT_EQ(calls, 1);
+  EXPECT_EQ(result.iterations, 1);
+}
+
+TEST(Ilp, InvalidOptionsAreRejectedWithAReason) {
+  IlpOptions options;
+  std::string why;
+  EXPECT_TRUE(options.IsValid(&why));
+  options.tolerance = -1.0;
+  EXPECT_FALSE(options.IsValid(&why));
+  EXPECT_NE(why.find("tolerance"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace dlcc::engine
