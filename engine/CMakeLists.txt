@@ -30,9 +30,10 @@ add_library(dlcc_engine
   ilp/ilp.cc
   ilp/starts.cc
   study/optimal_study.cc
+  nlp/ipopt_crosscheck.cc
 )
 target_include_directories(dlcc_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dlcc_engine
   PUBLIC Eigen3::Eigen
   PUBLIC Threads::Threads
-  PRIVATE dlcc_warnings Ceres::ceres urdfdom::urdfdom_model PkgConfig::CLP dlcc_glpk)
+  PRIVATE dlcc_warnings Ceres::ceres urdfdom::urdfdom_model PkgConfig::CLP PkgConfig::IPOPT dlcc_glpk)

@@ -94,6 +94,7 @@ json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
   json summary = {{"dlcc_given_path_kg", Number(given_path.dlcc_kg)}};
   if (optimal != nullptr) {
     out["optimal"] = OptimalToJson(job, *optimal);
+    if (optimal->ipopt) out["crosscheck"] = CrosscheckToJson(*optimal);
     if (optimal->best >= 0) {
       const double best = optimal->agreement.best_kg;
       summary["dlcc_optimal_kg"] = best;
@@ -258,6 +259,20 @@ json OptimalToJson(const Job& job, const engine::OptimalStudyResult& study) {
     post_check("jerk", only);
   }
   if (!post.empty()) out["post_check"] = post;
+  return out;
+}
+
+json CrosscheckToJson(const engine::OptimalStudyResult& study) {
+  json out = json::object();
+  if (!study.ipopt) return out;
+  auto run = [](const engine::IpoptResult& r, double relative) {
+    return json{{"dlcc_kg", r.dlcc_kg},   {"status", r.status},       {"converged", r.converged},
+                {"iterations", r.iterations}, {"time_s", r.time_s}, {"relative_difference", relative},
+                {"message", r.message}};
+  };
+  const engine::IpoptCrosscheck& c = *study.ipopt;
+  out["ipopt"] = run(c.warm, c.warm_relative_difference);
+  out["ipopt"]["cold"] = run(c.cold, c.cold_relative_difference);
   return out;
 }
 

@@ -19,6 +19,8 @@ struct Timings {
 
 nlohmann::json GivenPathToJson(const Job& job, const engine::GivenPathResult& result);
 nlohmann::json OptimalToJson(const Job& job, const engine::OptimalStudyResult& study);
+// {"ipopt": {dlcc_kg, status, relative_difference, ..., "cold": {...}}} (warm at the top level).
+nlohmann::json CrosscheckToJson(const engine::OptimalStudyResult& study);
 // `optimal` may be null when the job did not ask for the optimal trajectory.
 nlohmann::json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
                             const engine::OptimalStudyResult* optimal, const Timings& timings);

@@ -33,6 +33,7 @@ void ReadSolver(const Json& value, Job* job, Problems* problems) {
   }
   s.Enum("assembly", false, {"sparse"});
   if (auto v = s.Integer("threads", false, 1, 64)) job->threads = *v;
+  if (auto v = s.Bool("ipopt_crosscheck", false)) job->optimal.ipopt_crosscheck = *v;
   if (auto v = s.Number("agreement_tolerance", false, Bound{0.0, true}, Bound{0.5})) {
     job->optimal.agreement_tolerance = *v;
   }

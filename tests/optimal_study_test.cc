@@ -35,6 +35,7 @@ Solved Solve(const jobs::Job& job, engine::LpBackend backend) {
   run.given = engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
   engine::OptimalStudyOptions options;
   options.ilp.lp = backend;
+  options.ipopt_crosscheck = backend == engine::LpBackend::kClp;
   run.study = engine::RunOptimalStudy(job.model, job.task, job.constraints, options,
                                       run.given.dlcc_kg, engine::ThreadExecutor(2));
   return run;
@@ -59,6 +60,14 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
   EXPECT_GE(best, run.given.dlcc_kg * (1.0 - 1e-6));
   std::printf("%s: DLCC I %.6f, DLCC II %.6f, %s\n", GetParam().c_str(), run.given.dlcc_kg, best,
               run.study.agreement.verdict.c_str());
+  // Ipopt on the same discrete problem, warm from the ILP optimum, agrees (cold is reported).
+  ASSERT_TRUE(run.study.ipopt);
+  EXPECT_TRUE(run.study.ipopt->warm.converged) << run.study.ipopt->warm.message;
+  EXPECT_LE(run.study.ipopt->warm_relative_difference, 1e-3);
+  std::printf("%s: Ipopt warm %.9f (%.1e), cold %.9f (%s, %.1e)\n", GetParam().c_str(),
+              run.study.ipopt->warm.dlcc_kg, run.study.ipopt->warm_relative_difference,
+              run.study.ipopt->cold.dlcc_kg, run.study.ipopt->cold.status.c_str(),
+              run.study.ipopt->cold_relative_difference);
   // The other LP backend reaches the same optimum.
   const Solved glpk = Solve(job, engine::LpBackend::kGlpk);
   ASSERT_GE(glpk.study.best, 0);

@@ -130,6 +130,25 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     }
   }
   study.agreement = Compare(study.starts, study.best, options.agreement_tolerance);
+  if (options.ipopt_crosscheck && study.best >= 0 && !stop.stop_requested()) {
+    // Ipopt serialises itself (one process-wide lock); the ILP starts above ran in parallel.
+    IpoptCrosscheck check;
+    const double best = study.agreement.best_kg;
+    auto relative = [best](const IpoptResult& r) {
+      return std::abs(r.dlcc_kg - best) / std::max(1e-12, std::abs(best));
+    };
+    DiscreteTrajectory first;
+    if (!MakeStart(model, task, options.starts.front(), options.intervals, m_l_guess, &first)) {
+      check.cold = SolveWithIpopt(model, constraints, ilp, first, options.ipopt);
+      check.cold_relative_difference = relative(check.cold);
+    } else {
+      check.cold.message = "the first start could not be built";
+    }
+    check.warm = SolveWithIpopt(model, constraints, ilp, study.starts[study.best].result.trajectory,
+                                options.ipopt);
+    check.warm_relative_difference = relative(check.warm);
+    study.ipopt = std::move(check);
+  }
   return study;
 }
 

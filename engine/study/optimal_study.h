@@ -13,6 +13,7 @@
 #include "engine/given_path/given_path.h"
 #include "engine/ilp/ilp.h"
 #include "engine/ilp/starts.h"
+#include "engine/nlp/ipopt_crosscheck.h"
 
 namespace dlcc::engine {
 
@@ -27,6 +28,15 @@ struct OptimalStudyOptions {
   IlpOptions ilp;
   bool static_bound = true;                    // m_l <= the static capacity at both ends (Eq. 34)
   double agreement_tolerance = 1e-3;           // relative difference of m_l to the best
+  bool ipopt_crosscheck = true;                // solve the same NLP with Ipopt, cold and warm
+  IpoptOptions ipopt;
+};
+
+// The same discrete problem solved by Ipopt: cold from the first start, warm from the ILP's
+// best optimum; relative differences are to the ILP's best m_l.
+struct IpoptCrosscheck {
+  IpoptResult cold, warm;
+  double cold_relative_difference = 0.0, warm_relative_difference = 0.0;
 };
 
 struct StartOutcome {
@@ -51,6 +61,7 @@ struct OptimalStudyResult {
   int best = -1;  // index of the best converged start, -1 if none converged
   Agreement agreement;
   std::optional<double> static_bound_kg;
+  std::optional<IpoptCrosscheck> ipopt;  // when asked for and some start converged
 };
 
 // Progress of one start: (start index, iteration record).

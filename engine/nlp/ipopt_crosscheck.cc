@@ -1,0 +1,572 @@
+#include "engine/nlp/ipopt_crosscheck.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <mutex>
+#include <sstream>
+#include <vector>
+
+#include <Eigen/Core>
+#include <coin/IpIpoptApplication.hpp>
+#include <coin/IpSolveStatistics.hpp>
+#include <coin/IpTNLP.hpp>
+
+#include "engine/dynamics/dynamics.h"
+#include "engine/util/demand.h"
+
+namespace dlcc::engine {
+namespace {
+
+using Ipopt::Index;
+using Ipopt::Number;
+
+// Ipopt treats |bound| >= 1e19 as no bound (nlp_lower_bound_inf, nlp_upper_bound_inf).
+constexpr double kIpoptInf = 2e19;
+
+double Finite(double bound) { return std::isfinite(bound) ? bound : std::copysign(kIpoptInf, bound); }
+
+// Ipopt 3.11 + MUMPS is not thread-safe, and destroying an IpoptApplication calls MUMPS too
+// (docs/DEPENDENCIES.md): the one piece of process-wide state this module needs.
+std::mutex& IpoptMutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+// Column layout, the same as the ILP's sparse LP (ilp.cc).
+struct Layout {
+  int n = 0, m = 0;
+  int Mass() const { return 0; }
+  int Tau(int j, int i) const { return 1 + j * n + i; }                   // j in [0, m)
+  int Q(int j, int i) const { return 1 + m * n + (j - 1) * 2 * n + i; }   // j in [1, m]
+  int Qd(int j, int i) const { return Q(j, i) + n; }
+  int size() const { return 1 + 3 * m * n; }
+};
+
+// The discrete optimal-trajectory problem as an Ipopt TNLP. Row order: per interval j the n
+// position and n velocity Euler rows; torque-speed rows per (j, joint); two ZMP rows per node and
+// two final-rest rows; jerk rows per (j, joint). Rows are scaled by constants only (no-load
+// speed, stall torque, robot weight, jerk limit), so the feasible set is exactly the ILP's.
+class CrosscheckNlp : public Ipopt::TNLP {
+ public:
+  CrosscheckNlp(const Model& model, const ConstraintSet& constraints, const IlpOptions& ilp,
+                const DiscreteTrajectory& start)
+      : model_(model),
+        constraints_(constraints),
+        start_(start),
+        data_(model),
+        zmp_(constraints.zmp && ilp.zmp_mode == RowMode::kInLp),
+        jerk_(constraints.jerk_max_rad_s3.has_value() && ilp.jerk_mode == RowMode::kInLp),
+        mass_upper_(ilp.static_bound_kg.value_or(kIpoptInf)),
+        p_(start.step_s()) {
+    const int n = model.dof();
+    layout_.n = n;
+    layout_.m = start.intervals();
+    speed_.resize(n);
+    for (int i = 0; i < n; ++i) speed_[i] = model.motors[i].no_load_speed_rad_s;
+    qdd_.assign(layout_.m, Eigen::VectorXd::Zero(n));
+    jacobians_.assign(layout_.m, ForwardDynamicsJacobians(n));
+    if (zmp_) {
+      zmp_values_.resize(layout_.m);
+      zmp_derivatives_.resize(layout_.m);
+      // The final node is at rest: the ZMP there is the COM, affine in m_l alone.
+      const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
+      rest_ = ComputeZmp(model, data_, start.q[layout_.m], zero, zero);
+      // The robot's weight without payload: a constant that makes the ZMP rows O(1) in metres.
+      DLCC_DEMAND(rest_.denominator_0 > 0.0);
+      zmp_scale_ = 1.0 / rest_.denominator_0;
+      grad_.resize(3 * n);
+      c_q_.resize(n);
+      c_qd_.resize(n);
+      c_tau_.resize(n);
+    }
+    if (jerk_) {
+      jerk_scale_.resize(n);
+      for (int i = 0; i < n; ++i) {
+        const double limit = (*constraints.jerk_max_rad_s3)[i];
+        jerk_scale_[i] = limit > 0.0 ? 1.0 / limit : 1.0;
+      }
+    }
+    rows_ = 2 * n * layout_.m;
+    if (constraints_.torque_speed) rows_ += n * layout_.m;
+    if (zmp_) rows_ += 2 * layout_.m + 2;
+    if (jerk_) rows_ += n * (layout_.m - 1);
+    // The structure, walked once at the start point (the walk never depends on values).
+    x_.assign(layout_.size(), 0.0);
+    StartVector(x_.data());
+    Refresh(x_.data(), /*derivatives=*/true);
+    WalkJacobian([this](int row, int col, double) {
+      jac_rows_.push_back(row);
+      jac_cols_.push_back(col);
+    });
+  }
+
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag,
+                    IndexStyleEnum& index_style) override {
+    n = layout_.size();
+    m = rows_;
+    nnz_jac_g = static_cast<Index>(jac_rows_.size());
+    nnz_h_lag = 0;  // limited-memory Hessian
+    index_style = C_STYLE;
+    return true;
+  }
+
+  bool get_bounds_info(Index, Number* x_l, Number* x_u, Index, Number* g_l,
+                       Number* g_u) override {
+    try {
+      Bounds(x_l, x_u, g_l, g_u);
+      return true;
+    } catch (...) {
+      return false;
+    }
+  }
+
+  bool get_starting_point(Index, bool init_x, Number* x, bool init_z, Number*, Number*, Index,
+                          bool init_lambda, Number*) override {
+    if (init_z || init_lambda) return false;  // no multipliers to offer
+    if (init_x) StartVector(x);
+    return true;
+  }
+
+  bool eval_f(Index, const Number* x, bool, Number& obj_value) override {
+    obj_value = -x[layout_.Mass()];  // maximise m_l
+    return true;
+  }
+
+  bool eval_grad_f(Index n, const Number*, bool, Number* grad_f) override {
+    std::fill(grad_f, grad_f + n, 0.0);
+    grad_f[layout_.Mass()] = -1.0;
+    return true;
+  }
+
+  bool eval_g(Index, const Number* x, bool, Index m, Number* g) override {
+    try {
+      Refresh(x, /*derivatives=*/false);
+      Constraints(x, g);
+      DLCC_DEMAND(m == rows_);
+      return AllFinite(g, m);
+    } catch (...) {
+      return false;
+    }
+  }
+
+  bool eval_jac_g(Index, const Number* x, bool, Index, Index nele_jac, Index* iRow, Index* jCol,
+                  Number* values) override {
+    try {
+      if (values == nullptr) {
+        DLCC_DEMAND(nele_jac == static_cast<Index>(jac_rows_.size()));
+        std::copy(jac_rows_.begin(), jac_rows_.end(), iRow);
+        std::copy(jac_cols_.begin(), jac_cols_.end(), jCol);
+        return true;
+      }
+      Refresh(x, /*derivatives=*/true);
+      Index k = 0;
+      WalkJacobian([&](int, int, double value) { values[k++] = value; });
+      DLCC_DEMAND(k == nele_jac);
+      return AllFinite(values, nele_jac);
+    } catch (...) {
+      return false;
+    }
+  }
+
+  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*,
+                         const Number*, Index, const Number*, const Number*, Number,
+                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    try {
+      solution_.assign(x, x + n);
+    } catch (...) {
+      solution_.clear();
+    }
+  }
+
+  // The last iterate as a trajectory; false when Ipopt returned none.
+  bool Solution(DiscreteTrajectory* out) const {
+    if (static_cast<int>(solution_.size()) != layout_.size()) return false;
+    const int m = layout_.m, n = layout_.n;
+    *out = start_;
+    out->m_l = solution_[layout_.Mass()];
+    for (int j = 0; j < m; ++j) {
+      for (int i = 0; i < n; ++i) out->tau[j][i] = solution_[layout_.Tau(j, i)];
+    }
+    for (int j = 1; j <= m; ++j) {
+      for (int i = 0; i < n; ++i) {
+        out->q[j][i] = solution_[layout_.Q(j, i)];
+        out->qd[j][i] = solution_[layout_.Qd(j, i)];
+      }
+    }
+    return true;
+  }
+
+ private:
+  using ConstMap = Eigen::Map<const Eigen::VectorXd>;
+
+  // Node states: the fixed initial node comes from the start, the others from x.
+  ConstMap Q(const double* x, int j) const {
+    return j == 0 ? ConstMap(start_.q[0].data(), layout_.n) : ConstMap(x + layout_.Q(j, 0), layout_.n);
+  }
+  ConstMap Qd(const double* x, int j) const {
+    return j == 0 ? ConstMap(start_.qd[0].data(), layout_.n) : ConstMap(x + layout_.Qd(j, 0), layout_.n);
+  }
+  ConstMap Tau(const double* x, int j) const { return ConstMap(x + layout_.Tau(j, 0), layout_.n); }
+
+  static bool AllFinite(const double* v, int count) {
+    return std::all_of(v, v + count, [](double a) { return std::isfinite(a); });
+  }
+
+  void StartVector(double* x) const {
+    const int m = layout_.m, n = layout_.n;
+    x[layout_.Mass()] = start_.m_l;
+    for (int j = 0; j < m; ++j) {
+      for (int i = 0; i < n; ++i) x[layout_.Tau(j, i)] = start_.tau[j][i];
+    }
+    for (int j = 1; j <= m; ++j) {
+      for (int i = 0; i < n; ++i) {
+        x[layout_.Q(j, i)] = start_.q[j][i];
+        x[layout_.Qd(j, i)] = start_.qd[j][i];
+      }
+    }
+  }
+
+  // Evaluates f (and the ZMP terms) at every node for x, with derivatives when asked; cached
+  // per point, so eval_g and eval_jac_g at the same x evaluate the dynamics once.
+  void Refresh(const double* x, bool derivatives) {
+    const size_t bytes = x_.size() * sizeof(double);
+    if (std::memcmp(x, x_.data(), bytes) != 0) {
+      std::memcpy(x_.data(), x, bytes);
+      have_values_ = have_derivatives_ = false;
+    }
+    if (have_derivatives_ || (have_values_ && !derivatives)) return;
+    const double m_l = x[layout_.Mass()];
+    for (int j = 0; j < layout_.m; ++j) {
+      if (derivatives) {
+        ForwardDynamicsDerivatives(model_, data_, Q(x, j), Qd(x, j), Tau(x, j), m_l, &jacobians_[j]);
+        qdd_[j] = jacobians_[j].qdd;
+        if (zmp_) {
+          ComputeZmpDerivatives(model_, data_, Q(x, j), Qd(x, j), qdd_[j], &zmp_derivatives_[j]);
+          zmp_values_[j] = zmp_derivatives_[j].value;
+        }
+      } else {
+        ForwardDynamics(model_, data_, Q(x, j), Qd(x, j), Tau(x, j), m_l, qdd_[j]);
+        if (zmp_) zmp_values_[j] = ComputeZmp(model_, data_, Q(x, j), Qd(x, j), qdd_[j]);
+      }
+    }
+    have_values_ = true;
+    have_derivatives_ = derivatives;
+  }
+
+  void Bounds(double* x_l, double* x_u, double* g_l, double* g_u) const {
+    const int m = layout_.m, n = layout_.n;
+    x_l[layout_.Mass()] = 0.0;
+    x_u[layout_.Mass()] = Finite(mass_upper_);
+    for (int j = 0; j < m; ++j) {
+      for (int i = 0; i < n; ++i) {
+        x_l[layout_.Tau(j, i)] = -kIpoptInf;
+        x_u[layout_.Tau(j, i)] = kIpoptInf;
+      }
+    }
+    for (int j = 1; j <= m; ++j) {
+      for (int i = 0; i < n; ++i) {
+        const int q = layout_.Q(j, i), qd = layout_.Qd(j, i);
+        if (j == m) {  // the final state is fixed (Eq. 44)
+          x_l[q] = x_u[q] = start_.q[m][i];
+          x_l[qd] = x_u[qd] = start_.qd[m][i];
+          continue;
+        }
+        x_l[q] = constraints_.joint_limits ? Finite(model_.q_lower_rad[i]) : -kIpoptInf;
+        x_u[q] = constraints_.joint_limits ? Finite(model_.q_upper_rad[i]) : kIpoptInf;
+        x_l[qd] = -kIpoptInf;
+        x_u[qd] = kIpoptInf;
+      }
+    }
+    int row = 0;
+    for (; row < 2 * n * m; ++row) g_l[row] = g_u[row] = 0.0;  // Euler rows
+    if (constraints_.torque_speed) {
+      for (int k = 0; k < n * m; ++k, ++row) {
+        g_l[row] = -1.0;
+        g_u[row] = 1.0;
+      }
+    }
+    if (zmp_) {
+      for (int k = 0; k < 2 * m + 2; ++k, ++row) {
+        g_l[row] = -kIpoptInf;
+        g_u[row] = 0.0;
+      }
+    }
+    if (jerk_) {
+      for (int j = 0; j + 2 <= m; ++j) {
+        for (int i = 0; i < n; ++i, ++row) {
+          const double limit = (*constraints_.jerk_max_rad_s3)[i] * jerk_scale_[i];
+          g_l[row] = -limit;
+          g_u[row] = limit;
+        }
+      }
+    }
+    DLCC_DEMAND(row == rows_);
+  }
+
+  void Constraints(const double* x, double* g) const {
+    const int m = layout_.m, n = layout_.n;
+    const double m_l = x[layout_.Mass()];
+    int row = 0;
+    // Explicit Euler (Eq. 13, 19); velocity rows in no-load speeds.
+    for (int j = 0; j < m; ++j) {
+      const ConstMap q0 = Q(x, j), qd0 = Qd(x, j), q1 = Q(x, j + 1), qd1 = Qd(x, j + 1);
+      for (int i = 0; i < n; ++i) g[row++] = q1[i] - q0[i] - p_ * qd0[i];
+      for (int i = 0; i < n; ++i) g[row++] = (qd1[i] - qd0[i] - p_ * qdd_[j][i]) / speed_[i];
+    }
+    // Torque-speed, in stall torques (Eq. 36-40).
+    if (constraints_.torque_speed) {
+      for (int j = 0; j < m; ++j) {
+        const ConstMap tau = Tau(x, j), qd = Qd(x, j);
+        for (int i = 0; i < n; ++i) {
+          const Motor& motor = model_.motors[i];
+          g[row++] = (tau[i] + motor.Slope() * qd[i]) / motor.stall_torque_Nm;
+        }
+      }
+    }
+    // ZMP (Eq. 32) undivided, N - toe D <= 0 and heel D - N <= 0, over the robot's weight.
+    if (zmp_) {
+      const double toe = model_.support->UpperX(), heel = model_.support->LowerX();
+      auto sides = [&](const ZmpTerms& z) {
+        const double N = z.numerator_0 + m_l * z.numerator_p;
+        const double D = z.denominator_0 + m_l * z.denominator_p;
+        g[row++] = zmp_scale_ * (N - toe * D);
+        g[row++] = zmp_scale_ * (heel * D - N);
+      };
+      for (int j = 0; j < m; ++j) sides(zmp_values_[j]);
+      sides(rest_);
+    }
+    // Jerk (Eq. 33): (q'(j+2) - 2 q'(j+1) + q'(j)) / p^2 in [-J, J], here over J.
+    if (jerk_) {
+      for (int j = 0; j + 2 <= m; ++j) {
+        const ConstMap a = Qd(x, j), b = Qd(x, j + 1), c = Qd(x, j + 2);
+        for (int i = 0; i < n; ++i) {
+          g[row++] = (c[i] - 2.0 * b[i] + a[i]) / (p_ * p_) * jerk_scale_[i];
+        }
+      }
+    }
+    DLCC_DEMAND(row == rows_);
+  }
+
+  // Every Jacobian entry in a fixed order, emit(row, column, value); values come from the
+  // derivative cache (Refresh with derivatives). Entries of the fixed initial node are left out.
+  template <class Emit>
+  void WalkJacobian(Emit&& emit) {
+    const int m = layout_.m, n = layout_.n;
+    const double m_l = x_[layout_.Mass()];
+    int row = 0;
+    for (int j = 0; j < m; ++j) {
+      for (int i = 0; i < n; ++i, ++row) {
+        emit(row, layout_.Q(j + 1, i), 1.0);
+        if (j > 0) {
+          emit(row, layout_.Q(j, i), -1.0);
+          emit(row, layout_.Qd(j, i), -p_);
+        }
+      }
+      const ForwardDynamicsJacobians& f = jacobians_[j];
+      for (int i = 0; i < n; ++i, ++row) {
+        const double w = 1.0 / speed_[i];
+        emit(row, layout_.Qd(j + 1, i), w);
+        if (j > 0) {
+          for (int k = 0; k < n; ++k) emit(row, layout_.Q(j, k), -p_ * w * f.d_q(i, k));
+          for (int k = 0; k < n; ++k) {
+            emit(row, layout_.Qd(j, k), -p_ * w * f.d_qd(i, k) - (k == i ? w : 0.0));
+          }
+        }
+        for (int k = 0; k < n; ++k) emit(row, layout_.Tau(j, k), -p_ * w * f.d_tau(i, k));
+        emit(row, layout_.Mass(), -p_ * w * f.d_m_l[i]);
+      }
+    }
+    if (constraints_.torque_speed) {
+      for (int j = 0; j < m; ++j) {
+        for (int i = 0; i < n; ++i, ++row) {
+          const Motor& motor = model_.motors[i];
+          emit(row, layout_.Tau(j, i), 1.0 / motor.stall_torque_Nm);
+          if (j > 0) emit(row, layout_.Qd(j, i), motor.Slope() / motor.stall_torque_Nm);
+        }
+      }
+    }
+    if (zmp_) {
+      const double toe = model_.support->UpperX(), heel = model_.support->LowerX();
+      for (int j = 0; j < m; ++j) {
+        const ZmpDerivatives& z = zmp_derivatives_[j];
+        const ForwardDynamicsJacobians& f = jacobians_[j];
+        for (int side = 0; side < 2; ++side, ++row) {
+          // Upper: N - toe D. Lower: heel D - N. Chain rule through q'' = f(q, q', tau, m_l).
+          const double sign = (side == 0 ? 1.0 : -1.0) * zmp_scale_;
+          const double bound = side == 0 ? toe : heel;
+          grad_ = sign * (z.numerator_0 + m_l * z.numerator_p -
+                          bound * (z.denominator_0 + m_l * z.denominator_p));
+          const auto g_qdd = grad_.segment(2 * n, n);
+          c_q_.noalias() = g_qdd * f.d_q;
+          c_q_ += grad_.segment(0, n);
+          c_qd_.noalias() = g_qdd * f.d_qd;
+          c_qd_ += grad_.segment(n, n);
+          c_tau_.noalias() = g_qdd * f.d_tau;
+          const double c_m =
+              sign * (z.value.numerator_p - bound * z.value.denominator_p) + g_qdd.dot(f.d_m_l);
+          if (j > 0) {
+            for (int k = 0; k < n; ++k) emit(row, layout_.Q(j, k), c_q_[k]);
+            for (int k = 0; k < n; ++k) emit(row, layout_.Qd(j, k), c_qd_[k]);
+          }
+          for (int k = 0; k < n; ++k) emit(row, layout_.Tau(j, k), c_tau_[k]);
+          emit(row, layout_.Mass(), c_m);
+        }
+      }
+      emit(row++, layout_.Mass(), zmp_scale_ * (rest_.numerator_p - toe * rest_.denominator_p));
+      emit(row++, layout_.Mass(), zmp_scale_ * (heel * rest_.denominator_p - rest_.numerator_p));
+    }
+    if (jerk_) {
+      for (int j = 0; j + 2 <= m; ++j) {
+        for (int i = 0; i < n; ++i, ++row) {
+          const double w = jerk_scale_[i] / (p_ * p_);
+          emit(row, layout_.Qd(j + 2, i), w);
+          emit(row, layout_.Qd(j + 1, i), -2.0 * w);
+          if (j > 0) emit(row, layout_.Qd(j, i), w);
+        }
+      }
+    }
+    DLCC_DEMAND(row == rows_);
+  }
+
+  const Model& model_;
+  const ConstraintSet& constraints_;
+  const DiscreteTrajectory& start_;
+  DynamicsData data_;
+  const bool zmp_, jerk_;
+  const double mass_upper_;
+  const double p_;
+  Layout layout_;
+  int rows_ = 0;
+  Eigen::VectorXd speed_;
+  Eigen::VectorXd jerk_scale_;  // 1 / jerk limit: jerk rows in [-1, 1]
+  ZmpTerms rest_;
+  double zmp_scale_ = 1.0;
+  std::vector<int> jac_rows_, jac_cols_;
+  // Cache of the point last evaluated.
+  std::vector<double> x_;
+  bool have_values_ = false, have_derivatives_ = false;
+  std::vector<Eigen::VectorXd> qdd_;
+  std::vector<ForwardDynamicsJacobians> jacobians_;
+  std::vector<ZmpTerms> zmp_values_;
+  std::vector<ZmpDerivatives> zmp_derivatives_;
+  Eigen::RowVectorXd grad_, c_q_, c_qd_, c_tau_;  // scratch of the ZMP chain rule
+  std::vector<double> solution_;
+};
+
+// Our status name for Ipopt's return code.
+const char* StatusName(Ipopt::ApplicationReturnStatus status) {
+  switch (status) {
+    case Ipopt::Solve_Succeeded:
+      return "converged";
+    case Ipopt::Solved_To_Acceptable_Level:
+      return "acceptable";
+    case Ipopt::Infeasible_Problem_Detected:
+      return "infeasible";
+    case Ipopt::Search_Direction_Becomes_Too_Small:
+      return "tiny_step";
+    case Ipopt::Diverging_Iterates:
+      return "diverging";
+    case Ipopt::Maximum_Iterations_Exceeded:
+      return "iteration_limit";
+    case Ipopt::Maximum_CpuTime_Exceeded:
+      return "time_limit";
+    case Ipopt::Restoration_Failed:
+      return "restoration_failed";
+    case Ipopt::Invalid_Number_Detected:
+      return "invalid_number";
+    default:
+      return "failed";
+  }
+}
+
+}  // namespace
+
+bool IpoptOptions::IsValid(std::string* why) const {
+  auto fail = [why](const char* message) {
+    if (why != nullptr) *why = message;
+    return false;
+  };
+  if (max_iterations < 1) return fail("max_iterations must be >= 1");
+  if (!(tolerance > 0.0)) return fail("tolerance must be > 0");
+  if (!(time_limit_s > 0.0)) return fail("time_limit_s must be > 0");
+  return true;
+}
+
+IpoptResult SolveWithIpopt(const Model& model, const ConstraintSet& constraints,
+                           const IlpOptions& ilp, const DiscreteTrajectory& start,
+                           const IpoptOptions& options) {
+  DLCC_DEMAND(start.intervals() >= 2);
+  DLCC_DEMAND(static_cast<int>(start.q.size()) == start.intervals() + 1);
+  DLCC_DEMAND(static_cast<int>(start.qd.size()) == start.intervals() + 1);
+  DLCC_DEMAND(!constraints.zmp || model.support.has_value());
+  IpoptResult result;
+  result.trajectory = start;
+  if (std::string why; !options.IsValid(&why)) {
+    result.status = "invalid_options";
+    result.message = "Ipopt was not run: " + why + ".";
+    return result;
+  }
+  int code = 0;
+  bool have_solution = false;
+  try {
+    // Declared first, released last: the application and the TNLP die inside the lock.
+    const std::lock_guard<std::mutex> lock(IpoptMutex());
+    const auto started = std::chrono::steady_clock::now();
+    auto* nlp = new CrosscheckNlp(model, constraints, ilp, start);
+    const Ipopt::SmartPtr<Ipopt::TNLP> tnlp = nlp;
+    const Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+    app->Options()->SetIntegerValue("print_level", 0);
+    app->Options()->SetStringValue("sb", "yes");
+    app->Options()->SetStringValue("linear_solver", "mumps");
+    app->Options()->SetStringValue("hessian_approximation", "limited-memory");
+    app->Options()->SetStringValue("mu_strategy", "adaptive");
+    app->Options()->SetNumericValue("tol", options.tolerance);
+    app->Options()->SetIntegerValue("max_iter", options.max_iterations);
+    app->Options()->SetNumericValue("max_cpu_time", options.time_limit_s);
+    // By default Ipopt relaxes every bound by 1e-8 relative, i.e. solves a slightly larger
+    // problem: on arm2-line that moved m_l by 2e-8 relative and broke the jerk limit by 1e-6
+    // rad/s^3. A cross-check wants the ILP's feasible set exactly.
+    app->Options()->SetNumericValue("bound_relax_factor", 0.0);
+    Ipopt::ApplicationReturnStatus status = app->Initialize();
+    if (status == Ipopt::Solve_Succeeded) status = app->OptimizeTNLP(tnlp);
+    code = static_cast<int>(status);
+    result.status = StatusName(status);
+    result.converged = status == Ipopt::Solve_Succeeded;
+    const Ipopt::SmartPtr<Ipopt::SolveStatistics> statistics = app->Statistics();
+    if (Ipopt::IsValid(statistics)) result.iterations = statistics->IterationCount();
+    have_solution = nlp->Solution(&result.trajectory);
+    result.time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  } catch (const std::exception& e) {
+    result.status = "failed";
+    result.converged = false;
+    result.message = std::string("Ipopt failed: ") + e.what() + ".";
+    return result;
+  } catch (...) {
+    result.status = "failed";
+    result.converged = false;
+    result.message = "Ipopt failed with an exception that is not a std::exception.";
+    return result;
+  }
+  result.dlcc_kg = result.trajectory.m_l;
+  std::ostringstream text;
+  text.precision(9);
+  text << "Ipopt ended " << result.status << " (return code " << code << ") after "
+       << result.iterations << " iterations";
+  if (have_solution) {
+    const DiscreteCheck check = CheckDiscrete(model, constraints, result.trajectory);
+    text << " at " << result.dlcc_kg << " kg; Euler defect " << check.defect
+         << " rad/s, largest violation " << check.max_violation;
+    if (!check.where.empty()) text << " (" << check.where << ")";
+    text << ".";
+  } else {
+    text << " without an iterate.";
+  }
+  result.message = text.str();
+  return result;
+}
+
+}  // namespace dlcc::engine
