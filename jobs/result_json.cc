@@ -211,7 +211,7 @@ json OptimalToJson(const Job& job, const engine::OptimalStudyResult& study) {
   json out;
   out["set_points"] = job.optimal.intervals;
   out["lp"] = engine::ToString(job.optimal.ilp.lp);
-  out["assembly"] = "sparse";
+  out["assembly"] = engine::ToString(job.optimal.ilp.assembly);
   out["static_bound_kg"] = Optional(study.static_bound_kg);
   json starts = json::array();
   for (const engine::StartOutcome& s : study.starts) starts.push_back(IlpResultSummary(s));

@@ -31,7 +31,9 @@ void ReadSolver(const Json& value, Job* job, Problems* problems) {
   if (auto v = s.Enum("lp", false, {"clp", "glpk"})) {
     ilp.lp = *v == "clp" ? engine::LpBackend::kClp : engine::LpBackend::kGlpk;
   }
-  s.Enum("assembly", false, {"sparse"});
+  if (auto v = s.Enum("assembly", false, {"sparse", "condensed"})) {
+    ilp.assembly = *v == "sparse" ? engine::Assembly::kSparse : engine::Assembly::kCondensed;
+  }
   if (auto v = s.Integer("threads", false, 1, 64)) job->threads = *v;
   if (auto v = s.Bool("ipopt_crosscheck", false)) job->optimal.ipopt_crosscheck = *v;
   if (auto v = s.Number("agreement_tolerance", false, Bound{0.0, true}, Bound{0.5})) {

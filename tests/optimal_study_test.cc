@@ -30,12 +30,14 @@ struct Solved {
   engine::OptimalStudyResult study;
 };
 
-Solved Solve(const jobs::Job& job, engine::LpBackend backend) {
+Solved Solve(const jobs::Job& job, engine::LpBackend backend,
+             engine::Assembly assembly = engine::Assembly::kSparse) {
   Solved run;
   run.given = engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
   engine::OptimalStudyOptions options;
   options.ilp.lp = backend;
-  options.ipopt_crosscheck = backend == engine::LpBackend::kClp;
+  options.ilp.assembly = assembly;
+  options.ipopt_crosscheck = backend == engine::LpBackend::kClp && assembly == engine::Assembly::kSparse;
   run.study = engine::RunOptimalStudy(job.model, job.task, job.constraints, options,
                                       run.given.dlcc_kg, engine::ThreadExecutor(2));
   return run;
@@ -72,6 +74,11 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
   const Solved glpk = Solve(job, engine::LpBackend::kGlpk);
   ASSERT_GE(glpk.study.best, 0);
   EXPECT_NEAR(glpk.study.agreement.best_kg, best, 1e-8 * best);
+  // The paper's condensed assembly of the same LP reaches the same optimum.
+  const Solved condensed = Solve(job, engine::LpBackend::kClp, engine::Assembly::kCondensed);
+  ASSERT_GE(condensed.study.best, 0);
+  EXPECT_NEAR(condensed.study.agreement.best_kg, best, 1e-8 * best);
+  EXPECT_EQ(condensed.study.agreement.agreeing, condensed.study.agreement.total);
 }
 
 INSTANTIATE_TEST_SUITE_P(Examples, OptimalStudy,

@@ -130,6 +130,9 @@ class IlpSolver {
   DiscreteTrajectory x_;  // current iterate
   std::vector<ForwardDynamicsJacobians> f_;
   std::vector<ZmpDerivatives> zmp_;
+  // Condensed assembly: X(j) = P_[j] + G_[j] [m_l; tau(0..m-1)] (Eq. 24-28), j = 0..m.
+  std::vector<Eigen::VectorXd> P_;
+  std::vector<Eigen::MatrixXd> G_;
   std::vector<std::pair<double, double>> filter_;  // accepted (defect, m_l)
 };
 
@@ -141,6 +144,33 @@ void IlpSolver::Linearize() {
   for (int j = 0; j < m; ++j) {
     ForwardDynamicsDerivatives(model_, data_, x_.q[j], x_.qd[j], x_.tau[j], x_.m_l, &f_[j]);
     if (zmp) ComputeZmpDerivatives(model_, data_, x_.q[j], x_.qd[j], f_[j].qdd, &zmp_[j]);
+  }
+  if (options_.assembly != Assembly::kCondensed) return;
+  // Unroll the linearised Euler model from the fixed initial state:
+  //   X(j+1) = A_j X(j) + B_j tau(j) + c_j m_l + d_j,
+  //   A_j = [[I, p I], [p f_q, I + p f_q']], B_j = [0; p f_tau], c_j = [0; p f_m].
+  const double p = x_.step_s();
+  const int cols = 1 + m * n;
+  P_.assign(m + 1, Eigen::VectorXd::Zero(2 * n));
+  G_.assign(m + 1, Eigen::MatrixXd::Zero(2 * n, cols));
+  P_[0] << x_.q[0], x_.qd[0];
+  Eigen::MatrixXd A(2 * n, 2 * n);
+  for (int j = 0; j < m; ++j) {
+    const ForwardDynamicsJacobians& f = f_[j];
+    A.setZero();
+    A.topLeftCorner(n, n).setIdentity();
+    A.topRightCorner(n, n) = p * Eigen::MatrixXd::Identity(n, n);
+    A.bottomLeftCorner(n, n) = p * f.d_q;
+    A.bottomRightCorner(n, n) = Eigen::MatrixXd::Identity(n, n) + p * f.d_qd;
+    Eigen::VectorXd d = Eigen::VectorXd::Zero(2 * n);
+    d.tail(n) = p * (f.qdd - f.d_q * x_.q[j] - f.d_qd * x_.qd[j] - f.d_tau * x_.tau[j] -
+                     f.d_m_l * x_.m_l);
+    P_[j + 1] = A * P_[j] + d;
+    // Only the m_l column and the tau(i < j) blocks are nonzero so far.
+    const int used = 1 + j * n;
+    G_[j + 1].leftCols(used) = A * G_[j].leftCols(used);
+    G_[j + 1].col(0).tail(n) += p * f.d_m_l;
+    G_[j + 1].block(n, layout_.Tau(j, 0), n, n) = p * f.d_tau;
   }
 }
 
@@ -161,7 +191,8 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
       lp.AddColumn(lo, hi, 0.0);
     }
   }
-  for (int j = 1; j <= m; ++j) {
+  const bool condensed = options_.assembly == Assembly::kCondensed;
+  for (int j = 1; j <= m && !condensed; ++j) {
     for (int i = 0; i < n; ++i) {
       if (j == m) {
         lp.AddColumn(x_.q[m][i], x_.q[m][i], 0.0);  // the final state is fixed (Eq. 44)
@@ -181,17 +212,28 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
       lp.AddColumn(a, b, 0.0);
     }
   }
-  DLCC_DEMAND(lp.num_cols() == layout_.primary());
+  DLCC_DEMAND(lp.num_cols() == (condensed ? 1 + m * n : layout_.primary()));
 
-  // A state term coef * state(j, i): a column for j >= 1, a constant moved to the right-hand
-  // side for the fixed initial node j = 0.
-  auto add_q = [&](int row, int j, int i, double coef, double* rhs) {
-    if (j == 0) *rhs -= coef * x_.q[0][i];
-    else lp.Add(row, layout_.Q(j, i), coef);
+  // A state term coef * state(j, i) (entry k of X(j) = [q; q']): sparse, a column for j >= 1
+  // and a constant moved to the right-hand side for the fixed initial node; condensed, the
+  // unrolled affine map P + G [m_l; tau].
+  auto add_state = [&](int row, int j, int k, double coef, double* rhs) {
+    if (j == 0) {
+      *rhs -= coef * (k < n ? x_.q[0][k] : x_.qd[0][k - n]);
+    } else if (!condensed) {
+      lp.Add(row, k < n ? layout_.Q(j, k) : layout_.Qd(j, k - n), coef);
+    } else {
+      *rhs -= coef * P_[j][k];
+      const int used = 1 + j * n;
+      for (int c = 0; c < used; ++c) {
+        const double g = G_[j](k, c);
+        if (g != 0.0) lp.Add(row, c, coef * g);
+      }
+    }
   };
+  auto add_q = [&](int row, int j, int i, double coef, double* rhs) { add_state(row, j, i, coef, rhs); };
   auto add_qd = [&](int row, int j, int i, double coef, double* rhs) {
-    if (j == 0) *rhs -= coef * x_.qd[0][i];
-    else lp.Add(row, layout_.Qd(j, i), coef);
+    add_state(row, j, n + i, coef, rhs);
   };
   // Elastic slacks in the row's own scale: every row may be violated at a price, so every LP
   // is feasible and a task that cannot be done shows up as slack that will not go away.
@@ -202,8 +244,42 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
     lp.Add(row, minus, -scale);
   };
 
-  // Linearised Euler dynamics (Eq. 13, 19-23).
-  for (int j = 0; j < m; ++j) {
+  if (condensed) {
+    for (int j = 1; j <= m; ++j) {
+      for (int k = 0; k < 2 * n; ++k) {
+        const int i = k % n;
+        const bool speed = k >= n;
+        const double center = speed ? x_.qd[j][i] : x_.q[j][i];
+        const double scale = speed ? scales_.speed[i] : 1.0;
+        if (j == m) {
+          // The final state (Eq. 44), elastic like every row.
+          const int row = lp.AddRow(0.0, 0.0);
+          double rhs = center;
+          add_state(row, j, k, 1.0, &rhs);
+          lp.row_lower[row] = lp.row_upper[row] = rhs;
+          add_slacks(row, scale);
+          continue;
+        }
+        // The trust region on the eliminated states, as rows.
+        const int box = lp.AddRow(0.0, 0.0);
+        double rhs = 0.0;
+        add_state(box, j, k, 1.0, &rhs);
+        lp.row_lower[box] = center - radius * scale + rhs;
+        lp.row_upper[box] = center + radius * scale + rhs;
+        if (!speed && constraints_.joint_limits) {
+          const int limit = lp.AddRow(0.0, 0.0);
+          double r = 0.0;
+          add_state(limit, j, k, 1.0, &r);
+          lp.row_lower[limit] = model_.q_lower_rad[i] + r;
+          lp.row_upper[limit] = model_.q_upper_rad[i] + r;
+          add_slacks(limit, 1.0);
+        }
+      }
+    }
+  }
+
+  // Linearised Euler dynamics (Eq. 13, 19-23), sparse assembly only.
+  for (int j = 0; j < m && !condensed; ++j) {
     const ForwardDynamicsJacobians& f = f_[j];
     for (int i = 0; i < n; ++i) {
       // q(j+1) - q(j) - p q'(j) = 0
@@ -325,6 +401,15 @@ DiscreteTrajectory IlpSolver::Extract(const std::vector<double>& x) const {
   t.m_l = x[layout_.Mass()];
   for (int j = 0; j < m; ++j) {
     for (int i = 0; i < n; ++i) t.tau[j][i] = x[layout_.Tau(j, i)];
+  }
+  if (options_.assembly == Assembly::kCondensed) {
+    const Eigen::Map<const Eigen::VectorXd> decision(x.data(), 1 + m * n);
+    for (int j = 1; j <= m; ++j) {
+      const Eigen::VectorXd state = P_[j] + G_[j] * decision;
+      t.q[j] = state.head(n);
+      t.qd[j] = state.tail(n);
+    }
+    return t;
   }
   for (int j = 1; j <= m; ++j) {
     for (int i = 0; i < n; ++i) {
@@ -508,6 +593,10 @@ bool IlpOptions::IsValid(std::string* why) const {
   if (!(initial_trust_radius > 0.0)) return fail("initial_trust_radius must be > 0");
   if (!(elastic_penalty > 0.0)) return fail("elastic_penalty must be > 0");
   return true;
+}
+
+const char* ToString(Assembly assembly) {
+  return assembly == Assembly::kSparse ? "sparse" : "condensed";
 }
 
 const char* ToString(IlpStatus status) {

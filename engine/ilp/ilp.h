@@ -42,11 +42,19 @@ struct DiscreteTrajectory {
 
 enum class RowMode { kInLp, kPostCheck };
 
+// Two assemblies of the same LP (METHOD section 5). kSparse: states are LP variables and the
+// linearised dynamics equality rows, O(m n^2) nonzeros. kCondensed (the paper's Eq. 24-28):
+// states eliminated by unrolling X(j) = Xp(j) + lambda_j m_l + sum_{i<j} mu_{j,i} tau(i), dense
+// lower-triangular rows, O(m^2 n^2) nonzeros. Both converge to the same optimum.
+enum class Assembly { kSparse, kCondensed };
+const char* ToString(Assembly assembly);
+
 struct IlpOptions {
   int max_iterations = 50;       // LP solves at most
   double tolerance = 1e-8;       // on the scaled defect and step
   double time_limit_s = 300.0;   // wall clock per start
   LpBackend lp = LpBackend::kClp;
+  Assembly assembly = Assembly::kSparse;
   RowMode zmp_mode = RowMode::kInLp;    // ZMP rows in the LP, or only checked afterwards
   RowMode jerk_mode = RowMode::kInLp;   // jerk rows in the LP, or only checked afterwards
   std::optional<double> static_bound_kg;  // m_l <= m_l+ (Eq. 34) when set
