@@ -118,7 +118,7 @@ class IlpSolver {
   LinearProgram Assemble(double radius, double penalty) const;
   DiscreteTrajectory Extract(const std::vector<double>& x) const;
   double Step(const DiscreteTrajectory& a, const DiscreteTrajectory& b) const;
-  bool Acceptable(double defect, double m_l) const;
+  bool Acceptable(double defect, double m_l, double current_defect, double current_m_l) const;
 
   const Model& model_;
   const ConstraintSet& constraints_;
@@ -433,11 +433,16 @@ double IlpSolver::Step(const DiscreteTrajectory& a, const DiscreteTrajectory& b)
 }
 
 // Filter: a trial is acceptable when no accepted pair dominates it (less defect or more m_l).
-bool IlpSolver::Acceptable(double defect, double m_l) const {
+// Against the current iterate it must also either reduce the defect or buy any increase of the
+// defect with at least as large a (scaled) gain in m_l: a step that trades a large defect for a
+// negligible m_l gain would otherwise enter and lock the filter.
+bool IlpSolver::Acceptable(double defect, double m_l, double current_defect,
+                           double current_m_l) const {
   for (const auto& [theta, mass] : filter_) {
     if (!(defect <= (1.0 - kFilterGamma) * theta || m_l >= mass + kFilterGamma * theta)) return false;
   }
-  return true;
+  if (defect <= (1.0 - kFilterGamma) * current_defect || defect <= options_.tolerance) return true;
+  return (m_l - current_m_l) / scales_.mass >= defect - current_defect;
 }
 
 IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
@@ -497,7 +502,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     record.m_l = trial.m_l;
     record.step = step;
     record.defect = trial_defect;
-    const bool accept = Acceptable(trial_defect, trial.m_l);
+    const bool accept = Acceptable(trial_defect, trial.m_l, defect, x_.m_l);
     record.accepted = accept;
     record.elapsed_s = elapsed();
     result.history.push_back(record);

@@ -1,5 +1,6 @@
 // CLP behind LpSolver. dual() on a fresh ClpSimplex per solve: no signal handler, no globals,
-// so separate solvers are safe in separate threads (DEPENDENCIES.md).
+// so separate solvers are safe in separate threads (DEPENDENCIES.md). A solver remembers the
+// last optimal basis and starts the next LP of the same shape from it.
 #include <cmath>
 #include <limits>
 
@@ -48,6 +49,10 @@ class ClpSolver : public LpSolver {
     model.loadProblem(matrix, col_lower.data(), col_upper.data(), lp.objective.data(),
                       row_lower.data(), row_upper.data());
     model.setOptimizationDirection(lp.maximize ? -1.0 : 1.0);
+    // Successive LPs of one ILP share their shape: start from the last optimal basis.
+    if (basis_.size() == static_cast<size_t>(rows + cols) && rows == last_rows_) {
+      model.copyinStatus(basis_.data());
+    }
     model.scaling(3);
     model.setPrimalTolerance(1e-10);
     model.setDualTolerance(1e-10);
@@ -72,12 +77,19 @@ class ClpSolver : public LpSolver {
         break;
     }
     if (solution.status == LpStatus::kOptimal) {
+      basis_.assign(model.statusArray(), model.statusArray() + rows + cols);
+      last_rows_ = rows;
       const double* x = model.primalColumnSolution();
       solution.x.assign(x, x + cols);
       solution.objective = model.objectiveValue();
     }
+    if (solution.status != LpStatus::kOptimal) basis_.clear();
     return solution;
   }
+
+ private:
+  std::vector<unsigned char> basis_;  // column then row statuses of the last optimal solve
+  int last_rows_ = -1;
 };
 
 }  // namespace

@@ -45,6 +45,8 @@ struct LpSolution {
 enum class LpBackend { kClp, kGlpk };
 const char* ToString(LpBackend backend);
 
+// A solver may keep state between solves (CLP reuses the last optimal basis when the next LP
+// has the same shape, which is what successive ILP iterations produce).
 class LpSolver {
  public:
   virtual ~LpSolver() = default;
