@@ -3,11 +3,14 @@
 //   scaling in m for the sparse and condensed assemblies, arm2 and the 6-joint URDF arm (3 active);
 //   Ipopt on the same discrete problem, cold and warm;
 //   8 starts on 1 and on 2 threads.
+#include <algorithm>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include <benchmark/benchmark.h>
 
+#include "engine/dynamics/dynamics.h"
 #include "engine/given_path/given_path.h"
 #include "engine/ilp/ilp.h"
 #include "engine/ilp/starts.h"
@@ -46,6 +49,10 @@ void RunIlp(benchmark::State& state, const char* example, engine::Assembly assem
   const engine::DiscreteTrajectory start = Start(job, m, engine::StartKind::kGivenPath);
   engine::IlpOptions options;
   options.assembly = assembly;
+  // The static bound of Eq. (34), as the study and dlcc solve use it.
+  engine::DynamicsData data(job.model);
+  options.static_bound_kg = std::min(engine::StaticCapacity(job.model, data, start.q.front()),
+                                     engine::StaticCapacity(job.model, data, start.q.back()));
   int iterations = 0;
   double m_l = 0.0;
   for (auto _ : state) {
