@@ -522,6 +522,15 @@ DecodeResult DecodeJob(const nlohmann::json& description) {
                                   : Eigen::VectorXd::Constant(n, jerk->front());
       }
     }
+    for (size_t k = 0; k < job.optimal.starts.size(); ++k) {
+      const engine::StartSpec& start = job.optimal.starts[k];
+      if (start.kind == engine::StartKind::kExplicit && !start.samples_rad.empty() &&
+          start.samples_rad.front().size() != n) {
+        problems.Add(JoinPointer(JoinPointer("/solver/starts", k), "q_rad"), "size_mismatch",
+                     "samples must have one angle per active joint (" + std::to_string(n) +
+                         "), got " + std::to_string(start.samples_rad.front().size()));
+      }
+    }
     if (ik_seed) {
       if (static_cast<int>(ik_seed->size()) != n) {
         problems.Add("/task/ik_seed_rad", "size_mismatch",

@@ -10,7 +10,37 @@ constexpr int kMaxStarts = 16;
 engine::StartKind StartKindOf(const std::string& name) {
   if (name == "joint_line") return engine::StartKind::kJointLine;
   if (name == "perturbed") return engine::StartKind::kPerturbed;
+  if (name == "explicit") return engine::StartKind::kExplicit;
   return engine::StartKind::kGivenPath;
+}
+
+// explicit start: "q_rad", 2..1000 joint vectors of one length, no two consecutive equal.
+void ReadSamples(ObjectReader& r, engine::StartSpec* spec, Problems* problems) {
+  const Json* list = r.Get("q_rad", true);
+  if (list == nullptr) return;
+  const std::string pointer = r.PointerTo("q_rad");
+  if (!list->is_array() || list->size() < 2 || list->size() > 1000) {
+    problems->Add(pointer, list->is_array() ? "size" : "type",
+                  "must be an array of 2 to 1000 joint vectors");
+    return;
+  }
+  for (size_t i = 0; i < list->size(); ++i) {
+    const std::string item = JoinPointer(pointer, i);
+    auto numbers = AsNumbers((*list)[i], item, 1, 12, std::nullopt, std::nullopt, problems);
+    if (!numbers) continue;
+    Eigen::VectorXd q = Eigen::Map<Eigen::VectorXd>(numbers->data(), numbers->size());
+    if (!spec->samples_rad.empty() && q.size() != spec->samples_rad.front().size()) {
+      problems->Add(item, "size_mismatch", "has " + std::to_string(q.size()) +
+                                               " angles, the first sample " +
+                                               std::to_string(spec->samples_rad.front().size()));
+      continue;
+    }
+    if (!spec->samples_rad.empty() && (q - spec->samples_rad.back()).norm() == 0.0) {
+      problems->Add(item, "order", "repeats the previous sample");
+      continue;
+    }
+    spec->samples_rad.push_back(q);
+  }
 }
 
 }  // namespace
@@ -52,13 +82,14 @@ void ReadSolver(const Json& value, Job* job, Problems* problems) {
       for (size_t i = 0; i < starts->size(); ++i) {
         ObjectReader r((*starts)[i], JoinPointer(pointer, i), problems);
         engine::StartSpec spec;
-        auto type = r.Enum("type", true, {"given_path", "joint_line", "perturbed"});
+        auto type = r.Enum("type", true, {"given_path", "joint_line", "perturbed", "explicit"});
         if (type) spec.kind = StartKindOf(*type);
         if (type && *type == "perturbed") {
           if (auto of = r.Enum("of", false, {"given_path", "joint_line"})) spec.base = StartKindOf(*of);
           if (auto seed = r.Integer("seed", false, 0, 2147483647)) spec.seed = static_cast<std::uint64_t>(*seed);
           if (auto a = r.Number("amplitude_rad", false, Bound{0.0, true}, Bound{1.0})) spec.amplitude_rad = *a;
         }
+        if (type && *type == "explicit") ReadSamples(r, &spec, problems);
         auto label = r.String("label", false, 100);
         r.Finish();
         if (!type) continue;

@@ -93,6 +93,25 @@ TEST(Ilp, StopTokenCancelsBeforeTheNextIteration) {
   EXPECT_EQ(result.iterations, 1);
 }
 
+TEST(Starts, ExplicitStartMustJoinTheTaskEnds) {
+  const Model model = *BuildPreset("arm2");
+  Task task;
+  task.space = Task::Space::kJoint;
+  task.path = Curve::Spline({Eigen::Vector2d(0.0, 1.0), Eigen::Vector2d(1.0, 0.5)});
+  task.duration_s = 1.0;
+  StartSpec spec;
+  spec.kind = StartKind::kExplicit;
+  spec.samples_rad = {Eigen::Vector2d(0.0, 1.0), Eigen::Vector2d(0.7, 0.9), Eigen::Vector2d(1.0, 0.5)};
+  DiscreteTrajectory start;
+  ASSERT_FALSE(MakeStart(model, task, spec, 20, 0.0, &start));
+  EXPECT_NEAR(start.q[10][0], 0.7, 0.2);  // passes near the middle sample
+  EXPECT_TRUE(start.qd.back().isZero());
+  spec.samples_rad.back() = Eigen::Vector2d(1.0, 0.6);
+  auto failure = MakeStart(model, task, spec, 20, 0.0, &start);
+  ASSERT_TRUE(failure);
+  EXPECT_NE(failure->message.find("must end"), std::string::npos) << failure->message;
+}
+
 TEST(Ilp, InvalidOptionsAreRejectedWithAReason) {
   IlpOptions options;
   std::string why;

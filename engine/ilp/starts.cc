@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <random>
+#include <sstream>
 
 #include "engine/dynamics/dynamics.h"
 
@@ -9,14 +10,38 @@ namespace dlcc::engine {
 namespace {
 
 // Joint states of a start at the Euler nodes.
-std::optional<PathFailure> Nodes(const Model& model, const Task& task, StartKind kind,
-                                 int intervals, std::vector<JointState>* nodes) {
+std::optional<PathFailure> Nodes(const Model& model, const Task& task, const StartSpec& spec,
+                                 StartKind kind, int intervals, std::vector<JointState>* nodes) {
   JointTrajectory path(model, task);
   std::vector<JointState> along;
   if (auto failure = path.Sample(intervals + 1, &along)) return failure;
   if (kind == StartKind::kGivenPath) {
     *nodes = std::move(along);
     return std::nullopt;
+  }
+  if (kind == StartKind::kExplicit) {
+    constexpr double kEndTolerance_rad = 1e-6;
+    const auto& samples = spec.samples_rad;
+    for (int end = 0; end < 2; ++end) {
+      const Eigen::VectorXd& given = end == 0 ? samples.front() : samples.back();
+      const Eigen::VectorXd& task_q = end == 0 ? along.front().q : along.back().q;
+      if ((given - task_q).cwiseAbs().maxCoeff() > kEndTolerance_rad) {
+        PathFailure failure;
+        failure.t_s = end == 0 ? 0.0 : task.duration_s;
+        std::ostringstream text;
+        text.precision(10);
+        text << "the explicit start must " << (end == 0 ? "begin" : "end")
+             << " at the task's configuration q = [" << task_q.transpose() << "] rad, not ["
+             << given.transpose() << "]";
+        failure.message = text.str();
+        return failure;
+      }
+    }
+    Task joint_task = task;
+    joint_task.space = Task::Space::kJoint;
+    joint_task.path = Curve::Spline(samples);
+    JointTrajectory joint_path(model, joint_task);
+    return joint_path.Sample(intervals + 1, nodes);
   }
   // Straight line in joint space between the path's end configurations, same time law.
   const Eigen::VectorXd q0 = along.front().q, dq = along.back().q - along.front().q;
@@ -44,6 +69,8 @@ const char* ToString(StartKind kind) {
       return "joint_line";
     case StartKind::kPerturbed:
       return "perturbed";
+    case StartKind::kExplicit:
+      return "explicit";
   }
   return "?";
 }
@@ -70,7 +97,7 @@ std::optional<PathFailure> MakeStart(const Model& model, const Task& task, const
   const int n = model.dof();
   std::vector<JointState> nodes;
   const StartKind kind = spec.kind == StartKind::kPerturbed ? spec.base : spec.kind;
-  if (auto failure = Nodes(model, task, kind, intervals, &nodes)) return failure;
+  if (auto failure = Nodes(model, task, spec, kind, intervals, &nodes)) return failure;
   if (spec.kind == StartKind::kPerturbed) {
     // delta q = a xi_i sin^2(pi t / T): zero with zero velocity at both ends.
     std::mt19937_64 rng(spec.seed);

@@ -1,5 +1,5 @@
 // Initial guesses for the ILP (METHOD section 6): the task's own path, the straight line in joint
-// space, and seeded perturbations of either, each sampled on the Euler grid with torques from
+// space, seeded perturbations of either, and joint samples a user supplies, each sampled on the Euler grid with torques from
 // inverse dynamics at a guessed payload. Pure functions; thread-safe.
 #pragma once
 
@@ -15,7 +15,7 @@
 
 namespace dlcc::engine {
 
-enum class StartKind { kGivenPath, kJointLine, kPerturbed };
+enum class StartKind { kGivenPath, kJointLine, kPerturbed, kExplicit };
 const char* ToString(StartKind kind);
 
 struct StartSpec {
@@ -24,6 +24,9 @@ struct StartSpec {
   StartKind base = StartKind::kGivenPath;  // perturbed: what is perturbed
   std::uint64_t seed = 1;                  // perturbed: reproducible from this
   double amplitude_rad = 0.1;              // perturbed: size of the bumps
+  // explicit: joint samples (one entry per active joint each), a joint-space spline through
+  // them re-timed by the task's time law; must begin and end at the task's end configurations.
+  std::vector<Eigen::VectorXd> samples_rad;
 };
 
 // The default set: given_path, joint_line, and a perturbation of each.

@@ -1,0 +1,100 @@
+// Verification of a discrete trajectory in continuous time (METHOD section 7): the torque profile
+// of a DiscreteTrajectory (ilp.h), held over each interval, drives the continuous dynamics
+//   X' = [q'; f(q, q', tau(t), m_l)],   X(0) = the first node,   t in [0, T]      (Eq. 8-12)
+// integrated by SUNDIALS CVODES to a tight tolerance. The result says how far the continuous end
+// state lands from the trajectory's last node (the target the ILP met on its Euler grid) and how
+// the constraints fare in continuous time, at check points inside every interval and at the nodes.
+//
+// What is checked, at every check point, in the constraint's own unit (> 0 is a violation):
+//   torque_speed  tau(t) - (k1 - k2 q'(t)) and (-k1 - k2 q'(t)) - tau(t), N m, per joint;
+//   joint_limits  q(t) - q_max and q_min - q(t), rad, per joint with a finite limit;
+//   zmp           x_zmp - (ankle + toe) and (ankle - heel) - x_zmp, m, with q'' = f at that point;
+//   jerk          |q'''(t)| - limit, rad/s^3, per joint. Inside an interval q''' is exact:
+//                 d/dt f = df/dq q' + df/dq' q'' + df/dtau tau'(t). Under the zero-order hold q''
+//                 jumps at every interior node; such a jump is counted as a jerk of
+//                 |q''(t_j+) - q''(t_j-)| / p, a step of q'' spread over one interval, which is
+//                 what the ILP's finite-difference jerk rows bound (and independent of how many
+//                 check points there are, unlike a difference quotient over the check points).
+// At a node the torque has two values under the zero-order hold; both sides are checked.
+//
+// The integration runs interval by interval: the torque (or its slope) is discontinuous at the
+// nodes, so CVODES stops exactly at each node (a stop time) and is re-initialised there, which
+// keeps every step inside one smooth piece. BDF and Adams both use Newton iteration with a dense
+// direct linear solver and the exact Jacobian [[0, I], [df/dq, df/dq']] from our Jet derivatives
+// (dynamics.h); Adams with Newton is accurate on this non-stiff problem and needs no second
+// nonlinear-solver library.
+//
+// Threads: a call owns everything it creates (its own SUNDIALS context); the Model may be shared
+// between concurrent calls. No SUNDIALS type appears in this header.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "engine/given_path/given_path.h"
+#include "engine/ilp/ilp.h"
+#include "engine/model/model.h"
+
+namespace dlcc::engine {
+
+// How the torques tau(0..m-1) of the m intervals become a function of time.
+enum class TorqueHold {
+  kZeroOrder,  // tau(j) on [t_j, t_j+1): the ILP's Euler model's assumption
+  kLinear,     // tau(j) -> tau(j+1) linearly on [t_j, t_j+1); the last interval holds tau(m-1)
+};
+
+enum class IntegratorMethod {
+  kBdf,    // CV_BDF, orders 1-5
+  kAdams,  // CV_ADAMS, orders 1-12, Newton iteration with the same dense solver
+};
+
+struct VerifyOptions {
+  TorqueHold hold = TorqueHold::kZeroOrder;
+  IntegratorMethod method = IntegratorMethod::kBdf;
+  double rtol = 1e-10;  // CVODES relative tolerance, > 0; tighter costs more steps
+  double atol = 1e-12;  // CVODES absolute tolerance on every state (rad, rad/s), > 0
+  // Check points equally spaced strictly inside each interval (dense output), >= 0; the nodes are
+  // always checked too. More points find narrow violations more surely, at little cost.
+  int checks_per_interval = 10;
+  // CVODES steps allowed per interval before it gives up (mxstep), >= 1.
+  long max_steps_per_interval = 100000;
+  bool IsValid(std::string* why) const;
+};
+
+struct Violation {
+  double value = 0.0;       // > 0 is a violation, <= 0 a margin, in the constraint's unit
+  std::string constraint;   // "torque_speed", "joint_limits", "zmp" or "jerk"
+  int joint = -1;           // dof index; -1 for the ZMP
+  double time_s = 0.0;
+  std::string side;         // "upper" or "lower"
+};
+
+struct VerifyResult {
+  bool ok = false;          // the integration reached T (the constraints may still be violated)
+  std::string message;      // a sentence for people: the outcome, or why it failed
+  // The continuous end state minus the trajectory's last node (the target), dof entries each.
+  Eigen::VectorXd final_q_error_rad, final_qd_error_rad_s;
+  double final_state_error = 0.0;  // max abs of both (rad and rad/s mixed, as METHOD reports)
+  // The worst (largest value) per constraint kind that applies, even when negative (a margin), in
+  // the order torque_speed, joint_limits, zmp, jerk.
+  std::vector<Violation> worst;
+  Violation max_violation;  // the largest of `worst`; constraint empty when no kind applies
+  // The continuous solution at the check points and nodes, in time order, each time once.
+  std::vector<double> t_s;
+  std::vector<Eigen::VectorXd> q, qd;
+  // CVODES statistics summed over the intervals.
+  long steps = 0, rhs_evaluations = 0, jacobian_evaluations = 0, error_test_failures = 0;
+  double time_s = 0.0;  // wall clock of the call
+};
+
+// Integrates `trajectory`'s torque profile (m >= 1 intervals, m + 1 nodes of model.dof() entries,
+// payload trajectory.m_l) over its duration and checks `constraints` in continuous time. Bad
+// options or an inconsistent trajectory give ok = false with the reason in message, as does an
+// integration failure (then the solution and statistics up to the failure are kept).
+VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constraints,
+                              const DiscreteTrajectory& trajectory,
+                              const VerifyOptions& options = {});
+
+}  // namespace dlcc::engine
