@@ -31,9 +31,11 @@ add_library(dlcc_engine
   ilp/starts.cc
   study/optimal_study.cc
   nlp/ipopt_crosscheck.cc
+  integrate/verify.cc
 )
 target_include_directories(dlcc_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dlcc_engine
   PUBLIC Eigen3::Eigen
   PUBLIC Threads::Threads
-  PRIVATE dlcc_warnings Ceres::ceres urdfdom::urdfdom_model PkgConfig::CLP PkgConfig::IPOPT dlcc_glpk)
+  PRIVATE dlcc_warnings Ceres::ceres urdfdom::urdfdom_model PkgConfig::CLP PkgConfig::IPOPT dlcc_glpk
+          SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)

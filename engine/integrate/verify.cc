@@ -1,0 +1,459 @@
+#include "engine/integrate/verify.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <exception>
+#include <limits>
+#include <sstream>
+
+#include <cvodes/cvodes.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include "engine/dynamics/dynamics.h"
+
+namespace dlcc::engine {
+namespace {
+
+using Eigen::VectorXd;
+
+// The piecewise torque profile tau(t) and its slope, on interval j of the trajectory.
+class TorqueProfile {
+ public:
+  TorqueProfile(const DiscreteTrajectory& trajectory, TorqueHold hold)
+      : trajectory_(trajectory), hold_(hold), m_(trajectory.intervals()) {}
+
+  // Node time t_j, j in [0, m]; the last node is exactly T.
+  double Node(int j) const {
+    return j == m_ ? trajectory_.duration_s : trajectory_.duration_s * j / m_;
+  }
+
+  // tau(t) and tau'(t) on interval j (t in [t_j, t_j+1]), dof entries each; no allocation.
+  void At(int j, double t, VectorXd* tau, VectorXd* tau_dot) const {
+    if (hold_ == TorqueHold::kZeroOrder || j + 1 >= m_) {
+      *tau = trajectory_.tau[j];
+      tau_dot->setZero();
+      return;
+    }
+    const double length = Node(j + 1) - Node(j);
+    const double s = (t - Node(j)) / length;
+    *tau_dot = (trajectory_.tau[j + 1] - trajectory_.tau[j]) / length;
+    *tau = trajectory_.tau[j] + s * (trajectory_.tau[j + 1] - trajectory_.tau[j]);
+  }
+
+ private:
+  const DiscreteTrajectory& trajectory_;
+  TorqueHold hold_;
+  int m_;
+};
+
+// What the CVODES callbacks see: the dynamics workspace, the current interval, and the last error
+// an exception or CVODES itself reported (exceptions never cross the C callbacks).
+struct Problem {
+  const Model* model = nullptr;
+  const TorqueProfile* profile = nullptr;
+  double m_l = 0.0;
+  int interval = 0;
+  DynamicsData data;
+  ForwardDynamicsJacobians jacobians;
+  VectorXd tau, tau_dot, qdd;
+  std::string callback_error;  // from an exception in a callback
+  std::string cvode_error;     // the last message CVODES reported
+
+  explicit Problem(const Model& m)
+      : model(&m), data(m), jacobians(m.dof()), tau(m.dof()), tau_dot(m.dof()), qdd(m.dof()) {}
+};
+
+// X' = [q'; f(q, q', tau(t), m_l)]. Returns 1 (recoverable: CVODES retries with a smaller step)
+// when f is not finite, -1 after an exception.
+int Rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
+  auto* p = static_cast<Problem*>(user);
+  try {
+    const int n = p->model->dof();
+    Eigen::Map<const VectorXd> x(N_VGetArrayPointer(y), 2 * n);
+    Eigen::Map<VectorXd> dx(N_VGetArrayPointer(ydot), 2 * n);
+    p->profile->At(p->interval, t, &p->tau, &p->tau_dot);
+    ForwardDynamics(*p->model, p->data, x.head(n), x.tail(n), p->tau, p->m_l, p->qdd);
+    if (!p->qdd.allFinite()) return 1;
+    dx.head(n) = x.tail(n);
+    dx.tail(n) = p->qdd;
+    return 0;
+  } catch (const std::exception& e) {
+    p->callback_error = std::string("right-hand side threw: ") + e.what();
+  } catch (...) {
+    p->callback_error = "right-hand side threw an unknown exception";
+  }
+  return -1;
+}
+
+// dX'/dX = [[0, I], [df/dq, df/dq']], exact (tau depends on t only).
+int Jacobian(sunrealtype t, N_Vector y, N_Vector, SUNMatrix jac, void* user, N_Vector, N_Vector,
+             N_Vector) {
+  auto* p = static_cast<Problem*>(user);
+  try {
+    const int n = p->model->dof();
+    Eigen::Map<const VectorXd> x(N_VGetArrayPointer(y), 2 * n);
+    Eigen::Map<Eigen::MatrixXd> J(SUNDenseMatrix_Data(jac), 2 * n, 2 * n);  // column-major
+    p->profile->At(p->interval, t, &p->tau, &p->tau_dot);
+    ForwardDynamicsDerivatives(*p->model, p->data, x.head(n), x.tail(n), p->tau, p->m_l,
+                               &p->jacobians);
+    if (!p->jacobians.d_q.allFinite() || !p->jacobians.d_qd.allFinite()) return 1;
+    J.setZero();
+    J.topRightCorner(n, n).setIdentity();
+    J.bottomLeftCorner(n, n) = p->jacobians.d_q;
+    J.bottomRightCorner(n, n) = p->jacobians.d_qd;
+    return 0;
+  } catch (const std::exception& e) {
+    p->callback_error = std::string("Jacobian threw: ") + e.what();
+  } catch (...) {
+    p->callback_error = "Jacobian threw an unknown exception";
+  }
+  return -1;
+}
+
+void ErrorHandler(int, const char*, const char* function, char* message, void* user) {
+  auto* p = static_cast<Problem*>(user);
+  p->cvode_error = std::string(function != nullptr ? function : "CVODES") + ": " +
+                   (message != nullptr ? message : "");
+}
+
+std::string FlagName(int flag) {
+  char* name = CVodeGetReturnFlagName(flag);  // malloc'ed by SUNDIALS 6
+  std::string text = name != nullptr ? name : std::to_string(flag);
+  std::free(name);
+  return text;
+}
+
+// Everything SUNDIALS allocates for one call, freed in reverse order.
+struct Cvodes {
+  SUNContext context = nullptr;
+  N_Vector y = nullptr;
+  SUNMatrix matrix = nullptr;
+  SUNLinearSolver solver = nullptr;
+  void* memory = nullptr;
+  Cvodes() = default;
+  Cvodes(const Cvodes&) = delete;
+  Cvodes& operator=(const Cvodes&) = delete;
+  ~Cvodes() {
+    if (memory != nullptr) CVodeFree(&memory);
+    if (solver != nullptr) SUNLinSolFree(solver);
+    if (matrix != nullptr) SUNMatDestroy(matrix);
+    if (y != nullptr) N_VDestroy(y);
+    if (context != nullptr) SUNContext_Free(&context);
+  }
+};
+
+enum Kind { kTorque = 0, kLimits = 1, kZmpKind = 2, kJerkKind = 3, kKinds = 4 };
+constexpr std::array<const char*, kKinds> kKindNames = {"torque_speed", "joint_limits", "zmp",
+                                                        "jerk"};
+
+// Evaluates the constraints at one point of the continuous solution and keeps the worst per kind.
+class Checker {
+ public:
+  Checker(const Model& model, const ConstraintSet& constraints, double m_l)
+      : model_(model),
+        constraints_(constraints),
+        m_l_(m_l),
+        data_(model),
+        jacobians_(model.dof()),
+        qdd_(model.dof()),
+        jerk_(model.dof()) {
+    applies_[kTorque] = constraints.torque_speed;
+    if (constraints.joint_limits) {
+      for (int i = 0; i < model.dof(); ++i) {
+        applies_[kLimits] = applies_[kLimits] || std::isfinite(model.q_lower_rad[i]) ||
+                            std::isfinite(model.q_upper_rad[i]);
+      }
+    }
+    applies_[kZmpKind] = constraints.zmp;
+    applies_[kJerkKind] = constraints.jerk_max_rad_s3.has_value();
+    for (int k = 0; k < kKinds; ++k) {
+      worst_[k].value = -std::numeric_limits<double>::infinity();
+      worst_[k].constraint = kKindNames[k];
+    }
+  }
+
+  // The state (q, q') at time t, driven by tau with slope tau_dot. Leaves q'' in qdd().
+  void At(double t, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& qd,
+          const VectorXd& tau, const VectorXd& tau_dot) {
+    const int n = model_.dof();
+    if (applies_[kJerkKind]) {
+      ForwardDynamicsDerivatives(model_, data_, q, qd, tau, m_l_, &jacobians_);
+      qdd_ = jacobians_.qdd;
+      jerk_ = jacobians_.d_q * qd + jacobians_.d_qd * qdd_ + jacobians_.d_tau * tau_dot;
+    } else {
+      ForwardDynamics(model_, data_, q, qd, tau, m_l_, qdd_);
+    }
+    for (int i = 0; i < n; ++i) {
+      if (applies_[kTorque]) {
+        Note(kTorque, tau[i] - model_.motors[i].UpperTorque(qd[i]), i, t, "upper");
+        Note(kTorque, model_.motors[i].LowerTorque(qd[i]) - tau[i], i, t, "lower");
+      }
+      if (applies_[kLimits]) {
+        if (std::isfinite(model_.q_upper_rad[i])) {
+          Note(kLimits, q[i] - model_.q_upper_rad[i], i, t, "upper");
+        }
+        if (std::isfinite(model_.q_lower_rad[i])) {
+          Note(kLimits, model_.q_lower_rad[i] - q[i], i, t, "lower");
+        }
+      }
+      if (applies_[kJerkKind]) Jerk(jerk_[i], i, t);
+    }
+    if (applies_[kZmpKind]) {
+      const double x = ComputeZmp(model_, data_, q, qd, qdd_).X(m_l_);
+      Note(kZmpKind, x - model_.support->UpperX(), -1, t, "upper");
+      Note(kZmpKind, model_.support->LowerX() - x, -1, t, "lower");
+    }
+  }
+
+  // A jump of q'' at a node (zero-order hold), spread over one interval of length p.
+  void Jump(double t, const VectorXd& qdd_left, const VectorXd& qdd_right, double p) {
+    if (!applies_[kJerkKind]) return;
+    for (int i = 0; i < model_.dof(); ++i) Jerk((qdd_right[i] - qdd_left[i]) / p, i, t);
+  }
+
+  const VectorXd& qdd() const { return qdd_; }
+
+  std::vector<Violation> Worst() const {
+    std::vector<Violation> worst;
+    for (int k = 0; k < kKinds; ++k) {
+      if (applies_[k] && std::isfinite(worst_[k].value)) worst.push_back(worst_[k]);
+    }
+    return worst;
+  }
+
+ private:
+  void Jerk(double jerk, int i, double t) {
+    Note(kJerkKind, std::abs(jerk) - (*constraints_.jerk_max_rad_s3)[i], i, t,
+         jerk >= 0.0 ? "upper" : "lower");
+  }
+  void Note(Kind kind, double value, int joint, double t, const char* side) {
+    Violation& w = worst_[kind];
+    if (value > w.value || std::isnan(value)) {
+      if (std::isnan(w.value)) return;  // the first NaN stays: it is the one to report
+      w.value = value;
+      w.joint = joint;
+      w.time_s = t;
+      w.side = side;
+    }
+  }
+
+  const Model& model_;
+  const ConstraintSet& constraints_;
+  double m_l_;
+  DynamicsData data_;
+  ForwardDynamicsJacobians jacobians_;
+  VectorXd qdd_, jerk_;
+  std::array<bool, kKinds> applies_{};
+  std::array<Violation, kKinds> worst_;
+};
+
+// Why the inputs cannot be verified, or empty.
+std::string CheckInputs(const Model& model, const ConstraintSet& constraints,
+                        const DiscreteTrajectory& t, const VerifyOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) return "invalid options: " + why;
+  const int n = model.dof(), m = t.intervals();
+  std::ostringstream text;
+  if (m < 1) return "the trajectory has no interval";
+  if (static_cast<int>(t.q.size()) != m + 1 || static_cast<int>(t.qd.size()) != m + 1) {
+    text << "the trajectory must have m + 1 = " << m + 1 << " nodes, got " << t.q.size()
+         << " q and " << t.qd.size() << " q'";
+    return text.str();
+  }
+  for (int j = 0; j <= m; ++j) {
+    if (t.q[j].size() != n || t.qd[j].size() != n || (j < m && t.tau[j].size() != n)) {
+      text << "node " << j << " does not have " << n << " entries per vector";
+      return text.str();
+    }
+    if (j < m && !t.tau[j].allFinite()) {
+      text << "the torque of interval " << j << " is not finite";
+      return text.str();
+    }
+  }
+  if (!t.q[0].allFinite() || !t.qd[0].allFinite()) return "the first node is not finite";
+  if (!(t.duration_s > 0.0) || !std::isfinite(t.duration_s)) {
+    text << "duration_s must be > 0, got " << t.duration_s;
+    return text.str();
+  }
+  if (!std::isfinite(t.m_l)) return "the payload m_l is not finite";
+  if (constraints.zmp && !model.support) return "the ZMP constraint needs a model with a support";
+  if (constraints.jerk_max_rad_s3 && constraints.jerk_max_rad_s3->size() != n) {
+    text << "jerk_max_rad_s3 must have " << n << " entries, got "
+         << constraints.jerk_max_rad_s3->size();
+    return text.str();
+  }
+  return {};
+}
+
+}  // namespace
+
+bool VerifyOptions::IsValid(std::string* why) const {
+  auto fail = [why](std::string message) {
+    if (why != nullptr) *why = std::move(message);
+    return false;
+  };
+  auto got = [](const char* rule, double value) {
+    std::ostringstream text;
+    text << rule << ", got " << value;
+    return text.str();
+  };
+  if (!(rtol > 0.0) || !std::isfinite(rtol)) return fail(got("rtol must be > 0", rtol));
+  if (!(atol > 0.0) || !std::isfinite(atol)) return fail(got("atol must be > 0", atol));
+  if (checks_per_interval < 0) {
+    return fail(got("checks_per_interval must be >= 0", checks_per_interval));
+  }
+  if (max_steps_per_interval < 1) {
+    return fail(got("max_steps_per_interval must be >= 1", static_cast<double>(max_steps_per_interval)));
+  }
+  if (hold != TorqueHold::kZeroOrder && hold != TorqueHold::kLinear) return fail("unknown hold");
+  if (method != IntegratorMethod::kBdf && method != IntegratorMethod::kAdams) {
+    return fail("unknown method");
+  }
+  return true;
+}
+
+VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constraints,
+                              const DiscreteTrajectory& trajectory, const VerifyOptions& options) {
+  const auto begin = std::chrono::steady_clock::now();
+  VerifyResult result;
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+  };
+  result.message = CheckInputs(model, constraints, trajectory, options);
+  if (!result.message.empty()) {
+    result.time_s = elapsed();
+    return result;
+  }
+  const int n = model.dof(), m = trajectory.intervals();
+  const TorqueProfile profile(trajectory, options.hold);
+  Problem problem(model);
+  problem.profile = &profile;
+  problem.m_l = trajectory.m_l;
+  Checker checker(model, constraints, trajectory.m_l);
+
+  Cvodes cv;
+  auto fail = [&](const std::string& what) {
+    result.ok = false;
+    result.message = what;
+    result.worst = checker.Worst();
+    result.time_s = elapsed();
+    return result;
+  };
+  if (SUNContext_Create(nullptr, &cv.context) != 0) return fail("SUNContext_Create failed");
+  cv.y = N_VNew_Serial(2 * n, cv.context);
+  cv.matrix = SUNDenseMatrix(2 * n, 2 * n, cv.context);
+  if (cv.y == nullptr || cv.matrix == nullptr) return fail("SUNDIALS could not allocate");
+  cv.solver = SUNLinSol_Dense(cv.y, cv.matrix, cv.context);
+  cv.memory = CVodeCreate(options.method == IntegratorMethod::kBdf ? CV_BDF : CV_ADAMS, cv.context);
+  if (cv.solver == nullptr || cv.memory == nullptr) return fail("SUNDIALS could not allocate");
+  Eigen::Map<VectorXd> x(N_VGetArrayPointer(cv.y), 2 * n);
+  x.head(n) = trajectory.q[0];
+  x.tail(n) = trajectory.qd[0];
+
+  auto setup = [&]() -> std::string {
+    int flag = CVodeSetErrHandlerFn(cv.memory, ErrorHandler, &problem);
+    if (flag == CV_SUCCESS) flag = CVodeInit(cv.memory, Rhs, profile.Node(0), cv.y);
+    if (flag == CV_SUCCESS) flag = CVodeSStolerances(cv.memory, options.rtol, options.atol);
+    if (flag == CV_SUCCESS) flag = CVodeSetUserData(cv.memory, &problem);
+    if (flag == CV_SUCCESS) flag = CVodeSetLinearSolver(cv.memory, cv.solver, cv.matrix);
+    if (flag == CV_SUCCESS) flag = CVodeSetJacFn(cv.memory, Jacobian);
+    if (flag == CV_SUCCESS) flag = CVodeSetMaxNumSteps(cv.memory, options.max_steps_per_interval);
+    if (flag != CV_SUCCESS) return "CVODES setup failed: " + FlagName(flag) + " " + problem.cvode_error;
+    return {};
+  };
+  if (const std::string why = setup(); !why.empty()) return fail(why);
+
+  // CVODES' counters restart at every CVodeReInit, so they are summed per interval.
+  auto add_statistics = [&] {
+    long steps = 0, rhs = 0, lin_rhs = 0, jacobians = 0, error_tests = 0;
+    CVodeGetNumSteps(cv.memory, &steps);
+    CVodeGetNumRhsEvals(cv.memory, &rhs);
+    CVodeGetNumLinRhsEvals(cv.memory, &lin_rhs);
+    CVodeGetNumJacEvals(cv.memory, &jacobians);
+    CVodeGetNumErrTestFails(cv.memory, &error_tests);
+    result.steps += steps;
+    result.rhs_evaluations += rhs + lin_rhs;
+    result.jacobian_evaluations += jacobians;
+    result.error_test_failures += error_tests;
+  };
+  auto record = [&](double t) {
+    result.t_s.push_back(t);
+    result.q.push_back(x.head(n));
+    result.qd.push_back(x.tail(n));
+  };
+
+  VectorXd tau(n), tau_dot(n), qdd_left(n);
+  const int checks = options.checks_per_interval;
+  for (int j = 0; j < m; ++j) {
+    const double t0 = profile.Node(j), t1 = profile.Node(j + 1);
+    problem.interval = j;
+    if (j > 0 && CVodeReInit(cv.memory, t0, cv.y) != CV_SUCCESS) {
+      return fail("CVodeReInit failed at node " + std::to_string(j) + ": " + problem.cvode_error);
+    }
+    if (CVodeSetStopTime(cv.memory, t1) != CV_SUCCESS) {
+      return fail("CVodeSetStopTime failed: " + problem.cvode_error);
+    }
+    // The node from the right: this interval's torque.
+    record(t0);
+    profile.At(j, t0, &tau, &tau_dot);
+    checker.At(t0, x.head(n), x.tail(n), tau, tau_dot);
+    if (j > 0) checker.Jump(t0, qdd_left, checker.qdd(), t1 - t0);
+    for (int k = 1; k <= checks + 1; ++k) {
+      const double tout = k == checks + 1 ? t1 : t0 + (t1 - t0) * k / (checks + 1);
+      double reached = t0;
+      const int flag = CVode(cv.memory, tout, cv.y, &reached, CV_NORMAL);
+      if (flag < 0) {
+        add_statistics();
+        std::ostringstream why;
+        why << "CVODES failed in interval " << j << " at t = " << reached << " s: "
+            << FlagName(flag);
+        if (!problem.callback_error.empty()) why << " (" << problem.callback_error << ")";
+        if (!problem.cvode_error.empty()) why << " (" << problem.cvode_error << ")";
+        return fail(why.str());
+      }
+      profile.At(j, tout, &tau, &tau_dot);
+      if (k <= checks) record(tout);
+      // At k = checks + 1: the next node from the left, still this interval's torque.
+      checker.At(tout, x.head(n), x.tail(n), tau, tau_dot);
+    }
+    qdd_left = checker.qdd();
+    add_statistics();
+  }
+  record(profile.Node(m));
+
+  result.ok = true;
+  result.final_q_error_rad = x.head(n) - trajectory.q[m];
+  result.final_qd_error_rad_s = x.tail(n) - trajectory.qd[m];
+  result.final_state_error = std::max(result.final_q_error_rad.cwiseAbs().maxCoeff(),
+                                      result.final_qd_error_rad_s.cwiseAbs().maxCoeff());
+  result.worst = checker.Worst();
+  for (const Violation& v : result.worst) {
+    if (result.max_violation.constraint.empty() || v.value > result.max_violation.value) {
+      result.max_violation = v;
+    }
+  }
+  std::ostringstream text;
+  text.precision(4);
+  text << "Integrated " << m << " intervals ("
+       << (options.hold == TorqueHold::kZeroOrder ? "zero-order" : "linear") << " hold, "
+       << (options.method == IntegratorMethod::kBdf ? "BDF" : "Adams") << ", " << result.steps
+       << " steps): the end state misses the last node by " << result.final_state_error << ".";
+  if (!result.max_violation.constraint.empty()) {
+    const Violation& v = result.max_violation;
+    text << (v.value > 0.0 ? " Worst violation: " : " No constraint violated; smallest margin: ")
+         << v.constraint << " " << v.side;
+    if (v.joint >= 0) text << " " << model.active_joint_names[v.joint];
+    text << " at t = " << v.time_s << " s (" << v.value << ").";
+  }
+  result.message = text.str();
+  result.time_s = elapsed();
+  return result;
+}
+
+}  // namespace dlcc::engine
