@@ -211,10 +211,10 @@ class Checker {
     }
   }
 
-  // A jump of q'' at a node (zero-order hold), spread over one interval of length p.
-  void Jump(double t, const VectorXd& qdd_left, const VectorXd& qdd_right, double p) {
+  // The change of q'' across one interval of length p, node to node: the ILP's jerk row.
+  void IntervalJerk(double t, const VectorXd& qdd_begin, const VectorXd& qdd_end, double p) {
     if (!applies_[kJerkKind]) return;
-    for (int i = 0; i < model_.dof(); ++i) Jerk((qdd_right[i] - qdd_left[i]) / p, i, t);
+    for (int i = 0; i < model_.dof(); ++i) Jerk((qdd_end[i] - qdd_begin[i]) / p, i, t);
   }
 
   const VectorXd& qdd() const { return qdd_; }
@@ -222,7 +222,9 @@ class Checker {
   std::vector<Violation> Worst() const {
     std::vector<Violation> worst;
     for (int k = 0; k < kKinds; ++k) {
-      if (applies_[k] && std::isfinite(worst_[k].value)) worst.push_back(worst_[k]);
+      if (applies_[k] && worst_[k].value != -std::numeric_limits<double>::infinity()) {
+        worst.push_back(worst_[k]);
+      }
     }
     return worst;
   }
@@ -388,7 +390,7 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
     result.qd.push_back(x.tail(n));
   };
 
-  VectorXd tau(n), tau_dot(n), qdd_left(n);
+  VectorXd tau(n), tau_dot(n), qdd_begin(n);  // q'' at the previous node, from the right
   const int checks = options.checks_per_interval;
   for (int j = 0; j < m; ++j) {
     const double t0 = profile.Node(j), t1 = profile.Node(j + 1);
@@ -403,7 +405,11 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
     record(t0);
     profile.At(j, t0, &tau, &tau_dot);
     checker.At(t0, x.head(n), x.tail(n), tau, tau_dot);
-    if (j > 0) checker.Jump(t0, qdd_left, checker.qdd(), t1 - t0);
+    if (j > 0) {
+      const double previous = profile.Node(j - 1);
+      checker.IntervalJerk(0.5 * (previous + t0), qdd_begin, checker.qdd(), t0 - previous);
+    }
+    qdd_begin = checker.qdd();
     for (int k = 1; k <= checks + 1; ++k) {
       const double tout = k == checks + 1 ? t1 : t0 + (t1 - t0) * k / (checks + 1);
       double reached = t0;
@@ -422,8 +428,8 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
       // At k = checks + 1: the next node from the left, still this interval's torque.
       checker.At(tout, x.head(n), x.tail(n), tau, tau_dot);
     }
-    qdd_left = checker.qdd();
     add_statistics();
+    if (j + 1 == m) checker.IntervalJerk(0.5 * (t0 + t1), qdd_begin, checker.qdd(), t1 - t0);
   }
   record(profile.Node(m));
 

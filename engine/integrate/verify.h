@@ -9,12 +9,16 @@
 //   torque_speed  tau(t) - (k1 - k2 q'(t)) and (-k1 - k2 q'(t)) - tau(t), N m, per joint;
 //   joint_limits  q(t) - q_max and q_min - q(t), rad, per joint with a finite limit;
 //   zmp           x_zmp - (ankle + toe) and (ankle - heel) - x_zmp, m, with q'' = f at that point;
-//   jerk          |q'''(t)| - limit, rad/s^3, per joint. Inside an interval q''' is exact:
-//                 d/dt f = df/dq q' + df/dq' q'' + df/dtau tau'(t). Under the zero-order hold q''
-//                 jumps at every interior node; such a jump is counted as a jerk of
-//                 |q''(t_j+) - q''(t_j-)| / p, a step of q'' spread over one interval, which is
-//                 what the ILP's finite-difference jerk rows bound (and independent of how many
-//                 check points there are, unlike a difference quotient over the check points).
+//   jerk          |q'''| - limit, rad/s^3, per joint, two ways: (a) at every check point the exact
+//                 q'''(t) = d/dt f = df/dq q' + df/dq' q'' + df/dtau tau'(t) of the smooth piece;
+//                 (b) per interval j the change of q'' from node to node, divided by p,
+//                 (q''(t_j+1 +) - q''(t_j +)) / p (at the last node q''(T-)), stamped at the
+//                 interval's midpoint. Under the zero-order hold q'' jumps at every node, so q'''
+//                 holds impulses that (a) cannot see; (b) spreads each jump over one interval, is
+//                 exactly the ILP's finite-difference jerk row (ilp.h) evaluated on the continuous
+//                 solution, and unlike a difference quotient over the check points does not grow
+//                 when checks_per_interval does. Under the linear hold q'' is continuous and (b) is
+//                 an average of (a).
 // At a node the torque has two values under the zero-order hold; both sides are checked.
 //
 // The integration runs interval by interval: the torque (or its slope) is discontinuous at the

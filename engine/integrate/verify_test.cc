@@ -1,0 +1,282 @@
+// Continuous-time verification (verify.h): on a trajectory sampled from a known smooth motion the
+// continuous end state converges to the target at second order in the interval length, BDF and
+// Adams agree, the jerk and joint-limit checks see the motion's own values; on the Euler-ILP
+// optimum of the arm2 line task the continuous system misses the target (METHOD section 7);
+// bad options and a failing integration are reported, not crashed on.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "engine/dynamics/dynamics.h"
+#include "engine/given_path/given_path.h"
+#include "engine/ilp/ilp.h"
+#include "engine/integrate/verify.h"
+#include "engine/model/builders.h"
+#include "engine/study/optimal_study.h"
+#include "jobs/job.h"
+
+namespace dlcc::engine {
+namespace {
+
+namespace fs = std::filesystem;
+using Eigen::VectorXd;
+
+// A quintic rest-to-rest motion q0 -> q1 over T: q(t) = q0 + s(t/T) (q1 - q0).
+struct Quintic {
+  VectorXd q0, q1;
+  double T = 1.0;
+  JointState At(double t) const {
+    const double u = t / T;
+    const double s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+    const double s1 = 30.0 * u * u * (1.0 - u) * (1.0 - u) / T;
+    const double s2 = (60.0 * u - 180.0 * u * u + 120.0 * u * u * u) / (T * T);
+    const double s3 = (60.0 - 360.0 * u + 360.0 * u * u) / (T * T * T);
+    const VectorXd d = q1 - q0;
+    return {t, q0 + s * d, s1 * d, s2 * d, s3 * d};
+  }
+};
+
+Quintic Arm2Motion() {
+  Quintic motion;
+  motion.q0 = VectorXd(2);
+  motion.q0 << 0.2, 0.5;
+  motion.q1 = VectorXd(2);
+  motion.q1 << 0.8, 1.3;
+  return motion;
+}
+
+// Nodes sampled exactly from the motion, torques from inverse dynamics at the interval midpoints
+// (for the zero-order hold) or at the interval starts (for the linear hold).
+DiscreteTrajectory Sampled(const Model& model, const Quintic& motion, int m, bool at_midpoints) {
+  DynamicsData data(model);
+  DiscreteTrajectory t;
+  t.duration_s = motion.T;
+  t.m_l = 0.0;
+  const double p = motion.T / m;
+  for (int j = 0; j <= m; ++j) {
+    const JointState s = motion.At(j == m ? motion.T : j * p);
+    t.q.push_back(s.q);
+    t.qd.push_back(s.qd);
+    if (j == m) break;
+    const JointState r = motion.At(at_midpoints ? (j + 0.5) * p : j * p);
+    VectorXd tau(model.dof());
+    InverseDynamics(model, data, r.q, r.qd, r.qdd, 0.0, tau);
+    t.tau.push_back(tau);
+  }
+  return t;
+}
+
+const Violation* Find(const VerifyResult& r, const std::string& kind) {
+  for (const Violation& v : r.worst) {
+    if (v.constraint == kind) return &v;
+  }
+  return nullptr;
+}
+
+void Print(const char* label, const VerifyResult& r) {
+  std::printf("%s: ok %d, final-state error %.3e (q %.3e rad, qd %.3e rad/s), %ld steps, %ld rhs, "
+              "%ld jac, %ld err-test fails, %.3f s\n",
+              label, r.ok, r.final_state_error,
+              r.final_q_error_rad.size() ? r.final_q_error_rad.cwiseAbs().maxCoeff() : 0.0,
+              r.final_qd_error_rad_s.size() ? r.final_qd_error_rad_s.cwiseAbs().maxCoeff() : 0.0,
+              r.steps, r.rhs_evaluations, r.jacobian_evaluations, r.error_test_failures, r.time_s);
+  for (const Violation& v : r.worst) {
+    std::printf("  worst %-12s %+.6e joint %d %s at t = %.4f s\n", v.constraint.c_str(), v.value,
+                v.joint, v.side.c_str(), v.time_s);
+  }
+}
+
+TEST(Verify, EndStateErrorOfASampledSmoothMotionShrinksAtSecondOrder) {
+  const Model model = *BuildPreset("arm2");
+  const Quintic motion = Arm2Motion();
+  ConstraintSet constraints;
+  double errors[2] = {0.0, 0.0};
+  const int grids[2] = {100, 400};
+  for (int k = 0; k < 2; ++k) {
+    const int m = grids[k];
+    const DiscreteTrajectory t = Sampled(model, motion, m, true);
+    VerifyOptions options;
+    const VerifyResult r = VerifyTrajectory(model, constraints, t, options);
+    ASSERT_TRUE(r.ok) << r.message;
+    Print(("smooth zoh m=" + std::to_string(m)).c_str(), r);
+    errors[k] = r.final_state_error;
+    ASSERT_EQ(r.t_s.size(), static_cast<size_t>(m * (options.checks_per_interval + 1) + 1));
+    EXPECT_DOUBLE_EQ(r.t_s.back(), motion.T);
+    EXPECT_GT(r.steps, 0);
+    EXPECT_GT(r.rhs_evaluations, 0);
+    EXPECT_GT(r.jacobian_evaluations, 0);
+    // The continuous solution follows the motion everywhere, not only at the end.
+    double deviation = 0.0;
+    for (size_t i = 0; i < r.t_s.size(); ++i) {
+      deviation = std::max(deviation, (r.q[i] - motion.At(r.t_s[i]).q).cwiseAbs().maxCoeff());
+    }
+    EXPECT_LT(deviation, 10.0 * errors[k] + 1e-9);
+    // Joint limits: the margin is the motion's own.
+    double margin = -1e300;
+    for (double time : r.t_s) {
+      const JointState s = motion.At(time);
+      for (int i = 0; i < model.dof(); ++i) {
+        margin = std::max({margin, s.q[i] - model.q_upper_rad[i], model.q_lower_rad[i] - s.q[i]});
+      }
+    }
+    const Violation* limits = Find(r, "joint_limits");
+    ASSERT_NE(limits, nullptr);
+    EXPECT_NEAR(limits->value, margin, 1e-3);
+    EXPECT_EQ(Find(r, "zmp"), nullptr);   // not asked for
+    EXPECT_EQ(Find(r, "jerk"), nullptr);  // not asked for
+  }
+  std::printf("error ratio m=100 / m=400: %.2f\n", errors[0] / errors[1]);
+  EXPECT_LT(errors[1], 1e-4);
+  EXPECT_GT(errors[0] / errors[1], 4.0);
+}
+
+TEST(Verify, AdamsAgreesWithBdfAndLinearHoldConverges) {
+  const Model model = *BuildPreset("arm2");
+  const Quintic motion = Arm2Motion();
+  const DiscreteTrajectory zoh = Sampled(model, motion, 100, true);
+  VerifyOptions bdf, adams;
+  adams.method = IntegratorMethod::kAdams;
+  const VerifyResult a = VerifyTrajectory(model, {}, zoh, bdf);
+  const VerifyResult b = VerifyTrajectory(model, {}, zoh, adams);
+  ASSERT_TRUE(a.ok && b.ok) << a.message << " / " << b.message;
+  Print("smooth zoh m=100 BDF", a);
+  Print("smooth zoh m=100 Adams", b);
+  EXPECT_LT((a.final_q_error_rad - b.final_q_error_rad).cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_LT((a.final_qd_error_rad_s - b.final_qd_error_rad_s).cwiseAbs().maxCoeff(), 1e-8);
+
+  VerifyOptions linear;
+  linear.hold = TorqueHold::kLinear;
+  double errors[2];
+  for (int k = 0; k < 2; ++k) {
+    const VerifyResult r =
+        VerifyTrajectory(model, {}, Sampled(model, motion, k == 0 ? 100 : 400, false), linear);
+    ASSERT_TRUE(r.ok) << r.message;
+    errors[k] = r.final_state_error;
+  }
+  std::printf("linear hold, torques at the nodes: error m=100 %.3e, m=400 %.3e\n", errors[0],
+              errors[1]);
+  EXPECT_GT(errors[0] / errors[1], 4.0);
+}
+
+TEST(Verify, JerkIsTheMotionsOwnUnderBothHolds) {
+  const Model model = *BuildPreset("arm2");
+  const Quintic motion = Arm2Motion();
+  double peak = 0.0;  // max |q'''| of the motion: at t = 0 and T
+  for (int i = 0; i <= 1000; ++i) {
+    peak = std::max(peak, motion.At(i * 1e-3).qddd.cwiseAbs().maxCoeff());
+  }
+  ConstraintSet constraints;
+  constraints.jerk_max_rad_s3 = VectorXd::Constant(2, 1000.0);
+  for (const TorqueHold hold : {TorqueHold::kZeroOrder, TorqueHold::kLinear}) {
+    VerifyOptions options;
+    options.hold = hold;
+    const DiscreteTrajectory t = Sampled(model, motion, 400, hold == TorqueHold::kZeroOrder);
+    const VerifyResult r = VerifyTrajectory(model, constraints, t, options);
+    ASSERT_TRUE(r.ok) << r.message;
+    const Violation* jerk = Find(r, "jerk");
+    ASSERT_NE(jerk, nullptr);
+    std::printf("%s hold: continuous peak jerk %.4f rad/s^3 (motion %.4f) at t = %.4f s\n",
+                hold == TorqueHold::kZeroOrder ? "zero-order" : "linear", jerk->value + 1000.0,
+                peak, jerk->time_s);
+    EXPECT_NEAR(jerk->value + 1000.0, peak, 0.03 * peak);
+    EXPECT_LT(jerk->value, 0.0);  // a margin
+  }
+}
+
+jobs::Job Load(const std::string& name) {
+  std::ifstream file(fs::path(DLCC_EXAMPLES_DIR) / "valid" / name);
+  std::ostringstream text;
+  text << file.rdbuf();
+  jobs::DecodeResult decoded = jobs::DecodeJobText(text.str());
+  EXPECT_TRUE(decoded.job) << name;
+  return std::move(*decoded.job);
+}
+
+// METHOD section 7: the Euler-ILP optimum, driven through the continuous dynamics under the
+// zero-order hold, does not reach the target. The numbers are printed, not forced.
+TEST(Verify, EulerOptimumMissesTheTargetInContinuousTime) {
+  const jobs::Job job = Load("arm2-line.json");
+  const GivenPathResult given = SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
+  std::printf("arm2-line: DLCC I %.6f kg\n", given.dlcc_kg);
+  double errors[2] = {0.0, 0.0};
+  const int grids[2] = {40, 80};
+  for (int k = 0; k < 2; ++k) {
+    OptimalStudyOptions options = job.optimal;
+    options.intervals = grids[k];
+    options.ipopt_crosscheck = false;
+    const OptimalStudyResult study = RunOptimalStudy(job.model, job.task, job.constraints, options,
+                                                     given.dlcc_kg, ThreadExecutor(2));
+    ASSERT_GE(study.best, 0) << study.agreement.verdict;
+    const IlpResult& best = study.starts[study.best].result;
+    std::printf("m=%d: DLCC II %.6f kg (%s, %d LPs, discrete max violation %.2e)\n", grids[k],
+                best.trajectory.m_l, best.stopped_by.c_str(), best.iterations, best.max_violation);
+    VerifyOptions verify;
+    const VerifyResult r = VerifyTrajectory(job.model, job.constraints, best.trajectory, verify);
+    ASSERT_TRUE(r.ok) << r.message;
+    Print(("arm2-line Euler optimum m=" + std::to_string(grids[k]) + " zoh BDF").c_str(), r);
+    std::printf("  q error [%+.4f %+.4f] rad, qd error [%+.4f %+.4f] rad/s\n",
+                r.final_q_error_rad[0], r.final_q_error_rad[1], r.final_qd_error_rad_s[0],
+                r.final_qd_error_rad_s[1]);
+    std::printf("  %s\n", r.message.c_str());
+    errors[k] = r.final_state_error;
+    ASSERT_NE(Find(r, "torque_speed"), nullptr);
+    ASSERT_NE(Find(r, "joint_limits"), nullptr);
+    ASSERT_NE(Find(r, "jerk"), nullptr);  // the job sets jerk_max_rad_s3
+    EXPECT_EQ(Find(r, "zmp"), nullptr);
+    VerifyOptions adams;
+    adams.method = IntegratorMethod::kAdams;
+    const VerifyResult ra = VerifyTrajectory(job.model, job.constraints, best.trajectory, adams);
+    ASSERT_TRUE(ra.ok) << ra.message;
+    Print(("arm2-line Euler optimum m=" + std::to_string(grids[k]) + " zoh Adams").c_str(), ra);
+    EXPECT_NEAR(ra.final_state_error, r.final_state_error, 1e-6 * (1.0 + r.final_state_error));
+  }
+  EXPECT_GT(errors[0], 1e-3);
+}
+
+TEST(Verify, BadOptionsAndInputsAreReportedNotCrashedOn) {
+  const Model model = *BuildPreset("arm2");
+  const DiscreteTrajectory t = Sampled(model, Arm2Motion(), 10, true);
+  for (const double rtol : {0.0, -1e-8, std::nan("")}) {
+    VerifyOptions options;
+    options.rtol = rtol;
+    std::string why;
+    EXPECT_FALSE(options.IsValid(&why));
+    const VerifyResult r = VerifyTrajectory(model, {}, t, options);
+    EXPECT_FALSE(r.ok);
+    EXPECT_NE(r.message.find("rtol must be > 0"), std::string::npos) << r.message;
+  }
+  VerifyOptions options;
+  options.atol = 0.0;
+  EXPECT_FALSE(VerifyTrajectory(model, {}, t, options).ok);
+  options = {};
+  options.checks_per_interval = -1;
+  EXPECT_FALSE(VerifyTrajectory(model, {}, t, options).ok);
+  EXPECT_TRUE(VerifyOptions{}.IsValid(nullptr));
+
+  DiscreteTrajectory short_nodes = t;
+  short_nodes.q.pop_back();
+  VerifyResult r = VerifyTrajectory(model, {}, short_nodes);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("nodes"), std::string::npos) << r.message;
+
+  ConstraintSet zmp;
+  zmp.zmp = true;  // arm2 has no support
+  r = VerifyTrajectory(model, zmp, t);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("support"), std::string::npos) << r.message;
+
+  // CVODES gives up (too much work): reported with its flag, statistics kept.
+  options = {};
+  options.max_steps_per_interval = 1;
+  r = VerifyTrajectory(model, {}, t, options);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("CV_TOO_MUCH_WORK"), std::string::npos) << r.message;
+  EXPECT_GT(r.steps, 0);
+}
+
+}  // namespace
+}  // namespace dlcc::engine
