@@ -293,6 +293,16 @@ std::string CheckInputs(const Model& model, const ConstraintSet& constraints,
   return {};
 }
 
+// The natural size of a violation, to compare kinds in different units: the joint's stall
+// torque, 1 rad, the support's length, the joint's jerk limit.
+double Scale(const Model& model, const ConstraintSet& constraints, const Violation& v) {
+  double scale = 1.0;
+  if (v.constraint == kKindNames[kTorque]) scale = model.motors[v.joint].stall_torque_Nm;
+  if (v.constraint == kKindNames[kZmpKind]) scale = model.support->heel_m + model.support->toe_m;
+  if (v.constraint == kKindNames[kJerkKind]) scale = (*constraints.jerk_max_rad_s3)[v.joint];
+  return scale > 0.0 && std::isfinite(scale) ? scale : 1.0;
+}
+
 }  // namespace
 
 bool VerifyOptions::IsValid(std::string* why) const {
@@ -311,7 +321,8 @@ bool VerifyOptions::IsValid(std::string* why) const {
     return fail(got("checks_per_interval must be >= 0", checks_per_interval));
   }
   if (max_steps_per_interval < 1) {
-    return fail(got("max_steps_per_interval must be >= 1", static_cast<double>(max_steps_per_interval)));
+    return fail(got("max_steps_per_interval must be >= 1",
+                    static_cast<double>(max_steps_per_interval)));
   }
   if (hold != TorqueHold::kZeroOrder && hold != TorqueHold::kLinear) return fail("unknown hold");
   if (method != IntegratorMethod::kBdf && method != IntegratorMethod::kAdams) {
@@ -366,8 +377,8 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
     if (flag == CV_SUCCESS) flag = CVodeSetLinearSolver(cv.memory, cv.solver, cv.matrix);
     if (flag == CV_SUCCESS) flag = CVodeSetJacFn(cv.memory, Jacobian);
     if (flag == CV_SUCCESS) flag = CVodeSetMaxNumSteps(cv.memory, options.max_steps_per_interval);
-    if (flag != CV_SUCCESS) return "CVODES setup failed: " + FlagName(flag) + " " + problem.cvode_error;
-    return {};
+    if (flag == CV_SUCCESS) return {};
+    return "CVODES setup failed: " + FlagName(flag) + " " + problem.cvode_error;
   };
   if (const std::string why = setup(); !why.empty()) return fail(why);
 
@@ -439,9 +450,12 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
   result.final_state_error = std::max(result.final_q_error_rad.cwiseAbs().maxCoeff(),
                                       result.final_qd_error_rad_s.cwiseAbs().maxCoeff());
   result.worst = checker.Worst();
+  double largest = -std::numeric_limits<double>::infinity();
   for (const Violation& v : result.worst) {
-    if (result.max_violation.constraint.empty() || v.value > result.max_violation.value) {
+    const double scaled = v.value / Scale(model, constraints, v);
+    if (result.max_violation.constraint.empty() || scaled > largest) {
       result.max_violation = v;
+      largest = scaled;
     }
   }
   std::ostringstream text;

@@ -84,7 +84,9 @@ struct VerifyResult {
   // The worst (largest value) per constraint kind that applies, even when negative (a margin), in
   // the order torque_speed, joint_limits, zmp, jerk.
   std::vector<Violation> worst;
-  Violation max_violation;  // the largest of `worst`; constraint empty when no kind applies
+  // The largest of `worst`, kinds compared relative to their natural size (the joint's stall
+  // torque, 1 rad, the support's length, the jerk limit); constraint empty when no kind applies.
+  Violation max_violation;
   // The continuous solution at the check points and nodes, in time order, each time once.
   std::vector<double> t_s;
   std::vector<Eigen::VectorXd> q, qd;

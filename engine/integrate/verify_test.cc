@@ -126,6 +126,9 @@ TEST(Verify, EndStateErrorOfASampledSmoothMotionShrinksAtSecondOrder) {
     const Violation* limits = Find(r, "joint_limits");
     ASSERT_NE(limits, nullptr);
     EXPECT_NEAR(limits->value, margin, 1e-3);
+    // Relative to the stall torque (17 N m) the torque margin is the smaller one.
+    EXPECT_EQ(r.max_violation.constraint, "torque_speed");
+    EXPECT_LT(r.max_violation.value, 0.0);
     EXPECT_EQ(Find(r, "zmp"), nullptr);   // not asked for
     EXPECT_EQ(Find(r, "jerk"), nullptr);  // not asked for
   }
@@ -138,15 +141,26 @@ TEST(Verify, AdamsAgreesWithBdfAndLinearHoldConverges) {
   const Model model = *BuildPreset("arm2");
   const Quintic motion = Arm2Motion();
   const DiscreteTrajectory zoh = Sampled(model, motion, 100, true);
-  VerifyOptions bdf, adams;
+  // Both methods at the default tolerances against BDF at rtol 1e-13: the global error of the
+  // end state is a few hundred to a thousand times rtol after 100 restarts (measured: BDF 9e-8,
+  // Adams 2e-8 rad/s).
+  VerifyOptions tight, bdf, adams;
+  tight.rtol = 1e-13;
+  tight.atol = 1e-14;
   adams.method = IntegratorMethod::kAdams;
-  const VerifyResult a = VerifyTrajectory(model, {}, zoh, bdf);
-  const VerifyResult b = VerifyTrajectory(model, {}, zoh, adams);
-  ASSERT_TRUE(a.ok && b.ok) << a.message << " / " << b.message;
-  Print("smooth zoh m=100 BDF", a);
-  Print("smooth zoh m=100 Adams", b);
-  EXPECT_LT((a.final_q_error_rad - b.final_q_error_rad).cwiseAbs().maxCoeff(), 1e-8);
-  EXPECT_LT((a.final_qd_error_rad_s - b.final_qd_error_rad_s).cwiseAbs().maxCoeff(), 1e-8);
+  const VerifyResult reference = VerifyTrajectory(model, {}, zoh, tight);
+  ASSERT_TRUE(reference.ok) << reference.message;
+  for (const VerifyOptions& options : {bdf, adams}) {
+    const VerifyResult r = VerifyTrajectory(model, {}, zoh, options);
+    ASSERT_TRUE(r.ok) << r.message;
+    const double dq = (r.final_q_error_rad - reference.final_q_error_rad).cwiseAbs().maxCoeff();
+    const double dqd =
+        (r.final_qd_error_rad_s - reference.final_qd_error_rad_s).cwiseAbs().maxCoeff();
+    const char* name = options.method == IntegratorMethod::kBdf ? "BDF" : "Adams";
+    Print((std::string("smooth zoh m=100 ") + name).c_str(), r);
+    std::printf("  %s end state vs rtol 1e-13: %.2e rad, %.2e rad/s\n", name, dq, dqd);
+    EXPECT_LT(std::max(dq, dqd), 1e-6) << name;
+  }
 
   VerifyOptions linear;
   linear.hold = TorqueHold::kLinear;
@@ -187,6 +201,33 @@ TEST(Verify, JerkIsTheMotionsOwnUnderBothHolds) {
   }
 }
 
+// The zero-order-hold end state by classical RK4 with `substeps` fixed steps per interval: an
+// integrator that shares nothing with CVODES.
+Eigen::VectorXd Rk4EndState(const Model& model, const DiscreteTrajectory& t, int substeps) {
+  DynamicsData data(model);
+  const int n = model.dof();
+  VectorXd x(2 * n);
+  x << t.q[0], t.qd[0];
+  const double h = t.step_s() / substeps;
+  VectorXd qdd(n);
+  auto f = [&](const VectorXd& y, const VectorXd& tau) {
+    ForwardDynamics(model, data, y.head(n), y.tail(n), tau, t.m_l, qdd);
+    VectorXd dy(2 * n);
+    dy << y.tail(n), qdd;
+    return dy;
+  };
+  for (int j = 0; j < t.intervals(); ++j) {
+    for (int k = 0; k < substeps; ++k) {
+      const VectorXd k1 = f(x, t.tau[j]);
+      const VectorXd k2 = f(x + 0.5 * h * k1, t.tau[j]);
+      const VectorXd k3 = f(x + 0.5 * h * k2, t.tau[j]);
+      const VectorXd k4 = f(x + h * k3, t.tau[j]);
+      x += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    }
+  }
+  return x;
+}
+
 jobs::Job Load(const std::string& name) {
   std::ifstream file(fs::path(DLCC_EXAMPLES_DIR) / "valid" / name);
   std::ostringstream text;
@@ -200,7 +241,8 @@ jobs::Job Load(const std::string& name) {
 // zero-order hold, does not reach the target. The numbers are printed, not forced.
 TEST(Verify, EulerOptimumMissesTheTargetInContinuousTime) {
   const jobs::Job job = Load("arm2-line.json");
-  const GivenPathResult given = SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
+  const GivenPathResult given =
+      SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
   std::printf("arm2-line: DLCC I %.6f kg\n", given.dlcc_kg);
   double errors[2] = {0.0, 0.0};
   const int grids[2] = {40, 80};
@@ -222,6 +264,9 @@ TEST(Verify, EulerOptimumMissesTheTargetInContinuousTime) {
                 r.final_q_error_rad[0], r.final_q_error_rad[1], r.final_qd_error_rad_s[0],
                 r.final_qd_error_rad_s[1]);
     std::printf("  %s\n", r.message.c_str());
+    std::printf("  max violation: %s %s joint %d at t = %.4f s: %+.4e\n",
+                r.max_violation.constraint.c_str(), r.max_violation.side.c_str(),
+                r.max_violation.joint, r.max_violation.time_s, r.max_violation.value);
     errors[k] = r.final_state_error;
     ASSERT_NE(Find(r, "torque_speed"), nullptr);
     ASSERT_NE(Find(r, "joint_limits"), nullptr);
@@ -233,6 +278,16 @@ TEST(Verify, EulerOptimumMissesTheTargetInContinuousTime) {
     ASSERT_TRUE(ra.ok) << ra.message;
     Print(("arm2-line Euler optimum m=" + std::to_string(grids[k]) + " zoh Adams").c_str(), ra);
     EXPECT_NEAR(ra.final_state_error, r.final_state_error, 1e-6 * (1.0 + r.final_state_error));
+    // The miss is the dynamics', not the integrator's: fixed-step RK4 lands in the same place.
+    if (k == 0) {
+      VectorXd end(4);
+      end << best.trajectory.q.back() + r.final_q_error_rad,
+          best.trajectory.qd.back() + r.final_qd_error_rad_s;
+      const double difference =
+          (Rk4EndState(job.model, best.trajectory, 400) - end).cwiseAbs().maxCoeff();
+      std::printf("  RK4 (400 steps per interval) vs CVODES end state: %.2e\n", difference);
+      EXPECT_LT(difference, 1e-5);
+    }
   }
   EXPECT_GT(errors[0], 1e-3);
 }
@@ -280,3 +335,4 @@ TEST(Verify, BadOptionsAndInputsAreReportedNotCrashedOn) {
 
 }  // namespace
 }  // namespace dlcc::engine
+
