@@ -205,6 +205,29 @@ json TrajectoryToJson(const Job& job, const engine::DiscreteTrajectory& t) {
   return out;
 }
 
+json VerificationToJson(const Job& job, const engine::VerifyResult& v) {
+  const std::vector<std::string>& joints = job.model.active_joint_names;
+  auto violation = [&](const engine::Violation& w) {
+    return json{{"constraint", w.constraint}, {"joint", w.joint >= 0 ? json(joints[w.joint]) : json(nullptr)},
+                {"time_s", w.time_s}, {"side", w.side}, {"value", w.value}};
+  };
+  json worst = json::array();
+  for (const engine::Violation& w : v.worst) worst.push_back(violation(w));
+  json out = {{"ok", v.ok},
+              {"message", v.message},
+              {"hold", job.optimal.verify_options.hold == engine::TorqueHold::kZeroOrder ? "zoh" : "linear"},
+              {"final_state_error", v.final_state_error},
+              {"final_q_error_rad", std::vector<double>(v.final_q_error_rad.data(), v.final_q_error_rad.data() + v.final_q_error_rad.size())},
+              {"final_qd_error_rad_s", std::vector<double>(v.final_qd_error_rad_s.data(), v.final_qd_error_rad_s.data() + v.final_qd_error_rad_s.size())},
+              {"max_violation", v.max_violation.value},
+              {"where", violation(v.max_violation)},
+              {"worst", worst},
+              {"integrator", {{"steps", v.steps}, {"rhs_evaluations", v.rhs_evaluations},
+                              {"jacobian_evaluations", v.jacobian_evaluations},
+                              {"error_test_failures", v.error_test_failures}, {"time_s", v.time_s}}}};
+  return out;
+}
+
 }  // namespace
 
 json OptimalToJson(const Job& job, const engine::OptimalStudyResult& study) {
@@ -259,6 +282,7 @@ json OptimalToJson(const Job& job, const engine::OptimalStudyResult& study) {
     post_check("jerk", only);
   }
   if (!post.empty()) out["post_check"] = post;
+  if (study.verification) out["verification"] = VerificationToJson(job, *study.verification);
   return out;
 }
 

@@ -110,6 +110,22 @@ void ReadSolver(const Json& value, Job* job, Problems* problems) {
   s.Finish();
 }
 
+void ReadVerification(const Json& value, Job* job, Problems* problems) {
+  ObjectReader v(value, "/verification", problems);
+  engine::VerifyOptions& o = job->optimal.verify_options;
+  if (auto enabled = v.Bool("enabled", false)) job->optimal.verify = *enabled;
+  if (auto hold = v.Enum("hold", false, {"zoh", "linear"})) {
+    o.hold = *hold == "zoh" ? engine::TorqueHold::kZeroOrder : engine::TorqueHold::kLinear;
+  }
+  if (auto method = v.Enum("method", false, {"bdf", "adams"})) {
+    o.method = *method == "bdf" ? engine::IntegratorMethod::kBdf : engine::IntegratorMethod::kAdams;
+  }
+  if (auto r = v.Number("rtol", false, Bound{0.0, true}, Bound{1e-2})) o.rtol = *r;
+  if (auto a = v.Number("atol", false, Bound{0.0, true}, Bound{1e-2})) o.atol = *a;
+  if (auto c = v.Integer("checks_per_interval", false, 0, 1000)) o.checks_per_interval = *c;
+  v.Finish();
+}
+
 void ReadConstraintModes(ObjectReader& c, Job* job) {
   if (auto v = c.Bool("static_bound", false)) job->optimal.static_bound = *v;
   if (auto v = c.Enum("zmp_mode", false, {"in_lp", "post_check"})) {

@@ -130,6 +130,11 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     }
   }
   study.agreement = Compare(study.starts, study.best, options.agreement_tolerance);
+  if (options.verify && study.best >= 0 && !stop.stop_requested()) {
+    study.verification = VerifyTrajectory(model, constraints,
+                                          study.starts[study.best].result.trajectory,
+                                          options.verify_options);
+  }
   if (options.ipopt_crosscheck && study.best >= 0 && !stop.stop_requested()) {
     // Ipopt serialises itself (one process-wide lock); the ILP starts above ran in parallel.
     IpoptCrosscheck check;

@@ -13,6 +13,7 @@
 #include "engine/given_path/given_path.h"
 #include "engine/ilp/ilp.h"
 #include "engine/ilp/starts.h"
+#include "engine/integrate/verify.h"
 #include "engine/nlp/ipopt_crosscheck.h"
 
 namespace dlcc::engine {
@@ -30,6 +31,8 @@ struct OptimalStudyOptions {
   double agreement_tolerance = 1e-3;           // relative difference of m_l to the best
   bool ipopt_crosscheck = true;                // solve the same NLP with Ipopt, cold and warm
   IpoptOptions ipopt;
+  bool verify = true;                          // integrate the best optimum in continuous time
+  VerifyOptions verify_options;
 };
 
 // The same discrete problem solved by Ipopt: cold from the first start, warm from the ILP's
@@ -62,6 +65,8 @@ struct OptimalStudyResult {
   Agreement agreement;
   std::optional<double> static_bound_kg;
   std::optional<IpoptCrosscheck> ipopt;  // when asked for and some start converged
+  // The best optimum's torques applied to the continuous robot (METHOD section 7).
+  std::optional<VerifyResult> verification;
 };
 
 // Progress of one start: (start index, iteration record).
