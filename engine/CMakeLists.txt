@@ -28,6 +28,7 @@ add_library(dlcc_engine
   lp/clp_solver.cc
   lp/glpk_solver.cc
   ilp/ilp.cc
+  ilp/discrete_dynamics.cc
   ilp/starts.cc
   study/optimal_study.cc
   nlp/ipopt_crosscheck.cc

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "engine/dynamics/dynamics.h"
+#include "engine/ilp/discrete_dynamics.h"
 #include "engine/util/demand.h"
 
 namespace dlcc::engine {
@@ -52,20 +53,24 @@ Scales MakeScales(const Model& model, double m_l) {
 // Largest scaled infeasibility of a trajectory on the nonlinear Euler model: the dynamics
 // defect (rad, and velocity over its scale) and the violation of every constraint row the LP
 // carries (torque over the stall torque, ZMP over the foot length, jerk over its limit).
+// Infinite when the discrete model cannot be evaluated (an integrator failure).
 double Infeasibility(const Model& model, const ConstraintSet& constraints,
-                     const IlpOptions& options, DynamicsData& data, const DiscreteTrajectory& t,
-                     const Scales& scales) {
+                     const IlpOptions& options, DynamicsData& data, DiscreteDynamics& dynamics,
+                     const DiscreteTrajectory& t, const Scales& scales) {
   const int m = t.intervals(), n = model.dof();
   const double p = t.step_s();
-  Eigen::VectorXd f(n);
+  Eigen::VectorXd f(n), state(2 * n), next(2 * n);
+  std::string error;
   double worst = 0.0;
   const bool zmp = constraints.zmp && options.zmp_mode == RowMode::kInLp;
   const bool jerk = constraints.jerk_max_rad_s3 && options.jerk_mode == RowMode::kInLp;
   for (int j = 0; j < m; ++j) {
+    state << t.q[j], t.qd[j];
+    if (!dynamics.Next(state, t.tau[j], t.m_l, p, &next, &error)) return kInf;
     ForwardDynamics(model, data, t.q[j], t.qd[j], t.tau[j], t.m_l, f);
     for (int i = 0; i < n; ++i) {
-      worst = std::max(worst, std::abs(t.q[j + 1][i] - t.q[j][i] - p * t.qd[j][i]));
-      worst = std::max(worst, std::abs(t.qd[j + 1][i] - t.qd[j][i] - p * f[i]) / scales.speed[i]);
+      worst = std::max(worst, std::abs(t.q[j + 1][i] - next[i]));
+      worst = std::max(worst, std::abs(t.qd[j + 1][i] - next[n + i]) / scales.speed[i]);
       if (constraints.torque_speed) {
         const Motor& motor = model.motors[i];
         const double load = t.tau[j][i] + motor.Slope() * t.qd[j][i];
@@ -106,6 +111,7 @@ class IlpSolver {
         options_(options),
         data_(model),
         lp_(MakeLpSolver(options.lp)),
+        dynamics_(MakeEulerDynamics(model)),
         x_(start) {
     layout_.n = model.dof();
     layout_.m = start.intervals();
@@ -114,7 +120,7 @@ class IlpSolver {
   IlpResult Run(std::stop_token stop, const IlpProgress& progress);
 
  private:
-  void Linearize();
+  bool Linearize(std::string* error);
   LinearProgram Assemble(double radius, double penalty) const;
   DiscreteTrajectory Extract(const std::vector<double>& x) const;
   double Step(const DiscreteTrajectory& a, const DiscreteTrajectory& b) const;
@@ -125,10 +131,12 @@ class IlpSolver {
   const IlpOptions& options_;
   mutable DynamicsData data_;  // scratch; Assemble() evaluates the rest ZMP with it
   std::unique_ptr<LpSolver> lp_;
+  std::unique_ptr<DiscreteDynamics> dynamics_;
   Layout layout_;
   Scales scales_;
   DiscreteTrajectory x_;  // current iterate
-  std::vector<ForwardDynamicsJacobians> f_;
+  std::vector<LinearTransition> transitions_;
+  std::vector<ForwardDynamicsJacobians> f_;  // ZMP rows only
   std::vector<ZmpDerivatives> zmp_;
   // Condensed assembly: X(j) = P_[j] + G_[j] [m_l; tau(0..m-1)] (Eq. 24-28), j = 0..m.
   std::vector<Eigen::VectorXd> P_;
@@ -136,42 +144,44 @@ class IlpSolver {
   std::vector<std::pair<double, double>> filter_;  // accepted (defect, m_l)
 };
 
-void IlpSolver::Linearize() {
+bool IlpSolver::Linearize(std::string* error) {
   const int m = layout_.m, n = layout_.n;
-  f_.resize(m, ForwardDynamicsJacobians(n));
-  const bool zmp = constraints_.zmp && options_.zmp_mode == RowMode::kInLp;
-  if (zmp) zmp_.resize(m);
-  for (int j = 0; j < m; ++j) {
-    ForwardDynamicsDerivatives(model_, data_, x_.q[j], x_.qd[j], x_.tau[j], x_.m_l, &f_[j]);
-    if (zmp) ComputeZmpDerivatives(model_, data_, x_.q[j], x_.qd[j], f_[j].qdd, &zmp_[j]);
-  }
-  if (options_.assembly != Assembly::kCondensed) return;
-  // Unroll the linearised Euler model from the fixed initial state:
-  //   X(j+1) = A_j X(j) + B_j tau(j) + c_j m_l + d_j,
-  //   A_j = [[I, p I], [p f_q, I + p f_q']], B_j = [0; p f_tau], c_j = [0; p f_m].
   const double p = x_.step_s();
+  const bool zmp = constraints_.zmp && options_.zmp_mode == RowMode::kInLp;
+  if (zmp) {
+    // The ZMP rows need q'' = f at the nodes and its derivatives, whatever the discrete model.
+    f_.resize(m, ForwardDynamicsJacobians(n));
+    zmp_.resize(m);
+  }
+  transitions_.resize(m);
+  Eigen::VectorXd state(2 * n);
+  for (int j = 0; j < m; ++j) {
+    state << x_.q[j], x_.qd[j];
+    if (!dynamics_->Linearize(state, x_.tau[j], x_.m_l, p, &transitions_[j], error)) return false;
+    if (zmp) {
+      ForwardDynamicsDerivatives(model_, data_, x_.q[j], x_.qd[j], x_.tau[j], x_.m_l, &f_[j]);
+      ComputeZmpDerivatives(model_, data_, x_.q[j], x_.qd[j], f_[j].qdd, &zmp_[j]);
+    }
+  }
+  if (options_.assembly != Assembly::kCondensed) return true;
+  // Unroll the linearised model from the fixed initial state (Eq. 24-28):
+  //   X(j+1) = A_j X(j) + B_j tau(j) + c_j m_l + d_j,  d_j = next_j - A_j X_bar - B_j tau_bar - c_j m_bar.
   const int cols = 1 + m * n;
   P_.assign(m + 1, Eigen::VectorXd::Zero(2 * n));
   G_.assign(m + 1, Eigen::MatrixXd::Zero(2 * n, cols));
   P_[0] << x_.q[0], x_.qd[0];
-  Eigen::MatrixXd A(2 * n, 2 * n);
   for (int j = 0; j < m; ++j) {
-    const ForwardDynamicsJacobians& f = f_[j];
-    A.setZero();
-    A.topLeftCorner(n, n).setIdentity();
-    A.topRightCorner(n, n) = p * Eigen::MatrixXd::Identity(n, n);
-    A.bottomLeftCorner(n, n) = p * f.d_q;
-    A.bottomRightCorner(n, n) = Eigen::MatrixXd::Identity(n, n) + p * f.d_qd;
-    Eigen::VectorXd d = Eigen::VectorXd::Zero(2 * n);
-    d.tail(n) = p * (f.qdd - f.d_q * x_.q[j] - f.d_qd * x_.qd[j] - f.d_tau * x_.tau[j] -
-                     f.d_m_l * x_.m_l);
-    P_[j + 1] = A * P_[j] + d;
+    const LinearTransition& t = transitions_[j];
+    state << x_.q[j], x_.qd[j];
+    const Eigen::VectorXd d = t.next - t.A * state - t.B * x_.tau[j] - t.c * x_.m_l;
+    P_[j + 1] = t.A * P_[j] + d;
     // Only the m_l column and the tau(i < j) blocks are nonzero so far.
     const int used = 1 + j * n;
-    G_[j + 1].leftCols(used) = A * G_[j].leftCols(used);
-    G_[j + 1].col(0).tail(n) += p * f.d_m_l;
-    G_[j + 1].block(n, layout_.Tau(j, 0), n, n) = p * f.d_tau;
+    G_[j + 1].leftCols(used) = t.A * G_[j].leftCols(used);
+    G_[j + 1].col(0) += t.c;
+    G_[j + 1].block(0, layout_.Tau(j, 0), 2 * n, n) = t.B;
   }
+  return true;
 }
 
 LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
@@ -278,34 +288,26 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
     }
   }
 
-  // Linearised Euler dynamics (Eq. 13, 19-23), sparse assembly only.
+  // Linearised dynamics (Eq. 20-23), sparse assembly only, row k of
+  //   X(j+1) - A X(j) - B tau(j) - c m_l = next - A X_bar - B tau_bar - c m_bar,
+  // velocity rows divided by their speed scale.
   for (int j = 0; j < m && !condensed; ++j) {
-    const ForwardDynamicsJacobians& f = f_[j];
-    for (int i = 0; i < n; ++i) {
-      // q(j+1) - q(j) - p q'(j) = 0
+    const LinearTransition& t = transitions_[j];
+    Eigen::VectorXd state(2 * n);
+    state << x_.q[j], x_.qd[j];
+    const Eigen::VectorXd constant = t.next - t.A * state - t.B * x_.tau[j] - t.c * x_.m_l;
+    for (int k = 0; k < 2 * n; ++k) {
+      const double w = k < n ? 1.0 : 1.0 / scales_.speed[k - n];
       const int row = lp.AddRow(0.0, 0.0);
-      double rhs = 0.0;
-      add_q(row, j + 1, i, 1.0, &rhs);
-      add_q(row, j, i, -1.0, &rhs);
-      add_qd(row, j, i, -p, &rhs);
-      lp.row_lower[row] = lp.row_upper[row] = rhs;
-      add_slacks(row, 1.0);
-    }
-    for (int i = 0; i < n; ++i) {
-      // [q'(j+1) - q'(j) - p (f_q q + f_q' q' + f_tau tau + f_m m)] / w0 = p (f - f_x x_bar) / w0
-      const double w = 1.0 / scales_.speed[i];
-      const int row = lp.AddRow(0.0, 0.0);
-      double rhs = f.qdd[i] - f.d_q.row(i).dot(x_.q[j]) - f.d_qd.row(i).dot(x_.qd[j]) -
-                   f.d_tau.row(i).dot(x_.tau[j]) - f.d_m_l[i] * x_.m_l;
-      rhs *= p * w;
-      add_qd(row, j + 1, i, w, &rhs);
-      add_qd(row, j, i, -w, &rhs);
-      for (int k = 0; k < n; ++k) {
-        add_q(row, j, k, -p * w * f.d_q(i, k), &rhs);
-        add_qd(row, j, k, -p * w * f.d_qd(i, k), &rhs);
-        lp.Add(row, layout_.Tau(j, k), -p * w * f.d_tau(i, k));
+      double rhs = w * constant[k];
+      add_state(row, j + 1, k, w, &rhs);
+      for (int l = 0; l < 2 * n; ++l) {
+        if (t.A(k, l) != 0.0) add_state(row, j, l, -w * t.A(k, l), &rhs);
       }
-      lp.Add(row, layout_.Mass(), -p * w * f.d_m_l[i]);
+      for (int i = 0; i < n; ++i) {
+        if (t.B(k, i) != 0.0) lp.Add(row, layout_.Tau(j, i), -w * t.B(k, i));
+      }
+      if (t.c[k] != 0.0) lp.Add(row, layout_.Mass(), -w * t.c[k]);
       lp.row_lower[row] = lp.row_upper[row] = rhs;
       add_slacks(row, 1.0);
     }
@@ -454,7 +456,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
   double radius = options_.initial_trust_radius;
   double penalty = options_.elastic_penalty;
   scales_ = MakeScales(model_, x_.m_l);
-  double defect = Infeasibility(model_, constraints_, options_, data_, x_, scales_);
+  double defect = Infeasibility(model_, constraints_, options_, data_, *dynamics_, x_, scales_);
   filter_.push_back({std::max(defect, 1.0) * 10.0, -kInf});  // cap on the defect
   int stationary = 0;
   for (int iteration = 1;; ++iteration) {
@@ -474,7 +476,13 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
       break;
     }
     scales_ = MakeScales(model_, x_.m_l);
-    Linearize();
+    std::string error;
+    if (!Linearize(&error)) {
+      result.status = IlpStatus::kLpFailure;
+      result.stopped_by = "model_failure";
+      result.explanation = "the discrete model could not be evaluated: " + error;
+      break;
+    }
     const LinearProgram lp = Assemble(radius, penalty);
     const LpSolution solution = lp_->Solve(lp);
     IlpIteration record;
@@ -497,7 +505,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
       continue;
     }
     DiscreteTrajectory trial = Extract(solution.x);
-    const double trial_defect = Infeasibility(model_, constraints_, options_, data_, trial, scales_);
+    const double trial_defect = Infeasibility(model_, constraints_, options_, data_, *dynamics_, trial, scales_);
     const double step = Step(trial, x_);
     record.m_l = trial.m_l;
     record.step = step;

@@ -1,0 +1,57 @@
+#include "engine/ilp/discrete_dynamics.h"
+
+#include "engine/dynamics/dynamics.h"
+
+namespace dlcc::engine {
+namespace {
+
+// Explicit Euler: q(j+1) = q + p q', q'(j+1) = q' + p f(q, q', tau, m_l).
+class EulerDynamics : public DiscreteDynamics {
+ public:
+  explicit EulerDynamics(const Model& model)
+      : model_(model), data_(model), f_(model.dof()), jacobians_(model.dof()) {}
+
+  bool Next(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l, double p,
+            Eigen::VectorXd* next, std::string* /*error*/) override {
+    const int n = model_.dof();
+    ForwardDynamics(model_, data_, x.head(n), x.tail(n), tau, m_l, f_);
+    next->resize(2 * n);
+    next->head(n) = x.head(n) + p * x.tail(n);
+    next->tail(n) = x.tail(n) + p * f_;
+    return true;
+  }
+
+  bool Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l, double p,
+                 LinearTransition* out, std::string* /*error*/) override {
+    const int n = model_.dof();
+    ForwardDynamicsDerivatives(model_, data_, x.head(n), x.tail(n), tau, m_l, &jacobians_);
+    const ForwardDynamicsJacobians& f = jacobians_;
+    out->next.resize(2 * n);
+    out->next.head(n) = x.head(n) + p * x.tail(n);
+    out->next.tail(n) = x.tail(n) + p * f.qdd;
+    out->A.setZero(2 * n, 2 * n);
+    out->A.topLeftCorner(n, n).setIdentity();
+    out->A.topRightCorner(n, n) = p * Eigen::MatrixXd::Identity(n, n);
+    out->A.bottomLeftCorner(n, n) = p * f.d_q;
+    out->A.bottomRightCorner(n, n) = Eigen::MatrixXd::Identity(n, n) + p * f.d_qd;
+    out->B.setZero(2 * n, n);
+    out->B.bottomRows(n) = p * f.d_tau;
+    out->c.setZero(2 * n);
+    out->c.tail(n) = p * f.d_m_l;
+    return true;
+  }
+
+ private:
+  const Model& model_;
+  DynamicsData data_;
+  Eigen::VectorXd f_;
+  ForwardDynamicsJacobians jacobians_;
+};
+
+}  // namespace
+
+std::unique_ptr<DiscreteDynamics> MakeEulerDynamics(const Model& model) {
+  return std::make_unique<EulerDynamics>(model);
+}
+
+}  // namespace dlcc::engine

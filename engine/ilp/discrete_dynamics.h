@@ -1,0 +1,37 @@
+// The discrete model the ILP optimises over, X(j+1) = Phi(X(j), tau(j), m_l; p), and its
+// linearisation about an iterate (Eq. 20-23):
+//   X(j+1) ~ next + A (X - X_bar) + B (tau - tau_bar) + c (m_l - m_bar).
+// Two models: the paper's explicit Euler step (Eq. 13, 19), and the continuous dynamics over the
+// interval under a held torque, integrated by CVODES with forward sensitivities (METHOD
+// section 7: the refinement). Not thread-safe: one per ILP run; the Model may be shared.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "engine/model/model.h"
+
+namespace dlcc::engine {
+
+struct LinearTransition {
+  Eigen::VectorXd next;  // Phi at the iterate, 2 dof
+  Eigen::MatrixXd A;     // dPhi/dX, 2 dof x 2 dof
+  Eigen::MatrixXd B;     // dPhi/dtau, 2 dof x dof
+  Eigen::VectorXd c;     // dPhi/dm_l, 2 dof
+};
+
+class DiscreteDynamics {
+ public:
+  virtual ~DiscreteDynamics() = default;
+  // X = [q; q'] over one interval of p seconds; false (with *error) when it cannot be computed.
+  virtual bool Next(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l, double p,
+                    Eigen::VectorXd* next, std::string* error) = 0;
+  virtual bool Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l,
+                         double p, LinearTransition* out, std::string* error) = 0;
+};
+
+std::unique_ptr<DiscreteDynamics> MakeEulerDynamics(const Model& model);
+
+}  // namespace dlcc::engine
