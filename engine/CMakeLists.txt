@@ -33,6 +33,7 @@ add_library(dlcc_engine
   study/optimal_study.cc
   nlp/ipopt_crosscheck.cc
   integrate/verify.cc
+  integrate/transition.cc
 )
 target_include_directories(dlcc_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dlcc_engine

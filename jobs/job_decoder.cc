@@ -498,6 +498,7 @@ DecodeResult DecodeJob(const nlohmann::json& description) {
   if (const Json* d = top.Get("discretization", false)) internal::ReadDiscretization(*d, &job, &problems);
   if (const Json* s = top.Get("solver", false)) internal::ReadSolver(*s, &job, &problems);
   if (const Json* v = top.Get("verification", false)) internal::ReadVerification(*v, &job, &problems);
+  if (const Json* r = top.Get("refine", false)) internal::ReadRefine(*r, &job, &problems);
   top.Finish();
 
   // Cross-field rules, once the parts they relate are valid.

@@ -95,9 +95,16 @@ json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
   if (optimal != nullptr) {
     out["optimal"] = OptimalToJson(job, *optimal);
     if (optimal->ipopt) out["crosscheck"] = CrosscheckToJson(*optimal);
+    if (optimal->refined) out["refined"] = RefinedToJson(job, *optimal->refined);
     if (optimal->best >= 0) {
       const double best = optimal->agreement.best_kg;
       summary["dlcc_optimal_kg"] = best;
+      // The refined DLCC is the number the continuous robot bears out: the headline when it exists.
+      const bool refined = optimal->refined &&
+                           optimal->refined->result.status == engine::IlpStatus::kConverged;
+      summary["dlcc_refined_kg"] = refined ? json(optimal->refined->result.trajectory.m_l) : json(nullptr);
+      summary["headline_dlcc_kg"] = refined ? optimal->refined->result.trajectory.m_l : best;
+      summary["headline"] = refined ? "refined" : "optimal (explicit Euler)";
       if (given_path.dlcc_kg > 0.0) {
         summary["gain_percent"] = 100.0 * (best - given_path.dlcc_kg) / given_path.dlcc_kg;
       }
@@ -283,6 +290,25 @@ json OptimalToJson(const Job& job, const engine::OptimalStudyResult& study) {
   }
   if (!post.empty()) out["post_check"] = post;
   if (study.verification) out["verification"] = VerificationToJson(job, *study.verification);
+  return out;
+}
+
+json RefinedToJson(const Job& job, const engine::RefinedResult& refined) {
+  const engine::IlpResult& r = refined.result;
+  json out;
+  out["status"] = engine::ToString(r.status);
+  out["stopped_by"] = r.stopped_by;
+  out["dlcc_kg"] = r.trajectory.m_l;
+  out["iterations"] = r.iterations;
+  out["time_s"] = r.time_s;
+  out["explanation"] = r.explanation;
+  out["max_violation"] = r.max_violation;
+  out["history"] = History(r);
+  out["trajectory"] = TrajectoryToJson(job, r.trajectory);
+  if (refined.verification) {
+    out["final_state_error"] = refined.verification->final_state_error;
+    out["verification"] = VerificationToJson(job, *refined.verification);
+  }
   return out;
 }
 

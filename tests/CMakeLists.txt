@@ -33,7 +33,8 @@ if(DLCC_BUILD_TESTS)
   target_compile_definitions(nlp_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
   gtest_discover_tests(nlp_tests PROPERTIES LABELS "golden" DISCOVERY_TIMEOUT 60)
 
-  add_executable(integrate_tests ${PROJECT_SOURCE_DIR}/engine/integrate/verify_test.cc)
+  add_executable(integrate_tests ${PROJECT_SOURCE_DIR}/engine/integrate/verify_test.cc
+                                 ${PROJECT_SOURCE_DIR}/engine/integrate/transition_test.cc)
   target_link_libraries(integrate_tests PRIVATE dlcc_jobs GTest::gtest_main)
   target_compile_definitions(integrate_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
   gtest_discover_tests(integrate_tests PROPERTIES LABELS "property" DISCOVERY_TIMEOUT 60)

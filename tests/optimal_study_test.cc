@@ -37,7 +37,10 @@ Solved Solve(const jobs::Job& job, engine::LpBackend backend,
   engine::OptimalStudyOptions options;
   options.ilp.lp = backend;
   options.ilp.assembly = assembly;
-  options.ipopt_crosscheck = backend == engine::LpBackend::kClp && assembly == engine::Assembly::kSparse;
+  const bool reference = backend == engine::LpBackend::kClp && assembly == engine::Assembly::kSparse;
+  options.ipopt_crosscheck = reference;
+  options.refine = reference;
+  options.verify = reference;
   run.study = engine::RunOptimalStudy(job.model, job.task, job.constraints, options,
                                       run.given.dlcc_kg, engine::ThreadExecutor(2));
   return run;
@@ -72,6 +75,19 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
               run.study.ipopt->warm.dlcc_kg, run.study.ipopt->warm_relative_difference,
               run.study.ipopt->cold.dlcc_kg, run.study.ipopt->cold.status.c_str(),
               run.study.ipopt->cold_relative_difference);
+  // METHOD section 7: the Euler optimum misses its target on the continuous robot; the refined
+  // one (the same ILP on CVODES transitions) does not.
+  ASSERT_TRUE(run.study.verification);
+  EXPECT_GT(run.study.verification->final_state_error, 1e-3);
+  ASSERT_TRUE(run.study.refined);
+  EXPECT_EQ(run.study.refined->result.status, engine::IlpStatus::kConverged)
+      << run.study.refined->result.explanation;
+  ASSERT_TRUE(run.study.refined->verification);
+  EXPECT_LT(run.study.refined->verification->final_state_error, 1e-6);
+  std::printf("%s: Euler final-state error %.3g, refined %.3g kg with final-state error %.3g\n",
+              GetParam().c_str(), run.study.verification->final_state_error,
+              run.study.refined->result.trajectory.m_l,
+              run.study.refined->verification->final_state_error);
   // The other LP backend reaches the same optimum.
   const Solved glpk = Solve(job, engine::LpBackend::kGlpk);
   ASSERT_GE(glpk.study.best, 0);

@@ -98,6 +98,7 @@ int RunSolve(const SolveOptions& options) {
   if (!options.with_series) {
     result["given_path"].erase("series");
     if (result.contains("optimal")) result["optimal"].erase("trajectory");
+    if (result.contains("refined")) result["refined"].erase("trajectory");
   }
   std::cout << result.dump(2) << "\n";
   return kExitOk;

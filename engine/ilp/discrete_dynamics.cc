@@ -48,7 +48,40 @@ class EulerDynamics : public DiscreteDynamics {
   ForwardDynamicsJacobians jacobians_;
 };
 
+// The continuous robot over the interval under the held torque (CVODES, forward sensitivities).
+class ContinuousDynamics : public DiscreteDynamics {
+ public:
+  ContinuousDynamics(const Model& model, const TransitionOptions& options)
+      : transition_(model, options) {}
+
+  bool Next(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l, double p,
+            Eigen::VectorXd* next, std::string* error) override {
+    if (!transition_.Step(x, tau, m_l, p, false, &scratch_, error)) return false;
+    *next = scratch_.next;
+    return true;
+  }
+
+  bool Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l, double p,
+                 LinearTransition* out, std::string* error) override {
+    if (!transition_.Step(x, tau, m_l, p, true, &scratch_, error)) return false;
+    out->next = scratch_.next;
+    out->A = scratch_.d_x;
+    out->B = scratch_.d_tau;
+    out->c = scratch_.d_m_l;
+    return true;
+  }
+
+ private:
+  ContinuousTransition transition_;
+  Transition scratch_;
+};
+
 }  // namespace
+
+std::unique_ptr<DiscreteDynamics> MakeContinuousDynamics(const Model& model,
+                                                         const TransitionOptions& options) {
+  return std::make_unique<ContinuousDynamics>(model, options);
+}
 
 std::unique_ptr<DiscreteDynamics> MakeEulerDynamics(const Model& model) {
   return std::make_unique<EulerDynamics>(model);

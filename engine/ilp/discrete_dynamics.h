@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "engine/integrate/transition.h"
 #include "engine/model/model.h"
 
 namespace dlcc::engine {
@@ -33,5 +34,7 @@ class DiscreteDynamics {
 };
 
 std::unique_ptr<DiscreteDynamics> MakeEulerDynamics(const Model& model);
+std::unique_ptr<DiscreteDynamics> MakeContinuousDynamics(const Model& model,
+                                                         const TransitionOptions& options);
 
 }  // namespace dlcc::engine

@@ -111,7 +111,9 @@ class IlpSolver {
         options_(options),
         data_(model),
         lp_(MakeLpSolver(options.lp)),
-        dynamics_(MakeEulerDynamics(model)),
+        dynamics_(options.discrete_model == DiscreteModel::kContinuous
+                      ? MakeContinuousDynamics(model, options.transition)
+                      : MakeEulerDynamics(model)),
         x_(start) {
     layout_.n = model.dof();
     layout_.m = start.intervals();
@@ -577,7 +579,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
   switch (result.status) {
     case IlpStatus::kConverged:
       text << "Converged to " << x_.m_l << " kg after " << result.iterations << " LPs ("
-           << result.stopped_by << "), Euler defect " << defect << ".";
+           << result.stopped_by << "), scaled infeasibility " << defect << ".";
       break;
     case IlpStatus::kInfeasible:
       text << "No trajectory satisfies the constraints in " << x_.duration_s

@@ -25,6 +25,7 @@
 #include <Eigen/Core>
 
 #include "engine/given_path/given_path.h"
+#include "engine/integrate/transition.h"
 #include "engine/lp/lp.h"
 #include "engine/model/model.h"
 
@@ -47,6 +48,10 @@ enum class RowMode { kInLp, kPostCheck };
 // states eliminated by unrolling X(j) = Xp(j) + lambda_j m_l + sum_{i<j} mu_{j,i} tau(i), dense
 // lower-triangular rows, O(m^2 n^2) nonzeros. Both converge to the same optimum.
 enum class Assembly { kSparse, kCondensed };
+
+// The discrete model: the paper's explicit Euler step, or the continuous dynamics over each
+// interval under the held torque (CVODES with sensitivities; METHOD section 7's refinement).
+enum class DiscreteModel { kExplicitEuler, kContinuous };
 const char* ToString(Assembly assembly);
 
 struct IlpOptions {
@@ -55,6 +60,8 @@ struct IlpOptions {
   double time_limit_s = 300.0;   // wall clock per start
   LpBackend lp = LpBackend::kClp;
   Assembly assembly = Assembly::kSparse;
+  DiscreteModel discrete_model = DiscreteModel::kExplicitEuler;
+  TransitionOptions transition;  // kContinuous: CVODES tolerances
   RowMode zmp_mode = RowMode::kInLp;    // ZMP rows in the LP, or only checked afterwards
   RowMode jerk_mode = RowMode::kInLp;   // jerk rows in the LP, or only checked afterwards
   std::optional<double> static_bound_kg;  // m_l <= m_l+ (Eq. 34) when set

@@ -135,6 +135,21 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
                                           study.starts[study.best].result.trajectory,
                                           options.verify_options);
   }
+  if (options.refine && study.best >= 0 && !stop.stop_requested()) {
+    RefinedResult refined;
+    IlpOptions refine = options.refine_ilp;
+    refine.static_bound_kg = ilp.static_bound_kg;
+    refine.zmp_mode = ilp.zmp_mode;
+    refine.jerk_mode = ilp.jerk_mode;
+    refine.lp = ilp.lp;
+    refined.result = SolveIlp(model, constraints, refine, study.starts[study.best].result.trajectory,
+                              stop);
+    if (options.verify) {
+      refined.verification = VerifyTrajectory(model, constraints, refined.result.trajectory,
+                                              options.verify_options);
+    }
+    study.refined = std::move(refined);
+  }
   if (options.ipopt_crosscheck && study.best >= 0 && !stop.stop_requested()) {
     // Ipopt serialises itself (one process-wide lock); the ILP starts above ran in parallel.
     IpoptCrosscheck check;

@@ -32,7 +32,28 @@ struct OptimalStudyOptions {
   bool ipopt_crosscheck = true;                // solve the same NLP with Ipopt, cold and warm
   IpoptOptions ipopt;
   bool verify = true;                          // integrate the best optimum in continuous time
-  VerifyOptions verify_options;
+  // Tight by default: the refined optimum's final-state error is then far below 1e-6.
+  VerifyOptions verify_options = [] {
+    VerifyOptions o;
+    o.rtol = 1e-12;
+    o.atol = 1e-14;
+    return o;
+  }();
+  // Refinement (METHOD section 7): the same ILP on the continuous model (CVODES transitions),
+  // warm-started from the Euler optimum, then verified like it.
+  bool refine = true;
+  IlpOptions refine_ilp = [] {
+    IlpOptions o;
+    o.discrete_model = DiscreteModel::kContinuous;
+    o.transition.rtol = 1e-12;
+    o.transition.atol = 1e-14;
+    return o;
+  }();
+};
+
+struct RefinedResult {
+  IlpResult result;
+  std::optional<VerifyResult> verification;
 };
 
 // The same discrete problem solved by Ipopt: cold from the first start, warm from the ILP's
@@ -67,6 +88,7 @@ struct OptimalStudyResult {
   std::optional<IpoptCrosscheck> ipopt;  // when asked for and some start converged
   // The best optimum's torques applied to the continuous robot (METHOD section 7).
   std::optional<VerifyResult> verification;
+  std::optional<RefinedResult> refined;  // when asked for and some start converged
 };
 
 // Progress of one start: (start index, iteration record).

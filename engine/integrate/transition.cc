@@ -1,0 +1,344 @@
+#include "engine/integrate/transition.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <exception>
+#include <sstream>
+#include <utility>
+#include <vector>
+
+#include <cvodes/cvodes.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include "engine/dynamics/dynamics.h"
+
+namespace dlcc::engine {
+namespace {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+// What the CVODES callbacks see: the dynamics workspace, the held torque and payload, a cache of
+// the derivatives at the last state they were evaluated at, and the last error an exception or
+// CVODES itself reported (exceptions never cross the C callbacks).
+struct Problem {
+  const Model* model = nullptr;
+  int n = 0;
+  DynamicsData data;
+  ForwardDynamicsJacobians derivatives;
+  VectorXd tau, qdd;
+  double m_l = 0.0;
+  // The state `derivatives` belongs to; valid only when derivatives_valid.
+  VectorXd derivatives_at;
+  bool derivatives_valid = false;
+  std::string callback_error;  // from an exception in a callback
+  std::string cvode_error;     // the last message CVODES reported
+
+  explicit Problem(const Model& m)
+      : model(&m),
+        n(m.dof()),
+        data(m),
+        derivatives(m.dof()),
+        tau(m.dof()),
+        qdd(m.dof()),
+        derivatives_at(2 * m.dof()) {}
+
+  // ForwardDynamicsDerivatives at x (2n), reused when x is bit-for-bit the last state: the
+  // staggered sensitivity corrector calls the sensitivity RHS repeatedly at one corrected state.
+  // Returns false when a derivative is not finite.
+  bool DerivativesAt(const double* x) {
+    if (!derivatives_valid ||
+        std::memcmp(derivatives_at.data(), x, sizeof(double) * 2 * n) != 0) {
+      derivatives_valid = false;
+      Eigen::Map<const VectorXd> state(x, 2 * n);
+      ForwardDynamicsDerivatives(*model, data, state.head(n), state.tail(n), tau, m_l,
+                                 &derivatives);
+      derivatives_at = state;
+      derivatives_valid = true;
+    }
+    return derivatives.qdd.allFinite() && derivatives.d_q.allFinite() &&
+           derivatives.d_qd.allFinite() && derivatives.d_tau.allFinite() &&
+           derivatives.d_m_l.allFinite();
+  }
+};
+
+void NoteException(Problem* p, const char* where) {
+  try {
+    throw;
+  } catch (const std::exception& e) {
+    p->callback_error = std::string(where) + " threw: " + e.what();
+  } catch (...) {
+    p->callback_error = std::string(where) + " threw an unknown exception";
+  }
+}
+
+// X' = [q'; f(q, q', tau, m_l)]. Returns 1 (recoverable: CVODES retries with a smaller step) when
+// f is not finite, -1 after an exception.
+int Rhs(sunrealtype, N_Vector y, N_Vector ydot, void* user) {
+  auto* p = static_cast<Problem*>(user);
+  try {
+    const int n = p->n;
+    Eigen::Map<const VectorXd> x(N_VGetArrayPointer(y), 2 * n);
+    Eigen::Map<VectorXd> dx(N_VGetArrayPointer(ydot), 2 * n);
+    ForwardDynamics(*p->model, p->data, x.head(n), x.tail(n), p->tau, p->m_l, p->qdd);
+    if (!p->qdd.allFinite()) return 1;
+    dx.head(n) = x.tail(n);
+    dx.tail(n) = p->qdd;
+    return 0;
+  } catch (...) {
+    NoteException(p, "right-hand side");
+  }
+  return -1;
+}
+
+// J_x = dX'/dX = [[0, I], [df/dq, df/dq']], exact.
+int Jacobian(sunrealtype, N_Vector y, N_Vector, SUNMatrix jac, void* user, N_Vector, N_Vector,
+             N_Vector) {
+  auto* p = static_cast<Problem*>(user);
+  try {
+    const int n = p->n;
+    if (!p->DerivativesAt(N_VGetArrayPointer(y))) return 1;
+    Eigen::Map<MatrixXd> J(SUNDenseMatrix_Data(jac), 2 * n, 2 * n);  // column-major
+    J.setZero();
+    J.topRightCorner(n, n).setIdentity();
+    J.bottomLeftCorner(n, n) = p->derivatives.d_q;
+    J.bottomRightCorner(n, n) = p->derivatives.d_qd;
+    return 0;
+  } catch (...) {
+    NoteException(p, "Jacobian");
+  }
+  return -1;
+}
+
+// All 3n+1 sensitivity right-hand sides at once: s_i' = J_x s_i + J_p e_i, where the first 2n
+// sensitivities (initial state) have no parameter term, the next n have [0; df/dtau_k] and the
+// last [0; df/dm_l].
+int SensitivityRhs(int count, sunrealtype, N_Vector y, N_Vector, N_Vector* yS, N_Vector* ySdot,
+                   void* user, N_Vector, N_Vector) {
+  auto* p = static_cast<Problem*>(user);
+  try {
+    const int n = p->n;
+    if (!p->DerivativesAt(N_VGetArrayPointer(y))) return 1;
+    const ForwardDynamicsJacobians& d = p->derivatives;
+    for (int i = 0; i < count; ++i) {
+      Eigen::Map<const VectorXd> s(N_VGetArrayPointer(yS[i]), 2 * n);
+      Eigen::Map<VectorXd> ds(N_VGetArrayPointer(ySdot[i]), 2 * n);
+      ds.head(n) = s.tail(n);
+      ds.tail(n).noalias() = d.d_q * s.head(n);
+      ds.tail(n).noalias() += d.d_qd * s.tail(n);
+      if (i >= 2 * n && i < 3 * n) ds.tail(n) += d.d_tau.col(i - 2 * n);
+      if (i == 3 * n) ds.tail(n) += d.d_m_l;
+    }
+    return 0;
+  } catch (...) {
+    NoteException(p, "sensitivity right-hand side");
+  }
+  return -1;
+}
+
+void ErrorHandler(int, const char*, const char* function, char* message, void* user) {
+  auto* p = static_cast<Problem*>(user);
+  p->cvode_error = std::string(function != nullptr ? function : "CVODES") + ": " +
+                   (message != nullptr ? message : "");
+}
+
+std::string FlagName(int flag) {
+  char* name = CVodeGetReturnFlagName(flag);  // malloc'ed by SUNDIALS 6
+  std::string text = name != nullptr ? name : std::to_string(flag);
+  std::free(name);
+  return text;
+}
+
+}  // namespace
+
+bool TransitionOptions::IsValid(std::string* why) const {
+  auto fail = [why](const char* rule, double value) {
+    if (why != nullptr) {
+      std::ostringstream text;
+      text << rule << ", got " << value;
+      *why = text.str();
+    }
+    return false;
+  };
+  if (!(rtol > 0.0) || !std::isfinite(rtol)) return fail("rtol must be > 0", rtol);
+  if (!(atol > 0.0) || !std::isfinite(atol)) return fail("atol must be > 0", atol);
+  if (max_steps < 1) return fail("max_steps must be >= 1", static_cast<double>(max_steps));
+  return true;
+}
+
+// Everything SUNDIALS allocates, freed in reverse order.
+struct ContinuousTransition::Impl {
+  TransitionOptions options;
+  Problem problem;
+  int sensitivity_count = 0;  // 3n + 1
+  SUNContext context = nullptr;
+  N_Vector y = nullptr;
+  N_Vector* yS = nullptr;
+  SUNMatrix matrix = nullptr;
+  SUNLinearSolver solver = nullptr;
+  void* memory = nullptr;
+  bool initialised = false;              // CVodeInit done
+  bool sensitivities_initialised = false;  // CVodeSensInit done
+  long last_steps = 0;
+
+  Impl(const Model& model, TransitionOptions o)
+      : options(o), problem(model), sensitivity_count(3 * model.dof() + 1) {}
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
+  ~Impl() {
+    if (memory != nullptr) CVodeFree(&memory);
+    if (solver != nullptr) SUNLinSolFree(solver);
+    if (matrix != nullptr) SUNMatDestroy(matrix);
+    if (yS != nullptr) N_VDestroyVectorArray(yS, sensitivity_count);
+    if (y != nullptr) N_VDestroy(y);
+    if (context != nullptr) SUNContext_Free(&context);
+  }
+
+  std::string Describe(const std::string& what, int flag) const {
+    std::string text = what + ": " + FlagName(flag);
+    if (!problem.callback_error.empty()) text += " (" + problem.callback_error + ")";
+    if (!problem.cvode_error.empty()) text += " (" + problem.cvode_error + ")";
+    return text;
+  }
+
+  // Creates the context, vectors, solver and CVODES memory (not yet CVodeInit). Empty on success.
+  std::string Create() {
+    const int n = problem.n;
+    if (SUNContext_Create(nullptr, &context) != 0) return "SUNContext_Create failed";
+    y = N_VNew_Serial(2 * n, context);
+    if (y == nullptr) return "SUNDIALS could not allocate";
+    N_VConst(0.0, y);
+    yS = N_VCloneVectorArray(sensitivity_count, y);
+    matrix = SUNDenseMatrix(2 * n, 2 * n, context);
+    if (yS == nullptr || matrix == nullptr) return "SUNDIALS could not allocate";
+    solver = SUNLinSol_Dense(y, matrix, context);
+    memory = CVodeCreate(CV_BDF, context);
+    if (solver == nullptr || memory == nullptr) return "SUNDIALS could not allocate";
+    int flag = CVodeSetErrHandlerFn(memory, ErrorHandler, &problem);
+    if (flag == CV_SUCCESS) flag = CVodeInit(memory, Rhs, 0.0, y);
+    if (flag == CV_SUCCESS) flag = CVodeSStolerances(memory, options.rtol, options.atol);
+    if (flag == CV_SUCCESS) flag = CVodeSetUserData(memory, &problem);
+    if (flag == CV_SUCCESS) flag = CVodeSetLinearSolver(memory, solver, matrix);
+    if (flag == CV_SUCCESS) flag = CVodeSetJacFn(memory, Jacobian);
+    if (flag == CV_SUCCESS) flag = CVodeSetMaxNumSteps(memory, options.max_steps);
+    if (flag != CV_SUCCESS) return Describe("CVODES setup failed", flag);
+    initialised = true;
+    return {};
+  }
+
+  // S(0) = [I, 0]: identity for the 2n initial states, zero for the n + 1 parameters.
+  void ResetSensitivities() {
+    const int n = problem.n;
+    for (int i = 0; i < sensitivity_count; ++i) {
+      N_VConst(0.0, yS[i]);
+      if (i < 2 * n) N_VGetArrayPointer(yS[i])[i] = 1.0;
+    }
+  }
+
+  std::string EnableSensitivities() {
+    ResetSensitivities();
+    int flag = CV_SUCCESS;
+    if (!sensitivities_initialised) {
+      flag = CVodeSensInit(memory, sensitivity_count, CV_STAGGERED, SensitivityRhs, yS);
+      if (flag == CV_SUCCESS) {
+        std::vector<double> atol_s(sensitivity_count, options.atol);
+        flag = CVodeSensSStolerances(memory, options.rtol, atol_s.data());
+      }
+      if (flag == CV_SUCCESS) flag = CVodeSetSensErrCon(memory, SUNTRUE);
+      if (flag != CV_SUCCESS) return Describe("CVODES sensitivity setup failed", flag);
+      sensitivities_initialised = true;
+      return {};
+    }
+    flag = CVodeSensReInit(memory, CV_STAGGERED, yS);
+    if (flag != CV_SUCCESS) return Describe("CVodeSensReInit failed", flag);
+    return {};
+  }
+};
+
+ContinuousTransition::ContinuousTransition(const Model& model, TransitionOptions options)
+    : impl_(std::make_unique<Impl>(model, options)) {}
+ContinuousTransition::~ContinuousTransition() = default;
+ContinuousTransition::ContinuousTransition(ContinuousTransition&&) noexcept = default;
+ContinuousTransition& ContinuousTransition::operator=(ContinuousTransition&&) noexcept = default;
+
+long ContinuousTransition::last_steps() const { return impl_->last_steps; }
+
+bool ContinuousTransition::Step(const VectorXd& x, const VectorXd& tau, double m_l, double h,
+                                bool jacobians, Transition* out, std::string* error) {
+  Impl& s = *impl_;
+  Problem& p = s.problem;
+  const int n = p.n;
+  auto fail = [error](std::string why) {
+    if (error != nullptr) *error = std::move(why);
+    return false;
+  };
+  s.last_steps = 0;
+  if (std::string why; !s.options.IsValid(&why)) return fail("invalid options: " + why);
+  if (out == nullptr) return fail("no output Transition given");
+  {
+    std::ostringstream text;
+    if (x.size() != 2 * n) text << "x must have 2 dof = " << 2 * n << " entries, got " << x.size();
+    else if (tau.size() != n) text << "tau must have dof = " << n << " entries, got " << tau.size();
+    else if (!x.allFinite()) text << "x is not finite";
+    else if (!tau.allFinite()) text << "tau is not finite";
+    else if (!std::isfinite(m_l)) text << "m_l is not finite";
+    else if (!(h > 0.0) || !std::isfinite(h)) text << "h must be > 0, got " << h;
+    if (!text.str().empty()) return fail(text.str());
+  }
+
+  p.callback_error.clear();
+  p.cvode_error.clear();
+  p.tau = tau;
+  p.m_l = m_l;
+  p.derivatives_valid = false;  // tau and m_l changed
+
+  if (s.memory == nullptr) {
+    if (std::string why = s.Create(); !why.empty()) return fail(why);
+  }
+  Eigen::Map<VectorXd> y(N_VGetArrayPointer(s.y), 2 * n);
+  y = x;
+  int flag = CVodeReInit(s.memory, 0.0, s.y);
+  if (flag != CV_SUCCESS) return fail(s.Describe("CVodeReInit failed", flag));
+  if (jacobians) {
+    if (std::string why = s.EnableSensitivities(); !why.empty()) return fail(why);
+  } else if (s.sensitivities_initialised) {
+    flag = CVodeSensToggleOff(s.memory);
+    if (flag != CV_SUCCESS) return fail(s.Describe("CVodeSensToggleOff failed", flag));
+  }
+  flag = CVodeSetStopTime(s.memory, h);
+  if (flag != CV_SUCCESS) return fail(s.Describe("CVodeSetStopTime failed", flag));
+
+  double reached = 0.0;
+  flag = CVode(s.memory, h, s.y, &reached, CV_NORMAL);
+  CVodeGetNumSteps(s.memory, &s.last_steps);
+  if (flag < 0) {
+    std::ostringstream why;
+    why << "CVODES failed at t = " << reached << " s of h = " << h << " s";
+    return fail(s.Describe(why.str(), flag));
+  }
+  out->next = y;
+  if (!jacobians) return true;
+
+  flag = CVodeGetSens(s.memory, &reached, s.yS);
+  if (flag != CV_SUCCESS) return fail(s.Describe("CVodeGetSens failed", flag));
+  out->d_x.resize(2 * n, 2 * n);
+  out->d_tau.resize(2 * n, n);
+  out->d_m_l.resize(2 * n);
+  for (int i = 0; i < s.sensitivity_count; ++i) {
+    Eigen::Map<const VectorXd> column(N_VGetArrayPointer(s.yS[i]), 2 * n);
+    if (i < 2 * n) {
+      out->d_x.col(i) = column;
+    } else if (i < 3 * n) {
+      out->d_tau.col(i - 2 * n) = column;
+    } else {
+      out->d_m_l = column;
+    }
+  }
+  return true;
+}
+
+}  // namespace dlcc::engine
