@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job on embedded defaults: install what is missing, build, and solve the paper's two
 # tasks (line and circle) on the biped10 preset and on the 2-link arm, printing DLCC I, the
-# torque-only DLCC I and DLCC II (the optimal trajectory) beside the paper's numbers. Results land
+# torque-only DLCC I, DLCC II (the optimal trajectory on the Euler grid) and DLCC II refined on the
+# continuous model, beside the paper's numbers. Results land
 # in out/<task>/ (result.json, given_path_series.csv, optimal_trajectory.csv, optimal_history.csv).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -9,8 +10,8 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/deploy/build.sh" > /dev/null
 dlcc="$root/build/clients/cli/dlcc"
 out="$root/out"
-printf '%-16s %10s %10s %11s %17s  %s\n' task "DLCC I kg" "torque kg" "DLCC II kg" "paper I/torque/II" \
-  "DLCC I limited by"
+printf '%-16s %10s %10s %11s %11s %17s  %s\n' task "DLCC I kg" "torque kg" "DLCC II kg" "refined kg" \
+  "paper I/torque/II" "DLCC I limited by"
 for task in biped10-line biped10-circle arm2-line arm2-circle; do
   "$dlcc" solve "$root/schemas/examples/valid/$task.json" --out "$out/$task" > /dev/null
   case $task in
@@ -21,8 +22,9 @@ for task in biped10-line biped10-circle arm2-line arm2-circle; do
     const r = doc.given_path, l = r.limited_by;
     const f = (x) => x === null || x === undefined ? "-" : x.toFixed(4);
     const optimal = doc.optimal ? f(doc.optimal.dlcc_kg) : "-";
+    const refined = doc.refined ? f(doc.refined.dlcc_kg) : "-";
     console.log(process.argv[2].padEnd(16), f(r.dlcc_kg).padStart(10), f(r.torque_only_dlcc_kg).padStart(10),
-      optimal.padStart(11), process.argv[3].padStart(17), " " + l.constraint + " " + l.side +
+      optimal.padStart(11), refined.padStart(11), process.argv[3].padStart(17), " " + l.constraint + " " + l.side +
       (l.joint ? " " + l.joint : "") + " at t = " + l.time_s.toFixed(3) + " s");
   ' "$out/$task/result.json" "$task" "$paper"
 done

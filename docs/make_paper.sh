@@ -89,6 +89,9 @@ function facts(r, job) {
       f.jerkActive = t.qddd_rad_s3.filter((row) => row.some((x, i) => limit(i) - Math.abs(x) <= kActive)).length;
     }
   }
+  f.refined = r.refined ? r.refined.dlcc_kg : null;
+  f.refinedError = r.refined ? r.refined.final_state_error : null;
+  f.eulerError = o.verification ? o.verification.final_state_error : null;
   const ipopt = r.crosscheck && r.crosscheck.ipopt;
   if (ipopt) {
     f.warm = ipopt;
@@ -105,6 +108,9 @@ const rows = [
   ["ILP iterations (best start)", "10", L.iterations ?? "-", "8", C.iterations ?? "-"],
   ["gain DLCC II over DLCC I, %", "+82%", pct(L.gain), "+78%", pct(C.gain)],
   ["peak optimal torque max abs(tau), N m", "17.5", sig(L.peakTau), "16.88", sig(C.peakTau)],
+  ["Euler optimum on the continuous robot: final-state error", "-", sig(L.eulerError), "-", sig(C.eulerError)],
+  ["refined DLCC II (continuous model), kg", "-", sig(L.refined), "-", sig(C.refined)],
+  ["refined optimum: final-state error", "-", sig(L.refinedError), "-", sig(C.refinedError)],
   ["Ipopt cross-check (warm), relative difference", "-", L.warm ? sig(L.warm.relative_difference) : "-",
    "-", C.warm ? sig(C.warm.relative_difference) : "-"],
 ];
@@ -151,6 +157,11 @@ const sentences = [
   "**Ipopt cross-check** (the paper has none): Ipopt solving the same discrete problem, warm-started from " +
   `the ILP optimum, ends ${L.warm ? L.warm.status : "-"} / ${C.warm ? C.warm.status : "-"}; started cold from the ` +
   `first start it ends ${coldText(L)} (line) and ${coldText(C)} (circle).`,
+  "**Continuous time** (the paper has none): the Euler optimum's torques, held over each interval and " +
+  `applied to the continuous robot (SUNDIALS CVODES), miss the target state by ${both(sig(L.eulerError), sig(C.eulerError))} ` +
+  "(rad and rad/s). The same ILP on the continuous model (CVODES transitions with forward sensitivities), " +
+  `warm-started from the Euler optimum, carries ${both(sig(L.refined), sig(C.refined), " kg")} and misses by ` +
+  `${both(sig(L.refinedError), sig(C.refinedError))}: that is the number the robot bears out.`,
 ];
 
 const jobText = (job, r, name) => {
