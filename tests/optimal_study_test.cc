@@ -84,6 +84,15 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
       << run.study.refined->result.explanation;
   ASSERT_TRUE(run.study.refined->verification);
   EXPECT_LT(run.study.refined->verification->final_state_error, 1e-6);
+  // An independent re-integration of the refined profile, tighter and with the other method.
+  engine::VerifyOptions adams;
+  adams.method = engine::IntegratorMethod::kAdams;
+  adams.rtol = 1e-13;
+  adams.atol = 1e-15;
+  const engine::VerifyResult again = engine::VerifyTrajectory(
+      job.model, job.constraints, run.study.refined->result.trajectory, adams);
+  ASSERT_TRUE(again.ok) << again.message;
+  EXPECT_LT(again.final_state_error, 1e-6) << again.message;
   std::printf("%s: Euler final-state error %.3g, refined %.3g kg with final-state error %.3g\n",
               GetParam().c_str(), run.study.verification->final_state_error,
               run.study.refined->result.trajectory.m_l,

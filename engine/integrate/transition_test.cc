@@ -86,8 +86,17 @@ TEST(Transition, NextAgreesWithFineRk4) {
   EXPECT_LT(with_difference, 1e-8);
 }
 
-TEST(Transition, JacobiansAgreeWithCentralDifferences) {
-  const Case c = Arm2Case();
+Case Biped10Case() {
+  std::optional<Model> model = BuildPreset("biped10");
+  EXPECT_TRUE(model.has_value());
+  Case c{*model, VectorXd(4), VectorXd(2)};
+  c.x << -0.2, 1.9, 0.8, -1.1;
+  c.tau << 3.0, 1.5;
+  c.m_l = 0.4;
+  return c;
+}
+
+void CheckJacobians(const Case& c) {
   const int n = c.model.dof();
   ContinuousTransition transition(c.model);
   Transition exact;
@@ -136,6 +145,10 @@ TEST(Transition, JacobiansAgreeWithCentralDifferences) {
   EXPECT_LT(e_tau, 1e-7);
   EXPECT_LT(e_m, 1e-7);
 }
+
+TEST(Transition, JacobiansAgreeWithCentralDifferences) { CheckJacobians(Arm2Case()); }
+
+TEST(Transition, JacobiansAgreeWithCentralDifferencesOnTheBiped) { CheckJacobians(Biped10Case()); }
 
 TEST(Transition, ShortIntervalApproachesEulerJacobians) {
   const Case c = Arm2Case();
