@@ -300,6 +300,8 @@ json RefinedToJson(const Job& job, const engine::RefinedResult& refined) {
   out["stopped_by"] = r.stopped_by;
   out["dlcc_kg"] = r.trajectory.m_l;
   out["iterations"] = r.iterations;
+  out["rounds"] = refined.rounds;
+  out["reached_tolerance"] = refined.reached_tolerance;
   out["time_s"] = r.time_s;
   out["explanation"] = r.explanation;
   out["max_violation"] = r.max_violation;

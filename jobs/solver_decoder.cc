@@ -130,7 +130,9 @@ void ReadRefine(const Json& value, Job* job, Problems* problems) {
   ObjectReader r(value, "/refine", problems);
   if (auto enabled = r.Bool("enabled", false)) job->optimal.refine = *enabled;
   engine::IlpOptions& ilp = job->optimal.refine_ilp;
-  if (auto t = r.Number("tolerance", false, Bound{0.0, true}, Bound{1e-2})) ilp.tolerance = *t;
+  if (auto t = r.Number("tolerance", false, Bound{0.0, true}, Bound{1.0})) {
+    job->optimal.refine_tolerance = *t;
+  }
   if (auto v = r.Number("rtol", false, Bound{0.0, true}, Bound{1e-2})) ilp.transition.rtol = *v;
   if (auto v = r.Number("atol", false, Bound{0.0, true}, Bound{1e-2})) ilp.transition.atol = *v;
   if (auto v = r.Integer("max_iterations", false, 1, 1000)) ilp.max_iterations = *v;

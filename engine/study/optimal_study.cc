@@ -142,11 +142,19 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     refine.zmp_mode = ilp.zmp_mode;
     refine.jerk_mode = ilp.jerk_mode;
     refine.lp = ilp.lp;
-    refined.result = SolveIlp(model, constraints, refine, study.starts[study.best].result.trajectory,
-                              stop);
-    if (options.verify) {
+    const DiscreteTrajectory* from = &study.starts[study.best].result.trajectory;
+    constexpr int kMaxRounds = 3;
+    for (int round = 0; round < kMaxRounds && !stop.stop_requested(); ++round) {
+      IlpResult result = SolveIlp(model, constraints, refine, *from, stop);
+      refined.result = std::move(result);
+      refined.rounds = round + 1;
       refined.verification = VerifyTrajectory(model, constraints, refined.result.trajectory,
                                               options.verify_options);
+      refined.reached_tolerance = refined.verification->ok &&
+                                  refined.verification->final_state_error <= options.refine_tolerance;
+      if (refined.reached_tolerance || refined.result.status != IlpStatus::kConverged) break;
+      refine.tolerance *= 1e-2;
+      from = &refined.result.trajectory;
     }
     study.refined = std::move(refined);
   }

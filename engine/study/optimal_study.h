@@ -42,6 +42,9 @@ struct OptimalStudyOptions {
   // Refinement (METHOD section 7): the same ILP on the continuous model (CVODES transitions),
   // warm-started from the Euler optimum, then verified like it.
   bool refine = true;
+  // The refinement repeats, each time with a 100x tighter ILP tolerance, until the verified
+  // continuous final-state error (rad and rad/s) is below this, at most 3 rounds.
+  double refine_tolerance = 1e-6;
   IlpOptions refine_ilp = [] {
     IlpOptions o;
     o.discrete_model = DiscreteModel::kContinuous;
@@ -52,8 +55,10 @@ struct OptimalStudyOptions {
 };
 
 struct RefinedResult {
-  IlpResult result;
-  std::optional<VerifyResult> verification;
+  IlpResult result;                          // of the last round
+  std::optional<VerifyResult> verification;  // of the last round's trajectory
+  int rounds = 0;
+  bool reached_tolerance = false;            // the final-state error is below refine_tolerance
 };
 
 // The same discrete problem solved by Ipopt: cold from the first start, warm from the ILP's
