@@ -10,20 +10,14 @@
 #include "engine/given_path/given_path.h"
 #include "engine/study/optimal_study.h"
 #include "jobs/job.h"
+#include "tests/support/example_jobs.h"
 
 namespace dlcc {
 namespace {
 
 namespace fs = std::filesystem;
 
-jobs::Job Load(const std::string& name) {
-  std::ifstream file(fs::path(DLCC_EXAMPLES_DIR) / "valid" / name);
-  std::ostringstream text;
-  text << file.rdbuf();
-  jobs::DecodeResult decoded = jobs::DecodeJobText(text.str());
-  EXPECT_TRUE(decoded.job) << name;
-  return std::move(*decoded.job);
-}
+jobs::Job Load(const std::string& name) { return testing_support::LoadExample(name); }
 
 struct Solved {
   engine::GivenPathResult given;

@@ -1,3 +1,4 @@
+#include "engine/integrate/internal/cvodes_support.h"
 #include "engine/integrate/transition.h"
 
 #include <cmath>
@@ -140,18 +141,6 @@ int SensitivityRhs(int count, sunrealtype, N_Vector y, N_Vector, N_Vector* yS, N
   return -1;
 }
 
-void ErrorHandler(int, const char*, const char* function, char* message, void* user) {
-  auto* p = static_cast<Problem*>(user);
-  p->cvode_error = std::string(function != nullptr ? function : "CVODES") + ": " +
-                   (message != nullptr ? message : "");
-}
-
-std::string FlagName(int flag) {
-  char* name = CVodeGetReturnFlagName(flag);  // malloc'ed by SUNDIALS 6
-  std::string text = name != nullptr ? name : std::to_string(flag);
-  std::free(name);
-  return text;
-}
 
 }  // namespace
 
@@ -199,7 +188,7 @@ struct ContinuousTransition::Impl {
   }
 
   std::string Describe(const std::string& what, int flag) const {
-    std::string text = what + ": " + FlagName(flag);
+    std::string text = what + ": " + internal::CvodesFlagName(flag);
     if (!problem.callback_error.empty()) text += " (" + problem.callback_error + ")";
     if (!problem.cvode_error.empty()) text += " (" + problem.cvode_error + ")";
     return text;
@@ -218,7 +207,7 @@ struct ContinuousTransition::Impl {
     solver = SUNLinSol_Dense(y, matrix, context);
     memory = CVodeCreate(CV_BDF, context);
     if (solver == nullptr || memory == nullptr) return "SUNDIALS could not allocate";
-    int flag = CVodeSetErrHandlerFn(memory, ErrorHandler, &problem);
+    int flag = CVodeSetErrHandlerFn(memory, internal::CaptureCvodesError<Problem>, &problem);
     if (flag == CV_SUCCESS) flag = CVodeInit(memory, Rhs, 0.0, y);
     if (flag == CV_SUCCESS) flag = CVodeSStolerances(memory, options.rtol, options.atol);
     if (flag == CV_SUCCESS) flag = CVodeSetUserData(memory, &problem);

@@ -1,3 +1,4 @@
+#include "engine/integrate/internal/cvodes_support.h"
 #include "engine/integrate/verify.h"
 
 #include <algorithm>
@@ -116,18 +117,6 @@ int Jacobian(sunrealtype t, N_Vector y, N_Vector, SUNMatrix jac, void* user, N_V
   return -1;
 }
 
-void ErrorHandler(int, const char*, const char* function, char* message, void* user) {
-  auto* p = static_cast<Problem*>(user);
-  p->cvode_error = std::string(function != nullptr ? function : "CVODES") + ": " +
-                   (message != nullptr ? message : "");
-}
-
-std::string FlagName(int flag) {
-  char* name = CVodeGetReturnFlagName(flag);  // malloc'ed by SUNDIALS 6
-  std::string text = name != nullptr ? name : std::to_string(flag);
-  std::free(name);
-  return text;
-}
 
 // Everything SUNDIALS allocates for one call, freed in reverse order.
 struct Cvodes {
@@ -370,7 +359,7 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
   x.tail(n) = trajectory.qd[0];
 
   auto setup = [&]() -> std::string {
-    int flag = CVodeSetErrHandlerFn(cv.memory, ErrorHandler, &problem);
+    int flag = CVodeSetErrHandlerFn(cv.memory, internal::CaptureCvodesError<Problem>, &problem);
     if (flag == CV_SUCCESS) flag = CVodeInit(cv.memory, Rhs, profile.Node(0), cv.y);
     if (flag == CV_SUCCESS) flag = CVodeSStolerances(cv.memory, options.rtol, options.atol);
     if (flag == CV_SUCCESS) flag = CVodeSetUserData(cv.memory, &problem);
@@ -378,7 +367,7 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
     if (flag == CV_SUCCESS) flag = CVodeSetJacFn(cv.memory, Jacobian);
     if (flag == CV_SUCCESS) flag = CVodeSetMaxNumSteps(cv.memory, options.max_steps_per_interval);
     if (flag == CV_SUCCESS) return {};
-    return "CVODES setup failed: " + FlagName(flag) + " " + problem.cvode_error;
+    return "CVODES setup failed: " + internal::CvodesFlagName(flag) + " " + problem.cvode_error;
   };
   if (const std::string why = setup(); !why.empty()) return fail(why);
 
@@ -429,7 +418,7 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
         add_statistics();
         std::ostringstream why;
         why << "CVODES failed in interval " << j << " at t = " << reached << " s: "
-            << FlagName(flag);
+            << internal::CvodesFlagName(flag);
         if (!problem.callback_error.empty()) why << " (" << problem.callback_error << ")";
         if (!problem.cvode_error.empty()) why << " (" << problem.cvode_error << ")";
         return fail(why.str());

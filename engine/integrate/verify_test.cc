@@ -18,6 +18,7 @@
 #include "engine/model/builders.h"
 #include "engine/study/optimal_study.h"
 #include "jobs/job.h"
+#include "tests/support/example_jobs.h"
 
 namespace dlcc::engine {
 namespace {
@@ -228,14 +229,7 @@ Eigen::VectorXd Rk4EndState(const Model& model, const DiscreteTrajectory& t, int
   return x;
 }
 
-jobs::Job Load(const std::string& name) {
-  std::ifstream file(fs::path(DLCC_EXAMPLES_DIR) / "valid" / name);
-  std::ostringstream text;
-  text << file.rdbuf();
-  jobs::DecodeResult decoded = jobs::DecodeJobText(text.str());
-  EXPECT_TRUE(decoded.job) << name;
-  return std::move(*decoded.job);
-}
+jobs::Job Load(const std::string& name) { return testing_support::LoadExample(name); }
 
 // METHOD section 7: the Euler-ILP optimum, driven through the continuous dynamics under the
 // zero-order hold, does not reach the target. The numbers are printed, not forced.

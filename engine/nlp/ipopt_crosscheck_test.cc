@@ -17,6 +17,7 @@
 #include "engine/ilp/ilp.h"
 #include "engine/ilp/starts.h"
 #include "jobs/job.h"
+#include "tests/support/example_jobs.h"
 
 namespace dlcc {
 namespace {
@@ -26,14 +27,7 @@ namespace fs = std::filesystem;
 constexpr int kIntervals = 40;
 constexpr double kAgreement = 1e-3;  // relative difference of m_l
 
-jobs::Job Load(const std::string& name) {
-  std::ifstream file(fs::path(DLCC_EXAMPLES_DIR) / "valid" / name);
-  std::ostringstream text;
-  text << file.rdbuf();
-  jobs::DecodeResult decoded = jobs::DecodeJobText(text.str());
-  EXPECT_TRUE(decoded.job) << name;
-  return std::move(*decoded.job);
-}
+jobs::Job Load(const std::string& name) { return testing_support::LoadExample(name); }
 
 // The ILP's options and start as the optimal study builds them (optimal_study.cc): the static
 // bound of Eq. (34) from the end configurations, the given path as the start.
