@@ -104,6 +104,8 @@ void EightStarts(benchmark::State& state) {
   const auto given = engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
   engine::OptimalStudyOptions options;
   options.ipopt_crosscheck = false;
+  options.refine = false;  // serial stages after the starts; this measures the parallel part
+  options.verify = false;
   options.starts.clear();
   for (int k = 0; k < 8; ++k) {
     engine::StartSpec spec;
