@@ -8,6 +8,8 @@ packages=(
   libeigen3-dev libceres-dev libsundials-dev liburdfdom-dev
   coinor-libclp-dev libglpk-dev coinor-libipopt-dev
   nlohmann-json3-dev libcli11-dev
+  libcpp-httplib-dev libsqlite3-dev libarchive-dev libspdlog-dev libfmt-dev libtomlplusplus-dev
+  sqlite3 curl python3
   libgtest-dev libgmock-dev libbenchmark-dev
   nodejs npm
 )

@@ -1,17 +1,8 @@
 # dlcc_engine: the numerics. No I/O, no HTTP, no database.
 
 # Preset URDFs are compiled in, so the library needs no data files at run time.
-function(dlcc_embed_text source symbol out_var)
-  file(READ ${source} DLCC_EMBED_TEXT)
-  set(DLCC_EMBED_SOURCE ${source})
-  set(DLCC_EMBED_SYMBOL ${symbol})
-  get_filename_component(name ${source} NAME_WE)
-  set(out ${CMAKE_CURRENT_BINARY_DIR}/embedded_${name}.cc)
-  configure_file(${CMAKE_CURRENT_SOURCE_DIR}/model/presets/embed.cc.in ${out} @ONLY)
-  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${source})
-  set(${out_var} ${out} PARENT_SCOPE)
-endfunction()
-dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/model/presets/biped10.urdf kBiped10Urdf biped10_cc)
+dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/model/presets/biped10.urdf dlcc::engine::internal
+  kBiped10Urdf biped10_cc)
 
 add_library(dlcc_engine
   model/model.cc

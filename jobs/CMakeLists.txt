@@ -1,11 +1,23 @@
-# dlcc_jobs: job descriptions (decoding, validation) and result documents.
+# dlcc_jobs: job descriptions (decoding, validation), result documents, running a job, and the
+# durable queue: the store (SQLite), the worker pool, the job service, archives.
+dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/sqlite/0001_initial.sql
+  dlcc::jobs::internal kSqliteMigration0001 migration_0001_cc)
+
 add_library(dlcc_jobs
   json_reader.cc
   job_decoder.cc
   solver_decoder.cc
   result_json.cc
+  job_runner.cc
+  store/sqlite_job_store.cc
+  ${migration_0001_cc}
+  worker_pool.cc
+  job_service.cc
+  live_progress.cc
+  artifacts.cc
+  archive.cc
 )
 target_include_directories(dlcc_jobs PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dlcc_jobs
   PUBLIC dlcc_engine nlohmann_json::nlohmann_json
-  PRIVATE dlcc_warnings)
+  PRIVATE dlcc_warnings SQLite::SQLite3 LibArchive::LibArchive Threads::Threads)

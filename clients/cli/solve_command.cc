@@ -1,16 +1,13 @@
 #include "clients/cli/solve_command.h"
 
-#include <chrono>
-#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
 
-#include "engine/given_path/given_path.h"
 #include "engine/study/optimal_study.h"
 #include "jobs/job.h"
-#include "jobs/result_json.h"
+#include "jobs/job_runner.h"
 
 namespace dlcc::cli {
 namespace {
@@ -63,34 +60,21 @@ int RunSolve(const SolveOptions& options) {
     return kExitInvalid;
   }
   const jobs::Job& job = *decoded.job;
-  const auto start = std::chrono::steady_clock::now();
-  engine::GivenPathResult given =
-      engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
-  jobs::Timings timings;
-  timings.given_path_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (given.status == engine::GivenPathResult::Status::kPathFailed) {
-    PrintProblems({{"/task/path", "unreachable", given.explanation}});
+  jobs::JobRun run = jobs::RunJob(job, engine::ThreadExecutor(job.threads));
+  if (run.outcome == jobs::JobRun::Outcome::kInvalid) {
+    PrintProblems(run.problems);
     return kExitInvalid;
   }
-  std::optional<engine::OptimalStudyResult> optimal;
-  if (job.optimal_enabled) {
-    const auto optimal_start = std::chrono::steady_clock::now();
-    const double guess = std::isfinite(given.dlcc_kg) ? given.dlcc_kg : 0.0;
-    optimal = engine::RunOptimalStudy(job.model, job.task, job.constraints, job.optimal, guess,
-                                      engine::ThreadExecutor(job.threads));
-    timings.optimal_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - optimal_start).count();
-  }
-  nlohmann::json result = jobs::ResultToJson(job, given, optimal ? &*optimal : nullptr, timings);
+  nlohmann::json& result = run.result;
   if (options.out_dir) {
     const std::filesystem::path dir(*options.out_dir);
     std::error_code error;
     std::filesystem::create_directories(dir, error);
-    if (error || !WriteFile(dir / "result.json", result.dump(2) + "\n") ||
-        !WriteFile(dir / "given_path_series.csv", jobs::GivenPathSeriesCsv(job, given)) ||
-        (optimal && !WriteFile(dir / "optimal_trajectory.csv", jobs::OptimalTrajectoryCsv(job, *optimal))) ||
-        (optimal && !WriteFile(dir / "optimal_history.csv", jobs::OptimalHistoryCsv(*optimal)))) {
+    bool written = !error && WriteFile(dir / "result.json", result.dump(2) + "\n");
+    for (const jobs::JobFile& file : run.files) {
+      written = written && WriteFile(dir / file.name, file.content);
+    }
+    if (!written) {
       std::cerr << "dlcc solve: cannot write into " << dir << "\n";
       return kExitInternal;
     }

@@ -7,6 +7,7 @@
 #include <limits>
 #include <mutex>
 #include <sstream>
+#include <stop_token>
 #include <vector>
 
 #include <Eigen/Core>
@@ -30,8 +31,8 @@ double Finite(double bound) { return std::isfinite(bound) ? bound : std::copysig
 
 // Ipopt 3.11 + MUMPS is not thread-safe, and destroying an IpoptApplication calls MUMPS too
 // (docs/DEPENDENCIES.md): the one piece of process-wide state this module needs.
-std::mutex& IpoptMutex() {
-  static std::mutex mutex;
+std::timed_mutex& IpoptMutex() {
+  static std::timed_mutex mutex;
   return mutex;
 }
 
@@ -52,8 +53,9 @@ struct Layout {
 class CrosscheckNlp : public Ipopt::TNLP {
  public:
   CrosscheckNlp(const Model& model, const ConstraintSet& constraints, const IlpOptions& ilp,
-                const DiscreteTrajectory& start)
-      : model_(model),
+                const DiscreteTrajectory& start, std::stop_token stop)
+      : stop_(std::move(stop)),
+        model_(model),
         constraints_(constraints),
         start_(start),
         data_(model),
@@ -169,6 +171,13 @@ class CrosscheckNlp : public Ipopt::TNLP {
     } catch (...) {
       return false;
     }
+  }
+
+  // Called once per Ipopt iteration: returning false makes Ipopt stop (User_Requested_Stop).
+  bool intermediate_callback(Ipopt::AlgorithmMode, Index, Number, Number, Number, Number, Number,
+                             Number, Number, Number, Index, const Ipopt::IpoptData*,
+                             Ipopt::IpoptCalculatedQuantities*) override {
+    return !stop_.stop_requested();
   }
 
   void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*,
@@ -431,6 +440,7 @@ class CrosscheckNlp : public Ipopt::TNLP {
     DLCC_DEMAND(row == rows_);
   }
 
+  const std::stop_token stop_;
   const Model& model_;
   const ConstraintSet& constraints_;
   const DiscreteTrajectory& start_;
@@ -477,6 +487,8 @@ const char* StatusName(Ipopt::ApplicationReturnStatus status) {
       return "restoration_failed";
     case Ipopt::Invalid_Number_Detected:
       return "invalid_number";
+    case Ipopt::User_Requested_Stop:
+      return "cancelled";
     default:
       return "failed";
   }
@@ -497,7 +509,7 @@ bool IpoptOptions::IsValid(std::string* why) const {
 
 IpoptResult SolveWithIpopt(const Model& model, const ConstraintSet& constraints,
                            const IlpOptions& ilp, const DiscreteTrajectory& start,
-                           const IpoptOptions& options) {
+                           const IpoptOptions& options, std::stop_token stop) {
   DLCC_DEMAND(start.intervals() >= 2);
   DLCC_DEMAND(static_cast<int>(start.q.size()) == start.intervals() + 1);
   DLCC_DEMAND(static_cast<int>(start.qd.size()) == start.intervals() + 1);
@@ -513,9 +525,18 @@ IpoptResult SolveWithIpopt(const Model& model, const ConstraintSet& constraints,
   bool have_solution = false;
   try {
     // Declared first, released last: the application and the TNLP die inside the lock.
-    const std::lock_guard<std::mutex> lock(IpoptMutex());
+    // Another thread's solve may hold the lock for minutes: wait in slices so a stop request
+    // (a cancelled job) is honoured while waiting too.
+    std::unique_lock<std::timed_mutex> lock(IpoptMutex(), std::defer_lock);
+    while (!lock.try_lock_for(std::chrono::milliseconds(50))) {
+      if (stop.stop_requested()) {
+        result.status = "cancelled";
+        result.message = "Ipopt was not run: the solve was cancelled while waiting for Ipopt.";
+        return result;
+      }
+    }
     const auto started = std::chrono::steady_clock::now();
-    auto* nlp = new CrosscheckNlp(model, constraints, ilp, start);
+    auto* nlp = new CrosscheckNlp(model, constraints, ilp, start, stop);
     const Ipopt::SmartPtr<Ipopt::TNLP> tnlp = nlp;
     const Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
     app->Options()->SetIntegerValue("print_level", 0);

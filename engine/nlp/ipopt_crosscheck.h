@@ -17,6 +17,7 @@
 // Ipopt application until it is destroyed. The Model may be shared.
 #pragma once
 
+#include <stop_token>
 #include <string>
 
 #include "engine/given_path/given_path.h"
@@ -34,7 +35,7 @@ struct IpoptOptions {
 
 struct IpoptResult {
   // "converged", "acceptable", "iteration_limit", "time_limit", "infeasible", "tiny_step",
-  // "restoration_failed", "diverging", "invalid_number", "invalid_options", "failed".
+  // "restoration_failed", "diverging", "invalid_number", "invalid_options", "cancelled", "failed".
   std::string status = "failed";
   bool converged = false;  // Ipopt reached `tolerance`
   double dlcc_kg = 0.0;    // m_l of the last iterate (trust it only when converged)
@@ -47,9 +48,10 @@ struct IpoptResult {
 // Solves the discrete problem of SolveIlp(model, constraints, ilp, start) with Ipopt. From `ilp`
 // only static_bound_kg, zmp_mode and jerk_mode are used (rows in kPostCheck mode are left out,
 // as in the ILP). `start` fixes the end states and is the initial point, m_l included; its end
-// states must be at rest, as for SolveIlp.
+// states must be at rest, as for SolveIlp. A stop request ends the solve at Ipopt's next
+// iteration (or while waiting for the process-wide lock) with status "cancelled".
 IpoptResult SolveWithIpopt(const Model& model, const ConstraintSet& constraints,
                            const IlpOptions& ilp, const DiscreteTrajectory& start,
-                           const IpoptOptions& options = {});
+                           const IpoptOptions& options = {}, std::stop_token stop = {});
 
 }  // namespace dlcc::engine

@@ -86,11 +86,28 @@ Agreement Compare(const std::vector<StartOutcome>& starts, int best, double tole
 
 }  // namespace
 
+const char* StudyPhaseName(StudyPhase phase) {
+  switch (phase) {
+    case StudyPhase::kStarts:
+      return "starts";
+    case StudyPhase::kVerification:
+      return "verification";
+    case StudyPhase::kRefinement:
+      return "refinement";
+    case StudyPhase::kCrosscheck:
+      return "crosscheck";
+  }
+  return "unknown";
+}
+
 OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
                                    const ConstraintSet& constraints,
                                    const OptimalStudyOptions& options, double m_l_guess,
                                    const Executor& executor, std::stop_token stop,
-                                   const StudyProgress& progress) {
+                                   const StudyObserver& observer) {
+  auto enter = [&observer](StudyPhase phase) {
+    if (observer.phase) observer.phase(phase);
+  };
   OptimalStudyResult study;
   study.starts.resize(options.starts.size());
   IlpOptions ilp = options.ilp;
@@ -106,6 +123,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
       ilp.static_bound_kg = study.static_bound_kg;
     }
   }
+  enter(StudyPhase::kStarts);
   std::vector<std::function<void()>> tasks;
   for (size_t k = 0; k < options.starts.size(); ++k) {
     tasks.push_back([&, k] {
@@ -117,7 +135,9 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
         return;
       }
       IlpProgress forward;
-      if (progress) forward = [&, k](const IlpIteration& it) { progress(static_cast<int>(k), it); };
+      if (observer.iteration) {
+        forward = [&, k](const IlpIteration& it) { observer.iteration(static_cast<int>(k), it); };
+      }
       outcome.result = SolveIlp(model, constraints, ilp, start, stop, forward);
     });
   }
@@ -131,11 +151,17 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
   }
   study.agreement = Compare(study.starts, study.best, options.agreement_tolerance);
   if (options.verify && study.best >= 0 && !stop.stop_requested()) {
+    enter(StudyPhase::kVerification);
     study.verification = VerifyTrajectory(model, constraints,
                                           study.starts[study.best].result.trajectory,
                                           options.verify_options);
   }
   if (options.refine && study.best >= 0 && !stop.stop_requested()) {
+    enter(StudyPhase::kRefinement);
+    IlpProgress forward;
+    if (observer.iteration) {
+      forward = [&](const IlpIteration& it) { observer.iteration(kRefinementStart, it); };
+    }
     RefinedResult refined;
     IlpOptions refine = options.refine_ilp;
     refine.static_bound_kg = ilp.static_bound_kg;
@@ -145,7 +171,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     const DiscreteTrajectory* from = &study.starts[study.best].result.trajectory;
     constexpr int kMaxRounds = 3;
     for (int round = 0; round < kMaxRounds && !stop.stop_requested(); ++round) {
-      IlpResult result = SolveIlp(model, constraints, refine, *from, stop);
+      IlpResult result = SolveIlp(model, constraints, refine, *from, stop, forward);
       refined.result = std::move(result);
       refined.rounds = round + 1;
       refined.verification = VerifyTrajectory(model, constraints, refined.result.trajectory,
@@ -160,6 +186,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
   }
   if (options.ipopt_crosscheck && study.best >= 0 && !stop.stop_requested()) {
     // Ipopt serialises itself (one process-wide lock); the ILP starts above ran in parallel.
+    enter(StudyPhase::kCrosscheck);
     IpoptCrosscheck check;
     const double best = study.agreement.best_kg;
     auto relative = [best](const IpoptResult& r) {
@@ -167,13 +194,13 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     };
     DiscreteTrajectory first;
     if (!MakeStart(model, task, options.starts.front(), options.intervals, m_l_guess, &first)) {
-      check.cold = SolveWithIpopt(model, constraints, ilp, first, options.ipopt);
+      check.cold = SolveWithIpopt(model, constraints, ilp, first, options.ipopt, stop);
       check.cold_relative_difference = relative(check.cold);
     } else {
       check.cold.message = "the first start could not be built";
     }
     check.warm = SolveWithIpopt(model, constraints, ilp, study.starts[study.best].result.trajectory,
-                                options.ipopt);
+                                options.ipopt, stop);
     check.warm_relative_difference = relative(check.warm);
     study.ipopt = std::move(check);
   }

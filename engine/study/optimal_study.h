@@ -96,13 +96,25 @@ struct OptimalStudyResult {
   std::optional<RefinedResult> refined;  // when asked for and some start converged
 };
 
-// Progress of one start: (start index, iteration record).
-using StudyProgress = std::function<void(int, const IlpIteration&)>;
+// The stages of a study, in the order they run (stages not asked for are skipped).
+enum class StudyPhase { kStarts, kVerification, kRefinement, kCrosscheck };
+const char* StudyPhaseName(StudyPhase phase);  // "starts", "verification", ...
 
+// Live progress, for a daemon to show. Callbacks may come from several threads at once (the
+// starts run in parallel) and must be cheap; either may be empty.
+struct StudyObserver {
+  std::function<void(StudyPhase)> phase;
+  // (start index, its iteration record); start index kRefinementStart for the refinement ILP.
+  std::function<void(int, const IlpIteration&)> iteration;
+};
+inline constexpr int kRefinementStart = -1;
+
+// A stop request ends the running stage at its next check (each ILP iteration, each Ipopt
+// iteration) and skips the stages after it; the result then holds what had finished.
 OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
                                    const ConstraintSet& constraints,
                                    const OptimalStudyOptions& options, double m_l_guess,
                                    const Executor& executor, std::stop_token stop = {},
-                                   const StudyProgress& progress = {});
+                                   const StudyObserver& observer = {});
 
 }  // namespace dlcc::engine

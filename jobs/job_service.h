@@ -1,0 +1,185 @@
+// The job service: what the daemon's HTTP routes call. It validates and stores submitted jobs,
+// runs them on the worker pool (claiming them from the store, so nothing accepted is lost when
+// the process dies), shows their live progress, cancels them, enforces time limits, keeps their
+// result files, removes old ones, and shuts down in order.
+//
+// Ownership: the service owns its worker pool, live progress and artifact store; the job store is
+// the caller's and must outlive it. Thread-safe: every public method may be called from any
+// thread (the HTTP server's); none of them runs a solve.
+//
+// Start-up (Start): jobs left `running` by a crash are requeued with attempt + 1 while they have
+// attempts left, else failed with the reason; half-written result folders are removed.
+// Shutdown: no new jobs are claimed; running jobs are stopped at their next check and put back
+// in the queue without counting the attempt; returns when every worker has let go.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <random>
+#include <stop_token>
+#include <string>
+#include <string_view>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "jobs/artifacts.h"
+#include "jobs/live_progress.h"
+#include "jobs/problems.h"
+#include "jobs/store/job_store.h"
+#include "jobs/worker_pool.h"
+
+namespace dlcc::jobs {
+
+struct ServiceOptions {
+  std::filesystem::path data_dir;       // results/ goes here (the store's file may too)
+  int workers = 2;                      // threads of the pool, >= 1
+  int64_t max_queued = 10000;           // submissions beyond this many queued jobs are refused
+  int max_attempts = 3;                 // runs of a job interrupted by crashes, at most
+  double default_time_limit_s = 3600;   // per job, wall clock of one attempt
+  double max_time_limit_s = 86400;      // the most a submission may ask for
+  int max_set_points = 2000;            // discretization.set_points at most
+  int max_starts = 16;                  // solver.starts at most
+  int max_nesting = 64;                 // JSON nesting depth of a submitted job at most
+  double retention_days = 0;            // finished jobs older than this are removed; 0 keeps all
+  int progress_interval_ms = 1000;      // how often live progress is written to the store
+  int poll_interval_ms = 1000;          // idle workers look for jobs at least this often
+};
+
+// What the service tells the daemon about; every field may be empty.
+struct ServiceHooks {
+  // (level: "info", "warn", "error"; job id or ""; message)
+  std::function<void(std::string_view, std::string_view, std::string_view)> log;
+  // A job attempt ended: (final status or "requeued", seconds it ran, ILP iterations it did).
+  std::function<void(std::string_view, double, int64_t)> job_finished;
+};
+
+struct SubmitRequest {
+  std::string_view body;         // the job JSON as received
+  std::string idempotency_key;   // empty: none
+  int priority = 0;              // higher runs first
+  std::optional<double> time_limit_s;
+  std::string sweep_id;          // empty: a single job
+};
+
+struct SubmitResult {
+  enum class Kind {
+    kCreated,    // 201
+    kExisting,   // the same idempotency key and body were submitted before: the original job
+    kInvalid,    // problems lists every problem
+    kConflict,   // the idempotency key was used with another body
+    kQueueFull,  // try again later
+    kShuttingDown,
+  };
+  Kind kind = Kind::kInvalid;
+  JobRecord job;
+  std::vector<Problem> problems;
+};
+
+// A job as GET /v1/jobs/{id} shows it: the stored record and, while it runs here, its live
+// progress (else the last stored snapshot, if any).
+struct JobView {
+  JobRecord record;
+  nlohmann::json progress;  // null when none
+};
+
+class JobService {
+ public:
+  JobService(JobStore& store, ServiceOptions options, ServiceHooks hooks = {});
+  ~JobService();  // Shutdown() if not done
+  JobService(const JobService&) = delete;
+  JobService& operator=(const JobService&) = delete;
+
+  // Recovers interrupted jobs and starts the workers and the supervisor. Call once.
+  RecoveryReport Start();
+  // Stops accepting and running (see the header comment). Idempotent.
+  void Shutdown();
+
+  // Validates every part of the submission (JSON, nesting, the job, the limits) and stores it.
+  SubmitResult Submit(const SubmitRequest& request);
+  std::optional<JobView> Get(const std::string& id);
+  JobPage List(const JobFilter& filter) { return store_.List(filter); }
+  // Cancels a queued job at once, stops a running one at its next check. The status afterwards
+  // (a running job stays `running` until its worker has stopped it); none for an unknown id.
+  std::optional<JobStatus> Cancel(const std::string& id);
+  // Waits up to `timeout` for the live progress of a running job to change from version `seen`;
+  // none when the job does not run here (any longer).
+  std::optional<LiveProgress::Snapshot> WaitForProgress(const std::string& id, uint64_t seen,
+                                                        std::chrono::milliseconds timeout) {
+    return live_.WaitForChange(id, seen, timeout);
+  }
+  // A result file of a succeeded job ("result.json", a CSV), none if missing.
+  std::optional<std::string> ReadResultFile(const JobRecord& job, const std::string& name) const;
+  // The job's tar.gz (built on first request, then kept beside its result). Throws
+  // ArtifactError when it cannot be written.
+  std::filesystem::path ArchivePath(const JobRecord& job);
+
+  const ServiceOptions& options() const { return options_; }
+  bool accepting() const { return accepting_.load(); }
+  int workers() const { return pool_ ? pool_->size() : 0; }
+  int busy_workers() const { return pool_ ? pool_->busy() : 0; }
+  double busy_seconds() const { return pool_ ? pool_->busy_seconds() : 0.0; }
+  int64_t ilp_iterations() const { return ilp_iterations_.load(); }
+  int running_here() const;
+  JobStore& store() { return store_; }
+
+ private:
+  enum class StopReason { kNone, kCancelled, kTimeLimit, kShutdown };
+  struct RunningJob {
+    std::stop_source stop;
+    std::atomic<StopReason> reason{StopReason::kNone};
+    std::chrono::steady_clock::time_point deadline;
+    void Stop(StopReason why) {
+      StopReason none = StopReason::kNone;
+      reason.compare_exchange_strong(none, why);
+      stop.request_stop();
+    }
+  };
+
+  std::optional<std::function<void()>> ClaimJob();
+  void Execute(const JobRecord& record);
+  void SupervisorLoop();
+  void PersistProgress(std::map<std::string, uint64_t>* saved);
+  void RemoveExpired();
+  std::string NewId();
+  void Log(std::string_view level, std::string_view job, std::string_view message) const;
+  static int64_t NowMs();
+
+  JobStore& store_;
+  const ServiceOptions options_;
+  const ServiceHooks hooks_;
+  ArtifactStore artifacts_;
+  LiveProgress live_;
+  std::atomic<bool> accepting_{false};
+  std::atomic<bool> claiming_{false};
+  std::atomic<int64_t> ilp_iterations_{0};
+
+  mutable std::mutex running_mutex_;
+  std::condition_variable running_changed_;
+  std::map<std::string, std::shared_ptr<RunningJob>> running_;
+
+  std::mutex id_mutex_;
+  std::mt19937_64 id_random_;
+
+  std::mutex supervisor_mutex_;
+  std::condition_variable supervisor_wake_;
+  bool supervisor_stop_ = false;
+  std::thread supervisor_;
+  std::unique_ptr<WorkerPool> pool_;
+  bool shut_down_ = false;
+};
+
+// The deepest nesting of arrays and objects in a JSON text (strings are skipped), for refusing
+// texts that would exhaust a recursive reader's stack before parsing them.
+int JsonNestingDepth(std::string_view text);
+
+}  // namespace dlcc::jobs

@@ -1,0 +1,130 @@
+// The durable job store: every accepted job, its attempts, its last progress snapshot and where
+// its result files are. One interface, so the daemon runs on the embedded SQLite store
+// (sqlite_job_store.h) or, for several instances, on PostgreSQL, unchanged.
+//
+// State machine of a job (every transition is one transaction):
+//   queued -> running      ClaimNext (attempts + 1)
+//   running -> succeeded | failed | cancelled   Finish
+//   running -> queued      Requeue (shutdown), RecoverInterrupted (a crash; attempts left)
+//   running -> failed      RecoverInterrupted (no attempts left)
+//   queued -> cancelled    Cancel; a running job only gets cancel_requested, its worker ends it.
+// Thread-safe: every method may be called from any thread at once.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace dlcc::jobs {
+
+enum class JobStatus { kQueued, kRunning, kSucceeded, kFailed, kCancelled };
+const char* JobStatusName(JobStatus status);  // "queued", "running", ...
+std::optional<JobStatus> ParseJobStatus(std::string_view name);
+inline bool IsFinished(JobStatus status) {
+  return status == JobStatus::kSucceeded || status == JobStatus::kFailed ||
+         status == JobStatus::kCancelled;
+}
+
+struct JobRecord {
+  int64_t seq = 0;            // submission order
+  std::string id;
+  std::string name;
+  std::string sweep_id;       // empty for a single job
+  JobStatus status = JobStatus::kQueued;
+  int priority = 0;           // higher runs first
+  int attempts = 0;
+  int max_attempts = 3;
+  double time_limit_s = 0;
+  bool cancel_requested = false;
+  std::string idempotency_key;  // empty when none was given
+  std::string description;      // the job JSON as submitted
+  std::string error;            // JSON object when failed, else empty
+  int64_t created_ms = 0;
+  std::optional<int64_t> started_ms, finished_ms;
+  // Filled by Get only (not by List or ClaimNext):
+  std::string progress;          // last stored snapshot (JSON), empty when none
+  std::string result_directory;  // relative to the data directory, empty when no result
+  std::string summary;           // JSON, empty when no result
+};
+
+struct NewJob {
+  std::string id;
+  std::string name;
+  std::string sweep_id;
+  int priority = 0;
+  int max_attempts = 3;
+  double time_limit_s = 3600;
+  std::string idempotency_key;  // empty: none
+  std::string description;
+  int64_t created_ms = 0;
+};
+
+struct InsertOutcome {
+  enum class Kind {
+    kCreated,    // stored; `job` is the new record
+    kExisting,   // the idempotency key was used before with the same description: `job` is it
+    kConflict,   // the key was used before with another description: `job` is the original
+    kQueueFull,  // `max_queued` jobs are already queued: nothing stored
+  };
+  Kind kind = Kind::kCreated;
+  JobRecord job;
+};
+
+struct JobFilter {
+  std::optional<JobStatus> status;
+  std::optional<std::string> name;      // exact match
+  std::optional<std::string> sweep_id;
+  std::optional<int64_t> created_from_ms, created_to_ms;  // inclusive, exclusive
+  std::optional<int64_t> before_seq;    // page token: only jobs older than this
+  int limit = 50;
+};
+
+struct JobPage {
+  std::vector<JobRecord> jobs;          // newest first
+  std::optional<int64_t> next_before_seq;  // set when there may be more
+};
+
+struct JobResultRef {
+  std::string directory;  // relative to the data directory
+  std::string summary;    // JSON
+  int64_t bytes = 0;
+};
+
+// What start-up recovery did with jobs that were running when the process died.
+struct RecoveryReport {
+  std::vector<std::string> requeued, failed;
+};
+
+class JobStore {
+ public:
+  virtual ~JobStore() = default;
+
+  virtual InsertOutcome Insert(const NewJob& job, int64_t max_queued) = 0;
+  virtual std::optional<JobRecord> Get(std::string_view id) = 0;
+  virtual JobPage List(const JobFilter& filter) = 0;
+  // The queued job of highest priority, oldest first, now running; none when the queue is empty.
+  virtual std::optional<JobRecord> ClaimNext(int64_t now_ms) = 0;
+  virtual void SaveProgress(std::string_view id, std::string_view snapshot, int64_t now_ms) = 0;
+  // running -> final status, with the result (succeeded) or an error JSON (failed, cancelled).
+  // False when the job was not running (nothing changed).
+  virtual bool Finish(std::string_view id, JobStatus status, std::string_view error,
+                      const std::optional<JobResultRef>& result, int64_t now_ms) = 0;
+  // running -> queued. `count_attempt` false gives the attempt back (an orderly shutdown).
+  virtual bool Requeue(std::string_view id, bool count_attempt, int64_t now_ms) = 0;
+  // A queued job is cancelled at once; a running one is marked cancel_requested. Returns the
+  // job's status afterwards, none when there is no such job.
+  virtual std::optional<JobStatus> Cancel(std::string_view id, int64_t now_ms) = 0;
+  // Start-up: every job still `running` was interrupted by a crash. Requeued while it has
+  // attempts left, else failed with the reason.
+  virtual RecoveryReport RecoverInterrupted(int64_t now_ms) = 0;
+  virtual std::map<JobStatus, int64_t> CountByStatus() = 0;
+  // Finished jobs older than `finished_before_ms`, oldest first, at most `limit`.
+  virtual std::vector<JobRecord> FinishedBefore(int64_t finished_before_ms, int limit) = 0;
+  virtual bool Delete(std::string_view id) = 0;
+  virtual int64_t ResultBytes() = 0;  // total size of stored results
+};
+
+}  // namespace dlcc::jobs

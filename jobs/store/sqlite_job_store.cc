@@ -1,0 +1,562 @@
+#include "jobs/store/sqlite_job_store.h"
+
+#include <sqlite3.h>
+
+#include <filesystem>
+#include <utility>
+
+namespace dlcc::jobs {
+
+namespace internal {
+// The migrations, compiled in from jobs/store/migrations/sqlite/ (see CMakeLists.txt).
+extern const char* const kSqliteMigration0001;
+}  // namespace internal
+
+namespace {
+
+struct Migration {
+  int version;
+  const char* sql;
+};
+const Migration kMigrations[] = {
+    {1, internal::kSqliteMigration0001},
+};
+
+[[noreturn]] void Fail(sqlite3* db, const std::string& what) {
+  throw StoreError("job store: " + what + ": " + (db != nullptr ? sqlite3_errmsg(db) : "no database"));
+}
+
+// One prepared statement; binds by 1-based index, steps, reads columns. Finalized on scope exit.
+class Statement {
+ public:
+  Statement(sqlite3* db, std::string_view sql) : db_(db) {
+    if (sqlite3_prepare_v2(db, sql.data(), static_cast<int>(sql.size()), &stmt_, nullptr) !=
+        SQLITE_OK) {
+      Fail(db, "prepare " + std::string(sql.substr(0, 60)));
+    }
+  }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+
+  Statement& Bind(int index, std::string_view text) {
+    Check(sqlite3_bind_text(stmt_, index, text.data(), static_cast<int>(text.size()),
+                            SQLITE_TRANSIENT));
+    return *this;
+  }
+  Statement& BindOptionalText(int index, std::string_view text) {
+    if (text.empty()) return BindNull(index);
+    return Bind(index, text);
+  }
+  Statement& Bind(int index, int64_t value) {
+    Check(sqlite3_bind_int64(stmt_, index, value));
+    return *this;
+  }
+  Statement& Bind(int index, int value) { return Bind(index, static_cast<int64_t>(value)); }
+  Statement& Bind(int index, double value) {
+    Check(sqlite3_bind_double(stmt_, index, value));
+    return *this;
+  }
+  Statement& BindNull(int index) {
+    Check(sqlite3_bind_null(stmt_, index));
+    return *this;
+  }
+  // True while there is a row.
+  bool Step() {
+    const int rc = sqlite3_step(stmt_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    Fail(db_, "step");
+  }
+  void Run() {
+    while (Step()) {
+    }
+  }
+  std::string Text(int column) const {
+    const auto* text = sqlite3_column_text(stmt_, column);
+    return text == nullptr ? std::string() : std::string(reinterpret_cast<const char*>(text));
+  }
+  int64_t Int(int column) const { return sqlite3_column_int64(stmt_, column); }
+  double Real(int column) const { return sqlite3_column_double(stmt_, column); }
+  bool IsNull(int column) const { return sqlite3_column_type(stmt_, column) == SQLITE_NULL; }
+  std::optional<int64_t> OptionalInt(int column) const {
+    if (IsNull(column)) return std::nullopt;
+    return Int(column);
+  }
+
+ private:
+  void Check(int rc) {
+    if (rc != SQLITE_OK) Fail(db_, "bind");
+  }
+  sqlite3* db_;
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
+void Execute(sqlite3* db, const char* sql) {
+  char* message = nullptr;
+  if (sqlite3_exec(db, sql, nullptr, nullptr, &message) != SQLITE_OK) {
+    std::string text = message != nullptr ? message : "unknown error";
+    sqlite3_free(message);
+    throw StoreError(std::string("job store: ") + text);
+  }
+}
+
+// BEGIN IMMEDIATE ... COMMIT, rolled back when left by an exception.
+class WriteTransaction {
+ public:
+  explicit WriteTransaction(sqlite3* db) : db_(db) { Execute(db_, "BEGIN IMMEDIATE"); }
+  ~WriteTransaction() {
+    if (!committed_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+  }
+  WriteTransaction(const WriteTransaction&) = delete;
+  WriteTransaction& operator=(const WriteTransaction&) = delete;
+  void Commit() {
+    Execute(db_, "COMMIT");
+    committed_ = true;
+  }
+
+ private:
+  sqlite3* db_;
+  bool committed_ = false;
+};
+
+constexpr const char* kJobColumns =
+    "seq, id, name, sweep_id, status, priority, attempts, max_attempts, time_limit_s, "
+    "cancel_requested, idempotency_key, description, error, created_ms, started_ms, finished_ms";
+
+JobRecord ReadJob(const Statement& row) {
+  JobRecord job;
+  job.seq = row.Int(0);
+  job.id = row.Text(1);
+  job.name = row.Text(2);
+  job.sweep_id = row.Text(3);
+  job.status = ParseJobStatus(row.Text(4)).value_or(JobStatus::kFailed);
+  job.priority = static_cast<int>(row.Int(5));
+  job.attempts = static_cast<int>(row.Int(6));
+  job.max_attempts = static_cast<int>(row.Int(7));
+  job.time_limit_s = row.Real(8);
+  job.cancel_requested = row.Int(9) != 0;
+  job.idempotency_key = row.Text(10);
+  job.description = row.Text(11);
+  job.error = row.Text(12);
+  job.created_ms = row.Int(13);
+  job.started_ms = row.OptionalInt(14);
+  job.finished_ms = row.OptionalInt(15);
+  return job;
+}
+
+std::optional<JobRecord> SelectJob(sqlite3* db, std::string_view where, std::string_view key) {
+  Statement select(db, std::string("SELECT ") + kJobColumns + " FROM jobs WHERE " +
+                           std::string(where));
+  select.Bind(1, key);
+  if (!select.Step()) return std::nullopt;
+  return ReadJob(select);
+}
+
+void EndAttempt(sqlite3* db, std::string_view id, int64_t now_ms, std::string_view outcome) {
+  Statement(db,
+            "UPDATE attempts SET ended_ms = ?1, outcome = ?2 WHERE job_id = ?3 AND number = "
+            "(SELECT attempts FROM jobs WHERE id = ?3)")
+      .Bind(1, now_ms)
+      .Bind(2, outcome)
+      .Bind(3, id)
+      .Run();
+}
+
+}  // namespace
+
+const char* JobStatusName(JobStatus status) {
+  switch (status) {
+    case JobStatus::kQueued:
+      return "queued";
+    case JobStatus::kRunning:
+      return "running";
+    case JobStatus::kSucceeded:
+      return "succeeded";
+    case JobStatus::kFailed:
+      return "failed";
+    case JobStatus::kCancelled:
+      return "cancelled";
+  }
+  return "failed";
+}
+
+std::optional<JobStatus> ParseJobStatus(std::string_view name) {
+  for (JobStatus s : {JobStatus::kQueued, JobStatus::kRunning, JobStatus::kSucceeded,
+                      JobStatus::kFailed, JobStatus::kCancelled}) {
+    if (name == JobStatusName(s)) return s;
+  }
+  return std::nullopt;
+}
+
+// A connection borrowed from the pool for one call.
+class SqliteJobStore::Lease {
+ public:
+  explicit Lease(SqliteJobStore& store) : store_(store) {
+    {
+      const std::lock_guard<std::mutex> lock(store_.pool_mutex_);
+      if (!store_.idle_.empty()) {
+        db_ = store_.idle_.back();
+        store_.idle_.pop_back();
+      }
+    }
+    if (db_ == nullptr) db_ = store_.Open();
+  }
+  ~Lease() {
+    const std::lock_guard<std::mutex> lock(store_.pool_mutex_);
+    store_.idle_.push_back(db_);
+  }
+  Lease(const Lease&) = delete;
+  Lease& operator=(const Lease&) = delete;
+  sqlite3* db() const { return db_; }
+
+ private:
+  SqliteJobStore& store_;
+  sqlite3* db_ = nullptr;
+};
+
+SqliteJobStore::SqliteJobStore(SqliteStoreOptions options) : options_(std::move(options)) {
+  const std::filesystem::path folder = std::filesystem::path(options_.path).parent_path();
+  if (!folder.empty()) {
+    std::error_code error;
+    std::filesystem::create_directories(folder, error);
+    if (error) throw StoreError("job store: cannot create " + folder.string() + ": " + error.message());
+  }
+  Migrate();
+}
+
+SqliteJobStore::~SqliteJobStore() {
+  for (sqlite3* db : idle_) sqlite3_close_v2(db);
+}
+
+sqlite3* SqliteJobStore::Open() {
+  sqlite3* db = nullptr;
+  const int flags = SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX;
+  if (sqlite3_open_v2(options_.path.c_str(), &db, flags, nullptr) != SQLITE_OK) {
+    std::string message = db != nullptr ? sqlite3_errmsg(db) : "out of memory";
+    sqlite3_close_v2(db);
+    throw StoreError("job store: cannot open " + options_.path + ": " + message);
+  }
+  sqlite3_busy_timeout(db, options_.busy_timeout_ms);
+  try {
+    Execute(db, "PRAGMA journal_mode = WAL");
+    Execute(db, options_.synchronous_full ? "PRAGMA synchronous = FULL" : "PRAGMA synchronous = NORMAL");
+    Execute(db, "PRAGMA foreign_keys = ON");
+  } catch (...) {
+    sqlite3_close_v2(db);
+    throw;
+  }
+  return db;
+}
+
+void SqliteJobStore::Migrate() {
+  Lease lease(*this);
+  sqlite3* db = lease.db();
+  Execute(db,
+          "CREATE TABLE IF NOT EXISTS schema_migrations (version INTEGER PRIMARY KEY, "
+          "applied_ms INTEGER NOT NULL)");
+  for (const Migration& migration : kMigrations) {
+    WriteTransaction transaction(db);
+    Statement applied(db, "SELECT 1 FROM schema_migrations WHERE version = ?1");
+    applied.Bind(1, migration.version);
+    if (!applied.Step()) {
+      Execute(db, migration.sql);
+      Statement(db,
+                "INSERT INTO schema_migrations (version, applied_ms) VALUES (?1, "
+                "CAST(strftime('%s','now') AS INTEGER) * 1000)")
+          .Bind(1, migration.version)
+          .Run();
+    }
+    transaction.Commit();
+    schema_version_ = migration.version;
+  }
+  Statement newest(db, "SELECT MAX(version) FROM schema_migrations");
+  if (newest.Step() && newest.Int(0) > schema_version_) {
+    throw StoreError("job store: the database has schema version " +
+                     std::to_string(newest.Int(0)) + ", newer than this program's " +
+                     std::to_string(schema_version_) + "; upgrade dlccd");
+  }
+}
+
+InsertOutcome SqliteJobStore::Insert(const NewJob& job, int64_t max_queued) {
+  Lease lease(*this);
+  sqlite3* db = lease.db();
+  WriteTransaction transaction(db);
+  InsertOutcome outcome;
+  if (!job.idempotency_key.empty()) {
+    if (auto existing = SelectJob(db, "idempotency_key = ?1", job.idempotency_key)) {
+      outcome.kind = existing->description == job.description ? InsertOutcome::Kind::kExisting
+                                                               : InsertOutcome::Kind::kConflict;
+      outcome.job = std::move(*existing);
+      return outcome;
+    }
+  }
+  Statement count(db, "SELECT COUNT(*) FROM jobs WHERE status = 'queued'");
+  count.Step();
+  if (count.Int(0) >= max_queued) {
+    outcome.kind = InsertOutcome::Kind::kQueueFull;
+    return outcome;
+  }
+  Statement insert(db,
+                   "INSERT INTO jobs (id, name, sweep_id, status, priority, max_attempts, "
+                   "time_limit_s, idempotency_key, description, created_ms) VALUES "
+                   "(?1, ?2, ?3, 'queued', ?4, ?5, ?6, ?7, ?8, ?9)");
+  insert.Bind(1, job.id)
+      .Bind(2, job.name)
+      .BindOptionalText(3, job.sweep_id)
+      .Bind(4, job.priority)
+      .Bind(5, job.max_attempts)
+      .Bind(6, job.time_limit_s)
+      .BindOptionalText(7, job.idempotency_key)
+      .Bind(8, job.description)
+      .Bind(9, job.created_ms)
+      .Run();
+  const int64_t seq = sqlite3_last_insert_rowid(db);
+  transaction.Commit();
+  outcome.kind = InsertOutcome::Kind::kCreated;
+  outcome.job.seq = seq;
+  outcome.job.id = job.id;
+  outcome.job.name = job.name;
+  outcome.job.sweep_id = job.sweep_id;
+  outcome.job.priority = job.priority;
+  outcome.job.max_attempts = job.max_attempts;
+  outcome.job.time_limit_s = job.time_limit_s;
+  outcome.job.idempotency_key = job.idempotency_key;
+  outcome.job.description = job.description;
+  outcome.job.created_ms = job.created_ms;
+  return outcome;
+}
+
+std::optional<JobRecord> SqliteJobStore::Get(std::string_view id) {
+  Lease lease(*this);
+  sqlite3* db = lease.db();
+  // One read transaction, so the job, its progress and its result are one snapshot.
+  Execute(db, "BEGIN");
+  struct End {
+    sqlite3* db;
+    ~End() { sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr); }
+  } end{db};
+  std::optional<JobRecord> job = SelectJob(db, "id = ?1", id);
+  if (!job) return job;
+  Statement progress(db, "SELECT snapshot FROM progress WHERE job_id = ?1");
+  progress.Bind(1, id);
+  if (progress.Step()) job->progress = progress.Text(0);
+  Statement result(db, "SELECT directory, summary FROM results WHERE job_id = ?1");
+  result.Bind(1, id);
+  if (result.Step()) {
+    job->result_directory = result.Text(0);
+    job->summary = result.Text(1);
+  }
+  return job;
+}
+
+JobPage SqliteJobStore::List(const JobFilter& filter) {
+  Lease lease(*this);
+  sqlite3* db = lease.db();
+  // Every condition is always present; a NULL parameter switches it off.
+  Statement select(db, std::string("SELECT ") + kJobColumns +
+                           " FROM jobs WHERE (?1 IS NULL OR status = ?1) AND (?2 IS NULL OR name "
+                           "= ?2) AND (?3 IS NULL OR sweep_id = ?3) AND (?4 IS NULL OR "
+                           "created_ms >= ?4) AND (?5 IS NULL OR created_ms < ?5) AND (?6 IS "
+                           "NULL OR seq < ?6) ORDER BY seq DESC LIMIT ?7");
+  if (filter.status) select.Bind(1, JobStatusName(*filter.status)); else select.BindNull(1);
+  if (filter.name) select.Bind(2, *filter.name); else select.BindNull(2);
+  if (filter.sweep_id) select.Bind(3, *filter.sweep_id); else select.BindNull(3);
+  if (filter.created_from_ms) select.Bind(4, *filter.created_from_ms); else select.BindNull(4);
+  if (filter.created_to_ms) select.Bind(5, *filter.created_to_ms); else select.BindNull(5);
+  if (filter.before_seq) select.Bind(6, *filter.before_seq); else select.BindNull(6);
+  select.Bind(7, filter.limit + 1);  // one more tells whether there is a next page
+  JobPage page;
+  while (select.Step()) page.jobs.push_back(ReadJob(select));
+  if (static_cast<int>(page.jobs.size()) > filter.limit) {
+    page.jobs.pop_back();
+    page.next_before_seq = page.jobs.back().seq;
+  }
+  return page;
+}
+
+std::optional<JobRecord> SqliteJobStore::ClaimNext(int64_t now_ms) {
+  Lease lease(*this);
+  sqlite3* db = lease.db();
+  WriteTransaction transaction(db);
+  Statement claim(db, std::string("UPDATE jobs SET status = 'running', attempts = attempts + 1, "
+                                  "started_ms = ?1 WHERE seq = (SELECT seq FROM jobs WHERE "
+                                  "status = 'queued' ORDER BY priority DESC, seq LIMIT 1) "
+                                  "RETURNING ") +
+                          kJobColumns);
+  claim.Bind(1, now_ms);
+  if (!claim.Step()) return std::nullopt;
+  JobRecord job = ReadJob(claim);
+  claim.Run();
+  Statement(db, "INSERT OR REPLACE INTO attempts (job_id, number, started_ms) VALUES (?1, ?2, ?3)")
+      .Bind(1, job.id)
+      .Bind(2, job.attempts)
+      .Bind(3, now_ms)
+      .Run();
+  transaction.Commit();
+  return job;
+}
+
+void SqliteJobStore::SaveProgress(std::string_view id, std::string_view snapshot, int64_t now_ms) {
+  Lease lease(*this);
+  Statement(lease.db(),
+            "INSERT INTO progress (job_id, updated_ms, snapshot) SELECT ?1, ?2, ?3 WHERE EXISTS "
+            "(SELECT 1 FROM jobs WHERE id = ?1) ON CONFLICT (job_id) DO UPDATE SET updated_ms = "
+            "excluded.updated_ms, snapshot = excluded.snapshot")
+      .Bind(1, id)
+      .Bind(2, now_ms)
+      .Bind(3, snapshot)
+      .Run();
+}
+
+bool SqliteJobStore::Finish(std::string_view id, JobStatus status, std::string_view error,
+                            const std::optional<JobResultRef>& result, int64_t now_ms) {
+  Lease lease(*this);
+  sqlite3* db = lease.db();
+  WriteTransaction transaction(db);
+  EndAttempt(db, id, now_ms, JobStatusName(status));
+  Statement update(db,
+                   "UPDATE jobs SET status = ?1, error = ?2, finished_ms = ?3 WHERE id = ?4 AND "
+                   "status = 'running'");
+  update.Bind(1, JobStatusName(status)).BindOptionalText(2, error).Bind(3, now_ms).Bind(4, id).Run();
+  if (sqlite3_changes(db) == 0) return false;
+  if (result) {
+    Statement(db,
+              "INSERT OR REPLACE INTO results (job_id, directory, summary, bytes, created_ms) "
+              "VALUES (?1, ?2, ?3, ?4, ?5)")
+        .Bind(1, id)
+        .Bind(2, result->directory)
+        .Bind(3, result->summary)
+        .Bind(4, result->bytes)
+        .Bind(5, now_ms)
+        .Run();
+  }
+  transaction.Commit();
+  return true;
+}
+
+bool SqliteJobStore::Requeue(std::string_view id, bool count_attempt, int64_t now_ms) {
+  Lease lease(*this);
+  sqlite3* db = lease.db();
+  WriteTransaction transaction(db);
+  if (count_attempt) {
+    EndAttempt(db, id, now_ms, "requeued");
+  } else {
+    Statement(db,
+              "DELETE FROM attempts WHERE job_id = ?1 AND number = (SELECT attempts FROM jobs "
+              "WHERE id = ?1)")
+        .Bind(1, id)
+        .Run();
+  }
+  Statement(db,
+            "UPDATE jobs SET status = 'queued', started_ms = NULL, attempts = attempts - ?2 "
+            "WHERE id = ?1 AND status = 'running'")
+      .Bind(1, id)
+      .Bind(2, count_attempt ? 0 : 1)
+      .Run();
+  const bool changed = sqlite3_changes(db) > 0;
+  transaction.Commit();
+  return changed;
+}
+
+std::optional<JobStatus> SqliteJobStore::Cancel(std::string_view id, int64_t now_ms) {
+  Lease lease(*this);
+  sqlite3* db = lease.db();
+  WriteTransaction transaction(db);
+  Statement(db,
+            "UPDATE jobs SET status = 'cancelled', finished_ms = ?2, error = ?3 WHERE id = ?1 AND "
+            "status = 'queued'")
+      .Bind(1, id)
+      .Bind(2, now_ms)
+      .Bind(3, R"({"code":"cancelled","message":"cancelled while queued"})")
+      .Run();
+  Statement(db, "UPDATE jobs SET cancel_requested = 1 WHERE id = ?1 AND status = 'running'")
+      .Bind(1, id)
+      .Run();
+  Statement status(db, "SELECT status FROM jobs WHERE id = ?1");
+  status.Bind(1, id);
+  std::optional<JobStatus> now;
+  if (status.Step()) now = ParseJobStatus(status.Text(0));
+  transaction.Commit();
+  return now;
+}
+
+RecoveryReport SqliteJobStore::RecoverInterrupted(int64_t now_ms) {
+  Lease lease(*this);
+  sqlite3* db = lease.db();
+  WriteTransaction transaction(db);
+  RecoveryReport report;
+  std::vector<std::pair<std::string, bool>> interrupted;  // (id, attempts left)
+  {
+    Statement running(db, "SELECT id, attempts < max_attempts, cancel_requested FROM jobs WHERE status = 'running'");
+    while (running.Step()) interrupted.emplace_back(running.Text(0), running.Int(1) != 0 && running.Int(2) == 0);
+  }
+  for (const auto& [id, again] : interrupted) {
+    EndAttempt(db, id, now_ms, "interrupted");
+    if (again) {
+      Statement(db, "UPDATE jobs SET status = 'queued', started_ms = NULL WHERE id = ?1")
+          .Bind(1, id)
+          .Run();
+      report.requeued.push_back(id);
+    } else {
+      Statement(db,
+                "UPDATE jobs SET status = CASE cancel_requested WHEN 1 THEN 'cancelled' ELSE "
+                "'failed' END, finished_ms = ?2, error = CASE cancel_requested WHEN 1 THEN "
+                "'{\"code\":\"cancelled\",\"message\":\"cancelled; the daemon stopped before the "
+                "job did\"}' ELSE json_object('code', 'interrupted', 'message', 'the daemon "
+                "stopped while the job ran, ' || attempts || ' of ' || max_attempts || ' "
+                "attempts') END WHERE id = ?1")
+          .Bind(1, id)
+          .Bind(2, now_ms)
+          .Run();
+      report.failed.push_back(id);
+    }
+  }
+  transaction.Commit();
+  return report;
+}
+
+std::map<JobStatus, int64_t> SqliteJobStore::CountByStatus() {
+  Lease lease(*this);
+  std::map<JobStatus, int64_t> counts;
+  for (JobStatus s : {JobStatus::kQueued, JobStatus::kRunning, JobStatus::kSucceeded,
+                      JobStatus::kFailed, JobStatus::kCancelled}) {
+    counts[s] = 0;
+  }
+  Statement select(lease.db(), "SELECT status, COUNT(*) FROM jobs GROUP BY status");
+  while (select.Step()) {
+    if (auto status = ParseJobStatus(select.Text(0))) counts[*status] = select.Int(1);
+  }
+  return counts;
+}
+
+std::vector<JobRecord> SqliteJobStore::FinishedBefore(int64_t finished_before_ms, int limit) {
+  Lease lease(*this);
+  Statement select(lease.db(), std::string("SELECT ") + kJobColumns +
+                                   " FROM jobs WHERE finished_ms IS NOT NULL AND finished_ms < "
+                                   "?1 ORDER BY finished_ms LIMIT ?2");
+  select.Bind(1, finished_before_ms).Bind(2, limit);
+  std::vector<JobRecord> jobs;
+  while (select.Step()) jobs.push_back(ReadJob(select));
+  for (JobRecord& job : jobs) {
+    Statement result(lease.db(), "SELECT directory FROM results WHERE job_id = ?1");
+    result.Bind(1, job.id);
+    if (result.Step()) job.result_directory = result.Text(0);
+  }
+  return jobs;
+}
+
+bool SqliteJobStore::Delete(std::string_view id) {
+  Lease lease(*this);
+  Statement(lease.db(), "DELETE FROM jobs WHERE id = ?1").Bind(1, id).Run();
+  return sqlite3_changes(lease.db()) > 0;
+}
+
+int64_t SqliteJobStore::ResultBytes() {
+  Lease lease(*this);
+  Statement select(lease.db(), "SELECT COALESCE(SUM(bytes), 0) FROM results");
+  select.Step();
+  return select.Int(0);
+}
+
+}  // namespace dlcc::jobs

@@ -1,0 +1,648 @@
+#include "server/http_api.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+#include <thread>
+
+#include <httplib.h>
+#include <spdlog/spdlog.h>
+
+#include "engine/model/builders.h"
+#include "server/examples.h"
+#include "server/views.h"
+
+namespace dlcc::server {
+
+// One request as a handler sees it.
+struct HttpApi::Context {
+  const httplib::Request& request;
+  httplib::Response& response;
+  std::string request_id;
+  std::string route;        // template of the matched route
+  std::string token_name;   // who called, when auth is on
+  std::string Param(size_t k) const { return request.matches[k]; }
+
+  void Json(int status, const nlohmann::json& body) {
+    response.status = status;
+    response.set_content(body.dump(), "application/json");
+  }
+  void Problem(const ProblemDocument& problem) {
+    response.status = problem.status;
+    response.set_content(ProblemToJson(problem, request_id).dump(), "application/problem+json");
+  }
+  void Problem(int status, std::string type, std::string title, std::string detail = {}) {
+    ProblemDocument p;
+    p.status = status;
+    p.type = std::move(type);
+    p.title = std::move(title);
+    p.detail = std::move(detail);
+    Problem(p);
+  }
+  void BadParameter(const std::string& name, const std::string& detail) {
+    ProblemDocument p;
+    p.status = 400;
+    p.type = "invalid-parameter";
+    p.title = "a query parameter or header is invalid";
+    p.detail = detail;
+    p.parameter = name;
+    Problem(p);
+  }
+};
+
+namespace {
+
+constexpr const char* kIdPattern = "([a-z0-9]{1,64})";
+constexpr const char* kNamePattern = "([A-Za-z0-9._-]{1,100})";
+
+// Compares two strings in time independent of where they differ.
+bool SecretEquals(const std::string& a, const std::string& b) {
+  if (a.size() != b.size()) return false;
+  unsigned char diff = 0;
+  for (size_t k = 0; k < a.size(); ++k) diff |= static_cast<unsigned char>(a[k] ^ b[k]);
+  return diff == 0;
+}
+
+bool IsPrintable(const std::string& text, size_t max) {
+  if (text.empty() || text.size() > max) return false;
+  for (const char c : text) {
+    if (c < 0x21 || c > 0x7e) return false;
+  }
+  return true;
+}
+
+// Path template "/v1/jobs/{id}/files/{name}" -> regex with a group per parameter.
+std::string TemplateToRegex(const std::string& path) {
+  std::string out;
+  for (size_t k = 0; k < path.size();) {
+    if (path[k] == '{') {
+      const size_t end = path.find('}', k);
+      out += path.substr(k + 1, end - k - 1) == "name" ? kNamePattern : kIdPattern;
+      k = end + 1;
+    } else {
+      if (path[k] == '.') out += '\\';
+      out += path[k++];
+    }
+  }
+  return out;
+}
+
+int64_t DirectoryBytes(const std::filesystem::path& root) {
+  int64_t bytes = 0;
+  std::error_code error;
+  for (auto it = std::filesystem::recursive_directory_iterator(root, error);
+       !error && it != std::filesystem::recursive_directory_iterator(); it.increment(error)) {
+    std::error_code size_error;
+    if (it->is_regular_file(size_error)) bytes += static_cast<int64_t>(it->file_size(size_error));
+  }
+  return bytes;
+}
+
+std::optional<long long> ParseInteger(const std::string& text, long long lo, long long hi) {
+  if (text.empty() || text.size() > 19) return std::nullopt;
+  size_t used = 0;
+  long long value = 0;
+  try {
+    value = std::stoll(text, &used);
+  } catch (...) {
+    return std::nullopt;
+  }
+  if (used != text.size() || value < lo || value > hi) return std::nullopt;
+  return value;
+}
+
+}  // namespace
+
+HttpApi::HttpApi(jobs::JobService& service, const DaemonConfig& config, Metrics& metrics,
+                 std::shared_ptr<spdlog::logger> log)
+    : service_(service), config_(config), metrics_(metrics), log_(std::move(log)) {
+  using R = Role;
+  auto bind = [this](void (HttpApi::*handler)(Context&)) {
+    return [this, handler](Context& c) { (this->*handler)(c); };
+  };
+  Add("GET", "/healthz", false, R::kRead, bind(&HttpApi::Health));
+  Add("GET", "/readyz", false, R::kRead, bind(&HttpApi::Ready));
+  Add("GET", "/metrics", true, R::kRead, bind(&HttpApi::MetricsText));
+  Add("GET", "/v1/capabilities", true, R::kRead, bind(&HttpApi::Capabilities));
+  Add("GET", "/v1/presets", true, R::kRead, bind(&HttpApi::Presets));
+  Add("GET", "/v1/examples", true, R::kRead, bind(&HttpApi::Examples));
+  Add("GET", "/v1/examples/{name}", true, R::kRead, bind(&HttpApi::Example));
+  Add("POST", "/v1/jobs", true, R::kSubmit, bind(&HttpApi::SubmitJob));
+  Add("GET", "/v1/jobs", true, R::kRead, bind(&HttpApi::ListJobs));
+  Add("GET", "/v1/jobs/{id}", true, R::kRead, bind(&HttpApi::GetJob));
+  Add("GET", "/v1/jobs/{id}/events", true, R::kRead, bind(&HttpApi::JobEvents));
+  Add("GET", "/v1/jobs/{id}/result", true, R::kRead, bind(&HttpApi::JobResult));
+  Add("GET", "/v1/jobs/{id}/files/{name}", true, R::kRead, bind(&HttpApi::JobFile));
+  Add("GET", "/v1/jobs/{id}/archive", true, R::kRead, bind(&HttpApi::JobArchive));
+  Add("POST", "/v1/jobs/{id}/cancel", true, R::kSubmit, bind(&HttpApi::CancelJob));
+}
+
+HttpApi::~HttpApi() = default;
+
+void HttpApi::Add(const char* method, const char* path, bool authenticated, Role role,
+                  Handler handler) {
+  routes_.push_back({{method, path, authenticated, role}, std::regex(TemplateToRegex(path)),
+                     std::move(handler)});
+}
+
+std::vector<HttpApi::RouteInfo> HttpApi::Routes() const {
+  std::vector<RouteInfo> out;
+  for (const Route& route : routes_) out.push_back(route.info);
+  return out;
+}
+
+void HttpApi::Install(httplib::Server& server) {
+  server.set_payload_max_length(static_cast<size_t>(config_.max_body_bytes));
+  server.set_read_timeout(config_.read_timeout_s, 0);
+  server.set_write_timeout(config_.write_timeout_s, 0);
+  server.set_keep_alive_timeout(config_.keep_alive_timeout_s);
+  const int threads = config_.http_threads;
+  server.new_task_queue = [threads] { return new httplib::ThreadPool(static_cast<size_t>(threads)); };
+  auto dispatch = [this](const httplib::Request& request, httplib::Response& response) {
+    Dispatch(request, response);
+  };
+  for (const char* pattern : {".*"}) {
+    server.Get(pattern, dispatch);
+    server.Post(pattern, dispatch);
+    server.Put(pattern, dispatch);
+    server.Patch(pattern, dispatch);
+    server.Delete(pattern, dispatch);
+    server.Options(pattern, dispatch);
+  }
+  // Errors cpp-httplib answers itself (413 over the body limit, 400 for a malformed request)
+  // get a problem document too.
+  server.set_error_handler([](const httplib::Request&, httplib::Response& response) {
+    if (!response.body.empty()) return;
+    ProblemDocument p;
+    p.status = response.status;
+    if (response.status == 413) {
+      p.type = "body-too-large";
+      p.title = "the request body is larger than this server accepts";
+    } else {
+      p.type = "bad-request";
+      p.title = response.status == 400 ? "the request is malformed" : "the request failed";
+    }
+    response.set_content(ProblemToJson(p, "").dump(), "application/problem+json");
+  });
+  server.set_exception_handler([this](const httplib::Request& request, httplib::Response& response,
+                                      std::exception_ptr error) {
+    std::string what = "unknown";
+    try {
+      std::rethrow_exception(error);
+    } catch (const std::exception& e) {
+      what = e.what();
+    } catch (...) {
+    }
+    log_->error("unhandled exception for {} {}: {}", request.method, request.path, what);
+    ProblemDocument p;
+    p.status = 500;
+    p.type = "internal";
+    p.title = "internal error; it is logged";
+    response.status = 500;
+    response.set_content(ProblemToJson(p, "").dump(), "application/problem+json");
+  });
+}
+
+bool HttpApi::Authorize(Context& c, const Route& route) {
+  if (!config_.auth_enabled() || !route.info.authenticated) return true;
+  const std::string header = c.request.get_header_value("Authorization");
+  constexpr std::string_view kBearer = "Bearer ";
+  const Token* token = nullptr;
+  if (header.size() > kBearer.size() && header.compare(0, kBearer.size(), kBearer) == 0) {
+    const std::string secret = header.substr(kBearer.size());
+    for (const Token& t : config_.tokens) {
+      if (SecretEquals(t.secret, secret)) token = &t;
+    }
+  }
+  if (token == nullptr) {
+    c.response.set_header("WWW-Authenticate", "Bearer realm=\"dlcc\"");
+    c.Problem(401, "unauthorized",
+              header.empty() ? "this route needs a bearer token" : "the bearer token is not valid");
+    return false;
+  }
+  c.token_name = token->name;
+  if (static_cast<int>(token->role) < static_cast<int>(route.info.role)) {
+    c.Problem(403, "forbidden", "this token may not do that",
+              std::string("the route needs the role ") + RoleName(route.info.role) + ", the token has " +
+                  RoleName(token->role));
+    return false;
+  }
+  return true;
+}
+
+void HttpApi::Dispatch(const httplib::Request& request, httplib::Response& response) {
+  const auto started = std::chrono::steady_clock::now();
+  std::string request_id = request.get_header_value("X-Request-Id");
+  if (!IsPrintable(request_id, 64)) {
+    request_id = "r" + std::to_string(std::chrono::duration_cast<std::chrono::microseconds>(
+                                          std::chrono::system_clock::now().time_since_epoch())
+                                          .count()) +
+                 "-" + std::to_string(++request_counter_);
+  }
+  Context c{request, response, request_id, "", ""};
+  response.set_header("X-Request-Id", request_id);
+  const Route* match = nullptr;
+  std::vector<std::string> allowed;
+  for (const Route& route : routes_) {
+    std::smatch groups;
+    if (!std::regex_match(request.path, groups, route.pattern)) continue;
+    if (route.info.method == request.method) {
+      match = &route;
+      // httplib matched ".*"; the route's own groups are what handlers read.
+      const_cast<httplib::Request&>(request).matches = groups;
+      break;
+    }
+    allowed.push_back(route.info.method);
+  }
+  if (match == nullptr) {
+    c.route = "unmatched";
+    if (allowed.empty()) {
+      c.Problem(404, "unknown-route", "there is no such route", request.method + " " + request.path);
+    } else {
+      std::string allow;
+      for (const std::string& m : allowed) allow += (allow.empty() ? "" : ", ") + m;
+      response.set_header("Allow", allow);
+      c.Problem(405, "method-not-allowed", "the route does not take this method",
+                "allowed: " + allow);
+    }
+  } else {
+    c.route = match->info.path;
+    if (Authorize(c, *match)) {
+      try {
+        match->handler(c);
+      } catch (const std::exception& e) {
+        log_->error("[{}] {} {}: {}", request_id, request.method, request.path, e.what());
+        c.Problem(500, "internal", "internal error; it is logged with the request id");
+      }
+    }
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  metrics_.ObserveRequest(c.route, request.method, response.status, seconds);
+  log_->debug("[{}] {} {} -> {} in {:.2f} ms{}", request_id, request.method, request.path,
+              response.status, seconds * 1e3, c.token_name.empty() ? "" : " by " + c.token_name);
+}
+
+void HttpApi::Health(Context& c) { c.Json(200, {{"status", "ok"}}); }
+
+void HttpApi::Ready(Context& c) {
+  if (!service_.accepting()) {
+    c.response.set_header("Retry-After", "5");
+    c.Problem(503, "not-ready", "the daemon is starting or shutting down");
+    return;
+  }
+  try {
+    service_.store().CountByStatus();
+  } catch (const std::exception& e) {
+    c.Problem(503, "not-ready", "the job store does not answer", e.what());
+    return;
+  }
+  c.Json(200, {{"status", "ready"}});
+}
+
+void HttpApi::MetricsText(Context& c) {
+  Metrics::Gauges g;
+  for (const auto& [status, count] : service_.store().CountByStatus()) {
+    g.jobs_by_status[jobs::JobStatusName(status)] = count;
+  }
+  g.workers = service_.workers();
+  g.busy_workers = service_.busy_workers();
+  g.busy_seconds = service_.busy_seconds();
+  g.ilp_iterations = service_.ilp_iterations();
+  g.result_bytes = service_.store().ResultBytes();
+  g.data_dir_bytes = DirectoryBytes(service_.options().data_dir);
+  g.sse_streams = sse_streams_.load();
+  g.uptime_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  c.response.status = 200;
+  c.response.set_content(metrics_.Render(g), "text/plain; version=0.0.4");
+}
+
+void HttpApi::Capabilities(Context& c) {
+  const jobs::ServiceOptions& o = service_.options();
+  c.Json(200, {{"api_version", "v1"},
+               {"job_schema", "dlcc.job/1"},
+               {"result_schema", "dlcc.result/1"},
+               {"lp_backends", {"clp", "glpk"}},
+               {"discrete_models", {"euler", "continuous"}},
+               {"nlp_crosscheck", {{"ipopt", true}, {"linear_solver", "mumps"}, {"serialised", true}}},
+               {"integrator", {{"sundials", "cvodes"}, {"methods", {"bdf", "adams"}}}},
+               {"store", "sqlite"},
+               {"executor", "local"},
+               {"workers", service_.workers()},
+               {"auth", config_.auth_enabled()},
+               {"limits",
+                {{"max_body_bytes", config_.max_body_bytes},
+                 {"max_queued", o.max_queued},
+                 {"max_set_points", o.max_set_points},
+                 {"max_starts", o.max_starts},
+                 {"max_nesting", o.max_nesting},
+                 {"max_sse_streams", config_.max_sse_streams},
+                 {"max_page_size", config_.max_page_size},
+                 {"default_time_limit_s", o.default_time_limit_s},
+                 {"max_time_limit_s", o.max_time_limit_s}}}});
+}
+
+void HttpApi::Presets(Context& c) {
+  nlohmann::json presets = nlohmann::json::array();
+  for (const std::string& name : engine::PresetNames()) {
+    const std::optional<engine::Model> model = engine::BuildPreset(name);
+    if (!model) continue;
+    presets.push_back({{"name", name},
+                       {"model", model->name},
+                       {"dof", model->active_joint_names.size()},
+                       {"active_joints", model->active_joint_names},
+                       {"bodies", model->bodies.size()},
+                       {"has_support", model->support.has_value()},
+                       {"urdf", !engine::PresetUrdf(name).empty()}});
+  }
+  c.Json(200, {{"presets", presets}});
+}
+
+void HttpApi::Examples(Context& c) {
+  nlohmann::json examples = nlohmann::json::array();
+  for (const ShippedExample& example : ShippedExamples()) {
+    const nlohmann::json job = nlohmann::json::parse(example.text, nullptr, false);
+    examples.push_back({{"name", example.name},
+                        {"title", job.is_object() ? job.value("name", "") : ""},
+                        {"href", "/v1/examples/" + example.name}});
+  }
+  c.Json(200, {{"examples", examples}});
+}
+
+void HttpApi::Example(Context& c) {
+  for (const ShippedExample& example : ShippedExamples()) {
+    if (example.name == c.Param(1)) {
+      c.response.status = 200;
+      c.response.set_content(example.text, "application/json");
+      return;
+    }
+  }
+  c.Problem(404, "unknown-example", "there is no such example", c.Param(1));
+}
+
+void HttpApi::SubmitJob(Context& c) {
+  const std::string type = c.request.get_header_value("Content-Type");
+  if (type.rfind("application/json", 0) != 0) {
+    c.Problem(415, "unsupported-media-type", "the job must be sent as application/json",
+              type.empty() ? "no Content-Type given" : "got " + type);
+    return;
+  }
+  jobs::SubmitRequest submit;
+  submit.body = c.request.body;
+  if (c.request.has_header("Idempotency-Key")) {
+    submit.idempotency_key = c.request.get_header_value("Idempotency-Key");
+    if (!IsPrintable(submit.idempotency_key, 200)) {
+      c.BadParameter("Idempotency-Key", "must be 1 to 200 printable ASCII characters");
+      return;
+    }
+  }
+  for (const auto& [key, value] : c.request.params) {
+    if (key == "priority") {
+      auto p = ParseInteger(value, -100, 100);
+      if (!p) return c.BadParameter("priority", "must be an integer from -100 to 100, got \"" + value + "\"");
+      submit.priority = static_cast<int>(*p);
+    } else if (key == "time_limit_s") {
+      char* end = nullptr;
+      const double t = std::strtod(value.c_str(), &end);
+      if (value.empty() || end != value.c_str() + value.size() || !std::isfinite(t)) {
+        return c.BadParameter("time_limit_s", "must be a number of seconds, got \"" + value + "\"");
+      }
+      submit.time_limit_s = t;
+    } else {
+      return c.BadParameter(key, "is not a parameter of POST /v1/jobs (priority, time_limit_s)");
+    }
+  }
+  const jobs::SubmitResult result = service_.Submit(submit);
+  using Kind = jobs::SubmitResult::Kind;
+  switch (result.kind) {
+    case Kind::kCreated:
+    case Kind::kExisting:
+      c.response.set_header("Location", "/v1/jobs/" + result.job.id);
+      if (result.kind == Kind::kExisting) c.response.set_header("Idempotent-Replayed", "true");
+      c.Json(201, JobToJson(result.job, nullptr));
+      return;
+    case Kind::kInvalid: {
+      ProblemDocument p;
+      p.status = 400;
+      p.type = "invalid-job";
+      p.title = "the job description is invalid";
+      p.detail = std::to_string(result.problems.size()) + " problem(s); each names the JSON pointer of the offending value";
+      p.problems = result.problems;
+      c.Problem(p);
+      return;
+    }
+    case Kind::kConflict:
+      c.Problem(409, "idempotency-conflict",
+                "the Idempotency-Key was used before with a different job",
+                "the original job is /v1/jobs/" + result.job.id);
+      return;
+    case Kind::kQueueFull:
+      c.response.set_header("Retry-After", "5");
+      c.Problem(429, "queue-full", "the queue is full; try again later",
+                std::to_string(service_.options().max_queued) + " jobs are queued");
+      return;
+    case Kind::kShuttingDown:
+      c.response.set_header("Retry-After", "10");
+      c.Problem(503, "shutting-down", "the daemon is shutting down; try again later");
+      return;
+  }
+}
+
+void HttpApi::ListJobs(Context& c) {
+  jobs::JobFilter filter;
+  filter.limit = std::min(50, config_.max_page_size);
+  for (const auto& [key, value] : c.request.params) {
+    if (key == "status") {
+      filter.status = jobs::ParseJobStatus(value);
+      if (!filter.status) {
+        return c.BadParameter("status", "must be queued, running, succeeded, failed or cancelled, got \"" + value + "\"");
+      }
+    } else if (key == "name") {
+      filter.name = value;
+    } else if (key == "sweep") {
+      filter.sweep_id = value;
+    } else if (key == "created_after" || key == "created_before") {
+      const std::optional<int64_t> ms = ParseTime(value);
+      if (!ms) return c.BadParameter(key, "must be an RFC 3339 date-time such as 2026-12-16T08:00:00Z, got \"" + value + "\"");
+      (key == "created_after" ? filter.created_from_ms : filter.created_to_ms) = *ms;
+    } else if (key == "limit") {
+      auto limit = ParseInteger(value, 1, config_.max_page_size);
+      if (!limit) {
+        return c.BadParameter("limit", "must be an integer from 1 to " + std::to_string(config_.max_page_size) + ", got \"" + value + "\"");
+      }
+      filter.limit = static_cast<int>(*limit);
+    } else if (key == "page_token") {
+      filter.before_seq = DecodePageToken(value);
+      if (!filter.before_seq) return c.BadParameter("page_token", "is not a token this server gave out");
+    } else {
+      return c.BadParameter(key, "is not a parameter of GET /v1/jobs (status, name, sweep, created_after, created_before, limit, page_token)");
+    }
+  }
+  const jobs::JobPage page = service_.List(filter);
+  nlohmann::json list = nlohmann::json::array();
+  for (const jobs::JobRecord& job : page.jobs) list.push_back(JobToJson(job, nullptr));
+  c.Json(200, {{"jobs", list},
+               {"next_page_token", page.next_before_seq ? nlohmann::json(EncodePageToken(*page.next_before_seq))
+                                                        : nlohmann::json(nullptr)}});
+}
+
+void HttpApi::GetJob(Context& c) {
+  const std::optional<jobs::JobView> view = service_.Get(c.Param(1));
+  if (!view) return c.Problem(404, "unknown-job", "there is no such job", c.Param(1));
+  c.Json(200, JobToJson(view->record, &view->progress));
+}
+
+void HttpApi::CancelJob(Context& c) {
+  const std::string id = c.Param(1);
+  const std::optional<jobs::JobView> before = service_.Get(id);
+  if (!before) return c.Problem(404, "unknown-job", "there is no such job", id);
+  if (before->record.status == jobs::JobStatus::kSucceeded || before->record.status == jobs::JobStatus::kFailed) {
+    return c.Problem(409, "already-finished", "the job has already finished",
+                     std::string("its status is ") + jobs::JobStatusName(before->record.status));
+  }
+  service_.Cancel(id);
+  const std::optional<jobs::JobView> after = service_.Get(id);
+  if (!after) return c.Problem(404, "unknown-job", "there is no such job", id);
+  // 202: a running job stops at its next check; 200: it is cancelled now.
+  c.Json(after->record.status == jobs::JobStatus::kCancelled ? 200 : 202,
+         JobToJson(after->record, &after->progress));
+}
+
+std::optional<jobs::JobView> HttpApi::SucceededJob(Context& c) {
+  std::optional<jobs::JobView> view = service_.Get(c.Param(1));
+  if (!view) {
+    c.Problem(404, "unknown-job", "there is no such job", c.Param(1));
+    return std::nullopt;
+  }
+  if (view->record.status != jobs::JobStatus::kSucceeded) {
+    const bool finished = jobs::IsFinished(view->record.status);
+    c.Problem(409, finished ? "no-result" : "not-finished",
+              finished ? "the job has no result" : "the job has not finished yet",
+              std::string("its status is ") + jobs::JobStatusName(view->record.status));
+    return std::nullopt;
+  }
+  return view;
+}
+
+void HttpApi::JobResult(Context& c) {
+  const std::optional<jobs::JobView> view = SucceededJob(c);
+  if (!view) return;
+  std::optional<std::string> text = service_.ReadResultFile(view->record, "result.json");
+  if (!text) return c.Problem(500, "missing-result", "the stored result file is missing");
+  c.response.status = 200;
+  c.response.set_content(std::move(*text), "application/json");
+}
+
+void HttpApi::JobFile(Context& c) {
+  const std::optional<jobs::JobView> view = SucceededJob(c);
+  if (!view) return;
+  const std::string name = c.Param(2);
+  // The name pattern has no '/', and names starting with '.' are temporary files.
+  std::optional<std::string> text =
+      name.front() == '.' ? std::nullopt : service_.ReadResultFile(view->record, name);
+  if (!text) return c.Problem(404, "unknown-file", "the job has no such result file", name);
+  const bool csv = name.ends_with(".csv");
+  c.response.status = 200;
+  c.response.set_content(std::move(*text), csv ? "text/csv" : name.ends_with(".json") ? "application/json" : "application/octet-stream");
+}
+
+void HttpApi::JobArchive(Context& c) {
+  const std::optional<jobs::JobView> view = SucceededJob(c);
+  if (!view) return;
+  std::filesystem::path path;
+  try {
+    path = service_.ArchivePath(view->record);
+  } catch (const std::exception& e) {
+    log_->error("[{}] archive of {}: {}", c.request_id, view->record.id, e.what());
+    return c.Problem(507, "insufficient-storage", "the archive could not be written", e.what());
+  }
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return c.Problem(500, "missing-archive", "the archive cannot be read");
+  const off_t size = ::lseek(fd, 0, SEEK_END);
+  auto shared_fd = std::make_shared<int>(fd);
+  c.response.status = 200;
+  c.response.set_header("Content-Disposition", "attachment; filename=\"dlcc-" + view->record.id + ".tar.gz\"");
+  c.response.set_content_provider(
+      static_cast<size_t>(size), "application/gzip",
+      [shared_fd](size_t offset, size_t length, httplib::DataSink& sink) {
+        char buffer[1 << 16];
+        const size_t want = std::min(length, sizeof buffer);
+        const ssize_t n = ::pread(*shared_fd, buffer, want, static_cast<off_t>(offset));
+        if (n <= 0) return false;
+        return sink.write(buffer, static_cast<size_t>(n));
+      },
+      [shared_fd](bool) { ::close(*shared_fd); });
+}
+
+void HttpApi::JobEvents(Context& c) {
+  const std::string id = c.Param(1);
+  std::optional<jobs::JobView> view = service_.Get(id);
+  if (!view) return c.Problem(404, "unknown-job", "there is no such job", id);
+  if (sse_streams_.fetch_add(1) >= config_.max_sse_streams) {
+    --sse_streams_;
+    c.response.set_header("Retry-After", "5");
+    return c.Problem(429, "too-many-streams", "too many event streams are open; try again later");
+  }
+  c.response.set_header("Cache-Control", "no-store");
+  c.response.set_header("X-Accel-Buffering", "no");
+  // State shared by the provider's calls: the last progress version and status sent.
+  struct Stream {
+    uint64_t seen = 0;
+    std::string last_status;
+    bool sent_first = false;
+    std::chrono::steady_clock::time_point last_write = std::chrono::steady_clock::now();
+  };
+  auto stream = std::make_shared<Stream>();
+  c.response.status = 200;
+  c.response.set_chunked_content_provider(
+      "text/event-stream",
+      [this, id, stream](size_t, httplib::DataSink& sink) {
+        auto send = [&](const char* event, const nlohmann::json& data) {
+          const std::string text = std::string("event: ") + event + "\ndata: " + data.dump() + "\n\n";
+          stream->last_write = std::chrono::steady_clock::now();
+          return sink.write(text.data(), text.size());
+        };
+        for (;;) {
+          if (stopping_) {
+            sink.done();
+            return true;
+          }
+          std::optional<jobs::LiveProgress::Snapshot> live =
+              service_.WaitForProgress(id, stream->seen, std::chrono::milliseconds(500));
+          if (live && live->version != stream->seen) {
+            stream->seen = live->version;
+            if (!send("progress", {{"id", id}, {"status", "running"}, {"progress", live->progress}})) return false;
+            return true;
+          }
+          std::optional<jobs::JobView> now = service_.Get(id);
+          if (!now) {
+            sink.done();
+            return true;
+          }
+          const std::string status = jobs::JobStatusName(now->record.status);
+          if (!stream->sent_first || status != stream->last_status) {
+            stream->sent_first = true;
+            stream->last_status = status;
+            if (!send("status", JobToJson(now->record, &now->progress))) return false;
+          }
+          if (jobs::IsFinished(now->record.status)) {
+            if (!send("end", {{"id", id}, {"status", status}})) return false;
+            sink.done();
+            return true;
+          }
+          if (!live) std::this_thread::sleep_for(std::chrono::milliseconds(200));
+          if (std::chrono::steady_clock::now() - stream->last_write > std::chrono::seconds(15)) {
+            const std::string ping = ": keep-alive\n\n";
+            stream->last_write = std::chrono::steady_clock::now();
+            if (!sink.write(ping.data(), ping.size())) return false;
+            return true;
+          }
+        }
+      },
+      [this](bool) { --sse_streams_; });
+}
+
+}  // namespace dlcc::server

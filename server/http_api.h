@@ -1,0 +1,97 @@
+// The HTTP API v1 of dlccd (schemas/openapi.yaml): routes, authentication, limits, request ids,
+// problem documents, request logs and metrics. One route table drives the dispatch, the 404/405
+// answers, the auth roles and `dlccd --print-routes` (which the OpenAPI test compares with the
+// document). Handlers only read and write the job service; no solve ever runs on an HTTP thread.
+// Thread-safe: cpp-httplib calls handlers from its connection threads concurrently.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include "jobs/job_service.h"
+#include "server/config.h"
+#include "server/metrics.h"
+
+namespace httplib {
+class Server;
+struct Request;
+struct Response;
+}  // namespace httplib
+
+namespace spdlog {
+class logger;
+}
+
+namespace dlcc::server {
+
+class HttpApi {
+ public:
+  struct RouteInfo {
+    std::string method;
+    std::string path;  // template, e.g. "/v1/jobs/{id}"
+    bool authenticated;
+    Role role;         // the least role that may call it, when authenticated
+  };
+
+  HttpApi(jobs::JobService& service, const DaemonConfig& config, Metrics& metrics,
+          std::shared_ptr<spdlog::logger> log);
+  ~HttpApi();
+  HttpApi(const HttpApi&) = delete;
+  HttpApi& operator=(const HttpApi&) = delete;
+
+  // Sets limits, timeouts, error handling and the dispatcher on `server`.
+  void Install(httplib::Server& server);
+  // Every route, in table order.
+  std::vector<RouteInfo> Routes() const;
+  int sse_streams() const { return sse_streams_.load(); }
+  // Event streams end within a second after this (shutdown).
+  void StopStreams() { stopping_ = true; }
+
+ private:
+  struct Context;
+  using Handler = std::function<void(Context&)>;
+  struct Route {
+    RouteInfo info;
+    std::regex pattern;
+    Handler handler;
+  };
+  void Add(const char* method, const char* path, bool authenticated, Role role, Handler handler);
+  void Dispatch(const httplib::Request& request, httplib::Response& response);
+  bool Authorize(Context& context, const Route& route);
+
+  // Handlers.
+  void Health(Context& c);
+  void Ready(Context& c);
+  void MetricsText(Context& c);
+  void Capabilities(Context& c);
+  void Presets(Context& c);
+  void Examples(Context& c);
+  void Example(Context& c);
+  void SubmitJob(Context& c);
+  void ListJobs(Context& c);
+  void GetJob(Context& c);
+  void JobEvents(Context& c);
+  void JobResult(Context& c);
+  void JobFile(Context& c);
+  void JobArchive(Context& c);
+  void CancelJob(Context& c);
+  // The finished job of the route's {id}, or an answer (404, 409) and none.
+  std::optional<jobs::JobView> SucceededJob(Context& c);
+
+  jobs::JobService& service_;
+  const DaemonConfig& config_;
+  Metrics& metrics_;
+  std::shared_ptr<spdlog::logger> log_;
+  std::vector<Route> routes_;
+  std::atomic<int> sse_streams_{0};
+  std::atomic<bool> stopping_{false};
+  std::atomic<uint64_t> request_counter_{0};
+  const std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
+};
+
+}  // namespace dlcc::server

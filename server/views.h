@@ -1,0 +1,40 @@
+// What the HTTP API shows: jobs as JSON, problem documents (RFC 9457), timestamps (RFC 3339,
+// UTC, milliseconds) and opaque page tokens. Pure functions; thread-safe.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "jobs/job_service.h"
+#include "jobs/problems.h"
+
+namespace dlcc::server {
+
+// "2026-12-16T14:03:07.250Z"
+std::string FormatTime(int64_t ms_since_epoch);
+// RFC 3339 date-time with a zone ("Z" or "+01:00"), fractional seconds optional; none if invalid.
+std::optional<int64_t> ParseTime(std::string_view text);
+
+std::string EncodePageToken(int64_t before_seq);
+std::optional<int64_t> DecodePageToken(std::string_view token);
+
+// A job for GET /v1/jobs/{id} (with progress) or a listing (without).
+nlohmann::json JobToJson(const jobs::JobRecord& job, const nlohmann::json* progress);
+
+// An RFC 9457 problem document. `problems` (JSON pointer, code, message) for invalid input.
+struct ProblemDocument {
+  int status = 400;
+  std::string type;    // short slug, e.g. "invalid-job"; expanded to a URI
+  std::string title;
+  std::string detail;
+  std::vector<jobs::Problem> problems;
+  std::string parameter;  // for a bad query parameter or header: its name
+};
+nlohmann::json ProblemToJson(const ProblemDocument& problem, std::string_view request_id);
+
+}  // namespace dlcc::server
