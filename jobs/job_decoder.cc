@@ -426,7 +426,7 @@ DecodeResult DecodeJobText(std::string_view text) {
   nlohmann::json description;
   try {
     description = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
     DecodeResult result;
     result.problems.push_back({"", "not_json", std::string("the job is not JSON: ") + e.what()});
     return result;

@@ -95,6 +95,15 @@ TEST(JobDecoder, GarbageNeverCrashes) {
   EXPECT_EQ(DecodeJobText("{").problems.front().code, "not_json");
 }
 
+// Regression (issue 5): a number beyond double's range is nlohmann's out_of_range, not a
+// parse_error; it escaped DecodeJobText and became a 500 in dlccd.
+TEST(JobDecoder, NumberOverflowIsNotJsonNotAnException) {
+  const DecodeResult result = DecodeJobText("{\"task\": {\"duration_s\": 1e400}}");
+  ASSERT_EQ(result.problems.size(), 1u);
+  EXPECT_EQ(result.problems.front().code, "not_json");
+  EXPECT_EQ(result.problems.front().pointer, "");
+}
+
 TEST(JobDecoder, PointerEscapesTildeAndSlash) {
   EXPECT_EQ(JoinPointer("/motors", "a/b~c"), "/motors/a~1b~0c");
 }

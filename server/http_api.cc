@@ -28,11 +28,11 @@ struct HttpApi::Context {
 
   void Json(int status, const nlohmann::json& body) {
     response.status = status;
-    response.set_content(body.dump(), "application/json");
+    response.set_content(DumpForHttp(body), "application/json");
   }
   void Problem(const ProblemDocument& problem) {
     response.status = problem.status;
-    response.set_content(ProblemToJson(problem, request_id).dump(), "application/problem+json");
+    response.set_content(DumpForHttp(ProblemToJson(problem, request_id)), "application/problem+json");
   }
   void Problem(int status, std::string type, std::string title, std::string detail = {}) {
     ProblemDocument p;
@@ -185,7 +185,7 @@ void HttpApi::Install(httplib::Server& server) {
       p.type = "bad-request";
       p.title = response.status == 400 ? "the request is malformed" : "the request failed";
     }
-    response.set_content(ProblemToJson(p, "").dump(), "application/problem+json");
+    response.set_content(DumpForHttp(ProblemToJson(p, "")), "application/problem+json");
   });
   server.set_exception_handler([this](const httplib::Request& request, httplib::Response& response,
                                       std::exception_ptr error) {
@@ -202,7 +202,7 @@ void HttpApi::Install(httplib::Server& server) {
     p.type = "internal";
     p.title = "internal error; it is logged";
     response.status = 500;
-    response.set_content(ProblemToJson(p, "").dump(), "application/problem+json");
+    response.set_content(DumpForHttp(ProblemToJson(p, "")), "application/problem+json");
   });
 }
 
@@ -601,7 +601,7 @@ void HttpApi::JobEvents(Context& c) {
       "text/event-stream",
       [this, id, stream](size_t, httplib::DataSink& sink) {
         auto send = [&](const char* event, const nlohmann::json& data) {
-          const std::string text = std::string("event: ") + event + "\ndata: " + data.dump() + "\n\n";
+          const std::string text = std::string("event: ") + event + "\ndata: " + DumpForHttp(data) + "\n\n";
           stream->last_write = std::chrono::steady_clock::now();
           return sink.write(text.data(), text.size());
         };

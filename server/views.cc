@@ -143,6 +143,10 @@ nlohmann::json JobToJson(const jobs::JobRecord& job, const nlohmann::json* progr
   return out;
 }
 
+std::string DumpForHttp(const nlohmann::json& value) {
+  return value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 nlohmann::json ProblemToJson(const ProblemDocument& problem, std::string_view request_id) {
   nlohmann::json out = {{"type", kProblemBase + problem.type},
                         {"title", problem.title},

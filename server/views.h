@@ -37,4 +37,8 @@ struct ProblemDocument {
 };
 nlohmann::json ProblemToJson(const ProblemDocument& problem, std::string_view request_id);
 
+// JSON text for a response: compact, and invalid UTF-8 (which a problem message may quote from
+// the request) replaced by U+FFFD instead of failing.
+std::string DumpForHttp(const nlohmann::json& value);
+
 }  // namespace dlcc::server

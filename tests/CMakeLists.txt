@@ -39,6 +39,14 @@ if(DLCC_BUILD_TESTS)
   target_compile_definitions(integrate_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
   gtest_discover_tests(integrate_tests PROPERTIES LABELS "property" DISCOVERY_TIMEOUT 60)
 
+  # dlccd over real HTTP: each test starts the real daemon on port 0 with a temporary data dir.
+  add_executable(daemon_tests server/daemon_jobs_test.cc server/daemon_input_test.cc)
+  target_link_libraries(daemon_tests PRIVATE dlcc_server GTest::gtest_main Threads::Threads)
+  target_compile_definitions(daemon_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}"
+    DLCCD_PATH="$<TARGET_FILE:dlccd>" DLCC_CLI_PATH="$<TARGET_FILE:dlcc>")
+  add_dependencies(daemon_tests dlccd dlcc)
+  gtest_discover_tests(daemon_tests PROPERTIES LABELS "integration" TIMEOUT 600)
+
   # The JSON Schema side of the contract: ajv on the same examples, and on real results.
   find_program(NODE node)
   if(NODE)

@@ -1,0 +1,278 @@
+// Integration tests of dlccd running jobs, over real HTTP against a real daemon process: every
+// shipped example from submission to archive (compared with `dlcc solve`), live progress as
+// Server-Sent Events, cancellation of a running job, and kill -9 in the middle of jobs.
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <map>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "tests/server/daemon_process.h"
+
+namespace dlcc::testing_support {
+namespace {
+
+// `dlcc solve JOB --out DIR` for the same job text: the reference result.
+nlohmann::json SolveLocally(const std::string& job_text, const TempDir& scratch,
+                            const std::string& tag) {
+  const std::filesystem::path job = scratch.path() / (tag + ".json");
+  const std::filesystem::path out = scratch.path() / (tag + "-out");
+  std::ofstream(job) << job_text;
+  const std::string command = std::string(DLCC_CLI_PATH) + " solve " + job.string() + " --out " +
+                              out.string() + " > /dev/null";
+  EXPECT_EQ(std::system(command.c_str()), 0) << command;
+  return nlohmann::json::parse(ReadText(out / "result.json"));
+}
+
+std::string Submit(httplib::Client& client, const std::string& body) {
+  httplib::Result r = client.Post("/v1/jobs", body, "application/json");
+  EXPECT_TRUE(r);
+  if (!r) return "";
+  EXPECT_EQ(r->status, 201) << r->body;
+  EXPECT_EQ(r->get_header_value("Location").rfind("/v1/jobs/", 0), 0u);
+  return nlohmann::json::parse(r->body).value("id", "");
+}
+
+// A job that runs long enough to be seen running and cancelled: biped10 on a fine grid.
+std::string LongJob() {
+  nlohmann::json job = nlohmann::json::parse(ExampleText("biped10-line"));
+  job["discretization"] = {{"set_points", 400}};
+  return job.dump();
+}
+
+TEST(DaemonJobs, EveryShippedExampleFromSubmissionToArchiveMatchesDlccSolve) {
+  DaemonProcess daemon({"--workers", "2"});
+  ASSERT_TRUE(daemon.Start());
+  auto client = daemon.Client();
+  const std::vector<std::string> examples = {
+      "arm2-circle",    "arm2-line",          "arm2-line-explicit-start", "arm2-line-solver-options",
+      "biped10-circle", "biped10-line",       "joint-path",               "planar-chain-arm",
+      "planar-chain-waypoints", "urdf-arm6-line"};
+  std::map<std::string, std::string> ids;
+  for (const std::string& name : examples) ids[name] = Submit(*client, ExampleText(name));
+  TempDir scratch;
+  for (const std::string& name : examples) {
+    SCOPED_TRACE(name);
+    const std::string& id = ids[name];
+    const nlohmann::json job = WaitFinished(*client, id);
+    ASSERT_EQ(job["status"], "succeeded") << job.dump(2) << daemon.Log();
+    EXPECT_EQ(job["attempts"], 1);
+    EXPECT_TRUE(job["summary"].contains("headline_dlcc_kg")) << job.dump();
+
+    httplib::Result result = client->Get("/v1/jobs/" + id + "/result");
+    ASSERT_TRUE(result);
+    ASSERT_EQ(result->status, 200);
+    const nlohmann::json served = nlohmann::json::parse(result->body);
+    const nlohmann::json local = SolveLocally(ExampleText(name), scratch, name);
+    EXPECT_EQ(WithoutWallClock(served), WithoutWallClock(local))
+        << "the daemon's result differs from dlcc solve's";
+    EXPECT_EQ(job["summary"], served["summary"]);
+
+    // The archive, unpacked by tar (an independent reader).
+    httplib::Result archive = client->Get("/v1/jobs/" + id + "/archive");
+    ASSERT_TRUE(archive);
+    ASSERT_EQ(archive->status, 200);
+    EXPECT_EQ(archive->get_header_value("Content-Type"), "application/gzip");
+    const std::filesystem::path tgz = scratch.path() / (name + ".tar.gz");
+    std::ofstream(tgz, std::ios::binary) << archive->body;
+    const std::filesystem::path unpacked = scratch.path() / (name + "-unpacked");
+    std::filesystem::create_directories(unpacked);
+    const std::string tar = "tar -xzf " + tgz.string() + " -C " + unpacked.string();
+    ASSERT_EQ(std::system(tar.c_str()), 0);
+    const std::filesystem::path folder = unpacked / ("dlcc-" + id);
+    std::set<std::string> files;
+    for (const auto& entry : std::filesystem::directory_iterator(folder)) {
+      files.insert(entry.path().filename().string());
+    }
+    for (const char* expected : {"job.json", "result.json", "given_path_series.csv",
+                                 "optimal_trajectory.csv", "optimal_history.csv", "README.txt"}) {
+      EXPECT_TRUE(files.count(expected)) << expected << " missing from the archive";
+    }
+    EXPECT_EQ(nlohmann::json::parse(ReadText(folder / "job.json")),
+              nlohmann::json::parse(ExampleText(name)));
+    EXPECT_EQ(nlohmann::json::parse(ReadText(folder / "result.json")), served);
+    const std::string readme = ReadText(folder / "README.txt");
+    for (const std::string& file : files) EXPECT_NE(readme.find(file), std::string::npos) << file;
+    const std::string series = ReadText(folder / "given_path_series.csv");
+    EXPECT_EQ(series.rfind("t_s,", 0), 0u) << series.substr(0, 80);
+
+    httplib::Result csv = client->Get("/v1/jobs/" + id + "/files/optimal_history.csv");
+    ASSERT_TRUE(csv);
+    EXPECT_EQ(csv->status, 200);
+    EXPECT_EQ(csv->body, ReadText(folder / "optimal_history.csv"));
+  }
+}
+
+TEST(DaemonJobs, EventStreamShowsLiveProgressUntilTheEnd) {
+  DaemonProcess daemon({"--workers", "2"});
+  ASSERT_TRUE(daemon.Start());
+  auto client = daemon.Client();
+  const std::string id = Submit(*client, ExampleText("biped10-line"));
+  std::string stream;
+  httplib::Result r = client->Get("/v1/jobs/" + id + "/events",
+                                  [&](const char* data, size_t length) {
+                                    stream.append(data, length);
+                                    return true;
+                                  });
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200);
+  EXPECT_EQ(r->get_header_value("Content-Type"), "text/event-stream");
+  // Parse the events: "event: NAME\ndata: JSON\n\n".
+  std::vector<std::pair<std::string, nlohmann::json>> events;
+  std::istringstream lines(stream);
+  std::string line, event;
+  while (std::getline(lines, line)) {
+    if (line.rfind("event: ", 0) == 0) event = line.substr(7);
+    if (line.rfind("data: ", 0) == 0) events.emplace_back(event, nlohmann::json::parse(line.substr(6)));
+  }
+  ASSERT_GE(events.size(), 3u) << stream;
+  EXPECT_EQ(events.back().first, "end");
+  EXPECT_EQ(events.back().second["status"], "succeeded");
+  int progress_events = 0, max_iteration = 0;
+  std::set<std::string> phases;
+  for (const auto& [name, data] : events) {
+    if (name != "progress") continue;
+    ++progress_events;
+    phases.insert(data["progress"]["phase"].get<std::string>());
+    for (const auto& start : data["progress"]["starts"]) {
+      max_iteration = std::max(max_iteration, start["iteration"].get<int>());
+      if (start["iteration"].get<int>() > 0) EXPECT_TRUE(start["dlcc_kg"].is_number());
+    }
+  }
+  EXPECT_GT(progress_events, 4);
+  EXPECT_GE(max_iteration, 2);
+  EXPECT_TRUE(phases.count("starts")) << nlohmann::json(phases).dump();
+  EXPECT_TRUE(phases.count("refinement")) << nlohmann::json(phases).dump();
+  // After the end the stored job keeps the last progress.
+  const nlohmann::json job = ParseBody(client->Get("/v1/jobs/" + id));
+  EXPECT_EQ(job["progress"]["phase"], "succeeded");
+}
+
+TEST(DaemonJobs, CancelStopsARunningJobWithinASecondAndTheWorkerTakesTheNext) {
+  DaemonProcess daemon({"--workers", "1"});
+  ASSERT_TRUE(daemon.Start());
+  auto client = daemon.Client();
+  const std::string long_id = Submit(*client, LongJob());
+  const std::string next_id = Submit(*client, ExampleText("arm2-line"));
+  // Wait until the long job is into its ILP iterations.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  for (;;) {
+    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "the long job never started iterating";
+    const nlohmann::json job = ParseBody(client->Get("/v1/jobs/" + long_id));
+    if (job["status"] == "running" && job["progress"].is_object() &&
+        job["progress"]["starts"][0]["iteration"].get<int>() >= 1) {
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const auto cancelled_at = std::chrono::steady_clock::now();
+  httplib::Result cancel = client->Post("/v1/jobs/" + long_id + "/cancel");
+  ASSERT_TRUE(cancel);
+  EXPECT_TRUE(cancel->status == 202 || cancel->status == 200) << cancel->body;
+  nlohmann::json job;
+  for (;;) {
+    job = ParseBody(client->Get("/v1/jobs/" + long_id));
+    if (job["status"] != "running") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - cancelled_at).count();
+  std::printf("cancel of a running biped10 job (400 set points) took %.3f s\n", seconds);
+  EXPECT_EQ(job["status"], "cancelled") << job.dump();
+  EXPECT_EQ(job["error"]["code"], "cancelled");
+  // Not a timing benchmark: 1 s is the promise users are given (a check per ILP iteration).
+  EXPECT_LT(seconds, 1.0);
+  const nlohmann::json next = WaitFinished(*client, next_id);
+  EXPECT_EQ(next["status"], "succeeded") << next.dump();
+  // A cancelled job has no result.
+  EXPECT_EQ(client->Get("/v1/jobs/" + long_id + "/result")->status, 409);
+}
+
+TEST(DaemonJobs, CancellingAQueuedJobIsImmediate) {
+  DaemonProcess daemon({"--workers", "1"});
+  ASSERT_TRUE(daemon.Start());
+  auto client = daemon.Client();
+  const std::string running = Submit(*client, LongJob());
+  const std::string queued = Submit(*client, ExampleText("arm2-line"));
+  httplib::Result cancel = client->Post("/v1/jobs/" + queued + "/cancel");
+  ASSERT_TRUE(cancel);
+  EXPECT_EQ(cancel->status, 200) << cancel->body;
+  EXPECT_EQ(nlohmann::json::parse(cancel->body)["status"], "cancelled");
+  EXPECT_EQ(ParseBody(client->Get("/v1/jobs/" + queued))["attempts"], 0);
+  client->Post("/v1/jobs/" + running + "/cancel");
+  EXPECT_EQ(WaitFinished(*client, running)["status"], "cancelled");
+}
+
+TEST(DaemonJobs, KillNineWhileJobsRunLosesNothingAndResultsMatchAnUninterruptedRun) {
+  DaemonProcess daemon({"--workers", "2"});
+  ASSERT_TRUE(daemon.Start());
+  std::vector<std::string> bodies;
+  for (double duration : {0.9, 1.0, 1.1, 1.2, 1.3, 1.4}) {
+    nlohmann::json job = nlohmann::json::parse(ExampleText("arm2-line"));
+    job["task"]["duration_s"] = duration;
+    job["name"] = "arm2 line in " + std::to_string(duration) + " s";
+    bodies.push_back(job.dump());
+  }
+  std::vector<std::string> ids;
+  {
+    auto client = daemon.Client();
+    for (const std::string& body : bodies) ids.push_back(Submit(*client, body));
+    // Kill once two jobs are running and none has finished.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    for (;;) {
+      ASSERT_LT(std::chrono::steady_clock::now(), deadline);
+      const nlohmann::json running = ParseBody(client->Get("/v1/jobs?status=running"));
+      if (running["jobs"].size() == 2) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+  EXPECT_EQ(daemon.Kill(SIGKILL), -SIGKILL);
+  ASSERT_TRUE(daemon.Start());
+  auto client = daemon.Client();
+  TempDir scratch;
+  int retried = 0;
+  for (size_t k = 0; k < ids.size(); ++k) {
+    const nlohmann::json job = WaitFinished(*client, ids[k]);
+    ASSERT_EQ(job["status"], "succeeded") << job.dump() << daemon.Log();
+    retried += job["attempts"].get<int>() > 1 ? 1 : 0;
+    const nlohmann::json served = ParseBody(client->Get("/v1/jobs/" + ids[k] + "/result"));
+    const nlohmann::json local = SolveLocally(bodies[k], scratch, "job" + std::to_string(k));
+    EXPECT_EQ(WithoutWallClock(served), WithoutWallClock(local)) << "job " << k;
+  }
+  // The two jobs that were running were run again; nothing else was.
+  EXPECT_GE(retried, 1);
+  EXPECT_LE(retried, 2);
+  const nlohmann::json all = ParseBody(client->Get("/v1/jobs?limit=100"));
+  EXPECT_EQ(all["jobs"].size(), ids.size()) << "a job was lost or duplicated";
+  EXPECT_NE(daemon.Log().find("recovered"), std::string::npos);
+}
+
+TEST(DaemonJobs, SigtermPutsRunningJobsBackWithoutCountingTheAttempt) {
+  DaemonProcess daemon({"--workers", "1"});
+  ASSERT_TRUE(daemon.Start());
+  std::string id;
+  {
+    auto client = daemon.Client();
+    id = Submit(*client, LongJob());
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (ParseBody(client->Get("/v1/jobs/" + id))["status"] != "running") {
+      ASSERT_LT(std::chrono::steady_clock::now(), deadline);
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+  EXPECT_EQ(daemon.Kill(SIGTERM), 0) << daemon.Log();
+  EXPECT_NE(daemon.Log().find("stopped cleanly"), std::string::npos) << daemon.Log();
+  ASSERT_TRUE(daemon.Start());
+  auto client = daemon.Client();
+  const nlohmann::json job = ParseBody(client->Get("/v1/jobs/" + id));
+  // Running again (or queued): its first attempt was given back, so this is attempt 1.
+  EXPECT_TRUE(job["status"] == "running" || job["status"] == "queued") << job.dump();
+  EXPECT_EQ(job["attempts"].get<int>() <= 1, true) << job.dump();
+  client->Post("/v1/jobs/" + id + "/cancel");
+  EXPECT_EQ(WaitFinished(*client, id)["status"], "cancelled");
+}
+
+}  // namespace
+}  // namespace dlcc::testing_support
