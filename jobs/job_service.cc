@@ -84,7 +84,8 @@ RecoveryReport JobService::Start() {
   supervisor_ = std::thread([this] { SupervisorLoop(); });
   // Workers may ask for jobs as soon as they exist; they get none until pool_ is set.
   pool_ = std::make_unique<WorkerPool>(
-      options_.workers, [this] { return ClaimJob(); }, options_.poll_interval_ms);
+      options_.workers, [this] { return ClaimJob(); }, options_.poll_interval_ms,
+      options_.worker_nice);
   claiming_ = true;
   accepting_ = true;
   pool_->Wake();

@@ -53,6 +53,7 @@ struct ServiceOptions {
   double retention_days = 0;            // finished jobs older than this are removed; 0 keeps all
   int progress_interval_ms = 1000;      // how often live progress is written to the store
   int poll_interval_ms = 1000;          // idle workers look for jobs at least this often
+  int worker_nice = 10;                 // workers' niceness: solves yield to HTTP threads
 };
 
 // What the service tells the daemon about; every field may be empty.

@@ -1,5 +1,8 @@
 #include "jobs/worker_pool.h"
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <chrono>
 
 #include "engine/util/demand.h"
@@ -37,8 +40,8 @@ class BusyGuard {
 
 }  // namespace
 
-WorkerPool::WorkerPool(int threads, JobSource source, int poll_interval_ms)
-    : source_(std::move(source)), poll_interval_ms_(poll_interval_ms) {
+WorkerPool::WorkerPool(int threads, JobSource source, int poll_interval_ms, int nice)
+    : source_(std::move(source)), poll_interval_ms_(poll_interval_ms), nice_(nice) {
   DLCC_DEMAND(threads >= 1);
   threads_.reserve(threads);
   for (int i = 0; i < threads; ++i) threads_.emplace_back([this] { WorkerLoop(); });
@@ -119,6 +122,10 @@ engine::Executor WorkerPool::executor() {
 }
 
 void WorkerPool::WorkerLoop() {
+  if (nice_ != 0) {
+    // Best effort: without the right to change it the worker runs at the process's niceness.
+    setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), nice_);
+  }
   auto add = [this](double seconds) { AddBusy(seconds); };
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {

@@ -28,8 +28,10 @@ class WorkerPool {
   using JobSource = std::function<std::optional<std::function<void()>>()>;
 
   // `threads` >= 1. `poll_interval_ms`: how often idle workers ask the source even without
-  // Wake() (jobs may appear from elsewhere, e.g. another daemon on a shared store).
-  WorkerPool(int threads, JobSource source, int poll_interval_ms = 1000);
+  // Wake() (jobs may appear from elsewhere, e.g. another daemon on a shared store). `nice`:
+  // the workers' scheduling niceness (0 to 19; Linux applies it per thread), so that solves
+  // give way to the HTTP threads when the cores are full.
+  WorkerPool(int threads, JobSource source, int poll_interval_ms = 1000, int nice = 0);
   ~WorkerPool();  // Stop() and join
   WorkerPool(const WorkerPool&) = delete;
   WorkerPool& operator=(const WorkerPool&) = delete;
@@ -60,6 +62,7 @@ class WorkerPool {
 
   JobSource source_;
   const int poll_interval_ms_;
+  const int nice_;
   mutable std::mutex mutex_;
   std::condition_variable wake_;
   std::deque<Task> tasks_;

@@ -2,6 +2,7 @@
 
 #include <sqlite3.h>
 
+#include <chrono>
 #include <filesystem>
 #include <utility>
 
@@ -101,10 +102,14 @@ void Execute(sqlite3* db, const char* sql) {
   }
 }
 
-// BEGIN IMMEDIATE ... COMMIT, rolled back when left by an exception.
+// BEGIN IMMEDIATE ... COMMIT, rolled back when left by an exception. Writers of this process
+// queue on `writers` first: SQLite's own busy handler sleeps in steps of up to 100 ms, which
+// showed as a 80 ms p99 of POST /v1/jobs under concurrent submissions.
 class WriteTransaction {
  public:
-  explicit WriteTransaction(sqlite3* db) : db_(db) { Execute(db_, "BEGIN IMMEDIATE"); }
+  WriteTransaction(sqlite3* db, std::mutex& writers) : lock_(writers), db_(db) {
+    Execute(db_, "BEGIN IMMEDIATE");
+  }
   ~WriteTransaction() {
     if (!committed_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
   }
@@ -116,6 +121,7 @@ class WriteTransaction {
   }
 
  private:
+  std::lock_guard<std::mutex> lock_;
   sqlite3* db_;
   bool committed_ = false;
 };
@@ -223,10 +229,33 @@ SqliteJobStore::SqliteJobStore(SqliteStoreOptions options) : options_(std::move(
     if (error) throw StoreError("job store: cannot create " + folder.string() + ": " + error.message());
   }
   Migrate();
+  if (options_.checkpoint_interval_ms > 0) checkpointer_ = std::thread([this] { CheckpointLoop(); });
 }
 
 SqliteJobStore::~SqliteJobStore() {
+  {
+    const std::lock_guard<std::mutex> lock(checkpoint_mutex_);
+    checkpoint_stop_ = true;
+  }
+  checkpoint_wake_.notify_all();
+  if (checkpointer_.joinable()) checkpointer_.join();
   for (sqlite3* db : idle_) sqlite3_close_v2(db);
+}
+
+void SqliteJobStore::CheckpointLoop() {
+  std::unique_lock<std::mutex> lock(checkpoint_mutex_);
+  while (!checkpoint_wake_.wait_for(lock, std::chrono::milliseconds(options_.checkpoint_interval_ms),
+                                    [this] { return checkpoint_stop_; })) {
+    lock.unlock();
+    try {
+      Lease lease(*this);
+      // PASSIVE never waits for readers or the writer; what it cannot copy now, it copies later.
+      sqlite3_wal_checkpoint_v2(lease.db(), nullptr, SQLITE_CHECKPOINT_PASSIVE, nullptr, nullptr);
+    } catch (const StoreError&) {
+      // The next request reports a broken database; the checkpointer just tries again.
+    }
+    lock.lock();
+  }
 }
 
 sqlite3* SqliteJobStore::Open() {
@@ -242,6 +271,7 @@ sqlite3* SqliteJobStore::Open() {
     Execute(db, "PRAGMA journal_mode = WAL");
     Execute(db, options_.synchronous_full ? "PRAGMA synchronous = FULL" : "PRAGMA synchronous = NORMAL");
     Execute(db, "PRAGMA foreign_keys = ON");
+    if (options_.checkpoint_interval_ms > 0) Execute(db, "PRAGMA wal_autocheckpoint = 0");
   } catch (...) {
     sqlite3_close_v2(db);
     throw;
@@ -256,7 +286,7 @@ void SqliteJobStore::Migrate() {
           "CREATE TABLE IF NOT EXISTS schema_migrations (version INTEGER PRIMARY KEY, "
           "applied_ms INTEGER NOT NULL)");
   for (const Migration& migration : kMigrations) {
-    WriteTransaction transaction(db);
+    WriteTransaction transaction(db, write_mutex_);
     Statement applied(db, "SELECT 1 FROM schema_migrations WHERE version = ?1");
     applied.Bind(1, migration.version);
     if (!applied.Step()) {
@@ -281,7 +311,7 @@ void SqliteJobStore::Migrate() {
 InsertOutcome SqliteJobStore::Insert(const NewJob& job, int64_t max_queued) {
   Lease lease(*this);
   sqlite3* db = lease.db();
-  WriteTransaction transaction(db);
+  WriteTransaction transaction(db, write_mutex_);
   InsertOutcome outcome;
   if (!job.idempotency_key.empty()) {
     if (auto existing = SelectJob(db, "idempotency_key = ?1", job.idempotency_key)) {
@@ -378,7 +408,7 @@ JobPage SqliteJobStore::List(const JobFilter& filter) {
 std::optional<JobRecord> SqliteJobStore::ClaimNext(int64_t now_ms) {
   Lease lease(*this);
   sqlite3* db = lease.db();
-  WriteTransaction transaction(db);
+  WriteTransaction transaction(db, write_mutex_);
   Statement claim(db, std::string("UPDATE jobs SET status = 'running', attempts = attempts + 1, "
                                   "started_ms = ?1 WHERE seq = (SELECT seq FROM jobs WHERE "
                                   "status = 'queued' ORDER BY priority DESC, seq LIMIT 1) "
@@ -413,7 +443,7 @@ bool SqliteJobStore::Finish(std::string_view id, JobStatus status, std::string_v
                             const std::optional<JobResultRef>& result, int64_t now_ms) {
   Lease lease(*this);
   sqlite3* db = lease.db();
-  WriteTransaction transaction(db);
+  WriteTransaction transaction(db, write_mutex_);
   EndAttempt(db, id, now_ms, JobStatusName(status));
   Statement update(db,
                    "UPDATE jobs SET status = ?1, error = ?2, finished_ms = ?3 WHERE id = ?4 AND "
@@ -438,7 +468,7 @@ bool SqliteJobStore::Finish(std::string_view id, JobStatus status, std::string_v
 bool SqliteJobStore::Requeue(std::string_view id, bool count_attempt, int64_t now_ms) {
   Lease lease(*this);
   sqlite3* db = lease.db();
-  WriteTransaction transaction(db);
+  WriteTransaction transaction(db, write_mutex_);
   if (count_attempt) {
     EndAttempt(db, id, now_ms, "requeued");
   } else {
@@ -462,7 +492,7 @@ bool SqliteJobStore::Requeue(std::string_view id, bool count_attempt, int64_t no
 std::optional<JobStatus> SqliteJobStore::Cancel(std::string_view id, int64_t now_ms) {
   Lease lease(*this);
   sqlite3* db = lease.db();
-  WriteTransaction transaction(db);
+  WriteTransaction transaction(db, write_mutex_);
   Statement(db,
             "UPDATE jobs SET status = 'cancelled', finished_ms = ?2, error = ?3 WHERE id = ?1 AND "
             "status = 'queued'")
@@ -484,7 +514,7 @@ std::optional<JobStatus> SqliteJobStore::Cancel(std::string_view id, int64_t now
 RecoveryReport SqliteJobStore::RecoverInterrupted(int64_t now_ms) {
   Lease lease(*this);
   sqlite3* db = lease.db();
-  WriteTransaction transaction(db);
+  WriteTransaction transaction(db, write_mutex_);
   RecoveryReport report;
   std::vector<std::pair<std::string, bool>> interrupted;  // (id, attempts left)
   {

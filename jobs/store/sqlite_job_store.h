@@ -7,10 +7,15 @@
 // write transactions begin IMMEDIATE and wait up to `busy_timeout_ms` for the write lock.
 // Durability: synchronous=NORMAL survives a killed process (the case the daemon is built for);
 // `synchronous_full` also survives power loss at the cost of an fsync per commit.
+// Checkpoints (copying the WAL into the database, with an fsync) run on a background thread of
+// the store, not inside a committing request, which kept them out of POST /v1/jobs' latency.
 #pragma once
 
+#include <condition_variable>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
+#include <thread>
 #include <string>
 #include <vector>
 
@@ -24,6 +29,7 @@ struct SqliteStoreOptions {
   std::string path;              // database file; created with its folder if missing
   int busy_timeout_ms = 10000;   // how long a writer waits for the lock before failing
   bool synchronous_full = false;
+  int checkpoint_interval_ms = 500;  // background WAL checkpoints; 0: SQLite's own, on commit
 };
 
 // Errors of the database itself (cannot open, disk full, corrupt) are thrown as StoreError.
@@ -61,11 +67,17 @@ class SqliteJobStore final : public JobStore {
   class Lease;
   sqlite3* Open();
   void Migrate();
+  void CheckpointLoop();
 
   const SqliteStoreOptions options_;
   int schema_version_ = 0;
   std::mutex pool_mutex_;
+  std::mutex write_mutex_;  // one write transaction of this process at a time
   std::vector<sqlite3*> idle_;
+  std::mutex checkpoint_mutex_;
+  std::condition_variable checkpoint_wake_;
+  bool checkpoint_stop_ = false;
+  std::thread checkpointer_;
 };
 
 }  // namespace dlcc::jobs
