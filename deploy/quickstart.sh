@@ -1,32 +1,22 @@
 #!/usr/bin/env bash
-# The main job on embedded defaults: install what is missing, build, and solve the paper's two
-# tasks (line and circle) on the biped10 preset and on the 2-link arm, printing DLCC I, the
-# torque-only DLCC I, DLCC II (the optimal trajectory on the Euler grid) and DLCC II refined on the
-# continuous model, beside the paper's numbers. Results land
-# in out/<task>/ (result.json, given_path_series.csv, optimal_trajectory.csv, optimal_history.csv).
+# The main job on embedded defaults: install what is missing, build, print the paper's table
+# (deploy/paper_table.sh: both tasks on biped10 and the 2-link arm, DLCC I, torque-only, DLCC II,
+# refined), then run the job server dlccd in the foreground on 127.0.0.1:8080 (DLCC_PORT to
+# change) with its SQLite store in dlcc-data/. The shipped examples, the paper's tasks among
+# them, are served by GET /v1/examples, ready to submit. Ctrl-C stops it cleanly; a restart on
+# the same folder finds every job again.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/deploy/setup-debian.sh"
 "$root/deploy/build.sh" > /dev/null
-dlcc="$root/build/clients/cli/dlcc"
-out="$root/out"
-printf '%-16s %10s %10s %11s %11s %17s  %s\n' task "DLCC I kg" "torque kg" "DLCC II kg" "refined kg" \
-  "paper I/torque/II" "DLCC I limited by"
-for task in biped10-line biped10-circle arm2-line arm2-circle; do
-  "$dlcc" solve "$root/schemas/examples/valid/$task.json" --out "$out/$task" > /dev/null
-  case $task in
-    biped10-line) paper="0.837/1.233/1.52";; biped10-circle) paper="0.51/0.814/0.901";; *) paper="-";;
-  esac
-  node -e '
-    const doc = JSON.parse(require("fs").readFileSync(process.argv[1]));
-    const r = doc.given_path, l = r.limited_by;
-    const f = (x) => x === null || x === undefined ? "-" : x.toFixed(4);
-    const optimal = doc.optimal ? f(doc.optimal.dlcc_kg) : "-";
-    const refined = doc.refined ? f(doc.refined.dlcc_kg) : "-";
-    console.log(process.argv[2].padEnd(16), f(r.dlcc_kg).padStart(10), f(r.torque_only_dlcc_kg).padStart(10),
-      optimal.padStart(11), refined.padStart(11), process.argv[3].padStart(17), " " + l.constraint + " " + l.side +
-      (l.joint ? " " + l.joint : "") + " at t = " + l.time_s.toFixed(3) + " s");
-  ' "$out/$task/result.json" "$task" "$paper"
-done
-echo "Results and CSV series in $out/. The paper's geometry is scaled to the arm's reach;"
-echo "see engine/model/presets/ASSUMPTIONS.md for why the numbers differ (docs/PAPER.md compares them)."
+"$root/deploy/paper_table.sh"
+port=${DLCC_PORT:-8080}
+url="http://127.0.0.1:$port"
+cat <<TEXT
+
+dlccd is starting on $url (data in $root/dlcc-data). Try, from another terminal:
+  curl -s $url/v1/examples
+  curl -s -H 'Content-Type: application/json' --data @schemas/examples/valid/biped10-line.json $url/v1/jobs
+  curl -s $url/v1/jobs                          # newest first; then /v1/jobs/ID, /events, /result, /archive
+TEXT
+exec "$root/build/server/dlccd" --data-dir "$root/dlcc-data" --listen "127.0.0.1:$port"

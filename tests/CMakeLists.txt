@@ -43,7 +43,8 @@ if(DLCC_BUILD_TESTS)
   add_executable(daemon_tests server/daemon_jobs_test.cc server/daemon_input_test.cc)
   target_link_libraries(daemon_tests PRIVATE dlcc_server GTest::gtest_main Threads::Threads)
   target_compile_definitions(daemon_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}"
-    DLCCD_PATH="$<TARGET_FILE:dlccd>" DLCC_CLI_PATH="$<TARGET_FILE:dlcc>")
+    DLCCD_PATH="$<TARGET_FILE:dlccd>" DLCC_CLI_PATH="$<TARGET_FILE:dlcc>"
+    DLCC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(daemon_tests dlccd dlcc)
   gtest_discover_tests(daemon_tests PROPERTIES LABELS "integration" TIMEOUT 600)
 

@@ -169,6 +169,26 @@ TEST(DaemonInput, WithoutTokensTheDaemonRefusesANonLoopbackAddress) {
   EXPECT_NE(ReadText(dir.path() / "err").find("without auth tokens"), std::string::npos);
 }
 
+TEST(DaemonInput, TheExampleConfigParsesAndABadOneNamesEveryProblem) {
+  TempDir dir;
+  const std::string example = std::string(DLCC_SOURCE_DIR) + "/deploy/dlccd.example.toml";
+  const std::string ok = std::string(DLCCD_PATH) + " --config " + example + " --print-routes > " +
+                         (dir.path() / "routes").string();
+  EXPECT_EQ(std::system(ok.c_str()), 0);
+  EXPECT_NE(ReadText(dir.path() / "routes").find("POST /v1/jobs submit"), std::string::npos);
+  const std::filesystem::path bad = dir.path() / "bad.toml";
+  std::ofstream(bad) << "[limits]\nmax_starts = 0\ncolour = 1\n[server]\nlisten = \"nowhere\"\n[bar]\n";
+  const std::string command = std::string(DLCCD_PATH) + " --config " + bad.string() + " 2> " +
+                              (dir.path() / "err").string();
+  EXPECT_EQ(WEXITSTATUS(std::system(command.c_str())), 2);
+  const std::string err = ReadText(dir.path() / "err");
+  for (const char* expected : {"[limits] max_starts must be in [1, 64], got 0",
+                               "[limits] colour is not a known key", "[bar] unknown table",
+                               "[server] listen must be HOST:PORT"}) {
+    EXPECT_NE(err.find(expected), std::string::npos) << expected << " not in:\n" << err;
+  }
+}
+
 TEST(DaemonInput, AFullQueueAnswers429WithRetryAfter) {
   DaemonProcess daemon({"--workers", "1", "--max-queued", "2"});
   ASSERT_TRUE(daemon.Start());
