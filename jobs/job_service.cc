@@ -425,7 +425,9 @@ void JobService::SupervisorLoop() {
     }
     if (now >= next_retention) {
       RemoveExpired();
-      next_retention = now + std::chrono::minutes(10);
+      // Every 10 minutes, or a tenth of the retention age when that is shorter.
+      const double interval_s = std::clamp(options_.retention_days * 8640.0, 0.1, 600.0);
+      next_retention = now + std::chrono::milliseconds(static_cast<int64_t>(interval_s * 1e3));
     }
     lock.lock();
   }

@@ -274,5 +274,60 @@ TEST(DaemonJobs, SigtermPutsRunningJobsBackWithoutCountingTheAttempt) {
   EXPECT_EQ(WaitFinished(*client, id)["status"], "cancelled");
 }
 
+TEST(DaemonJobs, HigherPriorityRunsFirst) {
+  DaemonProcess daemon({"--workers", "1"});
+  ASSERT_TRUE(daemon.Start());
+  auto client = daemon.Client();
+  const std::string blocker = Submit(*client, LongJob());
+  httplib::Result low = client->Post("/v1/jobs?priority=-5", ExampleText("arm2-line"), "application/json");
+  httplib::Result high = client->Post("/v1/jobs?priority=7", ExampleText("arm2-circle"), "application/json");
+  ASSERT_EQ(low->status, 201);
+  ASSERT_EQ(high->status, 201);
+  const std::string low_id = nlohmann::json::parse(low->body)["id"];
+  const std::string high_id = nlohmann::json::parse(high->body)["id"];
+  EXPECT_EQ(nlohmann::json::parse(high->body)["priority"], 7);
+  client->Post("/v1/jobs/" + blocker + "/cancel");
+  const nlohmann::json a = WaitFinished(*client, low_id);
+  const nlohmann::json b = WaitFinished(*client, high_id);
+  ASSERT_EQ(a["status"], "succeeded");
+  ASSERT_EQ(b["status"], "succeeded");
+  // RFC 3339 UTC with milliseconds compares as text.
+  EXPECT_LT(b["finished_at"].get<std::string>(), a["started_at"].get<std::string>())
+      << "the later, higher-priority job should have run first";
+}
+
+TEST(DaemonJobs, AJobOverItsTimeLimitFailsSayingSo) {
+  DaemonProcess daemon({"--workers", "1"});
+  ASSERT_TRUE(daemon.Start());
+  auto client = daemon.Client();
+  httplib::Result r = client->Post("/v1/jobs?time_limit_s=1.5", LongJob(), "application/json");
+  ASSERT_EQ(r->status, 201) << r->body;
+  const std::string id = nlohmann::json::parse(r->body)["id"];
+  const nlohmann::json job = WaitFinished(*client, id);
+  EXPECT_EQ(job["status"], "failed");
+  EXPECT_EQ(job["error"]["code"], "time_limit") << job.dump();
+  EXPECT_EQ(job["time_limit_s"], 1.5);
+  EXPECT_GE(job["run_s"].get<double>(), 1.5);
+}
+
+TEST(DaemonJobs, RetentionRemovesFinishedJobsAndTheirFiles) {
+  // 2e-5 days = 1.7 s.
+  DaemonProcess daemon({"--workers", "1", "--retention-days", "0.00002"});
+  ASSERT_TRUE(daemon.Start());
+  auto client = daemon.Client();
+  nlohmann::json quick = nlohmann::json::parse(ExampleText("arm2-line"));
+  quick["solver"] = {{"enabled", false}};
+  const std::string id = Submit(*client, quick.dump());
+  ASSERT_EQ(WaitFinished(*client, id)["status"], "succeeded");
+  EXPECT_TRUE(std::filesystem::exists(daemon.data_dir() / "results" / id));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (client->Get("/v1/jobs/" + id)->status != 404) {
+    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "the job was never removed";
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_FALSE(std::filesystem::exists(daemon.data_dir() / "results" / id));
+  EXPECT_NE(daemon.Log().find("removed by the retention policy"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace dlcc::testing_support
