@@ -9,7 +9,7 @@ packages=(
   coinor-libclp-dev libglpk-dev coinor-libipopt-dev
   nlohmann-json3-dev libcli11-dev
   libcpp-httplib-dev libsqlite3-dev libarchive-dev libspdlog-dev libfmt-dev libtomlplusplus-dev
-  sqlite3 curl python3
+  sqlite3 curl python3 tzdata
   libgtest-dev libgmock-dev libbenchmark-dev
   nodejs npm
 )

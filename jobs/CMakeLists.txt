@@ -2,6 +2,8 @@
 # durable queue: the store (SQLite), the worker pool, the job service, archives.
 dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/sqlite/0001_initial.sql
   dlcc::jobs::internal kSqliteMigration0001 migration_0001_cc)
+dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/sqlite/0002_sweeps.sql
+  dlcc::jobs::internal kSqliteMigration0002 migration_0002_cc)
 
 add_library(dlcc_jobs
   json_reader.cc
@@ -11,8 +13,13 @@ add_library(dlcc_jobs
   job_runner.cc
   store/sqlite_job_store.cc
   ${migration_0001_cc}
+  ${migration_0002_cc}
+  sweep.cc
+  schedule/time_zone.cc
+  schedule/cron.cc
   worker_pool.cc
   job_service.cc
+  job_service_sweeps.cc
   live_progress.cc
   artifacts.cc
   archive.cc

@@ -67,11 +67,11 @@ void JobService::Log(std::string_view level, std::string_view job, std::string_v
   if (hooks_.log) hooks_.log(level, job, message);
 }
 
-std::string JobService::NewId() {
+std::string JobService::NewId(char prefix) {
   // 96 random bits: unguessable enough that ids need no authorisation of their own.
   const std::lock_guard<std::mutex> lock(id_mutex_);
   std::ostringstream id;
-  id << "j" << std::hex << std::setfill('0') << std::setw(16) << id_random_() << std::setw(8)
+  id << prefix << std::hex << std::setfill('0') << std::setw(16) << id_random_() << std::setw(8)
      << (id_random_() & 0xffffffffu);
   return id.str();
 }
@@ -119,39 +119,15 @@ SubmitResult JobService::Submit(const SubmitRequest& request) {
     out.kind = SubmitResult::Kind::kShuttingDown;
     return out;
   }
-  if (const int depth = JsonNestingDepth(request.body); depth > options_.max_nesting) {
-    out.problems.push_back({"", "too_deep",
-                            "JSON nesting must be at most " + std::to_string(options_.max_nesting) +
-                                " levels, got " + std::to_string(depth)});
-    return out;
-  }
-  if (request.time_limit_s &&
-      !(*request.time_limit_s > 0 && *request.time_limit_s <= options_.max_time_limit_s)) {
-    std::ostringstream message;
-    message << "time_limit_s must be > 0 and <= " << options_.max_time_limit_s << ", got "
-            << *request.time_limit_s;
-    out.problems.push_back({"", "out_of_range", message.str()});
-    return out;
-  }
+  out.problems = CheckRequest(request.body, request.time_limit_s);
+  if (!out.problems.empty()) return out;
   DecodeResult decoded = DecodeJobText(request.body);
   if (!decoded.job) {
     out.problems = std::move(decoded.problems);
     return out;
   }
   const Job& job = *decoded.job;
-  if (job.optimal_enabled) {
-    if (job.optimal.intervals > options_.max_set_points) {
-      out.problems.push_back({"/discretization/set_points", "over_limit",
-                              "this server allows at most " +
-                                  std::to_string(options_.max_set_points) + " set points, got " +
-                                  std::to_string(job.optimal.intervals)});
-    }
-    if (static_cast<int>(job.optimal.starts.size()) > options_.max_starts) {
-      out.problems.push_back({"/solver/starts", "over_limit",
-                              "this server allows at most " + std::to_string(options_.max_starts) +
-                                  " starts, got " + std::to_string(job.optimal.starts.size())});
-    }
-  }
+  out.problems = CheckLimits(job);
   if (!out.problems.empty()) return out;
 
   NewJob record;
@@ -166,23 +142,59 @@ SubmitResult JobService::Submit(const SubmitRequest& request) {
   record.created_ms = NowMs();
   InsertOutcome inserted = store_.Insert(record, options_.max_queued);
   out.job = std::move(inserted.job);
-  switch (inserted.kind) {
-    case InsertOutcome::Kind::kCreated:
-      out.kind = SubmitResult::Kind::kCreated;
-      Log("info", out.job.id, "accepted");
-      if (pool_) pool_->Wake();
-      break;
-    case InsertOutcome::Kind::kExisting:
-      out.kind = SubmitResult::Kind::kExisting;
-      break;
-    case InsertOutcome::Kind::kConflict:
-      out.kind = SubmitResult::Kind::kConflict;
-      break;
-    case InsertOutcome::Kind::kQueueFull:
-      out.kind = SubmitResult::Kind::kQueueFull;
-      break;
+  out.kind = SubmitKind(inserted.kind);
+  if (out.kind == SubmitResult::Kind::kCreated) {
+    Log("info", out.job.id, "accepted");
+    if (pool_) pool_->Wake();
   }
   return out;
+}
+
+SubmitResult::Kind JobService::SubmitKind(InsertOutcome::Kind kind) {
+  switch (kind) {
+    case InsertOutcome::Kind::kCreated:
+      return SubmitResult::Kind::kCreated;
+    case InsertOutcome::Kind::kExisting:
+      return SubmitResult::Kind::kExisting;
+    case InsertOutcome::Kind::kConflict:
+      return SubmitResult::Kind::kConflict;
+    case InsertOutcome::Kind::kQueueFull:
+      return SubmitResult::Kind::kQueueFull;
+  }
+  return SubmitResult::Kind::kInvalid;
+}
+
+std::vector<Problem> JobService::CheckRequest(std::string_view body,
+                                              const std::optional<double>& time_limit_s) const {
+  std::vector<Problem> problems;
+  if (const int depth = JsonNestingDepth(body); depth > options_.max_nesting) {
+    problems.push_back({"", "too_deep",
+                        "JSON nesting must be at most " + std::to_string(options_.max_nesting) +
+                            " levels, got " + std::to_string(depth)});
+  }
+  if (time_limit_s && !(*time_limit_s > 0 && *time_limit_s <= options_.max_time_limit_s)) {
+    std::ostringstream message;
+    message << "time_limit_s must be > 0 and <= " << options_.max_time_limit_s << ", got "
+            << *time_limit_s;
+    problems.push_back({"", "out_of_range", message.str()});
+  }
+  return problems;
+}
+
+std::vector<Problem> JobService::CheckLimits(const Job& job) const {
+  std::vector<Problem> problems;
+  if (!job.optimal_enabled) return problems;
+  if (job.optimal.intervals > options_.max_set_points) {
+    problems.push_back({"/discretization/set_points", "over_limit",
+                        "this server allows at most " + std::to_string(options_.max_set_points) +
+                            " set points, got " + std::to_string(job.optimal.intervals)});
+  }
+  if (static_cast<int>(job.optimal.starts.size()) > options_.max_starts) {
+    problems.push_back({"/solver/starts", "over_limit",
+                        "this server allows at most " + std::to_string(options_.max_starts) +
+                            " starts, got " + std::to_string(job.optimal.starts.size())});
+  }
+  return problems;
 }
 
 std::optional<JobView> JobService::Get(const std::string& id) {

@@ -36,6 +36,7 @@
 #include "jobs/live_progress.h"
 #include "jobs/problems.h"
 #include "jobs/store/job_store.h"
+#include "jobs/sweep.h"
 #include "jobs/worker_pool.h"
 
 namespace dlcc::jobs {
@@ -50,6 +51,7 @@ struct ServiceOptions {
   int max_set_points = 2000;            // discretization.set_points at most
   int max_starts = 16;                  // solver.starts at most
   int max_nesting = 64;                 // JSON nesting depth of a submitted job at most
+  int max_sweep_jobs = 1000;            // jobs one sweep may generate
   double retention_days = 0;            // finished jobs older than this are removed; 0 keeps all
   int progress_interval_ms = 1000;      // how often live progress is written to the store
   int poll_interval_ms = 1000;          // idle workers look for jobs at least this often
@@ -84,6 +86,20 @@ struct SubmitResult {
   Kind kind = Kind::kInvalid;
   JobRecord job;
   std::vector<Problem> problems;
+};
+
+struct SweepSubmitRequest {
+  std::string_view body;
+  std::string idempotency_key;
+  int priority = 0;                  // of every job of the sweep
+  std::optional<double> time_limit_s;
+  std::string schedule_id;           // set by the scheduler
+};
+
+struct SweepSubmitResult {
+  SubmitResult::Kind kind = SubmitResult::Kind::kInvalid;
+  SweepRecord sweep;
+  std::vector<SweepProblem> problems;
 };
 
 // A job as GET /v1/jobs/{id} shows it: the stored record and, while it runs here, its live
@@ -124,6 +140,19 @@ class JobService {
   // ArtifactError when it cannot be written.
   std::filesystem::path ArchivePath(const JobRecord& job);
 
+  // Sweeps (jobs/sweep.h): validated whole, stored with all their jobs in one transaction.
+  SweepSubmitResult SubmitSweep(const SweepSubmitRequest& request);
+  std::optional<SweepRecord> GetSweep(const std::string& id) { return store_.GetSweep(id); }
+  SweepPage ListSweeps(const SweepFilter& filter) { return store_.ListSweeps(filter); }
+  // Cancels what has not finished; none for an unknown sweep.
+  std::optional<SweepRecord> CancelSweep(const std::string& id);
+  // One row per job: index, id, parameter values, status, DLCC I / II / refined, agreement, time.
+  nlohmann::json SweepSummary(const SweepRecord& sweep);
+  static std::string SweepSummaryCsv(const nlohmann::json& summary);
+  // Every succeeded job's archive inside one tar.gz, with the summary (JSON and CSV) and a
+  // README. Built once the sweep has finished, then kept. Throws ArtifactError.
+  std::filesystem::path SweepArchivePath(const SweepRecord& sweep);
+
   const ServiceOptions& options() const { return options_; }
   bool accepting() const { return accepting_.load(); }
   int workers() const { return pool_ ? pool_->size() : 0; }
@@ -151,7 +180,12 @@ class JobService {
   void SupervisorLoop();
   void PersistProgress(std::map<std::string, uint64_t>* saved);
   void RemoveExpired();
-  std::string NewId();
+  std::string NewId(char prefix = 'j');
+  static SubmitResult::Kind SubmitKind(InsertOutcome::Kind kind);
+  // The server's limits on a decoded job, as problems.
+  std::vector<Problem> CheckLimits(const Job& job) const;
+  // Validation before decoding: nesting depth and the time limit asked for.
+  std::vector<Problem> CheckRequest(std::string_view body, const std::optional<double>& time_limit_s) const;
   void Log(std::string_view level, std::string_view job, std::string_view message) const;
   static int64_t NowMs();
 

@@ -94,7 +94,9 @@ std::optional<LiveProgress::Snapshot> LiveProgress::WaitForChange(
   std::unique_lock<std::mutex> lock(mutex_);
   changed_.wait_for(lock, timeout, [&] {
     auto it = entries_.find(id);
-    return it == entries_.end() || it->second.version != seen;
+    // Not running yet (seen == 0): wait for it to begin; running: for a change or its end.
+    if (it == entries_.end()) return seen != 0;
+    return it->second.version != seen;
   });
   auto it = entries_.find(id);
   if (it == entries_.end()) return std::nullopt;

@@ -39,8 +39,9 @@ class LiveProgress {
   std::optional<Snapshot> Get(const std::string& id) const;
   // Every running job's snapshot (for persisting them).
   std::vector<std::pair<std::string, Snapshot>> All() const;
-  // Waits until the job's version differs from `seen`, it ends, or `timeout` passes. Returns the
-  // current snapshot, or none when the job is not (any longer) running here.
+  // Waits until the job's version differs from `seen`, it ends, or `timeout` passes; with
+  // `seen` 0 (nothing seen yet) also until it begins. Returns the current snapshot, or none when
+  // the job is not (any longer, or yet) running here.
   std::optional<Snapshot> WaitForChange(const std::string& id, uint64_t seen,
                                         std::chrono::milliseconds timeout) const;
   // Wakes every waiter (shutdown).

@@ -139,12 +139,13 @@ class TomlReader {
   }
   void Limits(const toml::table& t) {
     const std::string s = "limits";
-    Keys(t, s, {"max_body_bytes", "max_queued", "max_set_points", "max_starts", "max_sse_streams",
-                "max_page_size"});
+    Keys(t, s, {"max_body_bytes", "max_queued", "max_set_points", "max_starts", "max_sweep_jobs",
+                "max_sse_streams", "max_page_size"});
     Integer(t, s, "max_body_bytes", 1024, 1LL << 30, &config_->max_body_bytes);
     Integer(t, s, "max_queued", 1, 100000000, &config_->max_queued);
     Integer(t, s, "max_set_points", 2, 5000, &config_->max_set_points);
     Integer(t, s, "max_starts", 1, 64, &config_->max_starts);
+    Integer(t, s, "max_sweep_jobs", 1, 1000000, &config_->max_sweep_jobs);
     Integer(t, s, "max_sse_streams", 0, 10000, &config_->max_sse_streams);
     Integer(t, s, "max_page_size", 1, 10000, &config_->max_page_size);
   }

@@ -39,6 +39,7 @@ struct DaemonConfig {
   long long max_body_bytes = 4 << 20;
   long long max_queued = 10000;
   int max_set_points = 2000, max_starts = 16;
+  int max_sweep_jobs = 1000;
   int max_sse_streams = 8;
   int max_page_size = 500;
   // [retention]

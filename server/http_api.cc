@@ -138,6 +138,12 @@ HttpApi::HttpApi(jobs::JobService& service, const DaemonConfig& config, Metrics&
   Add("GET", "/v1/jobs/{id}/files/{name}", true, R::kRead, bind(&HttpApi::JobFile));
   Add("GET", "/v1/jobs/{id}/archive", true, R::kRead, bind(&HttpApi::JobArchive));
   Add("POST", "/v1/jobs/{id}/cancel", true, R::kSubmit, bind(&HttpApi::CancelJob));
+  Add("POST", "/v1/sweeps", true, R::kSubmit, bind(&HttpApi::SubmitSweep));
+  Add("GET", "/v1/sweeps", true, R::kRead, bind(&HttpApi::ListSweeps));
+  Add("GET", "/v1/sweeps/{id}", true, R::kRead, bind(&HttpApi::GetSweep));
+  Add("POST", "/v1/sweeps/{id}/cancel", true, R::kSubmit, bind(&HttpApi::CancelSweep));
+  Add("GET", "/v1/sweeps/{id}/summary", true, R::kRead, bind(&HttpApi::SweepSummary));
+  Add("GET", "/v1/sweeps/{id}/archive", true, R::kRead, bind(&HttpApi::SweepArchive));
 }
 
 HttpApi::~HttpApi() = default;
@@ -176,8 +182,11 @@ void HttpApi::Install(httplib::Server& server) {
   }
   // Errors cpp-httplib answers itself (413 over the body limit, 400 for a malformed request)
   // get a problem document too.
-  server.set_error_handler([](const httplib::Request&, httplib::Response& response) {
+  server.set_error_handler([this](const httplib::Request&, httplib::Response& response) {
     if (!response.body.empty()) return;
+    // Answered by cpp-httplib before routing (413, a malformed request): no id was made yet.
+    const std::string request_id = "r" + std::to_string(++request_counter_) + "-early";
+    response.set_header("X-Request-Id", request_id);
     ProblemDocument p;
     p.status = response.status;
     if (response.status == 413) {
@@ -187,7 +196,7 @@ void HttpApi::Install(httplib::Server& server) {
       p.type = "bad-request";
       p.title = response.status == 400 ? "the request is malformed" : "the request failed";
     }
-    response.set_content(DumpForHttp(ProblemToJson(p, "")), "application/problem+json");
+    response.set_content(DumpForHttp(ProblemToJson(p, request_id)), "application/problem+json");
   });
   server.set_exception_handler([this](const httplib::Request& request, httplib::Response& response,
                                       std::exception_ptr error) {
@@ -340,6 +349,7 @@ void HttpApi::Capabilities(Context& c) {
                  {"max_queued", o.max_queued},
                  {"max_set_points", o.max_set_points},
                  {"max_starts", o.max_starts},
+                 {"max_sweep_jobs", o.max_sweep_jobs},
                  {"max_nesting", o.max_nesting},
                  {"max_sse_streams", config_.max_sse_streams},
                  {"max_page_size", config_.max_page_size},
@@ -385,38 +395,53 @@ void HttpApi::Example(Context& c) {
   c.Problem(404, "unknown-example", "there is no such example", c.Param(1));
 }
 
-void HttpApi::SubmitJob(Context& c) {
+bool HttpApi::ReadSubmitParameters(Context& c, int* priority, std::optional<double>* time_limit_s,
+                                   std::string* idempotency_key) {
   const std::string type = c.request.get_header_value("Content-Type");
-  if (type.rfind("application/json", 0) != 0) {
-    c.Problem(415, "unsupported-media-type", "the job must be sent as application/json",
+  const std::string media = type.substr(0, type.find(';'));
+  if (media != "application/json") {
+    c.Problem(415, "unsupported-media-type", "the body must be sent as application/json",
               type.empty() ? "no Content-Type given" : "got " + type);
-    return;
+    return false;
   }
-  jobs::SubmitRequest submit;
-  submit.body = c.request.body;
   if (c.request.has_header("Idempotency-Key")) {
-    submit.idempotency_key = c.request.get_header_value("Idempotency-Key");
-    if (!IsPrintable(submit.idempotency_key, 200)) {
+    *idempotency_key = c.request.get_header_value("Idempotency-Key");
+    if (!IsPrintable(*idempotency_key, 200)) {
       c.BadParameter("Idempotency-Key", "must be 1 to 200 printable ASCII characters");
-      return;
+      return false;
     }
   }
   for (const auto& [key, value] : c.request.params) {
     if (key == "priority") {
       auto p = ParseInteger(value, -100, 100);
-      if (!p) return c.BadParameter("priority", "must be an integer from -100 to 100, got \"" + value + "\"");
-      submit.priority = static_cast<int>(*p);
+      if (!p) {
+        c.BadParameter("priority", "must be an integer from -100 to 100, got \"" + value + "\"");
+        return false;
+      }
+      *priority = static_cast<int>(*p);
     } else if (key == "time_limit_s") {
       char* end = nullptr;
       const double t = std::strtod(value.c_str(), &end);
-      if (value.empty() || end != value.c_str() + value.size() || !std::isfinite(t)) {
-        return c.BadParameter("time_limit_s", "must be a number of seconds, got \"" + value + "\"");
+      const double most = service_.options().max_time_limit_s;
+      if (value.empty() || end != value.c_str() + value.size() || !(t > 0 && t <= most)) {
+        std::ostringstream why;
+        why << "must be a number of seconds > 0 and <= " << most << ", got \"" << value << "\"";
+        c.BadParameter("time_limit_s", why.str());
+        return false;
       }
-      submit.time_limit_s = t;
+      *time_limit_s = t;
     } else {
-      return c.BadParameter(key, "is not a parameter of POST /v1/jobs (priority, time_limit_s)");
+      c.BadParameter(key, "is not a parameter of " + c.route + " (priority, time_limit_s)");
+      return false;
     }
   }
+  return true;
+}
+
+void HttpApi::SubmitJob(Context& c) {
+  jobs::SubmitRequest submit;
+  submit.body = c.request.body;
+  if (!ReadSubmitParameters(c, &submit.priority, &submit.time_limit_s, &submit.idempotency_key)) return;
   const jobs::SubmitResult result = service_.Submit(submit);
   using Kind = jobs::SubmitResult::Kind;
   switch (result.kind) {
@@ -542,13 +567,14 @@ void HttpApi::JobFile(Context& c) {
   const std::optional<jobs::JobView> view = SucceededJob(c);
   if (!view) return;
   const std::string name = c.Param(2);
-  // The name pattern has no '/', and names starting with '.' are temporary files.
-  std::optional<std::string> text =
-      name.front() == '.' ? std::nullopt : service_.ReadResultFile(view->record, name);
+  // The name pattern has no '/'; names starting with '.' are temporary files, and the archive
+  // has its own route.
+  const bool servable = name.front() != '.' && (name.ends_with(".csv") || name.ends_with(".json"));
+  std::optional<std::string> text = servable ? service_.ReadResultFile(view->record, name) : std::nullopt;
   if (!text) return c.Problem(404, "unknown-file", "the job has no such result file", name);
   const bool csv = name.ends_with(".csv");
   c.response.status = 200;
-  c.response.set_content(std::move(*text), csv ? "text/csv" : name.ends_with(".json") ? "application/json" : "application/octet-stream");
+  c.response.set_content(std::move(*text), csv ? "text/csv" : "application/json");
 }
 
 void HttpApi::JobArchive(Context& c) {
@@ -561,12 +587,16 @@ void HttpApi::JobArchive(Context& c) {
     log_->error("[{}] archive of {}: {}", c.request_id, view->record.id, e.what());
     return c.Problem(507, "insufficient-storage", "the archive could not be written", e.what());
   }
+  StreamFile(c, path, "dlcc-" + view->record.id + ".tar.gz");
+}
+
+void HttpApi::StreamFile(Context& c, const std::filesystem::path& path, const std::string& download_name) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) return c.Problem(500, "missing-archive", "the archive cannot be read");
   const off_t size = ::lseek(fd, 0, SEEK_END);
   auto shared_fd = std::make_shared<int>(fd);
   c.response.status = 200;
-  c.response.set_header("Content-Disposition", "attachment; filename=\"dlcc-" + view->record.id + ".tar.gz\"");
+  c.response.set_header("Content-Disposition", "attachment; filename=\"" + download_name + "\"");
   c.response.set_content_provider(
       static_cast<size_t>(size), "application/gzip",
       [shared_fd](size_t offset, size_t length, httplib::DataSink& sink) {
@@ -635,7 +665,6 @@ void HttpApi::JobEvents(Context& c) {
             sink.done();
             return true;
           }
-          if (!live) std::this_thread::sleep_for(std::chrono::milliseconds(200));
           if (std::chrono::steady_clock::now() - stream->last_write > std::chrono::seconds(15)) {
             const std::string ping = ": keep-alive\n\n";
             stream->last_write = std::chrono::steady_clock::now();
@@ -645,6 +674,131 @@ void HttpApi::JobEvents(Context& c) {
         }
       },
       [this](bool) { --sse_streams_; });
+}
+
+void HttpApi::SubmitSweep(Context& c) {
+  jobs::SweepSubmitRequest submit;
+  submit.body = c.request.body;
+  if (!ReadSubmitParameters(c, &submit.priority, &submit.time_limit_s, &submit.idempotency_key)) return;
+  const jobs::SweepSubmitResult result = service_.SubmitSweep(submit);
+  using Kind = jobs::SubmitResult::Kind;
+  switch (result.kind) {
+    case Kind::kCreated:
+    case Kind::kExisting:
+      c.response.set_header("Location", "/v1/sweeps/" + result.sweep.id);
+      if (result.kind == Kind::kExisting) c.response.set_header("Idempotent-Replayed", "true");
+      c.Json(201, SweepToJson(result.sweep));
+      return;
+    case Kind::kInvalid: {
+      ProblemDocument p;
+      p.status = 400;
+      p.type = "invalid-sweep";
+      p.title = "the sweep is invalid; nothing was stored";
+      p.detail = std::to_string(result.problems.size()) +
+                 " problem(s); a problem of a generated job names its job_index, its parameter "
+                 "values and the pointer into the sweep that produced it";
+      p.problems_json = jobs::SweepProblemsToJson(result.problems);
+      c.Problem(p);
+      return;
+    }
+    case Kind::kConflict:
+      c.Problem(409, "idempotency-conflict", "the Idempotency-Key was used before with a different sweep",
+                "the original sweep is /v1/sweeps/" + result.sweep.id);
+      return;
+    case Kind::kQueueFull:
+      c.response.set_header("Retry-After", "30");
+      c.Problem(429, "queue-full", "the queue has no room for this sweep's jobs; try again later",
+                "at most " + std::to_string(service_.options().max_queued) + " jobs may be queued");
+      return;
+    case Kind::kShuttingDown:
+      c.response.set_header("Retry-After", "10");
+      c.Problem(503, "shutting-down", "the daemon is shutting down; try again later");
+      return;
+  }
+}
+
+void HttpApi::ListSweeps(Context& c) {
+  jobs::SweepFilter filter;
+  filter.limit = std::min(50, config_.max_page_size);
+  for (const auto& [key, value] : c.request.params) {
+    if (key == "schedule") {
+      filter.schedule_id = value;
+    } else if (key == "limit") {
+      auto limit = ParseInteger(value, 1, config_.max_page_size);
+      if (!limit) return c.BadParameter("limit", "must be an integer from 1 to " + std::to_string(config_.max_page_size));
+      filter.limit = static_cast<int>(*limit);
+    } else if (key == "page_token") {
+      filter.before_seq = DecodePageToken(value);
+      if (!filter.before_seq) return c.BadParameter("page_token", "is not a token this server gave out");
+    } else {
+      return c.BadParameter(key, "is not a parameter of GET /v1/sweeps (schedule, limit, page_token)");
+    }
+  }
+  const jobs::SweepPage page = service_.ListSweeps(filter);
+  nlohmann::json list = nlohmann::json::array();
+  for (const jobs::SweepRecord& sweep : page.sweeps) list.push_back(SweepToJson(sweep));
+  c.Json(200, {{"sweeps", list},
+               {"next_page_token", page.next_before_seq ? nlohmann::json(EncodePageToken(*page.next_before_seq))
+                                                        : nlohmann::json(nullptr)}});
+}
+
+void HttpApi::GetSweep(Context& c) {
+  const std::optional<jobs::SweepRecord> sweep = service_.GetSweep(c.Param(1));
+  if (!sweep) return c.Problem(404, "unknown-sweep", "there is no such sweep", c.Param(1));
+  c.Json(200, SweepToJson(*sweep));
+}
+
+void HttpApi::CancelSweep(Context& c) {
+  const std::optional<jobs::SweepRecord> before = service_.GetSweep(c.Param(1));
+  if (!before) return c.Problem(404, "unknown-sweep", "there is no such sweep", c.Param(1));
+  if (before->finished_ms) {
+    return c.Problem(409, "already-finished", "the sweep has already finished",
+                     "its status is " + SweepStatus(*before));
+  }
+  const std::optional<jobs::SweepRecord> after = service_.CancelSweep(c.Param(1));
+  if (!after) return c.Problem(404, "unknown-sweep", "there is no such sweep", c.Param(1));
+  c.Json(after->finished_ms ? 200 : 202, SweepToJson(*after));
+}
+
+void HttpApi::SweepSummary(Context& c) {
+  const std::optional<jobs::SweepRecord> sweep = service_.GetSweep(c.Param(1));
+  if (!sweep) return c.Problem(404, "unknown-sweep", "there is no such sweep", c.Param(1));
+  std::string format = "json";
+  for (const auto& [key, value] : c.request.params) {
+    if (key != "format" || (value != "json" && value != "csv")) {
+      return c.BadParameter(key, "the only parameter is format=json|csv");
+    }
+    format = value;
+  }
+  if (!c.request.has_param("format") && c.request.get_header_value("Accept").find("text/csv") != std::string::npos) {
+    format = "csv";
+  }
+  const nlohmann::json summary = service_.SweepSummary(*sweep);
+  if (format == "csv") {
+    c.response.status = 200;
+    c.response.set_content(jobs::JobService::SweepSummaryCsv(summary), "text/csv");
+    return;
+  }
+  nlohmann::json out = summary;
+  out["status"] = SweepStatus(*sweep);
+  c.Json(200, out);
+}
+
+void HttpApi::SweepArchive(Context& c) {
+  const std::optional<jobs::SweepRecord> sweep = service_.GetSweep(c.Param(1));
+  if (!sweep) return c.Problem(404, "unknown-sweep", "there is no such sweep", c.Param(1));
+  if (!sweep->finished_ms) {
+    return c.Problem(409, "not-finished", "the sweep has not finished yet",
+                     "its status is " + SweepStatus(*sweep));
+  }
+  std::filesystem::path path;
+  try {
+    path = service_.SweepArchivePath(*sweep);
+  } catch (const std::exception& e) {
+    log_->error("[{}] archive of sweep {}: {}", c.request_id, sweep->id, e.what());
+    return c.Problem(507, "insufficient-storage", "the archive could not be written", e.what());
+  }
+  StreamFile(c, path, "dlcc-sweep-" + sweep->id + ".tar.gz");
 }
 
 }  // namespace dlcc::server

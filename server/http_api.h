@@ -7,6 +7,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <filesystem>
+#include <optional>
 #include <functional>
 #include <memory>
 #include <regex>
@@ -80,6 +82,16 @@ class HttpApi {
   void JobFile(Context& c);
   void JobArchive(Context& c);
   void CancelJob(Context& c);
+  void SubmitSweep(Context& c);
+  void ListSweeps(Context& c);
+  void GetSweep(Context& c);
+  void CancelSweep(Context& c);
+  void SweepSummary(Context& c);
+  void SweepArchive(Context& c);
+  // Query parameters priority and time_limit_s of a submission; false when it answered 400.
+  bool ReadSubmitParameters(Context& c, int* priority, std::optional<double>* time_limit_s,
+                            std::string* idempotency_key);
+  void StreamFile(Context& c, const std::filesystem::path& path, const std::string& download_name);
   // The finished job of the route's {id}, or an answer (404, 409) and none.
   std::optional<jobs::JobView> SucceededJob(Context& c);
 

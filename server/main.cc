@@ -84,6 +84,7 @@ int main(int argc, char** argv) {
     options.max_time_limit_s = config.max_time_limit_s;
     options.max_set_points = config.max_set_points;
     options.max_starts = config.max_starts;
+    options.max_sweep_jobs = config.max_sweep_jobs;
     options.retention_days = config.retention_days;
     jobs::ServiceHooks hooks;
     hooks.log = [log](std::string_view level, std::string_view job, std::string_view text) {

@@ -100,6 +100,41 @@ std::optional<int64_t> DecodePageToken(std::string_view token) {
   return value;
 }
 
+std::string SweepStatus(const jobs::SweepRecord& sweep) {
+  auto count = [&sweep](jobs::JobStatus s) {
+    auto it = sweep.counts.find(s);
+    return it == sweep.counts.end() ? int64_t{0} : it->second;
+  };
+  if (sweep.finished_ms) {
+    if (count(jobs::JobStatus::kSucceeded) == sweep.job_count) return "succeeded";
+    return sweep.cancel_requested ? "cancelled" : "failed";
+  }
+  return count(jobs::JobStatus::kQueued) == sweep.job_count ? "queued" : "running";
+}
+
+nlohmann::json SweepToJson(const jobs::SweepRecord& sweep) {
+  nlohmann::json counts = nlohmann::json::object();
+  int64_t finished = 0;
+  for (const auto& [status, n] : sweep.counts) {
+    counts[jobs::JobStatusName(status)] = n;
+    if (jobs::IsFinished(status)) finished += n;
+  }
+  const std::string self = "/v1/sweeps/" + sweep.id;
+  return {{"id", sweep.id},
+          {"name", sweep.name},
+          {"status", SweepStatus(sweep)},
+          {"job_count", sweep.job_count},
+          {"counts", counts},
+          {"progress", {{"finished", finished}, {"total", sweep.job_count},
+                        {"fraction", sweep.job_count > 0 ? static_cast<double>(finished) / sweep.job_count : 1.0}}},
+          {"cancel_requested", sweep.cancel_requested},
+          {"schedule_id", sweep.schedule_id.empty() ? nlohmann::json(nullptr) : nlohmann::json(sweep.schedule_id)},
+          {"created_at", FormatTime(sweep.created_ms)},
+          {"finished_at", sweep.finished_ms ? nlohmann::json(FormatTime(*sweep.finished_ms)) : nlohmann::json(nullptr)},
+          {"links", {{"self", self}, {"jobs", "/v1/jobs?sweep=" + sweep.id}, {"summary", self + "/summary"},
+                     {"archive", self + "/archive"}, {"cancel", self + "/cancel"}}}};
+}
+
 nlohmann::json JobToJson(const jobs::JobRecord& job, const nlohmann::json* progress) {
   auto time = [](const std::optional<int64_t>& ms) {
     return ms ? nlohmann::json(FormatTime(*ms)) : nlohmann::json(nullptr);
@@ -139,6 +174,11 @@ nlohmann::json JobToJson(const jobs::JobRecord& job, const nlohmann::json* progr
     nlohmann::json summary = nlohmann::json::parse(job.summary, nullptr, false);
     if (!summary.is_discarded()) out["summary"] = std::move(summary);
   }
+  if (job.sweep_index) {
+    out["sweep_index"] = *job.sweep_index;
+    out["sweep_values"] = nlohmann::json::parse(job.sweep_values, nullptr, false);
+    if (out["sweep_values"].is_discarded()) out["sweep_values"] = nullptr;
+  }
   if (progress != nullptr) out["progress"] = *progress;
   return out;
 }
@@ -153,6 +193,7 @@ nlohmann::json ProblemToJson(const ProblemDocument& problem, std::string_view re
                         {"status", problem.status}};
   if (!problem.detail.empty()) out["detail"] = problem.detail;
   if (!problem.problems.empty()) out["problems"] = jobs::ProblemsToJson(problem.problems);
+  if (!problem.problems_json.is_null()) out["problems"] = problem.problems_json;
   if (!problem.parameter.empty()) out["parameter"] = problem.parameter;
   if (!request_id.empty()) out["request_id"] = request_id;
   return out;

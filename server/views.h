@@ -34,7 +34,12 @@ struct ProblemDocument {
   std::string detail;
   std::vector<jobs::Problem> problems;
   std::string parameter;  // for a bad query parameter or header: its name
+  nlohmann::json problems_json;  // when set, the "problems" array as is (sweeps add job_index, values)
 };
+
+// A sweep for GET /v1/sweeps/{id} and listings; its status derives from its jobs' statuses.
+nlohmann::json SweepToJson(const jobs::SweepRecord& sweep);
+std::string SweepStatus(const jobs::SweepRecord& sweep);
 nlohmann::json ProblemToJson(const ProblemDocument& problem, std::string_view request_id);
 
 // JSON text for a response: compact, and invalid UTF-8 (which a problem message may quote from

@@ -13,7 +13,8 @@ if(DLCC_BUILD_TESTS)
     DLCC_ARM6_URDF="${PROJECT_SOURCE_DIR}/tests/models/arm6.urdf")
   gtest_discover_tests(engine_tests PROPERTIES LABELS "unit;property")
 
-  add_executable(jobs_tests ${PROJECT_SOURCE_DIR}/jobs/job_decoder_test.cc)
+  add_executable(jobs_tests ${PROJECT_SOURCE_DIR}/jobs/job_decoder_test.cc
+                            ${PROJECT_SOURCE_DIR}/jobs/schedule/cron_test.cc)
   target_link_libraries(jobs_tests PRIVATE dlcc_jobs GTest::gtest_main)
   target_compile_definitions(jobs_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
   gtest_discover_tests(jobs_tests PROPERTIES LABELS "unit")
@@ -40,7 +41,8 @@ if(DLCC_BUILD_TESTS)
   gtest_discover_tests(integrate_tests PROPERTIES LABELS "property" DISCOVERY_TIMEOUT 60)
 
   # dlccd over real HTTP: each test starts the real daemon on port 0 with a temporary data dir.
-  add_executable(daemon_tests server/daemon_jobs_test.cc server/daemon_input_test.cc)
+  add_executable(daemon_tests server/daemon_jobs_test.cc server/daemon_input_test.cc
+                              server/daemon_sweeps_test.cc)
   target_link_libraries(daemon_tests PRIVATE dlcc_server GTest::gtest_main Threads::Threads)
   target_compile_definitions(daemon_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}"
     DLCCD_PATH="$<TARGET_FILE:dlccd>" DLCC_CLI_PATH="$<TARGET_FILE:dlcc>"
@@ -58,6 +60,10 @@ if(DLCC_BUILD_TESTS)
              COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/solve_test.sh $<TARGET_FILE:dlcc> ${NODE}
                      ${PROJECT_SOURCE_DIR})
     set_tests_properties(cli_solve_end_to_end PROPERTIES LABELS "integration")
+    # schemas/openapi.yaml against the live routes of a real dlccd (every operation exercised).
+    add_test(NAME openapi_live_routes
+             COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/tests/schema/check_openapi.mjs $<TARGET_FILE:dlccd>)
+    set_tests_properties(openapi_live_routes PROPERTIES LABELS "integration" TIMEOUT 300)
   else()
     message(WARNING "node not found: the ajv schema tests are not registered")
   endif()

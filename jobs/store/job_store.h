@@ -44,7 +44,9 @@ struct JobRecord {
   std::string error;            // JSON object when failed, else empty
   int64_t created_ms = 0;
   std::optional<int64_t> started_ms, finished_ms;
-  // Filled by Get only (not by List or ClaimNext):
+  std::optional<int> sweep_index;  // position in its sweep
+  std::string sweep_values;        // JSON {pointer: value} of its sweep parameters
+  // Filled by Get and SweepJobs only (not by List or ClaimNext):
   std::string progress;          // last stored snapshot (JSON), empty when none
   std::string result_directory;  // relative to the data directory, empty when no result
   std::string summary;           // JSON, empty when no result
@@ -60,6 +62,42 @@ struct NewJob {
   std::string idempotency_key;  // empty: none
   std::string description;
   int64_t created_ms = 0;
+  std::optional<int> sweep_index;
+  std::string sweep_values;
+};
+
+struct NewSweep {
+  std::string id;
+  std::string name;
+  std::string description;
+  std::string idempotency_key;
+  std::string schedule_id;  // empty: submitted by hand
+  int64_t created_ms = 0;
+};
+
+struct SweepRecord {
+  int64_t seq = 0;
+  std::string id;
+  std::string name;
+  std::string description;
+  std::string idempotency_key;
+  std::string schedule_id;
+  int job_count = 0;
+  bool cancel_requested = false;
+  int64_t created_ms = 0;
+  std::map<JobStatus, int64_t> counts;   // its jobs by status
+  std::optional<int64_t> finished_ms;    // when its last job finished, once all have
+};
+
+struct SweepFilter {
+  std::optional<std::string> schedule_id;
+  std::optional<int64_t> before_seq;
+  int limit = 50;
+};
+
+struct SweepPage {
+  std::vector<SweepRecord> sweeps;  // newest first
+  std::optional<int64_t> next_before_seq;
 };
 
 struct InsertOutcome {
@@ -71,6 +109,11 @@ struct InsertOutcome {
   };
   Kind kind = Kind::kCreated;
   JobRecord job;
+};
+
+struct InsertSweepOutcome {
+  InsertOutcome::Kind kind = InsertOutcome::Kind::kCreated;  // as for jobs
+  SweepRecord sweep;
 };
 
 struct JobFilter {
@@ -125,6 +168,18 @@ class JobStore {
   virtual std::vector<JobRecord> FinishedBefore(int64_t finished_before_ms, int limit) = 0;
   virtual bool Delete(std::string_view id) = 0;
   virtual int64_t ResultBytes() = 0;  // total size of stored results
+
+  // Sweeps: the sweep and all its jobs in one transaction (all or nothing). The jobs' sweep_id is
+  // set to the sweep's. Queue-full when the jobs would take the queue beyond `max_queued`.
+  virtual InsertSweepOutcome InsertSweep(const NewSweep& sweep, const std::vector<NewJob>& jobs,
+                                         int64_t max_queued) = 0;
+  virtual std::optional<SweepRecord> GetSweep(std::string_view id) = 0;
+  virtual SweepPage ListSweeps(const SweepFilter& filter) = 0;
+  // Its jobs by sweep_index, with result directory and summary.
+  virtual std::vector<JobRecord> SweepJobs(std::string_view id) = 0;
+  // Marks the sweep cancelled and cancels its queued jobs; returns the ids of its running jobs
+  // (now cancel_requested), for the caller to stop. None when there is no such sweep.
+  virtual std::optional<std::vector<std::string>> CancelSweep(std::string_view id, int64_t now_ms) = 0;
 };
 
 }  // namespace dlcc::jobs

@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include <chrono>
+#include <algorithm>
 #include <filesystem>
 #include <utility>
 
@@ -11,6 +12,7 @@ namespace dlcc::jobs {
 namespace internal {
 // The migrations, compiled in from jobs/store/migrations/sqlite/ (see CMakeLists.txt).
 extern const char* const kSqliteMigration0001;
+extern const char* const kSqliteMigration0002;
 }  // namespace internal
 
 namespace {
@@ -21,6 +23,7 @@ struct Migration {
 };
 const Migration kMigrations[] = {
     {1, internal::kSqliteMigration0001},
+    {2, internal::kSqliteMigration0002},
 };
 
 [[noreturn]] void Fail(sqlite3* db, const std::string& what) {
@@ -128,7 +131,8 @@ class WriteTransaction {
 
 constexpr const char* kJobColumns =
     "seq, id, name, sweep_id, status, priority, attempts, max_attempts, time_limit_s, "
-    "cancel_requested, idempotency_key, description, error, created_ms, started_ms, finished_ms";
+    "cancel_requested, idempotency_key, description, error, created_ms, started_ms, finished_ms, "
+    "sweep_index, sweep_values";
 
 JobRecord ReadJob(const Statement& row) {
   JobRecord job;
@@ -148,7 +152,91 @@ JobRecord ReadJob(const Statement& row) {
   job.created_ms = row.Int(13);
   job.started_ms = row.OptionalInt(14);
   job.finished_ms = row.OptionalInt(15);
+  if (auto index = row.OptionalInt(16)) job.sweep_index = static_cast<int>(*index);
+  job.sweep_values = row.Text(17);
   return job;
+}
+
+// Inserts one queued job row; returns its seq.
+int64_t InsertJobRow(sqlite3* db, const NewJob& job, std::string_view sweep_id) {
+  Statement insert(db,
+                   "INSERT INTO jobs (id, name, sweep_id, status, priority, max_attempts, "
+                   "time_limit_s, idempotency_key, description, created_ms, sweep_index, "
+                   "sweep_values) VALUES (?1, ?2, ?3, 'queued', ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)");
+  insert.Bind(1, job.id)
+      .Bind(2, job.name)
+      .BindOptionalText(3, sweep_id)
+      .Bind(4, job.priority)
+      .Bind(5, job.max_attempts)
+      .Bind(6, job.time_limit_s)
+      .BindOptionalText(7, job.idempotency_key)
+      .Bind(8, job.description)
+      .Bind(9, job.created_ms);
+  if (job.sweep_index) insert.Bind(10, *job.sweep_index); else insert.BindNull(10);
+  insert.BindOptionalText(11, job.sweep_values).Run();
+  return sqlite3_last_insert_rowid(db);
+}
+
+JobRecord RecordOf(const NewJob& job, int64_t seq, std::string_view sweep_id) {
+  JobRecord record;
+  record.seq = seq;
+  record.id = job.id;
+  record.name = job.name;
+  record.sweep_id = std::string(sweep_id);
+  record.priority = job.priority;
+  record.max_attempts = job.max_attempts;
+  record.time_limit_s = job.time_limit_s;
+  record.idempotency_key = job.idempotency_key;
+  record.description = job.description;
+  record.created_ms = job.created_ms;
+  record.sweep_index = job.sweep_index;
+  record.sweep_values = job.sweep_values;
+  return record;
+}
+
+int64_t QueuedCount(sqlite3* db) {
+  Statement count(db, "SELECT COUNT(*) FROM jobs WHERE status = 'queued'");
+  count.Step();
+  return count.Int(0);
+}
+
+constexpr const char* kSweepColumns =
+    "seq, id, name, description, idempotency_key, schedule_id, job_count, cancel_requested, "
+    "created_ms";
+
+SweepRecord ReadSweep(const Statement& row) {
+  SweepRecord sweep;
+  sweep.seq = row.Int(0);
+  sweep.id = row.Text(1);
+  sweep.name = row.Text(2);
+  sweep.description = row.Text(3);
+  sweep.idempotency_key = row.Text(4);
+  sweep.schedule_id = row.Text(5);
+  sweep.job_count = static_cast<int>(row.Int(6));
+  sweep.cancel_requested = row.Int(7) != 0;
+  sweep.created_ms = row.Int(8);
+  return sweep;
+}
+
+// Fills counts and finished_ms of a sweep from its jobs.
+void AddSweepCounts(sqlite3* db, SweepRecord* sweep) {
+  for (JobStatus s : {JobStatus::kQueued, JobStatus::kRunning, JobStatus::kSucceeded,
+                      JobStatus::kFailed, JobStatus::kCancelled}) {
+    sweep->counts[s] = 0;
+  }
+  Statement counts(db, "SELECT status, COUNT(*), MAX(finished_ms) FROM jobs WHERE sweep_id = ?1 GROUP BY status");
+  counts.Bind(1, sweep->id);
+  int64_t finished = 0, last = 0;
+  while (counts.Step()) {
+    if (auto status = ParseJobStatus(counts.Text(0))) {
+      sweep->counts[*status] = counts.Int(1);
+      if (IsFinished(*status)) {
+        finished += counts.Int(1);
+        last = std::max(last, counts.Int(2));
+      }
+    }
+  }
+  if (finished == sweep->job_count) sweep->finished_ms = last;
 }
 
 std::optional<JobRecord> SelectJob(sqlite3* db, std::string_view where, std::string_view key) {
@@ -321,39 +409,14 @@ InsertOutcome SqliteJobStore::Insert(const NewJob& job, int64_t max_queued) {
       return outcome;
     }
   }
-  Statement count(db, "SELECT COUNT(*) FROM jobs WHERE status = 'queued'");
-  count.Step();
-  if (count.Int(0) >= max_queued) {
+  if (QueuedCount(db) >= max_queued) {
     outcome.kind = InsertOutcome::Kind::kQueueFull;
     return outcome;
   }
-  Statement insert(db,
-                   "INSERT INTO jobs (id, name, sweep_id, status, priority, max_attempts, "
-                   "time_limit_s, idempotency_key, description, created_ms) VALUES "
-                   "(?1, ?2, ?3, 'queued', ?4, ?5, ?6, ?7, ?8, ?9)");
-  insert.Bind(1, job.id)
-      .Bind(2, job.name)
-      .BindOptionalText(3, job.sweep_id)
-      .Bind(4, job.priority)
-      .Bind(5, job.max_attempts)
-      .Bind(6, job.time_limit_s)
-      .BindOptionalText(7, job.idempotency_key)
-      .Bind(8, job.description)
-      .Bind(9, job.created_ms)
-      .Run();
-  const int64_t seq = sqlite3_last_insert_rowid(db);
+  const int64_t seq = InsertJobRow(db, job, job.sweep_id);
   transaction.Commit();
   outcome.kind = InsertOutcome::Kind::kCreated;
-  outcome.job.seq = seq;
-  outcome.job.id = job.id;
-  outcome.job.name = job.name;
-  outcome.job.sweep_id = job.sweep_id;
-  outcome.job.priority = job.priority;
-  outcome.job.max_attempts = job.max_attempts;
-  outcome.job.time_limit_s = job.time_limit_s;
-  outcome.job.idempotency_key = job.idempotency_key;
-  outcome.job.description = job.description;
-  outcome.job.created_ms = job.created_ms;
+  outcome.job = RecordOf(job, seq, job.sweep_id);
   return outcome;
 }
 
@@ -409,12 +472,29 @@ std::optional<JobRecord> SqliteJobStore::ClaimNext(int64_t now_ms) {
   Lease lease(*this);
   sqlite3* db = lease.db();
   WriteTransaction transaction(db, write_mutex_);
+  // Fair sharing: among the queued jobs of the highest priority, one per group (each sweep is a
+  // group, single jobs together are one), take the group with the fewest running jobs, then the
+  // one that started a job least recently (round robin: with one worker nothing is running when
+  // it claims), then the oldest job in it.
+  std::optional<int64_t> seq;
+  {
+    Statement heads(db,
+                    "WITH top AS (SELECT MAX(priority) AS p FROM jobs WHERE status = 'queued'), "
+                    "heads AS (SELECT COALESCE(sweep_id, '') AS g, MIN(seq) AS seq FROM jobs, top "
+                    "WHERE status = 'queued' AND priority = top.p GROUP BY g), "
+                    "running AS (SELECT COALESCE(sweep_id, '') AS g, COUNT(*) AS n FROM jobs "
+                    "WHERE status = 'running' GROUP BY g) "
+                    "SELECT heads.seq FROM heads LEFT JOIN running USING (g) ORDER BY "
+                    "COALESCE(running.n, 0), (CASE heads.g WHEN '' THEN (SELECT MAX(started_ms) "
+                    "FROM jobs WHERE sweep_id IS NULL) ELSE (SELECT MAX(started_ms) FROM jobs "
+                    "WHERE sweep_id = heads.g) END) NULLS FIRST, heads.seq LIMIT 1");
+    if (heads.Step()) seq = heads.Int(0);
+  }
+  if (!seq) return std::nullopt;
   Statement claim(db, std::string("UPDATE jobs SET status = 'running', attempts = attempts + 1, "
-                                  "started_ms = ?1 WHERE seq = (SELECT seq FROM jobs WHERE "
-                                  "status = 'queued' ORDER BY priority DESC, seq LIMIT 1) "
-                                  "RETURNING ") +
+                                  "started_ms = ?1 WHERE seq = ?2 AND status = 'queued' RETURNING ") +
                           kJobColumns);
-  claim.Bind(1, now_ms);
+  claim.Bind(1, now_ms).Bind(2, *seq);
   if (!claim.Step()) return std::nullopt;
   JobRecord job = ReadJob(claim);
   claim.Run();
@@ -580,6 +660,131 @@ bool SqliteJobStore::Delete(std::string_view id) {
   Lease lease(*this);
   Statement(lease.db(), "DELETE FROM jobs WHERE id = ?1").Bind(1, id).Run();
   return sqlite3_changes(lease.db()) > 0;
+}
+
+InsertSweepOutcome SqliteJobStore::InsertSweep(const NewSweep& sweep,
+                                               const std::vector<NewJob>& jobs,
+                                               int64_t max_queued) {
+  Lease lease(*this);
+  sqlite3* db = lease.db();
+  WriteTransaction transaction(db, write_mutex_);
+  InsertSweepOutcome outcome;
+  if (!sweep.idempotency_key.empty()) {
+    Statement existing(db, std::string("SELECT ") + kSweepColumns + " FROM sweeps WHERE idempotency_key = ?1");
+    existing.Bind(1, sweep.idempotency_key);
+    if (existing.Step()) {
+      outcome.sweep = ReadSweep(existing);
+      outcome.kind = outcome.sweep.description == sweep.description ? InsertOutcome::Kind::kExisting
+                                                                    : InsertOutcome::Kind::kConflict;
+      AddSweepCounts(db, &outcome.sweep);
+      return outcome;
+    }
+  }
+  if (QueuedCount(db) + static_cast<int64_t>(jobs.size()) > max_queued) {
+    outcome.kind = InsertOutcome::Kind::kQueueFull;
+    return outcome;
+  }
+  Statement insert(db,
+                   "INSERT INTO sweeps (id, name, description, idempotency_key, job_count, "
+                   "schedule_id, created_ms) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
+  insert.Bind(1, sweep.id)
+      .Bind(2, sweep.name)
+      .Bind(3, sweep.description)
+      .BindOptionalText(4, sweep.idempotency_key)
+      .Bind(5, static_cast<int64_t>(jobs.size()))
+      .BindOptionalText(6, sweep.schedule_id)
+      .Bind(7, sweep.created_ms)
+      .Run();
+  outcome.sweep.seq = sqlite3_last_insert_rowid(db);
+  for (const NewJob& job : jobs) InsertJobRow(db, job, sweep.id);
+  outcome.kind = InsertOutcome::Kind::kCreated;
+  outcome.sweep.id = sweep.id;
+  outcome.sweep.name = sweep.name;
+  outcome.sweep.description = sweep.description;
+  outcome.sweep.idempotency_key = sweep.idempotency_key;
+  outcome.sweep.schedule_id = sweep.schedule_id;
+  outcome.sweep.job_count = static_cast<int>(jobs.size());
+  outcome.sweep.created_ms = sweep.created_ms;
+  AddSweepCounts(db, &outcome.sweep);
+  transaction.Commit();
+  return outcome;
+}
+
+std::optional<SweepRecord> SqliteJobStore::GetSweep(std::string_view id) {
+  Lease lease(*this);
+  sqlite3* db = lease.db();
+  Statement select(db, std::string("SELECT ") + kSweepColumns + " FROM sweeps WHERE id = ?1");
+  select.Bind(1, id);
+  if (!select.Step()) return std::nullopt;
+  SweepRecord sweep = ReadSweep(select);
+  AddSweepCounts(db, &sweep);
+  return sweep;
+}
+
+SweepPage SqliteJobStore::ListSweeps(const SweepFilter& filter) {
+  Lease lease(*this);
+  sqlite3* db = lease.db();
+  Statement select(db, std::string("SELECT ") + kSweepColumns +
+                           " FROM sweeps WHERE (?1 IS NULL OR schedule_id = ?1) AND (?2 IS NULL "
+                           "OR seq < ?2) ORDER BY seq DESC LIMIT ?3");
+  if (filter.schedule_id) select.Bind(1, *filter.schedule_id); else select.BindNull(1);
+  if (filter.before_seq) select.Bind(2, *filter.before_seq); else select.BindNull(2);
+  select.Bind(3, filter.limit + 1);
+  SweepPage page;
+  while (select.Step()) page.sweeps.push_back(ReadSweep(select));
+  if (static_cast<int>(page.sweeps.size()) > filter.limit) {
+    page.sweeps.pop_back();
+    page.next_before_seq = page.sweeps.back().seq;
+  }
+  for (SweepRecord& sweep : page.sweeps) AddSweepCounts(db, &sweep);
+  return page;
+}
+
+std::vector<JobRecord> SqliteJobStore::SweepJobs(std::string_view id) {
+  Lease lease(*this);
+  sqlite3* db = lease.db();
+  std::string columns;
+  for (const char* c = kJobColumns; *c != 0; ++c) columns += *c;
+  Statement select(db, "SELECT " + columns +
+                           ", (SELECT directory FROM results r WHERE r.job_id = jobs.id), (SELECT "
+                           "summary FROM results r WHERE r.job_id = jobs.id) FROM jobs WHERE "
+                           "sweep_id = ?1 ORDER BY sweep_index");
+  select.Bind(1, id);
+  std::vector<JobRecord> jobs;
+  while (select.Step()) {
+    JobRecord job = ReadJob(select);
+    job.result_directory = select.Text(18);
+    job.summary = select.Text(19);
+    jobs.push_back(std::move(job));
+  }
+  return jobs;
+}
+
+std::optional<std::vector<std::string>> SqliteJobStore::CancelSweep(std::string_view id,
+                                                                    int64_t now_ms) {
+  Lease lease(*this);
+  sqlite3* db = lease.db();
+  WriteTransaction transaction(db, write_mutex_);
+  Statement(db, "UPDATE sweeps SET cancel_requested = 1 WHERE id = ?1").Bind(1, id).Run();
+  if (sqlite3_changes(db) == 0) return std::nullopt;
+  Statement(db,
+            "UPDATE jobs SET status = 'cancelled', finished_ms = ?2, error = "
+            "'{\"code\":\"cancelled\",\"message\":\"its sweep was cancelled while it was queued\"}' "
+            "WHERE sweep_id = ?1 AND status = 'queued'")
+      .Bind(1, id)
+      .Bind(2, now_ms)
+      .Run();
+  std::vector<std::string> running;
+  {
+    Statement select(db, "SELECT id FROM jobs WHERE sweep_id = ?1 AND status = 'running'");
+    select.Bind(1, id);
+    while (select.Step()) running.push_back(select.Text(0));
+  }
+  Statement(db, "UPDATE jobs SET cancel_requested = 1 WHERE sweep_id = ?1 AND status = 'running'")
+      .Bind(1, id)
+      .Run();
+  transaction.Commit();
+  return running;
 }
 
 int64_t SqliteJobStore::ResultBytes() {

@@ -62,6 +62,12 @@ class SqliteJobStore final : public JobStore {
   std::vector<JobRecord> FinishedBefore(int64_t finished_before_ms, int limit) override;
   bool Delete(std::string_view id) override;
   int64_t ResultBytes() override;
+  InsertSweepOutcome InsertSweep(const NewSweep& sweep, const std::vector<NewJob>& jobs,
+                                 int64_t max_queued) override;
+  std::optional<SweepRecord> GetSweep(std::string_view id) override;
+  SweepPage ListSweeps(const SweepFilter& filter) override;
+  std::vector<JobRecord> SweepJobs(std::string_view id) override;
+  std::optional<std::vector<std::string>> CancelSweep(std::string_view id, int64_t now_ms) override;
 
  private:
   class Lease;

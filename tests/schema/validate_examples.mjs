@@ -107,9 +107,11 @@ addFormats(ajv);
 
 let validateJob;
 let validateResult;
+let validateSweep;
 for (const [file, set] of [
   ["job.schema.json", (v) => (validateJob = v)],
   ["result.schema.json", (v) => (validateResult = v)],
+  ["sweep.schema.json", (v) => (validateSweep = v)],  // after the job schema it refers to
 ]) {
   try {
     const schema = readJson(join(schemaDir, file));
@@ -230,6 +232,18 @@ if (at >= 0) {
     const ok = validateResult(doc);
     report(ok, label, ok ? "" : describeErrors(validateResult.errors));
   }
+}
+
+// Sweeps: every schemas/examples/sweeps/*.json passes the sweep schema.
+const sweepDir = join(schemaDir, "examples", "sweeps");
+for (const f of jsonFiles(sweepDir)) {
+  const label = `sweeps/${f}`;
+  if (!validateSweep) {
+    report(false, label, "sweep schema did not compile");
+    continue;
+  }
+  const ok = validateSweep(readJson(join(sweepDir, f)));
+  report(ok, label, ok ? "" : describeErrors(validateSweep.errors));
 }
 
 console.log(`${passed} passed, ${failed} failed`);

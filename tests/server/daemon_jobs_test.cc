@@ -106,16 +106,24 @@ TEST(DaemonJobs, EveryShippedExampleFromSubmissionToArchiveMatchesDlccSolve) {
 }
 
 TEST(DaemonJobs, EventStreamShowsLiveProgressUntilTheEnd) {
-  DaemonProcess daemon({"--workers", "2"});
+  DaemonProcess daemon({"--workers", "1"});
   ASSERT_TRUE(daemon.Start());
   auto client = daemon.Client();
+  // The job waits behind a blocker until its stream is open, so every phase is seen however
+  // loaded the machine is.
+  const std::string blocker = Submit(*client, LongJob());
   const std::string id = Submit(*client, ExampleText("biped10-line"));
+  std::thread unblock([&daemon, blocker] {
+    std::this_thread::sleep_for(std::chrono::seconds(1));
+    daemon.Client()->Post("/v1/jobs/" + blocker + "/cancel");
+  });
   std::string stream;
   httplib::Result r = client->Get("/v1/jobs/" + id + "/events",
                                   [&](const char* data, size_t length) {
                                     stream.append(data, length);
                                     return true;
                                   });
+  unblock.join();
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 200);
   EXPECT_EQ(r->get_header_value("Content-Type"), "text/event-stream");
@@ -130,12 +138,22 @@ TEST(DaemonJobs, EventStreamShowsLiveProgressUntilTheEnd) {
   ASSERT_GE(events.size(), 3u) << stream;
   EXPECT_EQ(events.back().first, "end");
   EXPECT_EQ(events.back().second["status"], "succeeded");
+  // Brief phases may be coalesced into the next event on a loaded machine (a stream sends the
+  // latest state), but the phases come in order and the long ones are seen.
+  const std::vector<std::string> order = {"queued", "given_path", "starts", "verification",
+                                          "refinement", "crosscheck"};
   int progress_events = 0, max_iteration = 0;
+  size_t last_phase = 0;
   std::set<std::string> phases;
   for (const auto& [name, data] : events) {
     if (name != "progress") continue;
     ++progress_events;
-    phases.insert(data["progress"]["phase"].get<std::string>());
+    const std::string phase = data["progress"]["phase"].get<std::string>();
+    phases.insert(phase);
+    const size_t at = std::find(order.begin(), order.end(), phase) - order.begin();
+    EXPECT_LT(at, order.size()) << phase;
+    EXPECT_GE(at, last_phase) << "phase " << phase << " after " << order[last_phase];
+    last_phase = std::max(last_phase, at);
     for (const auto& start : data["progress"]["starts"]) {
       max_iteration = std::max(max_iteration, start["iteration"].get<int>());
       if (start["iteration"].get<int>() > 0) EXPECT_TRUE(start["dlcc_kg"].is_number());
@@ -143,8 +161,8 @@ TEST(DaemonJobs, EventStreamShowsLiveProgressUntilTheEnd) {
   }
   EXPECT_GT(progress_events, 4);
   EXPECT_GE(max_iteration, 2);
-  EXPECT_TRUE(phases.count("starts")) << nlohmann::json(phases).dump();
   EXPECT_TRUE(phases.count("refinement")) << nlohmann::json(phases).dump();
+  EXPECT_TRUE(phases.count("crosscheck")) << nlohmann::json(phases).dump();
   // After the end the stored job keeps the last progress.
   const nlohmann::json job = ParseBody(client->Get("/v1/jobs/" + id));
   EXPECT_EQ(job["progress"]["phase"], "succeeded");
