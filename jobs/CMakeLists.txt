@@ -4,6 +4,8 @@ dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/sqlite/0001_initial
   dlcc::jobs::internal kSqliteMigration0001 migration_0001_cc)
 dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/sqlite/0002_sweeps.sql
   dlcc::jobs::internal kSqliteMigration0002 migration_0002_cc)
+dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/sqlite/0003_schedules.sql
+  dlcc::jobs::internal kSqliteMigration0003 migration_0003_cc)
 
 add_library(dlcc_jobs
   json_reader.cc
@@ -14,6 +16,11 @@ add_library(dlcc_jobs
   store/sqlite_job_store.cc
   ${migration_0001_cc}
   ${migration_0002_cc}
+  ${migration_0003_cc}
+  store/sqlite_schedules.cc
+  schedule/schedule_spec.cc
+  scheduler.cc
+  time_text.cc
   sweep.cc
   schedule/time_zone.cc
   schedule/cron.cc

@@ -102,6 +102,14 @@ struct SweepSubmitResult {
   std::vector<SweepProblem> problems;
 };
 
+// A sweep or job validated and made ready to store, not yet stored (the scheduler stores it in
+// the transaction that records its run).
+struct PreparedSubmission {
+  std::vector<SweepProblem> problems;  // none when ready
+  std::optional<NewSweep> sweep;       // set for a sweep
+  std::vector<NewJob> jobs;            // the sweep's jobs, or the one job
+};
+
 // A job as GET /v1/jobs/{id} shows it: the stored record and, while it runs here, its live
 // progress (else the last stored snapshot, if any).
 struct JobView {
@@ -153,6 +161,22 @@ class JobService {
   // README. Built once the sweep has finished, then kept. Throws ArtifactError.
   std::filesystem::path SweepArchivePath(const SweepRecord& sweep);
 
+  // Validation and ids without storing (for the scheduler). `description` is a parsed sweep or
+  // job; `schedule_id` marks the sweep as started by that schedule.
+  PreparedSubmission PrepareSweep(const nlohmann::json& description, int priority,
+                                  std::optional<double> time_limit_s, const std::string& idempotency_key,
+                                  const std::string& schedule_id);
+  PreparedSubmission PrepareJob(const nlohmann::json& description, int priority,
+                                std::optional<double> time_limit_s);
+  // The server's limits on a decoded job, for decoders that take extra checks.
+  JobCheck LimitCheck() const;
+  // A new random id: 'j' jobs, 's' sweeps, 'c' schedules.
+  std::string NewId(char prefix = 'j');
+  // Idle workers look for new jobs now (after something was stored behind the service's back).
+  void WakeWorkers() {
+    if (pool_) pool_->Wake();
+  }
+
   const ServiceOptions& options() const { return options_; }
   bool accepting() const { return accepting_.load(); }
   int workers() const { return pool_ ? pool_->size() : 0; }
@@ -180,7 +204,6 @@ class JobService {
   void SupervisorLoop();
   void PersistProgress(std::map<std::string, uint64_t>* saved);
   void RemoveExpired();
-  std::string NewId(char prefix = 'j');
   static SubmitResult::Kind SubmitKind(InsertOutcome::Kind kind);
   // The server's limits on a decoded job, as problems.
   std::vector<Problem> CheckLimits(const Job& job) const;

@@ -31,6 +31,71 @@ std::string CsvField(const nlohmann::json& value) {
 
 }  // namespace
 
+JobCheck JobService::LimitCheck() const {
+  return [this](const Job& job, std::vector<Problem>* problems) {
+    for (Problem& p : CheckLimits(job)) problems->push_back(std::move(p));
+  };
+}
+
+PreparedSubmission JobService::PrepareSweep(const nlohmann::json& description, int priority,
+                                            std::optional<double> time_limit_s,
+                                            const std::string& idempotency_key,
+                                            const std::string& schedule_id) {
+  PreparedSubmission out;
+  SweepDecodeResult decoded = DecodeSweep(description, options_.max_sweep_jobs, LimitCheck());
+  if (!decoded.sweep) {
+    out.problems = std::move(decoded.problems);
+    return out;
+  }
+  const SweepSpec& spec = *decoded.sweep;
+  NewSweep sweep;
+  sweep.id = NewId('s');
+  sweep.name = spec.name;
+  sweep.description = spec.description.dump();
+  sweep.idempotency_key = idempotency_key;
+  sweep.schedule_id = schedule_id;
+  sweep.created_ms = NowMs();
+  out.jobs.reserve(spec.members.size());
+  for (const SweepMember& member : spec.members) {
+    NewJob job;
+    job.id = NewId();
+    const std::string base = !spec.name.empty() ? spec.name : member.job.value("name", std::string("sweep"));
+    job.name = base.substr(0, 180) + " #" + std::to_string(member.index);
+    job.sweep_id = sweep.id;
+    job.priority = priority;
+    job.max_attempts = options_.max_attempts;
+    job.time_limit_s = time_limit_s.value_or(options_.default_time_limit_s);
+    job.description = member.job.dump();
+    job.created_ms = sweep.created_ms;
+    job.sweep_index = member.index;
+    job.sweep_values = member.values.dump();
+    out.jobs.push_back(std::move(job));
+  }
+  out.sweep = std::move(sweep);
+  return out;
+}
+
+PreparedSubmission JobService::PrepareJob(const nlohmann::json& description, int priority,
+                                          std::optional<double> time_limit_s) {
+  PreparedSubmission out;
+  DecodeResult decoded = DecodeJob(description);
+  if (decoded.job) decoded.problems = CheckLimits(*decoded.job);
+  if (!decoded.job || !decoded.problems.empty()) {
+    for (Problem& p : decoded.problems) out.problems.push_back({std::move(p), -1, nullptr});
+    return out;
+  }
+  NewJob job;
+  job.id = NewId();
+  job.name = decoded.job->name;
+  job.priority = priority;
+  job.max_attempts = options_.max_attempts;
+  job.time_limit_s = time_limit_s.value_or(options_.default_time_limit_s);
+  job.description = description.dump();
+  job.created_ms = NowMs();
+  out.jobs.push_back(std::move(job));
+  return out;
+}
+
 SweepSubmitResult JobService::SubmitSweep(const SweepSubmitRequest& request) {
   SweepSubmitResult out;
   if (!accepting_) {
@@ -41,45 +106,24 @@ SweepSubmitResult JobService::SubmitSweep(const SweepSubmitRequest& request) {
     out.problems.push_back({std::move(p), -1, nullptr});
   }
   if (!out.problems.empty()) return out;
-  SweepDecodeResult decoded = DecodeSweepText(
-      request.body, options_.max_sweep_jobs,
-      [this](const Job& job, std::vector<Problem>* problems) {
-        for (Problem& p : CheckLimits(job)) problems->push_back(std::move(p));
-      });
-  if (!decoded.sweep) {
-    out.problems = std::move(decoded.problems);
+  nlohmann::json description;
+  try {
+    description = nlohmann::json::parse(request.body);
+  } catch (const nlohmann::json::exception& e) {
+    out.problems.push_back({{"", "not_json", std::string("the sweep is not JSON: ") + e.what()}, -1, nullptr});
     return out;
   }
-  const SweepSpec& spec = *decoded.sweep;
-  NewSweep sweep;
-  sweep.id = NewId('s');
-  sweep.name = spec.name;
-  sweep.description = spec.description.dump();
-  sweep.idempotency_key = request.idempotency_key;
-  sweep.schedule_id = request.schedule_id;
-  sweep.created_ms = NowMs();
-  std::vector<NewJob> jobs;
-  jobs.reserve(spec.members.size());
-  for (const SweepMember& member : spec.members) {
-    NewJob job;
-    job.id = NewId();
-    const std::string base = !spec.name.empty() ? spec.name : member.job.value("name", std::string("sweep"));
-    job.name = base.substr(0, 180) + " #" + std::to_string(member.index);
-    job.sweep_id = sweep.id;
-    job.priority = request.priority;
-    job.max_attempts = options_.max_attempts;
-    job.time_limit_s = request.time_limit_s.value_or(options_.default_time_limit_s);
-    job.description = member.job.dump();
-    job.created_ms = sweep.created_ms;
-    job.sweep_index = member.index;
-    job.sweep_values = member.values.dump();
-    jobs.push_back(std::move(job));
+  PreparedSubmission prepared = PrepareSweep(description, request.priority, request.time_limit_s,
+                                             request.idempotency_key, request.schedule_id);
+  if (!prepared.sweep) {
+    out.problems = std::move(prepared.problems);
+    return out;
   }
-  InsertSweepOutcome inserted = store_.InsertSweep(sweep, jobs, options_.max_queued);
+  InsertSweepOutcome inserted = store_.InsertSweep(*prepared.sweep, prepared.jobs, options_.max_queued);
   out.sweep = std::move(inserted.sweep);
   out.kind = SubmitKind(inserted.kind);
   if (out.kind == SubmitResult::Kind::kCreated) {
-    Log("info", "", "sweep " + out.sweep.id + " accepted with " + std::to_string(jobs.size()) + " jobs");
+    Log("info", "", "sweep " + out.sweep.id + " accepted with " + std::to_string(prepared.jobs.size()) + " jobs");
     if (pool_) pool_->Wake();
   }
   return out;

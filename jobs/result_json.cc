@@ -91,7 +91,11 @@ json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
                   {"active_joints", job.model.active_joint_names},
                   {"dof", job.model.dof()}};
   out["given_path"] = GivenPathToJson(job, given_path);
-  json summary = {{"dlcc_given_path_kg", Number(given_path.dlcc_kg)}};
+  // The headline is the best number the job computed that the robot bears out: refined, else
+  // the Euler optimum, else DLCC I on the given path.
+  json summary = {{"dlcc_given_path_kg", Number(given_path.dlcc_kg)},
+                  {"headline_dlcc_kg", Number(given_path.dlcc_kg)},
+                  {"headline", "given path"}};
   if (optimal != nullptr) {
     out["optimal"] = OptimalToJson(job, *optimal);
     if (optimal->ipopt) out["crosscheck"] = CrosscheckToJson(*optimal);

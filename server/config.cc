@@ -249,6 +249,9 @@ std::optional<DaemonConfig> ParseDaemonConfig(int argc, char** argv, std::string
   app.add_option("--log-file", log_file, "log here instead of standard error");
   bool print_routes = false;
   app.add_flag("--print-routes", print_routes, "print every route (METHOD PATH ROLE) and exit");
+  std::string clock_file;
+  app.add_option("--clock-file", clock_file,
+                 "for tests: the scheduler reads the time (Unix seconds) from this file");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
@@ -282,6 +285,7 @@ std::optional<DaemonConfig> ParseDaemonConfig(int argc, char** argv, std::string
     }
   }
   config.print_routes = print_routes;
+  config.clock_file = clock_file;
   if (!data_dir.empty()) config.data_dir = data_dir;
   if (!store.empty()) config.store = store;
   if (!port_file.empty()) config.port_file = port_file;

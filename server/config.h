@@ -49,6 +49,7 @@ struct DaemonConfig {
 
   // Command line only:
   bool print_routes = false;              // print the route table and exit
+  std::string clock_file;                 // tests: the scheduler's clock is the epoch seconds in it
 
   bool auth_enabled() const { return !tokens.empty(); }
 };

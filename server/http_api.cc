@@ -116,9 +116,9 @@ std::optional<long long> ParseInteger(const std::string& text, long long lo, lon
 
 }  // namespace
 
-HttpApi::HttpApi(jobs::JobService& service, const DaemonConfig& config, Metrics& metrics,
-                 std::shared_ptr<spdlog::logger> log)
-    : service_(service), config_(config), metrics_(metrics), log_(std::move(log)) {
+HttpApi::HttpApi(jobs::JobService& service, jobs::Scheduler& scheduler, const DaemonConfig& config,
+                 Metrics& metrics, std::shared_ptr<spdlog::logger> log)
+    : service_(service), scheduler_(scheduler), config_(config), metrics_(metrics), log_(std::move(log)) {
   using R = Role;
   auto bind = [this](void (HttpApi::*handler)(Context&)) {
     return [this, handler](Context& c) { (this->*handler)(c); };
@@ -144,6 +144,14 @@ HttpApi::HttpApi(jobs::JobService& service, const DaemonConfig& config, Metrics&
   Add("POST", "/v1/sweeps/{id}/cancel", true, R::kSubmit, bind(&HttpApi::CancelSweep));
   Add("GET", "/v1/sweeps/{id}/summary", true, R::kRead, bind(&HttpApi::SweepSummary));
   Add("GET", "/v1/sweeps/{id}/archive", true, R::kRead, bind(&HttpApi::SweepArchive));
+  Add("POST", "/v1/schedules", true, R::kSubmit, bind(&HttpApi::CreateSchedule));
+  Add("GET", "/v1/schedules", true, R::kRead, bind(&HttpApi::ListSchedules));
+  Add("GET", "/v1/schedules/{id}", true, R::kRead, bind(&HttpApi::GetSchedule));
+  Add("PATCH", "/v1/schedules/{id}", true, R::kSubmit, bind(&HttpApi::PatchSchedule));
+  Add("DELETE", "/v1/schedules/{id}", true, R::kSubmit, bind(&HttpApi::DeleteSchedule));
+  Add("POST", "/v1/schedules/{id}/trigger", true, R::kSubmit, bind(&HttpApi::TriggerSchedule));
+  Add("GET", "/v1/schedules/{id}/runs", true, R::kRead, bind(&HttpApi::ScheduleRuns));
+  Add("GET", "/v1/schedules/{id}/trend", true, R::kRead, bind(&HttpApi::ScheduleTrend));
 }
 
 HttpApi::~HttpApi() = default;
@@ -799,6 +807,123 @@ void HttpApi::SweepArchive(Context& c) {
     return c.Problem(507, "insufficient-storage", "the archive could not be written", e.what());
   }
   StreamFile(c, path, "dlcc-sweep-" + sweep->id + ".tar.gz");
+}
+
+void HttpApi::InvalidBody(Context& c, const std::string& what,
+                          const std::vector<jobs::SweepProblem>& problems) {
+  ProblemDocument p;
+  p.status = 400;
+  p.type = "invalid-" + what;
+  p.title = "the " + what + " is invalid; nothing was stored";
+  p.detail = std::to_string(problems.size()) + " problem(s); each names the JSON pointer of the offending value";
+  p.problems_json = jobs::SweepProblemsToJson(problems);
+  c.Problem(p);
+}
+
+void HttpApi::CreateSchedule(Context& c) {
+  int priority = 0;
+  std::optional<double> time_limit;
+  std::string key;
+  if (!ReadSubmitParameters(c, &priority, &time_limit, &key)) return;
+  if (priority != 0 || time_limit) {
+    return c.BadParameter(priority != 0 ? "priority" : "time_limit_s", "is not a parameter of POST /v1/schedules");
+  }
+  if (const int depth = jobs::JsonNestingDepth(c.request.body); depth > service_.options().max_nesting) {
+    return InvalidBody(c, "schedule", {{{"", "too_deep", "JSON nesting is too deep: " + std::to_string(depth)}, -1, nullptr}});
+  }
+  const jobs::Scheduler::Change change = scheduler_.Create(c.request.body, key);
+  using Kind = jobs::SubmitResult::Kind;
+  if (change.kind == Kind::kInvalid) return InvalidBody(c, "schedule", change.problems);
+  if (change.kind == Kind::kConflict) {
+    return c.Problem(409, "idempotency-conflict", "the Idempotency-Key was used before with a different schedule",
+                     "the original schedule is /v1/schedules/" + change.schedule.id);
+  }
+  c.response.set_header("Location", "/v1/schedules/" + change.schedule.id);
+  if (change.kind == Kind::kExisting) c.response.set_header("Idempotent-Replayed", "true");
+  c.Json(201, ScheduleToJson(change.schedule, scheduler_.NextFireMs(change.schedule)));
+}
+
+void HttpApi::ListSchedules(Context& c) {
+  std::optional<int64_t> before;
+  int limit = std::min(50, config_.max_page_size);
+  for (const auto& [key, value] : c.request.params) {
+    if (key == "limit") {
+      auto l = ParseInteger(value, 1, config_.max_page_size);
+      if (!l) return c.BadParameter("limit", "must be an integer from 1 to " + std::to_string(config_.max_page_size));
+      limit = static_cast<int>(*l);
+    } else if (key == "page_token") {
+      before = DecodePageToken(value);
+      if (!before) return c.BadParameter("page_token", "is not a token this server gave out");
+    } else {
+      return c.BadParameter(key, "is not a parameter of GET /v1/schedules (limit, page_token)");
+    }
+  }
+  std::vector<jobs::ScheduleRecord> page = scheduler_.List(before, limit + 1);
+  nlohmann::json next = nullptr;
+  if (static_cast<int>(page.size()) > limit) {
+    page.pop_back();
+    next = EncodePageToken(page.back().seq);
+  }
+  nlohmann::json list = nlohmann::json::array();
+  for (const jobs::ScheduleRecord& s : page) list.push_back(ScheduleToJson(s, scheduler_.NextFireMs(s)));
+  c.Json(200, {{"schedules", list}, {"next_page_token", next}});
+}
+
+void HttpApi::GetSchedule(Context& c) {
+  const std::optional<jobs::ScheduleRecord> s = scheduler_.Get(c.Param(1));
+  if (!s) return c.Problem(404, "unknown-schedule", "there is no such schedule", c.Param(1));
+  c.Json(200, ScheduleToJson(*s, scheduler_.NextFireMs(*s)));
+}
+
+void HttpApi::PatchSchedule(Context& c) {
+  const std::string type = c.request.get_header_value("Content-Type");
+  const std::string media = type.substr(0, type.find(';'));
+  if (media != "application/json" && media != "application/merge-patch+json") {
+    return c.Problem(415, "unsupported-media-type",
+                     "a PATCH must be sent as application/merge-patch+json or application/json",
+                     type.empty() ? "no Content-Type given" : "got " + type);
+  }
+  if (jobs::JsonNestingDepth(c.request.body) > service_.options().max_nesting) {
+    return InvalidBody(c, "schedule", {{{"", "too_deep", "JSON nesting is too deep"}, -1, nullptr}});
+  }
+  const std::optional<jobs::Scheduler::Change> change = scheduler_.Patch(c.Param(1), c.request.body);
+  if (!change) return c.Problem(404, "unknown-schedule", "there is no such schedule", c.Param(1));
+  if (change->kind == jobs::SubmitResult::Kind::kInvalid) return InvalidBody(c, "schedule", change->problems);
+  c.Json(200, ScheduleToJson(change->schedule, scheduler_.NextFireMs(change->schedule)));
+}
+
+void HttpApi::DeleteSchedule(Context& c) {
+  if (!scheduler_.Delete(c.Param(1))) return c.Problem(404, "unknown-schedule", "there is no such schedule", c.Param(1));
+  c.response.status = 204;
+}
+
+void HttpApi::TriggerSchedule(Context& c) {
+  const std::optional<jobs::ScheduleRecord> s = scheduler_.Get(c.Param(1));
+  if (!s) return c.Problem(404, "unknown-schedule", "there is no such schedule", c.Param(1));
+  const std::optional<jobs::ScheduleRun> run = scheduler_.Trigger(c.Param(1));
+  if (!run) return c.Problem(409, "not-triggered", "the schedule could not be triggered now; try again");
+  c.Json(run->outcome == "started" ? 201 : 200, ScheduleRunToJson(*run));
+}
+
+void HttpApi::ScheduleRuns(Context& c) {
+  const std::optional<jobs::ScheduleRecord> s = scheduler_.Get(c.Param(1));
+  if (!s) return c.Problem(404, "unknown-schedule", "there is no such schedule", c.Param(1));
+  int limit = 100;
+  for (const auto& [key, value] : c.request.params) {
+    auto l = key == "limit" ? ParseInteger(value, 1, 10000) : std::nullopt;
+    if (!l) return c.BadParameter(key, "the only parameter is limit (1 to 10000)");
+    limit = static_cast<int>(*l);
+  }
+  nlohmann::json runs = nlohmann::json::array();
+  for (const jobs::ScheduleRun& run : scheduler_.Runs(c.Param(1), limit)) runs.push_back(ScheduleRunToJson(run));
+  c.Json(200, {{"schedule_id", c.Param(1)}, {"runs", runs}});
+}
+
+void HttpApi::ScheduleTrend(Context& c) {
+  const std::optional<jobs::ScheduleRecord> s = scheduler_.Get(c.Param(1));
+  if (!s) return c.Problem(404, "unknown-schedule", "there is no such schedule", c.Param(1));
+  if (!c.request.params.empty()) return c.BadParameter(c.request.params.begin()->first, "the trend takes no parameters");
+  c.Json(200, scheduler_.Trend(c.Param(1)));
 }
 
 }  // namespace dlcc::server

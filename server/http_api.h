@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "jobs/job_service.h"
+#include "jobs/scheduler.h"
 #include "server/config.h"
 #include "server/metrics.h"
 
@@ -40,8 +41,8 @@ class HttpApi {
     Role role;         // the least role that may call it, when authenticated
   };
 
-  HttpApi(jobs::JobService& service, const DaemonConfig& config, Metrics& metrics,
-          std::shared_ptr<spdlog::logger> log);
+  HttpApi(jobs::JobService& service, jobs::Scheduler& scheduler, const DaemonConfig& config,
+          Metrics& metrics, std::shared_ptr<spdlog::logger> log);
   ~HttpApi();
   HttpApi(const HttpApi&) = delete;
   HttpApi& operator=(const HttpApi&) = delete;
@@ -88,6 +89,16 @@ class HttpApi {
   void CancelSweep(Context& c);
   void SweepSummary(Context& c);
   void SweepArchive(Context& c);
+  void CreateSchedule(Context& c);
+  void ListSchedules(Context& c);
+  void GetSchedule(Context& c);
+  void PatchSchedule(Context& c);
+  void DeleteSchedule(Context& c);
+  void TriggerSchedule(Context& c);
+  void ScheduleRuns(Context& c);
+  void ScheduleTrend(Context& c);
+  // 400 invalid-<what> listing `problems` (pointer, code, message; job_index, values for sweeps).
+  void InvalidBody(Context& c, const std::string& what, const std::vector<jobs::SweepProblem>& problems);
   // Query parameters priority and time_limit_s of a submission; false when it answered 400.
   bool ReadSubmitParameters(Context& c, int* priority, std::optional<double>* time_limit_s,
                             std::string* idempotency_key);
@@ -96,6 +107,7 @@ class HttpApi {
   std::optional<jobs::JobView> SucceededJob(Context& c);
 
   jobs::JobService& service_;
+  jobs::Scheduler& scheduler_;
   const DaemonConfig& config_;
   Metrics& metrics_;
   std::shared_ptr<spdlog::logger> log_;

@@ -5,7 +5,9 @@
 #include <signal.h>
 
 #include <cstdio>
+#include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <thread>
 
@@ -101,7 +103,21 @@ int main(int argc, char** argv) {
       metrics.ObserveJob(outcome, seconds, iterations);
     };
     jobs::JobService service(store, options, hooks);
-    server::HttpApi api(service, config, metrics, log);
+    jobs::SchedulerOptions scheduler_options;
+    if (!config.clock_file.empty()) {
+      // A clock the tests move: the Unix seconds in the file; the system clock while unreadable.
+      scheduler_options.clock_ms = [file = config.clock_file] {
+        std::ifstream in(file);
+        long long seconds = 0;
+        if (in >> seconds) return static_cast<int64_t>(seconds) * 1000;
+        return static_cast<int64_t>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
+      };
+      scheduler_options.tick_ms = 100;
+    }
+    jobs::Scheduler scheduler(service, scheduler_options);
+    server::HttpApi api(service, scheduler, config, metrics, log);
     if (config.print_routes) {
       for (const auto& route : api.Routes()) {
         std::cout << route.method << " " << route.path << " "
@@ -111,6 +127,7 @@ int main(int argc, char** argv) {
     }
 
     const jobs::RecoveryReport recovered = service.Start();
+    scheduler.Start();
     log->info("store {} (schema {}), data dir {}, {} workers; recovered {} job(s), failed {}",
               store_options.path, store.schema_version(), config.data_dir, service.workers(),
               recovered.requeued.size(), recovered.failed.size());
@@ -143,6 +160,7 @@ int main(int argc, char** argv) {
       pthread_kill(signal_thread.native_handle(), SIGTERM);
     }
     signal_thread.join();
+    scheduler.Stop();
     service.Shutdown();
     log->info("stopped cleanly");
     return 0;

@@ -1,5 +1,5 @@
-// What the HTTP API shows: jobs as JSON, problem documents (RFC 9457), timestamps (RFC 3339,
-// UTC, milliseconds) and opaque page tokens. Pure functions; thread-safe.
+// What the HTTP API shows: jobs and sweeps as JSON, problem documents (RFC 9457) and opaque
+// page tokens (timestamps: jobs/time_text.h). Pure functions; thread-safe.
 #pragma once
 
 #include <cstdint>
@@ -12,13 +12,13 @@
 
 #include "jobs/job_service.h"
 #include "jobs/problems.h"
+#include "jobs/time_text.h"
 
 namespace dlcc::server {
 
-// "2026-12-16T14:03:07.250Z"
-std::string FormatTime(int64_t ms_since_epoch);
-// RFC 3339 date-time with a zone ("Z" or "+01:00"), fractional seconds optional; none if invalid.
-std::optional<int64_t> ParseTime(std::string_view text);
+using jobs::FormatTime;
+using jobs::ParseTime;
+
 
 std::string EncodePageToken(int64_t before_seq);
 std::optional<int64_t> DecodePageToken(std::string_view token);
@@ -39,6 +39,9 @@ struct ProblemDocument {
 
 // A sweep for GET /v1/sweeps/{id} and listings; its status derives from its jobs' statuses.
 nlohmann::json SweepToJson(const jobs::SweepRecord& sweep);
+// A schedule and its next fire time (none when paused or never again).
+nlohmann::json ScheduleToJson(const jobs::ScheduleRecord& schedule, std::optional<int64_t> next_fire_ms);
+nlohmann::json ScheduleRunToJson(const jobs::ScheduleRun& run);
 std::string SweepStatus(const jobs::SweepRecord& sweep);
 nlohmann::json ProblemToJson(const ProblemDocument& problem, std::string_view request_id);
 

@@ -42,7 +42,7 @@ if(DLCC_BUILD_TESTS)
 
   # dlccd over real HTTP: each test starts the real daemon on port 0 with a temporary data dir.
   add_executable(daemon_tests server/daemon_jobs_test.cc server/daemon_input_test.cc
-                              server/daemon_sweeps_test.cc)
+                              server/daemon_sweeps_test.cc server/daemon_schedules_test.cc)
   target_link_libraries(daemon_tests PRIVATE dlcc_server GTest::gtest_main Threads::Threads)
   target_compile_definitions(daemon_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}"
     DLCCD_PATH="$<TARGET_FILE:dlccd>" DLCC_CLI_PATH="$<TARGET_FILE:dlcc>"

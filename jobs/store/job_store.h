@@ -116,6 +116,39 @@ struct InsertSweepOutcome {
   SweepRecord sweep;
 };
 
+struct ScheduleRecord {
+  int64_t seq = 0;
+  std::string id;
+  std::string name;
+  std::string description;   // JSON
+  bool paused = false;
+  int64_t baseline_ms = 0;
+  std::optional<int64_t> last_slot_ms;
+  std::string idempotency_key;
+  int64_t created_ms = 0, updated_ms = 0;
+};
+
+struct ScheduleRun {
+  std::string schedule_id;
+  int64_t slot_ms = 0;
+  std::string trigger;   // cron, missed, manual
+  int64_t fired_ms = 0;
+  std::string outcome;   // started, skipped, missed, invalid
+  std::string detail;
+  std::string sweep_id, job_id;  // what it started, if anything
+};
+
+// One slot of a schedule handled in one transaction: the run recorded, the sweep (with its
+// jobs) or the job stored, last_slot_ms advanced (cron and missed triggers), old runs beyond
+// `history_limit` dropped from the history.
+struct FireRequest {
+  ScheduleRun run;
+  std::optional<NewSweep> sweep;
+  std::vector<NewJob> jobs;  // the sweep's jobs, or the one job
+  int history_limit = 30;
+};
+enum class FireOutcome { kFired, kAlreadyHandled, kNoSchedule };
+
 struct JobFilter {
   std::optional<JobStatus> status;
   std::optional<std::string> name;      // exact match
@@ -180,6 +213,20 @@ class JobStore {
   // Marks the sweep cancelled and cancels its queued jobs; returns the ids of its running jobs
   // (now cancel_requested), for the caller to stop. None when there is no such sweep.
   virtual std::optional<std::vector<std::string>> CancelSweep(std::string_view id, int64_t now_ms) = 0;
+
+  // Schedules. Insert: kCreated, or kExisting / kConflict for a used idempotency key (then
+  // `stored` is the original).
+  virtual InsertOutcome::Kind InsertSchedule(const ScheduleRecord& schedule, ScheduleRecord* stored) = 0;
+  virtual std::optional<ScheduleRecord> GetSchedule(std::string_view id) = 0;
+  virtual std::vector<ScheduleRecord> ListSchedules(std::optional<int64_t> before_seq, int limit) = 0;
+  // Rewrites name, description and paused; `baseline_ms`, when set, restarts the slot count
+  // from there (a changed cron or zone must not fire the slots it would have had).
+  virtual bool UpdateSchedule(const ScheduleRecord& schedule, std::optional<int64_t> baseline_ms) = 0;
+  virtual bool DeleteSchedule(std::string_view id) = 0;
+  // kAlreadyHandled: that slot (schedule, slot, trigger) was handled before, or a later cron
+  // slot was; nothing changed.
+  virtual FireOutcome FireSchedule(const FireRequest& request) = 0;
+  virtual std::vector<ScheduleRun> ScheduleRuns(std::string_view id, int limit) = 0;  // newest first
 };
 
 }  // namespace dlcc::jobs

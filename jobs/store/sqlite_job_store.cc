@@ -7,15 +7,59 @@
 #include <filesystem>
 #include <utility>
 
+#include "jobs/store/internal_sqlite.h"
+
 namespace dlcc::jobs {
 
 namespace internal {
 // The migrations, compiled in from jobs/store/migrations/sqlite/ (see CMakeLists.txt).
 extern const char* const kSqliteMigration0001;
 extern const char* const kSqliteMigration0002;
+extern const char* const kSqliteMigration0003;
+}  // namespace internal
+
+namespace internal {
+
+int64_t InsertJobRow(sqlite3* db, const NewJob& job, std::string_view sweep_id) {
+  Statement insert(db,
+                   "INSERT INTO jobs (id, name, sweep_id, status, priority, max_attempts, "
+                   "time_limit_s, idempotency_key, description, created_ms, sweep_index, "
+                   "sweep_values) VALUES (?1, ?2, ?3, 'queued', ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)");
+  insert.Bind(1, job.id)
+      .Bind(2, job.name)
+      .BindOptionalText(3, sweep_id)
+      .Bind(4, job.priority)
+      .Bind(5, job.max_attempts)
+      .Bind(6, job.time_limit_s)
+      .BindOptionalText(7, job.idempotency_key)
+      .Bind(8, job.description)
+      .Bind(9, job.created_ms);
+  if (job.sweep_index) insert.Bind(10, *job.sweep_index); else insert.BindNull(10);
+  insert.BindOptionalText(11, job.sweep_values).Run();
+  return sqlite3_last_insert_rowid(db);
+}
+
+int64_t InsertSweepRow(sqlite3* db, const NewSweep& sweep, int64_t job_count) {
+  Statement insert(db,
+                   "INSERT INTO sweeps (id, name, description, idempotency_key, job_count, "
+                   "schedule_id, created_ms) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
+  insert.Bind(1, sweep.id)
+      .Bind(2, sweep.name)
+      .Bind(3, sweep.description)
+      .BindOptionalText(4, sweep.idempotency_key)
+      .Bind(5, job_count)
+      .BindOptionalText(6, sweep.schedule_id)
+      .Bind(7, sweep.created_ms)
+      .Run();
+  return sqlite3_last_insert_rowid(db);
+}
+
 }  // namespace internal
 
 namespace {
+
+using namespace internal;
+
 
 struct Migration {
   int version;
@@ -24,109 +68,7 @@ struct Migration {
 const Migration kMigrations[] = {
     {1, internal::kSqliteMigration0001},
     {2, internal::kSqliteMigration0002},
-};
-
-[[noreturn]] void Fail(sqlite3* db, const std::string& what) {
-  throw StoreError("job store: " + what + ": " + (db != nullptr ? sqlite3_errmsg(db) : "no database"));
-}
-
-// One prepared statement; binds by 1-based index, steps, reads columns. Finalized on scope exit.
-class Statement {
- public:
-  Statement(sqlite3* db, std::string_view sql) : db_(db) {
-    if (sqlite3_prepare_v2(db, sql.data(), static_cast<int>(sql.size()), &stmt_, nullptr) !=
-        SQLITE_OK) {
-      Fail(db, "prepare " + std::string(sql.substr(0, 60)));
-    }
-  }
-  ~Statement() { sqlite3_finalize(stmt_); }
-  Statement(const Statement&) = delete;
-  Statement& operator=(const Statement&) = delete;
-
-  Statement& Bind(int index, std::string_view text) {
-    Check(sqlite3_bind_text(stmt_, index, text.data(), static_cast<int>(text.size()),
-                            SQLITE_TRANSIENT));
-    return *this;
-  }
-  Statement& BindOptionalText(int index, std::string_view text) {
-    if (text.empty()) return BindNull(index);
-    return Bind(index, text);
-  }
-  Statement& Bind(int index, int64_t value) {
-    Check(sqlite3_bind_int64(stmt_, index, value));
-    return *this;
-  }
-  Statement& Bind(int index, int value) { return Bind(index, static_cast<int64_t>(value)); }
-  Statement& Bind(int index, double value) {
-    Check(sqlite3_bind_double(stmt_, index, value));
-    return *this;
-  }
-  Statement& BindNull(int index) {
-    Check(sqlite3_bind_null(stmt_, index));
-    return *this;
-  }
-  // True while there is a row.
-  bool Step() {
-    const int rc = sqlite3_step(stmt_);
-    if (rc == SQLITE_ROW) return true;
-    if (rc == SQLITE_DONE) return false;
-    Fail(db_, "step");
-  }
-  void Run() {
-    while (Step()) {
-    }
-  }
-  std::string Text(int column) const {
-    const auto* text = sqlite3_column_text(stmt_, column);
-    return text == nullptr ? std::string() : std::string(reinterpret_cast<const char*>(text));
-  }
-  int64_t Int(int column) const { return sqlite3_column_int64(stmt_, column); }
-  double Real(int column) const { return sqlite3_column_double(stmt_, column); }
-  bool IsNull(int column) const { return sqlite3_column_type(stmt_, column) == SQLITE_NULL; }
-  std::optional<int64_t> OptionalInt(int column) const {
-    if (IsNull(column)) return std::nullopt;
-    return Int(column);
-  }
-
- private:
-  void Check(int rc) {
-    if (rc != SQLITE_OK) Fail(db_, "bind");
-  }
-  sqlite3* db_;
-  sqlite3_stmt* stmt_ = nullptr;
-};
-
-void Execute(sqlite3* db, const char* sql) {
-  char* message = nullptr;
-  if (sqlite3_exec(db, sql, nullptr, nullptr, &message) != SQLITE_OK) {
-    std::string text = message != nullptr ? message : "unknown error";
-    sqlite3_free(message);
-    throw StoreError(std::string("job store: ") + text);
-  }
-}
-
-// BEGIN IMMEDIATE ... COMMIT, rolled back when left by an exception. Writers of this process
-// queue on `writers` first: SQLite's own busy handler sleeps in steps of up to 100 ms, which
-// showed as a 80 ms p99 of POST /v1/jobs under concurrent submissions.
-class WriteTransaction {
- public:
-  WriteTransaction(sqlite3* db, std::mutex& writers) : lock_(writers), db_(db) {
-    Execute(db_, "BEGIN IMMEDIATE");
-  }
-  ~WriteTransaction() {
-    if (!committed_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
-  }
-  WriteTransaction(const WriteTransaction&) = delete;
-  WriteTransaction& operator=(const WriteTransaction&) = delete;
-  void Commit() {
-    Execute(db_, "COMMIT");
-    committed_ = true;
-  }
-
- private:
-  std::lock_guard<std::mutex> lock_;
-  sqlite3* db_;
-  bool committed_ = false;
+    {3, internal::kSqliteMigration0003},
 };
 
 constexpr const char* kJobColumns =
@@ -155,26 +97,6 @@ JobRecord ReadJob(const Statement& row) {
   if (auto index = row.OptionalInt(16)) job.sweep_index = static_cast<int>(*index);
   job.sweep_values = row.Text(17);
   return job;
-}
-
-// Inserts one queued job row; returns its seq.
-int64_t InsertJobRow(sqlite3* db, const NewJob& job, std::string_view sweep_id) {
-  Statement insert(db,
-                   "INSERT INTO jobs (id, name, sweep_id, status, priority, max_attempts, "
-                   "time_limit_s, idempotency_key, description, created_ms, sweep_index, "
-                   "sweep_values) VALUES (?1, ?2, ?3, 'queued', ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)");
-  insert.Bind(1, job.id)
-      .Bind(2, job.name)
-      .BindOptionalText(3, sweep_id)
-      .Bind(4, job.priority)
-      .Bind(5, job.max_attempts)
-      .Bind(6, job.time_limit_s)
-      .BindOptionalText(7, job.idempotency_key)
-      .Bind(8, job.description)
-      .Bind(9, job.created_ms);
-  if (job.sweep_index) insert.Bind(10, *job.sweep_index); else insert.BindNull(10);
-  insert.BindOptionalText(11, job.sweep_values).Run();
-  return sqlite3_last_insert_rowid(db);
 }
 
 JobRecord RecordOf(const NewJob& job, int64_t seq, std::string_view sweep_id) {
@@ -282,32 +204,6 @@ std::optional<JobStatus> ParseJobStatus(std::string_view name) {
   }
   return std::nullopt;
 }
-
-// A connection borrowed from the pool for one call.
-class SqliteJobStore::Lease {
- public:
-  explicit Lease(SqliteJobStore& store) : store_(store) {
-    {
-      const std::lock_guard<std::mutex> lock(store_.pool_mutex_);
-      if (!store_.idle_.empty()) {
-        db_ = store_.idle_.back();
-        store_.idle_.pop_back();
-      }
-    }
-    if (db_ == nullptr) db_ = store_.Open();
-  }
-  ~Lease() {
-    const std::lock_guard<std::mutex> lock(store_.pool_mutex_);
-    store_.idle_.push_back(db_);
-  }
-  Lease(const Lease&) = delete;
-  Lease& operator=(const Lease&) = delete;
-  sqlite3* db() const { return db_; }
-
- private:
-  SqliteJobStore& store_;
-  sqlite3* db_ = nullptr;
-};
 
 SqliteJobStore::SqliteJobStore(SqliteStoreOptions options) : options_(std::move(options)) {
   const std::filesystem::path folder = std::filesystem::path(options_.path).parent_path();
@@ -684,18 +580,7 @@ InsertSweepOutcome SqliteJobStore::InsertSweep(const NewSweep& sweep,
     outcome.kind = InsertOutcome::Kind::kQueueFull;
     return outcome;
   }
-  Statement insert(db,
-                   "INSERT INTO sweeps (id, name, description, idempotency_key, job_count, "
-                   "schedule_id, created_ms) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
-  insert.Bind(1, sweep.id)
-      .Bind(2, sweep.name)
-      .Bind(3, sweep.description)
-      .BindOptionalText(4, sweep.idempotency_key)
-      .Bind(5, static_cast<int64_t>(jobs.size()))
-      .BindOptionalText(6, sweep.schedule_id)
-      .Bind(7, sweep.created_ms)
-      .Run();
-  outcome.sweep.seq = sqlite3_last_insert_rowid(db);
+  outcome.sweep.seq = InsertSweepRow(db, sweep, static_cast<int64_t>(jobs.size()));
   for (const NewJob& job : jobs) InsertJobRow(db, job, sweep.id);
   outcome.kind = InsertOutcome::Kind::kCreated;
   outcome.sweep.id = sweep.id;

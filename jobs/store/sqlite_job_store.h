@@ -68,6 +68,13 @@ class SqliteJobStore final : public JobStore {
   SweepPage ListSweeps(const SweepFilter& filter) override;
   std::vector<JobRecord> SweepJobs(std::string_view id) override;
   std::optional<std::vector<std::string>> CancelSweep(std::string_view id, int64_t now_ms) override;
+  InsertOutcome::Kind InsertSchedule(const ScheduleRecord& schedule, ScheduleRecord* stored) override;
+  std::optional<ScheduleRecord> GetSchedule(std::string_view id) override;
+  std::vector<ScheduleRecord> ListSchedules(std::optional<int64_t> before_seq, int limit) override;
+  bool UpdateSchedule(const ScheduleRecord& schedule, std::optional<int64_t> baseline_ms) override;
+  bool DeleteSchedule(std::string_view id) override;
+  FireOutcome FireSchedule(const FireRequest& request) override;
+  std::vector<ScheduleRun> ScheduleRuns(std::string_view id, int limit) override;
 
  private:
   class Lease;
