@@ -60,6 +60,10 @@ if(DLCC_BUILD_TESTS)
              COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/solve_test.sh $<TARGET_FILE:dlcc> ${NODE}
                      ${PROJECT_SOURCE_DIR})
     set_tests_properties(cli_solve_end_to_end PROPERTIES LABELS "integration")
+    add_test(NAME cli_remote_end_to_end
+             COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/remote_test.sh $<TARGET_FILE:dlcc> $<TARGET_FILE:dlccd>
+                     ${PROJECT_SOURCE_DIR})
+    set_tests_properties(cli_remote_end_to_end PROPERTIES LABELS "integration" TIMEOUT 300)
     # schemas/openapi.yaml against the live routes of a real dlccd (every operation exercised).
     add_test(NAME openapi_live_routes
              COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/tests/schema/check_openapi.mjs $<TARGET_FILE:dlccd>)

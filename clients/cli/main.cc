@@ -1,14 +1,23 @@
-// dlcc: the command line tool. `dlcc solve JOB.json` runs a job on this machine.
+// dlcc: the command line tool. `dlcc solve JOB.json` runs a job on this machine; the other
+// commands (clients/cli/remote.h) talk to a dlccd.
 #include <exception>
+#include <functional>
 #include <iostream>
 
 #include <CLI/CLI.hpp>
 
+#include "clients/cli/remote.h"
 #include "clients/cli/solve_command.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"dlcc: dynamic load carrying capacity of robots (given path and, later, optimal)"};
+  CLI::App app{"dlcc: dynamic load carrying capacity of robots.\n"
+               "Exit codes: 0 done; 1 internal error or server unreachable; 2 invalid input;\n"
+               "3 not found; 4 conflict or not finished; 5 not allowed (401, 403);\n"
+               "6 the job or sweep ended failed or cancelled; 7 the server is busy (429, 503)."};
   app.require_subcommand(1);
+  dlcc::cli::RemoteOptions remote;
+  std::function<int()> remote_command;
+  dlcc::cli::AddRemoteCommands(app, remote, &remote_command);
 
   dlcc::cli::SolveOptions solve;
   bool no_series = false;
@@ -30,6 +39,7 @@ int main(int argc, char** argv) {
       solve.with_series = !no_series;
       return dlcc::cli::RunSolve(solve);
     }
+    if (remote_command) return remote_command();
   } catch (const std::exception& e) {
     std::cerr << "dlcc: internal error: " << e.what() << "\n";
     return 1;

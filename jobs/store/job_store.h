@@ -49,7 +49,7 @@ struct JobRecord {
   // Filled by Get and SweepJobs only (not by List or ClaimNext):
   std::string progress;          // last stored snapshot (JSON), empty when none
   std::string result_directory;  // relative to the data directory, empty when no result
-  std::string summary;           // JSON, empty when no result
+  std::string summary;           // JSON, empty when no result (List fills this one too)
 };
 
 struct NewJob {

@@ -343,7 +343,9 @@ JobPage SqliteJobStore::List(const JobFilter& filter) {
   Lease lease(*this);
   sqlite3* db = lease.db();
   // Every condition is always present; a NULL parameter switches it off.
+  // The result's summary comes along, for listings that show the headline numbers.
   Statement select(db, std::string("SELECT ") + kJobColumns +
+                           ", (SELECT summary FROM results r WHERE r.job_id = jobs.id)"
                            " FROM jobs WHERE (?1 IS NULL OR status = ?1) AND (?2 IS NULL OR name "
                            "= ?2) AND (?3 IS NULL OR sweep_id = ?3) AND (?4 IS NULL OR "
                            "created_ms >= ?4) AND (?5 IS NULL OR created_ms < ?5) AND (?6 IS "
@@ -356,7 +358,10 @@ JobPage SqliteJobStore::List(const JobFilter& filter) {
   if (filter.before_seq) select.Bind(6, *filter.before_seq); else select.BindNull(6);
   select.Bind(7, filter.limit + 1);  // one more tells whether there is a next page
   JobPage page;
-  while (select.Step()) page.jobs.push_back(ReadJob(select));
+  while (select.Step()) {
+    page.jobs.push_back(ReadJob(select));
+    page.jobs.back().summary = select.Text(18);
+  }
   if (static_cast<int>(page.jobs.size()) > filter.limit) {
     page.jobs.pop_back();
     page.next_before_seq = page.jobs.back().seq;
