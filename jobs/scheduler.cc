@@ -156,9 +156,14 @@ std::optional<ScheduleRun> Scheduler::Fire(const ScheduleRecord& schedule, const
     PreparedSubmission prepared =
         spec.is_sweep ? service_.PrepareSweep(spec.target, 0, std::nullopt, "", schedule.id)
                       : service_.PrepareJob(spec.target, 0, std::nullopt);
+    const int64_t queued = store_.CountByStatus()[JobStatus::kQueued];
     if (!prepared.problems.empty()) {
       run.outcome = "invalid";
       run.detail = SweepProblemsToJson(prepared.problems).dump();
+    } else if (queued + static_cast<int64_t>(prepared.jobs.size()) > service_.options().max_queued) {
+      run.outcome = "skipped";
+      run.detail = "the queue is full (" + std::to_string(queued) + " jobs queued, at most " +
+                   std::to_string(service_.options().max_queued) + ")";
     } else {
       if (prepared.sweep) {
         if (prepared.sweep->name.empty()) prepared.sweep->name = spec.name;
@@ -241,7 +246,12 @@ std::optional<ScheduleRun> Scheduler::Trigger(const std::string& id) {
   if (!schedule) return std::nullopt;
   std::optional<ScheduleSpec> spec = Decode(*schedule);
   if (!spec) return std::nullopt;
-  return Fire(*schedule, *spec, Now(), "manual", true);
+  // Manual runs are keyed by their time: two in the same millisecond take the next one.
+  const int64_t now = Now();
+  for (int64_t slot = now; slot < now + 1000; ++slot) {
+    if (std::optional<ScheduleRun> run = Fire(*schedule, *spec, slot, "manual", true)) return run;
+  }
+  return std::nullopt;
 }
 
 nlohmann::json Scheduler::Trend(const std::string& id) {

@@ -27,6 +27,18 @@ info:
     their DLCCs (JSON or CSV) and `GET /v1/sweeps/{id}/archive` bundles their results. Each job of
     a sweep is an ordinary job (`GET /v1/jobs?sweep={id}`).
 
+    **Schedules** (`schemas/schedule.schema.json`) start a sweep or a single job whenever a cron
+    expression fires in an IANA time zone (`"cron": "0 2 * * *", "time_zone": "Europe/Berlin"`:
+    every night at 02:00 Berlin time, DST included). `POST /v1/schedules` validates the schedule
+    and its target whole; each cron slot is then handled exactly once, across restarts and
+    crashes, by its concurrency policy (`forbid` skips a slot while the previous run is
+    unfinished, `allow`, `replace` cancels it) and, for slots missed while the daemon was down,
+    its missed-run policy (`skip` or `run_once`). `PATCH /v1/schedules/{id}` changes, pauses or
+    resumes it, `POST /v1/schedules/{id}/trigger` runs it now, `GET /v1/schedules/{id}/runs`
+    lists what each slot did and `GET /v1/schedules/{id}/trend` the headline DLCCs of its runs
+    over time. The sweeps a schedule started carry its `schedule_id`
+    (`GET /v1/sweeps?schedule={id}`).
+
     **Job life cycle.** `queued` -> `running` -> `succeeded` | `failed` | `cancelled`. A job whose
     daemon stops while it runs is put back to `queued` and runs again on the next start, at most
     `max_attempts` times in all (then it fails with error code `interrupted`). A queued job can be
@@ -64,6 +76,8 @@ tags:
     description: The result document and files of a succeeded job.
   - name: sweeps
     description: Many jobs from one template and a grid of parameter values.
+  - name: schedules
+    description: Sweeps and jobs started by a cron expression in an IANA time zone.
 
 paths:
   /healthz:
@@ -389,9 +403,9 @@ paths:
         "400":
           description: |
             `invalid-job`: the job is not valid; `problems` lists every problem with its JSON
-            pointer, code and message (a `time_limit_s` out of range is reported here too, with
-            the pointer `""`). `invalid-parameter`: a query parameter or the `Idempotency-Key`
-            is invalid or unknown; `parameter` names it. `bad-request`: the HTTP request itself
+            pointer, code and message. `invalid-parameter`: a query parameter (`priority`,
+            `time_limit_s`, also out of range) or the `Idempotency-Key` is invalid or unknown;
+            `parameter` names it. `bad-request`: the HTTP request itself
             is malformed.
           headers:
             X-Request-Id:
@@ -922,7 +936,8 @@ paths:
         problems; a problem of a generated job names its `job_index` and parameter `values`, and
         its `pointer` points into the sweep (at the swept value that caused it, else into
         `/template`). At most 20 failing jobs are listed in full. A sweep may generate at most
-        1000 jobs (`too_many_jobs`; this limit is not yet listed by `GET /v1/capabilities`).
+        `limits.max_sweep_jobs` jobs of `GET /v1/capabilities` (1000 by default; over it:
+        `too_many_jobs`).
 
         Each job is named `<sweep name> #<index>` (the template's name when the sweep has
         none). `priority` and `time_limit_s` apply to every job; the jobs of concurrent sweeps
@@ -1038,7 +1053,11 @@ paths:
         - name: schedule
           in: query
           required: false
-          description: Only the sweeps this schedule submitted (`schedule_id`).
+          description: |
+            Only the sweeps this schedule started (their `schedule_id`: at its cron slots or by
+            `POST /v1/schedules/{id}/trigger`; a job target's jobs are not sweeps and are found
+            through `GET /v1/schedules/{id}/runs`). The sweeps stay listed after the schedule is
+            deleted. An id that no schedule ever had matches nothing (not 404).
           schema:
             type: string
         - $ref: "#/components/parameters/Limit"
@@ -1317,6 +1336,506 @@ paths:
                       status:
                         const: 507
 
+  /v1/schedules:
+    parameters:
+      - $ref: "#/components/parameters/RequestId"
+    post:
+      operationId: createSchedule
+      tags: [schedules]
+      summary: Create a schedule
+      description: |
+        Validates the schedule (`schemas/schedule.schema.json`, `schema` `"dlcc.schedule/1"`)
+        completely and stores it: its own keys and its target, exactly one of `sweep` (expanded,
+        every generated job validated as by `POST /v1/sweeps`) or `job` (validated as by
+        `POST /v1/jobs`), both against this server's limits. 201 with the schedule, its
+        `next_fire_at` and its `Location`. Nothing is queued now: the first run starts at the
+        first cron slot after this moment (earlier slots never fire), or at once with
+        `POST /v1/schedules/{id}/trigger`.
+
+        Otherwise nothing is stored and 400 `invalid-schedule` lists every problem with its JSON
+        pointer into the schedule: a bad cron expression at `/cron` (code `bad_cron`, the message
+        names the field: `minute field: 61 out of range 0-59`), an unknown time zone at
+        `/time_zone` (`bad_time_zone`), both or neither of `sweep` and `job` (`conflict` at
+        `/job`, `required` at `/sweep`), and the target's own problems under `/sweep` or `/job`
+        (a generated job's with its `job_index` and `values`).
+
+        Send `Content-Type: application/json` (415 otherwise). `priority` and `time_limit_s`
+        are not parameters of this route (400 `invalid-parameter`): the jobs a schedule starts
+        have priority 0 and the default time limit (`limits.default_time_limit_s`).
+
+        **Retries.** The same `Idempotency-Key` with the same schedule answers 201 with the
+        stored schedule (in its current state) and `Idempotent-Replayed: true`; with a different
+        schedule it is 409 `idempotency-conflict`. The body is compared with the schedule as it
+        is stored now, so after a `PATCH` a retry of the original body is a conflict too.
+
+        Times of schedules (`created_at`, `updated_at`, slots and runs) are read from the
+        scheduler's clock: the system clock, or the Unix seconds in the file of dlccd's
+        `--clock-file` (tests).
+      x-dlcc-role: submit
+      security:
+        - bearerAuth: []
+      parameters:
+        - $ref: "#/components/parameters/IdempotencyKey"
+      requestBody:
+        required: true
+        description: |
+          The schedule, with the same size and nesting limits as a job
+          (`limits.max_body_bytes`, `limits.max_nesting`). `Content-Type` must begin with
+          `application/json`.
+        content:
+          application/json:
+            schema:
+              $ref: "./schedule.schema.json"
+      responses:
+        "201":
+          description: |
+            The schedule is stored (or, with `Idempotent-Replayed: true`, the schedule this
+            `Idempotency-Key` created before, in its current state).
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/XRequestId"
+            Location:
+              description: The schedule's URL, `/v1/schedules/{id}`.
+              required: true
+              schema:
+                type: string
+                pattern: "^/v1/schedules/[a-z0-9]{1,64}$"
+            Idempotent-Replayed:
+              $ref: "#/components/headers/IdempotentReplayed"
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/Schedule"
+        "400":
+          description: |
+            `invalid-schedule`: the schedule or its target is invalid (or the body is not JSON,
+            code `not_json`, or nested over `limits.max_nesting`, `too_deep`); nothing was
+            stored; `problems` lists every problem. `invalid-parameter`: a query parameter
+            (any, `priority` and `time_limit_s` included) or the `Idempotency-Key` is invalid;
+            `parameter` names it. `bad-request`: the HTTP request is malformed.
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/XRequestIdOptional"
+          content:
+            application/problem+json:
+              schema:
+                allOf:
+                  - $ref: "#/components/schemas/Problem"
+                  - type: object
+                    properties:
+                      type:
+                        enum:
+                          - https://dlcc.dev/problems/invalid-schedule
+                          - https://dlcc.dev/problems/invalid-parameter
+                          - https://dlcc.dev/problems/bad-request
+                      status:
+                        const: 400
+                      problems:
+                        type: array
+                        items:
+                          $ref: "#/components/schemas/SweepProblem"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "403":
+          $ref: "#/components/responses/Forbidden"
+        "409":
+          description: |
+            `idempotency-conflict`: this `Idempotency-Key` was used before with a different
+            schedule (or the schedule it created has been changed since); `detail` names the
+            original schedule.
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/XRequestId"
+          content:
+            application/problem+json:
+              schema:
+                allOf:
+                  - $ref: "#/components/schemas/Problem"
+                  - type: object
+                    properties:
+                      type:
+                        const: https://dlcc.dev/problems/idempotency-conflict
+                      status:
+                        const: 409
+        "413":
+          $ref: "#/components/responses/BodyTooLarge"
+        "415":
+          $ref: "#/components/responses/UnsupportedMediaType"
+        "500":
+          $ref: "#/components/responses/Internal"
+    get:
+      operationId: listSchedules
+      tags: [schedules]
+      summary: List schedules, newest first
+      description: |
+        Every schedule, paused ones included, newest (last created) first, `limit` at a time (50
+        by default), each as `GET /v1/schedules/{id}` shows it. Page with `next_page_token` as
+        for `GET /v1/jobs`. An unknown parameter is 400 `invalid-parameter`.
+      x-dlcc-role: read
+      security:
+        - bearerAuth: []
+      parameters:
+        - $ref: "#/components/parameters/Limit"
+        - $ref: "#/components/parameters/PageToken"
+      responses:
+        "200":
+          description: One page of schedules.
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/XRequestId"
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/ScheduleList"
+        "400":
+          $ref: "#/components/responses/InvalidParameter"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "403":
+          $ref: "#/components/responses/Forbidden"
+        "500":
+          $ref: "#/components/responses/Internal"
+
+  /v1/schedules/{id}:
+    parameters:
+      - $ref: "#/components/parameters/RequestId"
+      - $ref: "#/components/parameters/ScheduleId"
+    get:
+      operationId: getSchedule
+      tags: [schedules]
+      summary: One schedule and when it fires next
+      description: |
+        The schedule: its policies, the document as it stands (`description`, with every
+        `PATCH` merged in), `next_fire_at` (the next cron slot, as a UTC instant; null while
+        paused or when the expression matches nothing within five years) and `last_slot_at`
+        (the latest cron slot handled, whether it started a run, was skipped or was missed;
+        manual triggers do not count). Its runs are at `links.runs`, their results over time at
+        `links.trend`.
+      x-dlcc-role: read
+      security:
+        - bearerAuth: []
+      responses:
+        "200":
+          description: The schedule.
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/XRequestId"
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/Schedule"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "403":
+          $ref: "#/components/responses/Forbidden"
+        "404":
+          $ref: "#/components/responses/UnknownSchedule"
+        "500":
+          $ref: "#/components/responses/Internal"
+    patch:
+      operationId: updateSchedule
+      tags: [schedules]
+      summary: Change, pause or resume a schedule
+      description: |
+        Changes the schedule with a JSON merge patch (RFC 7386) of its top-level keys: each key
+        given replaces the stored value, `null` removes it (back to its default; removing `cron`
+        or `time_zone` is a problem, code `required`). Only `name`, `cron`, `time_zone`,
+        `concurrency`, `missed`, `history_limit`, `paused`, `sweep` and `job` may be given; any
+        other key (`schema` too) is a problem with code `not_changeable` at its pointer. A
+        `sweep` or `job` replaces the target whole (it is not merged into the stored one), and
+        a new `sweep` removes `job` and vice versa. `{"paused": true}` pauses,
+        `{"paused": false}` resumes.
+
+        The merged document is validated as a whole, as by `POST /v1/schedules`: on any problem
+        400 `invalid-schedule` lists them and nothing changes. A new `cron` or `time_zone`, or a
+        resume, restarts the slot count from now: the slots the old timing or the pause would
+        have had never fire, and `last_slot_at` becomes null. Runs already started are not
+        touched. 200 with the schedule as it now stands.
+
+        `Content-Type` must be `application/merge-patch+json` or `application/json` (415
+        otherwise; checked before the id, so an unknown id with another type is 415 too).
+      x-dlcc-role: submit
+      security:
+        - bearerAuth: []
+      requestBody:
+        required: true
+        description: A JSON object, the merge patch; at most `limits.max_body_bytes` and `limits.max_nesting` levels deep.
+        content:
+          application/merge-patch+json:
+            schema:
+              $ref: "#/components/schemas/SchedulePatch"
+          application/json:
+            schema:
+              $ref: "#/components/schemas/SchedulePatch"
+      responses:
+        "200":
+          description: The schedule, changed.
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/XRequestId"
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/Schedule"
+        "400":
+          description: |
+            `invalid-schedule`: the patch is not JSON (`not_json`), not an object (`type`),
+            nested too deep (`too_deep`), names a key that cannot change (`not_changeable`), or
+            the merged schedule is invalid; nothing changed; `problems` lists every problem with
+            its pointer. `bad-request`: the HTTP request is malformed.
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/XRequestIdOptional"
+          content:
+            application/problem+json:
+              schema:
+                allOf:
+                  - $ref: "#/components/schemas/Problem"
+                  - type: object
+                    properties:
+                      type:
+                        enum:
+                          - https://dlcc.dev/problems/invalid-schedule
+                          - https://dlcc.dev/problems/bad-request
+                      status:
+                        const: 400
+                      problems:
+                        type: array
+                        items:
+                          $ref: "#/components/schemas/SweepProblem"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "403":
+          $ref: "#/components/responses/Forbidden"
+        "404":
+          $ref: "#/components/responses/UnknownSchedule"
+        "413":
+          $ref: "#/components/responses/BodyTooLarge"
+        "415":
+          description: "`unsupported-media-type`: the patch was not sent as `application/merge-patch+json` or `application/json`; `detail` says what `Content-Type` arrived."
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/XRequestId"
+          content:
+            application/problem+json:
+              schema:
+                allOf:
+                  - $ref: "#/components/schemas/Problem"
+                  - type: object
+                    properties:
+                      type:
+                        const: https://dlcc.dev/problems/unsupported-media-type
+                      status:
+                        const: 415
+        "500":
+          $ref: "#/components/responses/Internal"
+    delete:
+      operationId: deleteSchedule
+      tags: [schedules]
+      summary: Delete a schedule
+      description: |
+        Deletes the schedule and its run history; it starts nothing more. The sweeps and jobs it
+        started stay until retention removes them and are not cancelled (cancel them with
+        `POST /v1/sweeps/{id}/cancel` or `POST /v1/jobs/{id}/cancel`); its sweeps keep their
+        `schedule_id`. 204 without a body; 404 `unknown-schedule` for an unknown or already
+        deleted schedule. To stop it for a while instead, `PATCH` it with `{"paused": true}`.
+      x-dlcc-role: submit
+      security:
+        - bearerAuth: []
+      responses:
+        "204":
+          description: The schedule is deleted.
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/XRequestId"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "403":
+          $ref: "#/components/responses/Forbidden"
+        "404":
+          $ref: "#/components/responses/UnknownSchedule"
+        "500":
+          $ref: "#/components/responses/Internal"
+
+  /v1/schedules/{id}/trigger:
+    parameters:
+      - $ref: "#/components/parameters/RequestId"
+      - $ref: "#/components/parameters/ScheduleId"
+    post:
+      operationId: triggerSchedule
+      tags: [schedules]
+      summary: Run a schedule now
+      description: |
+        Starts a run now ("run now"), whatever the policies say: also while the schedule is
+        paused and while its previous run is unfinished (`concurrency` only governs cron slots;
+        nothing is cancelled). The target is prepared as at a cron slot (a sweep is named
+        `<its name, else the schedule's> @ <time>` and carries the schedule's `schedule_id`)
+        and the run is recorded with `trigger` `manual` and `slot_at` = `fired_at` = now; it
+        does not change `last_slot_at` or `next_fire_at`. 201 with the run and the `sweep_id`
+        or `job_id` it started; 200 with `outcome` `invalid` when the target no longer passes
+        this server's limits (e.g. they were lowered since it was stored; `detail` lists the
+        problems), nothing started.
+
+        Manual runs are keyed by their instant on the scheduler's clock (milliseconds); a second
+        trigger at the same instant takes the next free millisecond. A run started by a trigger
+        (or a slot) when the queue has no room for its jobs is recorded as `skipped` with the
+        reason in `detail`. Send no body, with `Content-Length: 0`.
+      x-dlcc-role: submit
+      security:
+        - bearerAuth: []
+      responses:
+        "200":
+          description: The run was recorded but started nothing (`outcome` `invalid`; `detail` lists the problems).
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/XRequestId"
+          content:
+            application/json:
+              schema:
+                allOf:
+                  - $ref: "#/components/schemas/ScheduleRun"
+                  - type: object
+                    properties:
+                      trigger:
+                        const: manual
+                      outcome:
+                        const: invalid
+        "201":
+          description: The run started a sweep or a job.
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/XRequestId"
+          content:
+            application/json:
+              schema:
+                allOf:
+                  - $ref: "#/components/schemas/ScheduleRun"
+                  - type: object
+                    properties:
+                      trigger:
+                        const: manual
+                      outcome:
+                        const: started
+        "400":
+          $ref: "#/components/responses/MalformedRequest"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "403":
+          $ref: "#/components/responses/Forbidden"
+        "404":
+          $ref: "#/components/responses/UnknownSchedule"
+        "409":
+          description: |
+            `not-triggered`: the schedule was deleted meanwhile, or its stored document no longer
+            decodes (e.g. its time zone has gone from the host); no `detail`.
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/XRequestId"
+          content:
+            application/problem+json:
+              schema:
+                allOf:
+                  - $ref: "#/components/schemas/Problem"
+                  - type: object
+                    properties:
+                      type:
+                        const: https://dlcc.dev/problems/not-triggered
+                      status:
+                        const: 409
+        "413":
+          $ref: "#/components/responses/BodyTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+
+  /v1/schedules/{id}/runs:
+    parameters:
+      - $ref: "#/components/parameters/RequestId"
+      - $ref: "#/components/parameters/ScheduleId"
+    get:
+      operationId: listScheduleRuns
+      tags: [schedules]
+      summary: The schedule's runs, newest first
+      description: |
+        One record per slot handled and per manual trigger, newest first, at most `limit` (100
+        by default) of the `history_limit` the schedule keeps: when it was due (`slot_at`) and
+        handled (`fired_at`), why (`trigger`: `cron`, `missed` after downtime, `manual`), what
+        happened (`outcome`: `started`, `skipped` by `forbid`, `missed` by the `skip` policy,
+        `invalid`) with a `detail`, and the `sweep_id` or `job_id` it started. Follow those for
+        the run's status and results; `GET /v1/sweeps?schedule={id}` lists the sweeps.
+      x-dlcc-role: read
+      security:
+        - bearerAuth: []
+      parameters:
+        - name: limit
+          in: query
+          required: false
+          description: At most this many runs, 1 to 10000 (default 100). Any other parameter is 400.
+          schema:
+            type: integer
+            minimum: 1
+            maximum: 10000
+            default: 100
+      responses:
+        "200":
+          description: The runs.
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/XRequestId"
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/ScheduleRunList"
+        "400":
+          $ref: "#/components/responses/InvalidParameter"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "403":
+          $ref: "#/components/responses/Forbidden"
+        "404":
+          $ref: "#/components/responses/UnknownSchedule"
+        "500":
+          $ref: "#/components/responses/Internal"
+
+  /v1/schedules/{id}/trend:
+    parameters:
+      - $ref: "#/components/parameters/RequestId"
+      - $ref: "#/components/parameters/ScheduleId"
+    get:
+      operationId: getScheduleTrend
+      tags: [schedules]
+      summary: The schedule's results over time
+      description: |
+        Every run the history keeps, oldest first, with the headline numbers of what it started:
+        per job its DLCC on the given path (I), optimal (II) and refined, and its headline DLCC
+        (`rows`, one per job of the sweep, or one for a job), and over the jobs the minimum,
+        maximum and mean headline DLCC (`headline`; nulls until some job has one). `status` is
+        `finished` once the sweep or job has finished, `unfinished` before; null when the run
+        started nothing or its sweep or job no longer exists. Plot `headline` over `slot_at` to
+        see a nightly sweep's results drift. Takes no parameters (400 otherwise).
+      x-dlcc-role: read
+      security:
+        - bearerAuth: []
+      responses:
+        "200":
+          description: The trend.
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/XRequestId"
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/ScheduleTrend"
+        "400":
+          $ref: "#/components/responses/InvalidParameter"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "403":
+          $ref: "#/components/responses/Forbidden"
+        "404":
+          $ref: "#/components/responses/UnknownSchedule"
+        "500":
+          $ref: "#/components/responses/Internal"
+
 components:
   securitySchemes:
     bearerAuth:
@@ -1329,8 +1848,9 @@ components:
         **admin**.
 
         * `read`: every `GET` route (metrics, capabilities, presets, examples, jobs, events,
-          results);
-        * `submit`: also `POST /v1/jobs` and `POST /v1/jobs/{id}/cancel`;
+          results, sweeps, schedules and their runs and trends);
+        * `submit`: also every `POST`, `PATCH` and `DELETE` route: submitting and cancelling
+          jobs and sweeps; creating, changing, triggering and deleting schedules;
         * `admin`: everything (no route of v1 needs more than `submit` yet).
 
         Each operation names the role it needs in `x-dlcc-role`; `public` routes (`/healthz`,
@@ -1365,6 +1885,13 @@ components:
       in: path
       required: true
       description: The sweep's `id`, as `POST /v1/sweeps` or `GET /v1/sweeps` gave it.
+      schema:
+        $ref: "#/components/schemas/JobId"
+    ScheduleId:
+      name: id
+      in: path
+      required: true
+      description: The schedule's `id`, as `POST /v1/schedules` or `GET /v1/schedules` gave it.
       schema:
         $ref: "#/components/schemas/JobId"
     Priority:
@@ -1581,6 +2108,24 @@ components:
                       - https://dlcc.dev/problems/unknown-route
                   status:
                     const: 404
+    UnknownSchedule:
+      description: "`unknown-schedule`: there is no schedule with this id (`detail` repeats it; deleted schedules are gone); `unknown-route` when the id has characters outside `a-z0-9`."
+      headers:
+        X-Request-Id:
+          $ref: "#/components/headers/XRequestId"
+      content:
+        application/problem+json:
+          schema:
+            allOf:
+              - $ref: "#/components/schemas/Problem"
+              - type: object
+                properties:
+                  type:
+                    enum:
+                      - https://dlcc.dev/problems/unknown-schedule
+                      - https://dlcc.dev/problems/unknown-route
+                  status:
+                    const: 404
     UnknownJob:
       description: "`unknown-job`: there is no job with this id (`detail` repeats it); `unknown-route` when the id has characters outside `a-z0-9`."
       headers:
@@ -1676,9 +2221,11 @@ components:
         An error. Switch on `type`; show `title` and `detail` to people. The slugs after
         `https://dlcc.dev/problems/`:
         `bad-request` (400, malformed HTTP), `invalid-parameter`, `invalid-job`,
-        `invalid-sweep` (400), `unauthorized` (401), `forbidden` (403), `unknown-route`,
-        `unknown-example`, `unknown-job`, `unknown-file`, `unknown-sweep` (404), `method-not-allowed` (405, with an `Allow`
-        header), `idempotency-conflict`, `already-finished`, `not-finished`, `no-result` (409),
+        `invalid-sweep`, `invalid-schedule` (400), `unauthorized` (401), `forbidden` (403),
+        `unknown-route`, `unknown-example`, `unknown-job`, `unknown-file`, `unknown-sweep`,
+        `unknown-schedule` (404), `method-not-allowed` (405, with an `Allow` header),
+        `idempotency-conflict`, `already-finished`, `not-finished`, `no-result`,
+        `not-triggered` (409),
         `body-too-large` (413), `unsupported-media-type` (415), `queue-full`,
         `too-many-streams` (429), `internal`, `missing-result`, `missing-archive` (500),
         `not-ready`, `shutting-down` (503), `insufficient-storage` (507).
@@ -1695,6 +2242,7 @@ components:
             - https://dlcc.dev/problems/invalid-parameter
             - https://dlcc.dev/problems/invalid-job
             - https://dlcc.dev/problems/invalid-sweep
+            - https://dlcc.dev/problems/invalid-schedule
             - https://dlcc.dev/problems/unauthorized
             - https://dlcc.dev/problems/forbidden
             - https://dlcc.dev/problems/unknown-route
@@ -1702,11 +2250,13 @@ components:
             - https://dlcc.dev/problems/unknown-job
             - https://dlcc.dev/problems/unknown-file
             - https://dlcc.dev/problems/unknown-sweep
+            - https://dlcc.dev/problems/unknown-schedule
             - https://dlcc.dev/problems/method-not-allowed
             - https://dlcc.dev/problems/idempotency-conflict
             - https://dlcc.dev/problems/already-finished
             - https://dlcc.dev/problems/not-finished
             - https://dlcc.dev/problems/no-result
+            - https://dlcc.dev/problems/not-triggered
             - https://dlcc.dev/problems/body-too-large
             - https://dlcc.dev/problems/unsupported-media-type
             - https://dlcc.dev/problems/queue-full
@@ -1733,7 +2283,7 @@ components:
           description: For `invalid-parameter`, the query parameter or header at fault.
           type: string
         problems:
-          description: For `invalid-job` and `invalid-sweep`, every problem found.
+          description: For `invalid-job`, `invalid-sweep` and `invalid-schedule`, every problem found.
           type: array
           minItems: 1
           items:
@@ -1793,7 +2343,11 @@ components:
         pointer whose parent the template lacks), `duplicate` (a pointer swept twice),
         `length_mismatch` (`zip` of unequal lengths), `too_many` (a range of over 100000 values),
         `too_many_jobs` (more jobs than the server allows in one sweep), `more_invalid_jobs`
-        (more than 20 generated jobs are invalid; the first 20 are listed).
+        (more than 20 generated jobs are invalid; the first 20 are listed). Codes of schedules
+        (`invalid-schedule`; pointers into the schedule, a target's problems under `/sweep` or
+        `/job`): `bad_cron` (at `/cron`; the message names the field), `bad_time_zone` (at
+        `/time_zone`), `conflict` and `required` (both or neither of `sweep` and `job`),
+        `not_changeable` (a `PATCH` key that cannot change).
       type: object
       additionalProperties: false
       required: [pointer, code, message]
@@ -1802,11 +2356,11 @@ components:
         values: [job_index]
       properties:
         pointer:
-          description: RFC 6901 JSON pointer into the submitted document (`""` for the whole document or a query parameter).
+          description: RFC 6901 JSON pointer into the submitted document or `PATCH` body (`""` for the whole document or a query parameter).
           type: string
           pattern: "^(/.*)?$"
         code:
-          description: The kind of problem (those of `JobProblem` and the sweep codes above).
+          description: The kind of problem (those of `JobProblem` and the sweep and schedule codes above).
           type: string
           enum:
             - not_json
@@ -1833,6 +2387,9 @@ components:
             - too_many
             - too_many_jobs
             - more_invalid_jobs
+            - bad_cron
+            - bad_time_zone
+            - not_changeable
         message:
           description: The rule and the value.
           type: string
@@ -1895,7 +2452,7 @@ components:
         id:
           $ref: "#/components/schemas/JobId"
         name:
-          description: The job's `name` (`<sweep name> #<index>` for a sweep's job); empty when the job has none.
+          description: "The job's `name` (`<sweep name> #<index>` for a sweep's job); empty when the job has none."
           type: string
         status:
           $ref: "#/components/schemas/JobStatus"
@@ -2470,8 +3027,7 @@ components:
           minimum: 1
         counts:
           description: |
-            Its jobs by status. `GET` routes list all five statuses; the 201 of `POST /v1/sweeps`
-            lists only `queued`.
+            Its jobs by status, all five statuses.
           type: object
           propertyNames:
             $ref: "#/components/schemas/JobStatus"
@@ -2638,3 +3194,456 @@ components:
           anyOf:
             - $ref: "#/components/schemas/JobError/properties/code"
             - type: "null"
+
+    Schedule:
+      title: Schedule
+      description: |
+        A schedule as the server keeps it: the policies of its document (defaults filled in),
+        when it fires next and the document itself. Times are on the scheduler's clock.
+      type: object
+      additionalProperties: false
+      required:
+        - id
+        - name
+        - cron
+        - time_zone
+        - concurrency
+        - missed
+        - history_limit
+        - paused
+        - target
+        - next_fire_at
+        - last_slot_at
+        - created_at
+        - updated_at
+        - description
+        - links
+      properties:
+        id:
+          $ref: "#/components/schemas/JobId"
+        name:
+          description: The schedule's `name`; empty when it has none.
+          type: string
+          maxLength: 200
+        cron:
+          description: The cron expression as given (five fields, read on the wall clock of `time_zone`).
+          type: string
+          minLength: 1
+        time_zone:
+          description: The IANA time zone of `cron`, e.g. `Europe/Berlin`.
+          type: string
+          minLength: 1
+        concurrency:
+          description: "`forbid`, `allow` or `replace`: what a cron slot does while the previous run is unfinished (default `forbid`)."
+          $ref: "./schedule.schema.json#/properties/concurrency"
+        missed:
+          description: "`skip` or `run_once`: what happens to slots missed while the daemon was down (default `skip`)."
+          $ref: "./schedule.schema.json#/properties/missed"
+        history_limit:
+          description: How many runs the history keeps (default 30).
+          type: integer
+          minimum: 1
+          maximum: 10000
+        paused:
+          description: Paused schedules fire no cron slot (manual triggers still run).
+          type: boolean
+        target:
+          description: What a run starts, `sweep` or `job` (the key present in `description`).
+          type: string
+          enum: [sweep, job]
+        next_fire_at:
+          description: |
+            The next cron slot, as a UTC instant: the first after the later of the last slot
+            handled and the moment the schedule was created (or its timing changed, or it was
+            resumed). Null while paused, when the expression matches nothing within five years
+            (`0 0 30 2 *`), or when the stored document no longer decodes (e.g. its time zone
+            has gone from the host).
+          anyOf:
+            - $ref: "#/components/schemas/Timestamp"
+            - type: "null"
+        last_slot_at:
+          description: The latest cron slot handled (a run started, skipped or missed); null before the first and after a change of timing or a resume. Manual triggers do not count.
+          anyOf:
+            - $ref: "#/components/schemas/Timestamp"
+            - type: "null"
+        created_at:
+          $ref: "#/components/schemas/Timestamp"
+        updated_at:
+          description: When it was last changed by a `PATCH` (its creation time before).
+          $ref: "#/components/schemas/Timestamp"
+        description:
+          description: The schedule document as it stands (as submitted, with every `PATCH` merged in).
+          $ref: "./schedule.schema.json"
+        links:
+          $ref: "#/components/schemas/ScheduleLinks"
+      allOf:
+        - description: A paused schedule has no next slot.
+          if:
+            properties:
+              paused:
+                const: true
+            required: [paused]
+          then:
+            properties:
+              next_fire_at:
+                type: "null"
+        - description: "`target` names the key of `description` that holds it."
+          if:
+            properties:
+              target:
+                const: sweep
+            required: [target]
+          then:
+            properties:
+              description:
+                type: object
+                required: [sweep]
+          else:
+            properties:
+              description:
+                type: object
+                required: [job]
+
+    ScheduleLinks:
+      description: Where to go next, relative to the server.
+      type: object
+      additionalProperties: false
+      required: [self, runs, trend, trigger]
+      properties:
+        self:
+          description: "`GET`, `PATCH` or `DELETE` the schedule."
+          type: string
+          format: uri-reference
+          pattern: "^/v1/schedules/[a-z0-9]{1,64}$"
+        runs:
+          description: "`GET` its runs."
+          type: string
+          format: uri-reference
+          pattern: "^/v1/schedules/[a-z0-9]{1,64}/runs$"
+        trend:
+          description: "`GET` its results over time."
+          type: string
+          format: uri-reference
+          pattern: "^/v1/schedules/[a-z0-9]{1,64}/trend$"
+        trigger:
+          description: "`POST` to run it now."
+          type: string
+          format: uri-reference
+          pattern: "^/v1/schedules/[a-z0-9]{1,64}/trigger$"
+
+    ScheduleList:
+      title: A page of schedules
+      type: object
+      additionalProperties: false
+      required: [schedules, next_page_token]
+      properties:
+        schedules:
+          description: The schedules of this page, newest first.
+          type: array
+          items:
+            $ref: "#/components/schemas/Schedule"
+        next_page_token:
+          description: Pass as `page_token` for the next page; null on the last page.
+          type: [string, "null"]
+          minLength: 1
+
+    SchedulePatch:
+      title: A merge patch of a schedule
+      description: |
+        The keys to change, each with its new value (as in `schemas/schedule.schema.json`) or
+        null to remove it. Any other key is refused (`not_changeable`).
+      type: object
+      additionalProperties: false
+      properties:
+        name:
+          description: A new name; null removes it.
+          anyOf:
+            - $ref: "./schedule.schema.json#/properties/name"
+            - type: "null"
+        cron:
+          description: A new cron expression (the slot count restarts from now).
+          anyOf:
+            - $ref: "./schedule.schema.json#/properties/cron"
+            - type: "null"
+        time_zone:
+          description: A new time zone (the slot count restarts from now).
+          anyOf:
+            - $ref: "./schedule.schema.json#/properties/time_zone"
+            - type: "null"
+        concurrency:
+          description: "A new concurrency policy; null: back to `forbid`."
+          anyOf:
+            - $ref: "./schedule.schema.json#/properties/concurrency"
+            - type: "null"
+        missed:
+          description: "A new missed-run policy; null: back to `skip`."
+          anyOf:
+            - $ref: "./schedule.schema.json#/properties/missed"
+            - type: "null"
+        history_limit:
+          description: "A new history limit (older runs are dropped at the next run); null: back to 30."
+          anyOf:
+            - $ref: "./schedule.schema.json#/properties/history_limit"
+            - type: "null"
+        paused:
+          description: "true pauses, false resumes (counting slots from now); null: not paused."
+          anyOf:
+            - $ref: "./schedule.schema.json#/properties/paused"
+            - type: "null"
+        sweep:
+          description: A new sweep target, replacing the stored target whole (a `job` is removed).
+          anyOf:
+            - $ref: "./sweep.schema.json"
+            - type: "null"
+        job:
+          description: A new job target, replacing the stored target whole (a `sweep` is removed).
+          anyOf:
+            - $ref: "./job.schema.json"
+            - type: "null"
+
+    ScheduleRun:
+      title: One run of a schedule
+      description: |
+        One cron slot handled or one manual trigger, and what came of it. Exactly the runs with
+        `outcome` `started` name the sweep or the job they started.
+      type: object
+      additionalProperties: false
+      required: [slot_at, fired_at, trigger, outcome, detail, sweep_id, job_id]
+      properties:
+        slot_at:
+          description: The cron slot it handles (for a manual trigger, the moment of the trigger).
+          $ref: "#/components/schemas/Timestamp"
+        fired_at:
+          description: When the scheduler handled it (a cron slot within the tick after it; a missed slot once the daemon ran again).
+          $ref: "#/components/schemas/Timestamp"
+        trigger:
+          description: |
+            `cron`: a slot, handled on time (within 60 s); `missed`: the latest slot that passed
+            while the daemon was down, handled by the missed-run policy; `manual`:
+            `POST /v1/schedules/{id}/trigger`.
+          type: string
+          enum: [cron, missed, manual]
+        outcome:
+          description: |
+            `started`: its sweep or job was stored and queued; `skipped`: `forbid` and the
+            previous run had not finished; `missed`: a missed slot under the `skip` policy;
+            `invalid`: the target no longer passes this server's limits, nothing started.
+          type: string
+          enum: [started, skipped, missed, invalid]
+        detail:
+          description: |
+            Why, for `skipped` and `missed`, and for a `started` run under `allow` or `replace`
+            what happened to the unfinished previous one (else empty); for `invalid` the list of
+            problems.
+          anyOf:
+            - type: string
+            - type: array
+              minItems: 1
+              items:
+                $ref: "#/components/schemas/SweepProblem"
+        sweep_id:
+          description: The sweep it started (a sweep target); null otherwise.
+          anyOf:
+            - $ref: "#/components/schemas/JobId"
+            - type: "null"
+        job_id:
+          description: The job it started (a job target); null otherwise.
+          anyOf:
+            - $ref: "#/components/schemas/JobId"
+            - type: "null"
+      allOf:
+        - description: A started run names exactly one of its sweep and its job; any other names neither.
+          if:
+            properties:
+              outcome:
+                const: started
+            required: [outcome]
+          then:
+            oneOf:
+              - type: object
+                properties:
+                  sweep_id:
+                    type: string
+                  job_id:
+                    type: "null"
+              - type: object
+                properties:
+                  sweep_id:
+                    type: "null"
+                  job_id:
+                    type: string
+          else:
+            properties:
+              sweep_id:
+                type: "null"
+              job_id:
+                type: "null"
+        - description: The problems of an invalid run; a sentence (or nothing) otherwise.
+          if:
+            properties:
+              outcome:
+                const: invalid
+            required: [outcome]
+          then:
+            properties:
+              detail:
+                type: array
+          else:
+            properties:
+              detail:
+                type: string
+        - description: Skipped and missed runs say why.
+          if:
+            properties:
+              outcome:
+                enum: [skipped, missed]
+            required: [outcome]
+          then:
+            properties:
+              detail:
+                type: string
+                minLength: 1
+        - description: Only a missed slot can be recorded as missed; a manual trigger always starts its target (or finds it invalid).
+          if:
+            properties:
+              outcome:
+                const: missed
+            required: [outcome]
+          then:
+            properties:
+              trigger:
+                const: missed
+        - if:
+            properties:
+              trigger:
+                const: manual
+            required: [trigger]
+          then:
+            properties:
+              outcome:
+                enum: [started, invalid]
+
+    ScheduleRunList:
+      title: A schedule's runs
+      type: object
+      additionalProperties: false
+      required: [schedule_id, runs]
+      properties:
+        schedule_id:
+          $ref: "#/components/schemas/JobId"
+        runs:
+          description: The runs, newest first (by `fired_at`, then `slot_at`).
+          type: array
+          items:
+            $ref: "#/components/schemas/ScheduleRun"
+
+    ScheduleTrend:
+      title: A schedule's results over time
+      type: object
+      additionalProperties: false
+      required: [schedule_id, runs]
+      properties:
+        schedule_id:
+          $ref: "#/components/schemas/JobId"
+        runs:
+          description: Every run the history keeps, oldest first.
+          type: array
+          items:
+            $ref: "#/components/schemas/ScheduleTrendRun"
+
+    ScheduleTrendRun:
+      description: One run and the headline numbers of what it started.
+      type: object
+      additionalProperties: false
+      required: [slot_at, fired_at, trigger, outcome, sweep_id, job_id, status, rows, headline]
+      properties:
+        slot_at:
+          description: The slot (as in `ScheduleRun`).
+          $ref: "#/components/schemas/Timestamp"
+        fired_at:
+          description: When it was handled.
+          $ref: "#/components/schemas/Timestamp"
+        trigger:
+          $ref: "#/components/schemas/ScheduleRun/properties/trigger"
+        outcome:
+          $ref: "#/components/schemas/ScheduleRun/properties/outcome"
+        sweep_id:
+          $ref: "#/components/schemas/ScheduleRun/properties/sweep_id"
+        job_id:
+          $ref: "#/components/schemas/ScheduleRun/properties/job_id"
+        status:
+          description: "`finished` once its sweep or job has finished (whatever the outcome), `unfinished` before; null when it started nothing or its sweep or job no longer exists."
+          type: [string, "null"]
+          enum: [finished, unfinished, null]
+        rows:
+          description: One row per job of its sweep (in `job_index` order), or one for its job; empty when `status` is null.
+          type: array
+          items:
+            $ref: "#/components/schemas/ScheduleTrendRow"
+        headline:
+          description: Minimum, maximum and mean of the rows' `headline_dlcc_kg`, over the rows that have one; all null when none has.
+          type: object
+          additionalProperties: false
+          required: [min_kg, max_kg, mean_kg]
+          properties:
+            min_kg:
+              description: The smallest headline DLCC, kg.
+              type: [number, "null"]
+            max_kg:
+              description: The largest headline DLCC, kg.
+              type: [number, "null"]
+            mean_kg:
+              description: The mean headline DLCC, kg.
+              type: [number, "null"]
+      allOf:
+        - description: A run that names nothing has no status and no rows.
+          if:
+            properties:
+              sweep_id:
+                type: "null"
+              job_id:
+                type: "null"
+          then:
+            properties:
+              status:
+                type: "null"
+        - if:
+            properties:
+              status:
+                type: "null"
+          then:
+            properties:
+              rows:
+                type: array
+                maxItems: 0
+
+    ScheduleTrendRow:
+      description: One job of a run and its headline numbers; null where the job has not got that far (or did not compute it).
+      type: object
+      additionalProperties: false
+      required:
+        - job_index
+        - values
+        - status
+        - dlcc_given_path_kg
+        - dlcc_optimal_kg
+        - dlcc_refined_kg
+        - headline_dlcc_kg
+      properties:
+        job_index:
+          description: Its position in the sweep, from 0 (0 for a job target).
+          type: integer
+          minimum: 0
+        values:
+          description: "Its parameter values, `{pointer: value}` (`{}` for a job target)."
+          type: object
+        status:
+          $ref: "#/components/schemas/JobStatus"
+        dlcc_given_path_kg:
+          $ref: "#/components/schemas/SweepRow/properties/dlcc_given_path_kg"
+        dlcc_optimal_kg:
+          $ref: "#/components/schemas/SweepRow/properties/dlcc_optimal_kg"
+        dlcc_refined_kg:
+          $ref: "#/components/schemas/SweepRow/properties/dlcc_refined_kg"
+        headline_dlcc_kg:
+          $ref: "#/components/schemas/SweepRow/properties/headline_dlcc_kg"

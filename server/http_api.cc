@@ -268,7 +268,9 @@ void HttpApi::Dispatch(const httplib::Request& request, httplib::Response& respo
   for (const Route& route : routes_) {
     std::smatch groups;
     if (!std::regex_match(request.path, groups, route.pattern)) continue;
-    if (route.info.method == request.method) {
+    // HEAD is GET without the body (RFC 9110); cpp-httplib drops the body itself.
+    const bool head_of_get = request.method == "HEAD" && route.info.method == "GET";
+    if (route.info.method == request.method || head_of_get) {
       match = &route;
       // httplib matched ".*"; the route's own groups are what handlers read.
       const_cast<httplib::Request&>(request).matches = groups;
@@ -650,6 +652,22 @@ void HttpApi::JobEvents(Context& c) {
             sink.done();
             return true;
           }
+          // The job as it stands comes first, at once.
+          if (!stream->sent_first) {
+            std::optional<jobs::JobView> first = service_.Get(id);
+            if (!first) {
+              sink.done();
+              return true;
+            }
+            stream->sent_first = true;
+            stream->last_status = jobs::JobStatusName(first->record.status);
+            if (!send("status", JobToJson(first->record, &first->progress))) return false;
+            if (jobs::IsFinished(first->record.status)) {
+              if (!send("end", {{"id", id}, {"status", stream->last_status}})) return false;
+              sink.done();
+            }
+            return true;
+          }
           std::optional<jobs::LiveProgress::Snapshot> live =
               service_.WaitForProgress(id, stream->seen, std::chrono::milliseconds(500));
           if (live && live->version != stream->seen) {
@@ -821,13 +839,13 @@ void HttpApi::InvalidBody(Context& c, const std::string& what,
 }
 
 void HttpApi::CreateSchedule(Context& c) {
+  if (!c.request.params.empty()) {
+    return c.BadParameter(c.request.params.begin()->first, "POST /v1/schedules takes no query parameters");
+  }
   int priority = 0;
   std::optional<double> time_limit;
   std::string key;
   if (!ReadSubmitParameters(c, &priority, &time_limit, &key)) return;
-  if (priority != 0 || time_limit) {
-    return c.BadParameter(priority != 0 ? "priority" : "time_limit_s", "is not a parameter of POST /v1/schedules");
-  }
   if (const int depth = jobs::JsonNestingDepth(c.request.body); depth > service_.options().max_nesting) {
     return InvalidBody(c, "schedule", {{{"", "too_deep", "JSON nesting is too deep: " + std::to_string(depth)}, -1, nullptr}});
   }

@@ -13,9 +13,11 @@
 //    documented for the operation, its content type is documented for that status, its
 //    required headers are present, and a JSON body validates (ajv 2020-12, allErrors,
 //    ajv-formats) against the documented schema; server-sent events validate against the
-//    schemas of x-dlcc-events. A second daemon with bearer tokens checks 401 and 403. Every
-//    operation must be called at least once, so a new route needs a scenario here. (Request
-//    bodies are not validated against the request schemas.)
+//    schemas of x-dlcc-events. The main daemon's scheduler runs on a test clock (--clock-file:
+//    the Unix seconds in a file), which the schedule scenario moves past a cron slot; every
+//    example of schemas/examples/schedules must be accepted (201). A second daemon with bearer
+//    tokens checks 401 and 403. Every operation must be called at least once, so a new route
+//    needs a scenario here. (Request bodies are not validated against the request schemas.)
 // 4. The daemons are stopped (SIGTERM) and the temporary folders removed, whatever happened.
 // Prints every failure, then one summary line; exits 1 on any failure.
 
@@ -23,7 +25,7 @@ import Ajv2020 from "ajv/dist/2020.js";
 import addFormats from "ajv-formats";
 import YAML from "yaml";
 import { execFileSync, spawn } from "node:child_process";
-import { existsSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
+import { existsSync, mkdirSync, mkdtempSync, readdirSync, readFileSync, renameSync, rmSync, writeFileSync } from "node:fs";
 import { createRequire } from "node:module";
 import { tmpdir } from "node:os";
 import { dirname, join, resolve } from "node:path";
@@ -910,6 +912,293 @@ async function mainScenario(api) {
   await api.call("GET /v1/jobs", { query: { colour: "blue" }, expect: [400] });
 }
 
+// ---------------------------------------------------------------------------------------------
+// Schedules, on the main daemon's test clock (--clock-file): the scheduler reads the Unix
+// seconds in the file and ticks every 100 ms.
+
+const kClockStart = 1893456030; // 2030-01-01T00:00:30Z, a Tuesday
+const isoAt = (seconds) => new Date(seconds * 1000).toISOString(); // 2030-01-01T00:05:00.000Z
+
+class TestClock {
+  constructor(file) {
+    this.file = file;
+  }
+
+  // Atomically, so that the daemon never reads a half-written file (it would fall back to the
+  // system clock).
+  set(seconds) {
+    const temporary = `${this.file}.tmp`;
+    writeFileSync(temporary, `${seconds}\n`);
+    renameSync(temporary, this.file);
+    this.seconds = seconds;
+  }
+}
+
+// Waits until the schedule has at least `count` runs; returns them (newest first).
+async function waitRuns(api, id, count, timeoutMs = 10000) {
+  const deadline = Date.now() + timeoutMs;
+  let runs = [];
+  while (Date.now() < deadline) {
+    const r = await api.call("GET /v1/schedules/{id}/runs", { params: { id }, expect: [200] });
+    runs = r.json?.runs ?? [];
+    if (!r.json || runs.length >= count) return runs;
+    await sleep(100);
+  }
+  fail(`schedule ${id}`, `${runs.length} run(s) after ${timeoutMs / 1000} s, expected ${count}`);
+  return runs;
+}
+
+// JSON text with the keys of every object sorted, to compare documents.
+function canonical(value) {
+  if (Array.isArray(value)) return `[${value.map(canonical).join(",")}]`;
+  if (value && typeof value === "object") {
+    return `{${Object.keys(value).sort().map((k) => `${JSON.stringify(k)}:${canonical(value[k])}`).join(",")}}`;
+  }
+  return JSON.stringify(value);
+}
+
+function hasProblem(body, pointer, code, message) {
+  return (body?.problems || []).some((p) => p.pointer === pointer && p.code === code &&
+    (message === undefined || p.message === message));
+}
+
+async function scheduleScenario(api, clock) {
+  const unknownId = "nosuchschedule0";
+  const t0 = clock.seconds;
+
+  // The example schedules are accepted as they are.
+  const exampleDir = join(root, "schemas", "examples", "schedules");
+  const exampleFiles = readdirSync(exampleDir).filter((f) => f.endsWith(".json")).sort();
+  if (exampleFiles.length === 0) fail("schemas/examples/schedules", "no example schedules");
+  for (const f of exampleFiles) {
+    const example = JSON.parse(readFileSync(join(exampleDir, f), "utf8"));
+    const r = await api.call("POST /v1/schedules", { json: example, expect: [201] });
+    if (r.status !== 201 || !r.json) {
+      fail(`POST /v1/schedules (${f})`, `the example was refused: ${r.text.slice(0, 300)}`);
+      continue;
+    }
+    if (r.json.target !== ("sweep" in example ? "sweep" : "job")) fail(`POST /v1/schedules (${f})`, `target ${r.json.target}`);
+    if (canonical(r.json.description) !== canonical(example)) {
+      fail(`POST /v1/schedules (${f})`, "its description is not the example as posted");
+    }
+    if (example.cron === "0 2 * * *" && example.time_zone === "Europe/Berlin" &&
+        r.json.next_fire_at !== "2030-01-01T01:00:00.000Z") {
+      fail(`POST /v1/schedules (${f})`, `next_fire_at ${r.json.next_fire_at}, expected 02:00 CET = 01:00Z`);
+    }
+    await api.call("DELETE /v1/schedules/{id}", { params: { id: r.json.id }, expect: [204] });
+  }
+
+  // A nightly sweep in Berlin, created with an Idempotency-Key.
+  const nightly = {
+    schema: "dlcc.schedule/1",
+    name: "openapi check: nightly sweep",
+    cron: "0 2 * * *",
+    time_zone: "Europe/Berlin",
+    concurrency: "forbid",
+    missed: "run_once",
+    history_limit: 10,
+    sweep: smallSweep("openapi check: scheduled sweep"),
+  };
+  const key = `openapi-check-schedule-${process.pid}-${Date.now()}`;
+  const created = await api.call("POST /v1/schedules", { json: nightly,
+    headers: { "Idempotency-Key": key, "X-Request-Id": "openapi-check-schedule" }, expect: [201] });
+  const nightlyId = created.json?.id;
+  if (!nightlyId) throw new Error(`POST /v1/schedules did not create the schedule: ${created.status} ${created.text.slice(0, 300)}`);
+  if (created.headers.get("location") !== `/v1/schedules/${nightlyId}`) {
+    fail("POST /v1/schedules", `Location ${created.headers.get("location")} is not /v1/schedules/${nightlyId}`);
+  }
+  const c = created.json;
+  if (c.next_fire_at !== "2030-01-01T01:00:00.000Z" || c.last_slot_at !== null || c.target !== "sweep" ||
+      c.paused !== false || c.created_at !== isoAt(t0)) {
+    fail("POST /v1/schedules", `unexpected timing: ${JSON.stringify({ next: c.next_fire_at, last: c.last_slot_at,
+      target: c.target, paused: c.paused, created: c.created_at })}`);
+  }
+  const replay = await api.call("POST /v1/schedules", { json: nightly, headers: { "Idempotency-Key": key }, expect: [201] });
+  if (replay.json && replay.json.id !== nightlyId) fail("POST /v1/schedules (replay)", `a new schedule ${replay.json.id}`);
+  if (replay.status === 201 && replay.headers.get("idempotent-replayed") !== "true") {
+    fail("POST /v1/schedules (replay)", "no Idempotent-Replayed: true");
+  }
+  await api.call("POST /v1/schedules", { json: { ...nightly, name: "another schedule" }, headers: { "Idempotency-Key": key }, expect: [409] });
+
+  // A job every five minutes in UTC, with the default policies.
+  const every5 = {
+    schema: "dlcc.schedule/1",
+    name: "openapi check: every five minutes",
+    cron: "*/5 * * * *",
+    time_zone: "UTC",
+    job: smallJob("openapi check: scheduled job"),
+  };
+  const five = await api.call("POST /v1/schedules", { json: every5, expect: [201] });
+  const fiveId = five.json?.id;
+  if (five.json && (five.json.next_fire_at !== "2030-01-01T00:05:00.000Z" || five.json.concurrency !== "forbid" ||
+      five.json.missed !== "skip" || five.json.history_limit !== 30 || five.json.target !== "job")) {
+    fail("POST /v1/schedules (defaults)", JSON.stringify(five.json).slice(0, 300));
+  }
+
+  // Invalid schedules: nothing is stored.
+  const badCron = await api.call("POST /v1/schedules", { json: { ...every5, cron: "61 * * * *" }, expect: [400] });
+  if (badCron.json && !hasProblem(badCron.json, "/cron", "bad_cron", "minute field: 61 out of range 0-59")) {
+    fail("POST /v1/schedules (bad cron)", `no bad_cron problem at /cron: ${JSON.stringify(badCron.json.problems)}`);
+  }
+  const several = await api.call("POST /v1/schedules", {
+    json: { ...every5, cron: "0 0 * *", time_zone: "Mars/Olympus", sweep: smallSweep("both") }, expect: [400] });
+  if (several.json && !(hasProblem(several.json, "/cron", "bad_cron", "expected 5 fields, got 4") &&
+      hasProblem(several.json, "/time_zone", "bad_time_zone") && hasProblem(several.json, "/job", "conflict"))) {
+    fail("POST /v1/schedules (several problems)", JSON.stringify(several.json.problems));
+  }
+  const badJob = smallJob();
+  badJob.task.duration_s = -1;
+  const badTarget = await api.call("POST /v1/schedules", { json: { ...every5, job: badJob }, expect: [400] });
+  if (badTarget.json && !badTarget.json.problems?.some((p) => p.pointer === "/job/task/duration_s")) {
+    fail("POST /v1/schedules (bad job)", `no problem at /job/task/duration_s: ${JSON.stringify(badTarget.json.problems)}`);
+  }
+  const badSweep = smallSweep("bad jobs");
+  badSweep.parameters = [{ pointer: "/task/duration_s", values: [1.0, -1.0] }];
+  const badSweepTarget = await api.call("POST /v1/schedules", { json: { ...nightly, sweep: badSweep }, expect: [400] });
+  if (badSweepTarget.json && !badSweepTarget.json.problems?.some((p) => p.job_index === 1 && p.pointer.startsWith("/sweep/"))) {
+    fail("POST /v1/schedules (bad sweep)", `no problem of job 1 under /sweep: ${JSON.stringify(badSweepTarget.json.problems)}`);
+  }
+  await api.call("POST /v1/schedules", { body: "{ not json", headers: { "Content-Type": "application/json" }, expect: [400] });
+  await api.call("POST /v1/schedules", { body: JSON.stringify(every5), headers: { "Content-Type": "text/plain" }, expect: [415] });
+  await api.call("POST /v1/schedules", { json: every5, query: { priority: "1" }, expect: [400] });
+  await api.call("POST /v1/schedules", { json: every5, query: { colour: "blue" }, expect: [400] });
+  await api.call("POST /v1/schedules", { json: every5, headers: { "Idempotency-Key": "has spaces" }, expect: [400] });
+  await api.call("POST /v1/schedules", { body: " ".repeat((4 << 20) + 1), headers: { "Content-Type": "application/json" }, expect: [413] });
+
+  // Listing: the two schedules, newest first, in pages.
+  const list = await api.call("GET /v1/schedules", { expect: [200] });
+  if (list.json && JSON.stringify(list.json.schedules.map((s) => s.id)) !== JSON.stringify([fiveId, nightlyId])) {
+    fail("GET /v1/schedules", `listed ${JSON.stringify(list.json.schedules.map((s) => s.id))}, expected [${fiveId}, ${nightlyId}]`);
+  }
+  const first = await api.call("GET /v1/schedules", { query: { limit: "1" }, expect: [200] });
+  const token = first.json?.next_page_token;
+  if (first.json && typeof token !== "string") fail("GET /v1/schedules?limit=1", "no next_page_token with two schedules");
+  if (typeof token === "string") {
+    const second = await api.call("GET /v1/schedules", { query: { limit: "1", page_token: token }, expect: [200] });
+    if (second.json && (second.json.schedules[0]?.id !== nightlyId || second.json.next_page_token !== null)) {
+      fail("GET /v1/schedules (page 2)", JSON.stringify(second.json).slice(0, 200));
+    }
+  }
+  await api.call("GET /v1/schedules", { query: { limit: "0" }, expect: [400] });
+  await api.call("GET /v1/schedules", { query: { page_token: "forged" }, expect: [400] });
+  await api.call("GET /v1/schedules", { query: { colour: "blue" }, expect: [400] });
+
+  // One schedule.
+  await api.call("GET /v1/schedules/{id}", { params: { id: nightlyId }, expect: [200] });
+  await api.call("GET /v1/schedules/{id}", { params: { id: unknownId }, expect: [404] });
+  await api.call("GET /v1/schedules/{id}", { params: { id: "Not-An-Id" }, expect: [404] });
+
+  // Changing: pause, refused changes, resume.
+  const merge = { "Content-Type": "application/merge-patch+json" };
+  const paused = await api.call("PATCH /v1/schedules/{id}", { params: { id: nightlyId }, json: { paused: true }, headers: merge, expect: [200] });
+  if (paused.json && (paused.json.paused !== true || paused.json.next_fire_at !== null)) {
+    fail("PATCH /v1/schedules/{id} (pause)", `paused ${paused.json.paused}, next_fire_at ${paused.json.next_fire_at}`);
+  }
+  const badPatch = await api.call("PATCH /v1/schedules/{id}", { params: { id: nightlyId }, json: { cron: "0 25 * * *" }, expect: [400] });
+  if (badPatch.json && !hasProblem(badPatch.json, "/cron", "bad_cron", "hour field: 25 out of range 0-23")) {
+    fail("PATCH /v1/schedules/{id} (bad cron)", JSON.stringify(badPatch.json.problems));
+  }
+  const fixed = await api.call("PATCH /v1/schedules/{id}", { params: { id: nightlyId },
+    json: { schema: "dlcc.schedule/2", colour: "blue" }, headers: merge, expect: [400] });
+  if (fixed.json && !(hasProblem(fixed.json, "/schema", "not_changeable") && hasProblem(fixed.json, "/colour", "not_changeable"))) {
+    fail("PATCH /v1/schedules/{id} (unknown keys)", JSON.stringify(fixed.json.problems));
+  }
+  await api.call("PATCH /v1/schedules/{id}", { params: { id: nightlyId }, body: "[1]", headers: merge, expect: [400] });
+  await api.call("PATCH /v1/schedules/{id}", { params: { id: nightlyId }, body: "{ not json", headers: merge, expect: [400] });
+  await api.call("PATCH /v1/schedules/{id}", { params: { id: nightlyId }, json: { cron: null }, headers: merge, expect: [400] });
+  await api.call("PATCH /v1/schedules/{id}", { params: { id: unknownId }, json: { paused: true }, headers: merge, expect: [404] });
+  await api.call("PATCH /v1/schedules/{id}", { params: { id: nightlyId }, body: JSON.stringify({ paused: false }),
+    headers: { "Content-Type": "text/plain" }, expect: [415] });
+  await api.call("PATCH /v1/schedules/{id}", { params: { id: nightlyId }, body: " ".repeat((4 << 20) + 1), headers: merge, expect: [413] });
+  const resumed = await api.call("PATCH /v1/schedules/{id}", { params: { id: nightlyId },
+    json: { paused: false, history_limit: 5 }, expect: [200] });
+  if (resumed.json && (resumed.json.paused !== false || resumed.json.history_limit !== 5 ||
+      resumed.json.next_fire_at !== "2030-01-01T01:00:00.000Z" || resumed.json.description.history_limit !== 5)) {
+    fail("PATCH /v1/schedules/{id} (resume)", JSON.stringify(resumed.json).slice(0, 300));
+  }
+
+  // Run the nightly sweep now.
+  const trigger = await api.call("POST /v1/schedules/{id}/trigger", { params: { id: nightlyId }, expect: [201] });
+  const run = trigger.json;
+  const sweepId = run?.sweep_id;
+  if (run && (run.trigger !== "manual" || run.outcome !== "started" || typeof sweepId !== "string" ||
+      run.job_id !== null || run.slot_at !== isoAt(t0))) {
+    fail("POST /v1/schedules/{id}/trigger", JSON.stringify(run));
+  }
+  await api.call("POST /v1/schedules/{id}/trigger", { params: { id: unknownId }, expect: [404] });
+  if (typeof sweepId === "string") {
+    const sweep = await waitSweepFinished(api, sweepId);
+    if (sweep && (sweep.status !== "succeeded" || sweep.schedule_id !== nightlyId || !sweep.name.endsWith(` @ ${isoAt(t0)}`))) {
+      fail(`scheduled sweep ${sweepId}`, `status ${sweep.status}, schedule_id ${sweep.schedule_id}, name "${sweep.name}"`);
+    }
+    const bySchedule = await api.call("GET /v1/sweeps", { query: { schedule: nightlyId }, expect: [200] });
+    if (bySchedule.json && JSON.stringify(bySchedule.json.sweeps.map((s) => s.id)) !== JSON.stringify([sweepId])) {
+      fail("GET /v1/sweeps?schedule=", `listed ${JSON.stringify(bySchedule.json.sweeps.map((s) => s.id))}, expected [${sweepId}]`);
+    }
+  }
+  const runs = await api.call("GET /v1/schedules/{id}/runs", { params: { id: nightlyId }, expect: [200] });
+  if (runs.json && (runs.json.runs.length !== 1 || runs.json.runs[0].sweep_id !== sweepId || runs.json.schedule_id !== nightlyId)) {
+    fail("GET /v1/schedules/{id}/runs", JSON.stringify(runs.json).slice(0, 300));
+  }
+  await api.call("GET /v1/schedules/{id}/runs", { params: { id: nightlyId }, query: { limit: "1" }, expect: [200] });
+  await api.call("GET /v1/schedules/{id}/runs", { params: { id: nightlyId }, query: { limit: "0" }, expect: [400] });
+  await api.call("GET /v1/schedules/{id}/runs", { params: { id: nightlyId }, query: { colour: "blue" }, expect: [400] });
+  await api.call("GET /v1/schedules/{id}/runs", { params: { id: unknownId }, expect: [404] });
+  const trend = await api.call("GET /v1/schedules/{id}/trend", { params: { id: nightlyId }, expect: [200] });
+  const point = trend.json?.runs?.[0];
+  if (trend.json && (trend.json.runs.length !== 1 || point.status !== "finished" || point.rows.length !== 2 ||
+      typeof point.headline.min_kg !== "number" || !(point.headline.min_kg <= point.headline.max_kg))) {
+    fail("GET /v1/schedules/{id}/trend", JSON.stringify(trend.json).slice(0, 400));
+  }
+  await api.call("GET /v1/schedules/{id}/trend", { params: { id: nightlyId }, query: { colour: "blue" }, expect: [400] });
+  await api.call("GET /v1/schedules/{id}/trend", { params: { id: unknownId }, expect: [404] });
+
+  // The clock passes the 00:05 slot: the five-minute schedule fires once (trigger cron); the
+  // nightly one (01:00Z) does not.
+  if (fiveId) {
+    clock.set(t0 - 30 + 305);
+    const fired = await waitRuns(api, fiveId, 1);
+    const cron = fired[0];
+    if (cron && (cron.trigger !== "cron" || cron.outcome !== "started" || cron.slot_at !== "2030-01-01T00:05:00.000Z" ||
+        typeof cron.job_id !== "string")) {
+      fail("cron run", JSON.stringify(cron));
+    }
+    const after = await api.call("GET /v1/schedules/{id}", { params: { id: fiveId }, expect: [200] });
+    if (after.json && (after.json.last_slot_at !== "2030-01-01T00:05:00.000Z" || after.json.next_fire_at !== "2030-01-01T00:10:00.000Z")) {
+      fail("GET /v1/schedules/{id} (after a slot)", `last_slot_at ${after.json.last_slot_at}, next_fire_at ${after.json.next_fire_at}`);
+    }
+    if (typeof cron?.job_id === "string") {
+      const job = await waitFinished(api, cron.job_id);
+      if (job && job.status !== "succeeded") fail(`scheduled job ${cron.job_id}`, `ended ${job.status}`);
+      const jobTrend = await api.call("GET /v1/schedules/{id}/trend", { params: { id: fiveId }, expect: [200] });
+      const p = jobTrend.json?.runs?.[0];
+      if (jobTrend.json && (jobTrend.json.runs.length !== 1 || p.status !== "finished" || p.rows.length !== 1 ||
+          p.rows[0].status !== "succeeded" || typeof p.headline.mean_kg !== "number")) {
+        fail("GET /v1/schedules/{id}/trend (job)", JSON.stringify(jobTrend.json).slice(0, 400));
+      }
+    }
+    await sleep(300); // three more ticks: still exactly one run
+    const again = await api.call("GET /v1/schedules/{id}/runs", { params: { id: fiveId }, expect: [200] });
+    if (again.json && again.json.runs.length !== 1) fail("cron run", `${again.json.runs.length} runs for one slot`);
+    const nightlyRuns = await api.call("GET /v1/schedules/{id}/runs", { params: { id: nightlyId }, expect: [200] });
+    if (nightlyRuns.json && nightlyRuns.json.runs.length !== 1) fail("nightly schedule", "fired before its slot");
+
+    // Deleting.
+    await api.call("DELETE /v1/schedules/{id}", { params: { id: fiveId }, expect: [204] });
+    await api.call("GET /v1/schedules/{id}", { params: { id: fiveId }, expect: [404] });
+    await api.call("DELETE /v1/schedules/{id}", { params: { id: fiveId }, expect: [404] });
+    await api.call("GET /v1/schedules/{id}/runs", { params: { id: fiveId }, expect: [404] });
+  }
+  await api.call("DELETE /v1/schedules/{id}", { params: { id: nightlyId }, expect: [204] });
+  await api.call("DELETE /v1/schedules/{id}", { params: { id: unknownId }, expect: [404] });
+  if (typeof sweepId === "string") {
+    const kept = await api.call("GET /v1/sweeps", { query: { schedule: nightlyId }, expect: [200] });
+    if (kept.json && kept.json.sweeps.length !== 1) fail("DELETE /v1/schedules/{id}", "the schedule's sweep was not kept");
+  }
+  const none = await api.call("GET /v1/schedules", { expect: [200] });
+  if (none.json && none.json.schedules.length !== 0) fail("GET /v1/schedules (after deleting)", `${none.json.schedules.length} left`);
+}
+
 async function authScenario(api, tokens) {
   const bearer = (t) => ({ Authorization: `Bearer ${t}` });
   await api.call("GET /healthz", { expect: [200] });
@@ -943,6 +1232,27 @@ async function authScenario(api, tokens) {
   await api.call("GET /v1/sweeps/{id}/archive", { params: { id: "nosuchsweep0" }, expect: [401] });
   await api.call("POST /v1/sweeps/{id}/cancel", { params: { id: "nosuchsweep0" }, headers: bearer(tokens.read), expect: [403] });
   await api.call("POST /v1/sweeps/{id}/cancel", { params: { id: "nosuchsweep0" }, headers: bearer(tokens.submit), expect: [404] });
+  const schedule = { schema: "dlcc.schedule/1", cron: "0 2 * * *", time_zone: "UTC", job: smallJob() };
+  const patch = { "Content-Type": "application/merge-patch+json" };
+  const none = { id: "nosuchschedule0" };
+  await api.call("POST /v1/schedules", { json: schedule, expect: [401] });
+  await api.call("POST /v1/schedules", { json: schedule, headers: bearer(tokens.read), expect: [403] });
+  await api.call("GET /v1/schedules", { expect: [401] });
+  await api.call("GET /v1/schedules", { headers: bearer(tokens.read), expect: [200] });
+  await api.call("GET /v1/schedules/{id}", { params: none, expect: [401] });
+  await api.call("GET /v1/schedules/{id}", { params: none, headers: bearer(tokens.read), expect: [404] });
+  await api.call("PATCH /v1/schedules/{id}", { params: none, json: { paused: true }, headers: patch, expect: [401] });
+  await api.call("PATCH /v1/schedules/{id}", { params: none, json: { paused: true }, headers: { ...patch, ...bearer(tokens.read) }, expect: [403] });
+  await api.call("PATCH /v1/schedules/{id}", { params: none, json: { paused: true }, headers: { ...patch, ...bearer(tokens.submit) }, expect: [404] });
+  await api.call("DELETE /v1/schedules/{id}", { params: none, expect: [401] });
+  await api.call("DELETE /v1/schedules/{id}", { params: none, headers: bearer(tokens.read), expect: [403] });
+  await api.call("DELETE /v1/schedules/{id}", { params: none, headers: bearer(tokens.submit), expect: [404] });
+  await api.call("POST /v1/schedules/{id}/trigger", { params: none, expect: [401] });
+  await api.call("POST /v1/schedules/{id}/trigger", { params: none, headers: bearer(tokens.read), expect: [403] });
+  await api.call("POST /v1/schedules/{id}/trigger", { params: none, headers: bearer(tokens.submit), expect: [404] });
+  await api.call("GET /v1/schedules/{id}/runs", { params: none, expect: [401] });
+  await api.call("GET /v1/schedules/{id}/trend", { params: none, expect: [401] });
+  await api.call("GET /v1/schedules/{id}/trend", { params: none, headers: bearer(tokens.read), expect: [404] });
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -981,10 +1291,15 @@ async function main() {
 
     // The main daemon: no auth, one worker.
     const mainDir = join(scratch, "main");
-    const main = new Daemon(dlccd, mainDir);
+    mkdirSync(mainDir, { recursive: true });
+    const clock = new TestClock(join(mainDir, "clock"));
+    clock.set(kClockStart);
+    const main = new Daemon(dlccd, mainDir, ["--clock-file", clock.file]);
     daemons.push(main);
     const base = await main.waitForPort();
-    await mainScenario(new Client(doc, ops, validators, base, ""));
+    const mainApi = new Client(doc, ops, validators, base, "");
+    await mainScenario(mainApi);
+    await scheduleScenario(mainApi, clock);
 
     // A daemon with tokens: 401 and 403.
     const authDir = join(scratch, "auth");

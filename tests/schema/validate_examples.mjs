@@ -1,4 +1,5 @@
-// Checks schemas/job.schema.json and schemas/result.schema.json against the examples.
+// Checks schemas/job.schema.json, result.schema.json, sweep.schema.json and schedule.schema.json
+// against the examples.
 //
 //   node tests/schema/validate_examples.mjs                    # the examples
 //   node tests/schema/validate_examples.mjs --result a.json b.json   # also result documents
@@ -9,7 +10,9 @@
 //   schema_detects true: ajv must reject the job with, for each expected problem, an error at that
 //   pointer whose keyword maps to that code; schema_detects false: the job must pass the schema
 //   (only the C++ decoder can see the problem);
-// * every property in both schemas has a description.
+// * every schemas/examples/sweeps/*.json must pass the sweep schema and every
+//   schemas/examples/schedules/*.json the schedule schema;
+// * every property in every schema has a description.
 // Prints one line per check and ends with "N passed, M failed"; exits 1 on any failure.
 //
 // ajv points at the object for `required` and `additionalProperties`; the decoder points at the
@@ -108,10 +111,12 @@ addFormats(ajv);
 let validateJob;
 let validateResult;
 let validateSweep;
+let validateSchedule;
 for (const [file, set] of [
   ["job.schema.json", (v) => (validateJob = v)],
   ["result.schema.json", (v) => (validateResult = v)],
   ["sweep.schema.json", (v) => (validateSweep = v)],  // after the job schema it refers to
+  ["schedule.schema.json", (v) => (validateSchedule = v)],  // after the job and sweep schemas
 ]) {
   try {
     const schema = readJson(join(schemaDir, file));
@@ -244,6 +249,27 @@ for (const f of jsonFiles(sweepDir)) {
   }
   const ok = validateSweep(readJson(join(sweepDir, f)));
   report(ok, label, ok ? "" : describeErrors(validateSweep.errors));
+}
+
+// Schedules: every schemas/examples/schedules/*.json passes the schedule schema.
+const scheduleDir = join(schemaDir, "examples", "schedules");
+const scheduleFiles = jsonFiles(scheduleDir);
+report(scheduleFiles.length > 0, "schedules/", scheduleFiles.length ? "" : "no example schedules");
+for (const f of scheduleFiles) {
+  const label = `schedules/${f}`;
+  if (!validateSchedule) {
+    report(false, label, "schedule schema did not compile");
+    continue;
+  }
+  let schedule;
+  try {
+    schedule = readJson(join(scheduleDir, f));
+  } catch (err) {
+    report(false, label, `not JSON: ${err.message}`);
+    continue;
+  }
+  const ok = validateSchedule(schedule);
+  report(ok, label, ok ? "" : describeErrors(validateSchedule.errors));
 }
 
 console.log(`${passed} passed, ${failed} failed`);

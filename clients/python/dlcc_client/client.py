@@ -7,18 +7,20 @@ Adding routes (e.g. schedules) takes one short method each on top of the private
 ``_json(method, path, ...)`` for one JSON answer, ``_paginate(path, key, query)`` for a listing
 with ``next_page_token``, ``_submit(path, document, ...)`` for a POST of a document with
 ``Idempotency-Key``/``priority``/``time_limit_s``, ``_text``/``_download`` for CSV and archives,
-and ``_poll_until`` for waiting on anything that has a status. Paths are built with
-``_path("v1", "schedules", id)``, which percent-encodes every segment.
+and ``_poll_until`` for waiting on anything that has a status. Any method works (``PATCH`` with
+``content_type="application/merge-patch+json"``, ``DELETE``); only GET and HEAD are retried
+unless ``retry=True``. Paths are built with ``_path("v1", "schedules", id)``, which
+percent-encodes every segment.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
 import http.client
+import itertools
 import json
 import os
 import re
-import socket
 import time
 import urllib.error
 import urllib.parse
@@ -125,7 +127,7 @@ class Client:
         self.max_backoff_s: float = float(max_backoff_s)
         self.request_id_prefix = request_id_prefix
         self.user_agent: str = f"dlcc-client/{__version__}"
-        self._request_counter = 0
+        self._request_numbers = itertools.count(1)
         self._opener = urllib.request.build_opener()
 
     def __repr__(self) -> str:
@@ -318,8 +320,8 @@ class Client:
     def download_archive(self, id: JobRef, path: Union[str, "os.PathLike[str]"]) -> Path:
         """``GET /v1/jobs/{id}/archive``: save the tar.gz of every result file.
 
-        ``path`` is the file to write, or an existing directory to write
-        ``dlcc-<id>.tar.gz`` into. Streams to a temporary file beside it and renames it into
+        ``path`` is the file to write, or a directory (an existing one, or a path ending in
+        ``/``, created) to write ``dlcc-<id>.tar.gz`` into. Streams to a temporary file beside it and renames it into
         place, so ``path`` never holds a partial archive. Returns the written path."""
         job_id = _id(id)
         return self._download(
@@ -563,11 +565,16 @@ class Client:
         path: str,
         *,
         query: Optional[Mapping[str, Any]] = None,
-        body: Optional[bytes] = None,
+        body: Any = None,
         headers: Optional[Mapping[str, str]] = None,
         retry: Optional[bool] = None,
+        content_type: str = _JSON,
     ) -> Any:
-        """Send a request with a JSON (or empty) body; decode the JSON answer."""
+        """Send a request with a JSON (or empty) body; decode the JSON answer. ``body`` may be
+        bytes or any JSON value (serialised here); ``content_type`` e.g.
+        ``application/merge-patch+json`` for a PATCH."""
+        if body is not None and not isinstance(body, (bytes, bytearray)):
+            body = _document_bytes(body) if isinstance(body, Mapping) else json.dumps(body).encode()
         raw = self._request(
             method,
             path,
@@ -577,6 +584,7 @@ class Client:
             accept=_JSON,
             retry=retry,
             handler=_read,
+            content_type=content_type,
         )
         if not raw:
             return {}
@@ -600,6 +608,8 @@ class Client:
         self, path: str, dest: Union[str, "os.PathLike[str]"], default_name: str
     ) -> Path:
         dest_path = Path(dest)
+        if str(dest).endswith(("/", os.sep)):
+            dest_path.mkdir(parents=True, exist_ok=True)  # "out/" names a directory
 
         def save(response: http.client.HTTPResponse) -> Path:
             target = dest_path
@@ -658,6 +668,7 @@ class Client:
         retry: Optional[bool] = None,
         handler: Optional[Callable[[http.client.HTTPResponse], Any]] = None,
         timeout: Optional[float] = None,
+        content_type: str = _JSON,
     ) -> Any:
         """The one place that talks HTTP.
 
@@ -678,14 +689,13 @@ class Client:
             request.add_header("User-Agent", self.user_agent)
             request.add_header("Accept", accept)
             if body is not None:
-                request.add_header("Content-Type", _JSON)
+                request.add_header("Content-Type", content_type)
             if self.token:
                 # Unredirected: never sent on to another host by a redirect.
                 request.add_unredirected_header("Authorization", f"Bearer {self.token}")
             if self.request_id_prefix:
-                self._request_counter += 1
                 request.add_header(
-                    "X-Request-Id", f"{self.request_id_prefix}-{self._request_counter}"
+                    "X-Request-Id", f"{self.request_id_prefix}-{next(self._request_numbers)}"
                 )
             for name, value in (headers or {}).items():
                 request.add_header(name, value)

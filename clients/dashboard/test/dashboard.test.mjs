@@ -1,0 +1,451 @@
+// Browser test of the dlcc dashboard and the offline report, in headless Chromium.
+//
+//   node test/dashboard.test.mjs PATH_TO_DLCCD
+//
+// Starts a real dlccd on port 0 with a temporary data directory. When the daemon serves the
+// dashboard itself (GET / answers text/html) the browser talks to it directly; until then a small
+// HTTP server here serves dist/dashboard.html at / and proxies /v1/* to the daemon.
+// Environment: CHROMIUM (default /usr/bin/chromium), DLCC_SHOTS (screenshots, default
+// /tmp/dlcc-dashboard-shots), DLCC_TEST_PROXY=1 forces the proxy even when dlccd serves /.
+// Ends with the line "N passed, M failed" and exits 1 on any failure.
+
+import { spawn } from 'node:child_process';
+import { mkdtempSync, mkdirSync, readFileSync, writeFileSync, existsSync, rmSync } from 'node:fs';
+import { createServer, request as httpRequest } from 'node:http';
+import { tmpdir } from 'node:os';
+import { dirname, join, resolve } from 'node:path';
+import { fileURLToPath, pathToFileURL } from 'node:url';
+import { chromium } from 'playwright-core';
+import { build, PLACEHOLDER } from '../build.mjs';
+
+const here = dirname(fileURLToPath(import.meta.url));
+const root = resolve(here, '..');
+const dist = join(root, 'dist');
+const repo = resolve(root, '..', '..');
+const SHOTS = process.env.DLCC_SHOTS || '/tmp/dlcc-dashboard-shots';
+const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
+const SAMPLE = process.env.DLCC_REPORT_SAMPLE || '/tmp/dash-sample/biped10-line/result.json';
+const BROWSER_ARGS = [
+  '--headless',
+  '--no-sandbox',
+  '--disable-gpu',
+  '--disable-quic',
+  '--no-first-run',
+  '--disable-background-networking',
+  '--disable-component-update',
+  '--disable-sync',
+];
+
+let passed = 0;
+let failed = 0;
+function check(ok, what, detail) {
+  if (ok) {
+    passed++;
+    console.log(`ok   ${what}`);
+  } else {
+    failed++;
+    console.log(`FAIL ${what}${detail !== undefined ? `: ${typeof detail === 'string' ? detail : JSON.stringify(detail)}` : ''}`);
+  }
+  return ok;
+}
+
+const cleanups = [];
+async function cleanup() {
+  while (cleanups.length) {
+    try {
+      await cleanups.pop()();
+    } catch (e) {
+      console.log(`cleanup: ${e.message}`);
+    }
+  }
+}
+
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+async function waitFor(fn, what, ms = 20000) {
+  const end = Date.now() + ms;
+  let last;
+  while (Date.now() < end) {
+    try {
+      const v = await fn();
+      if (v) return v;
+    } catch (e) {
+      last = e;
+    }
+    await sleep(100);
+  }
+  throw new Error(`timed out waiting for ${what}${last ? ` (${last.message})` : ''}`);
+}
+
+// ---- the daemon
+
+async function startDaemon(binary) {
+  const dir = mkdtempSync(join(tmpdir(), 'dlcc-dash-test-'));
+  cleanups.push(() => rmSync(dir, { recursive: true, force: true }));
+  const portFile = join(dir, 'port');
+  const child = spawn(binary, ['--data-dir', join(dir, 'data'), '--listen', '127.0.0.1:0', '--port-file', portFile, '--workers', '2', '--log-file', join(dir, 'dlccd.log')], {
+    stdio: ['ignore', 'inherit', 'inherit'],
+  });
+  let exited = null;
+  child.on('exit', (code, sig) => {
+    exited = { code, sig };
+  });
+  cleanups.push(async () => {
+    if (exited) return;
+    child.kill('SIGTERM');
+    const t = Date.now();
+    while (!exited && Date.now() - t < 10000) await sleep(50);
+    if (!exited) child.kill('SIGKILL');
+  });
+  const port = await waitFor(() => {
+    if (exited) throw new Error(`dlccd exited: ${JSON.stringify(exited)}`);
+    return existsSync(portFile) && readFileSync(portFile, 'utf8').trim();
+  }, 'the port file');
+  const base = `http://127.0.0.1:${Number(port)}`;
+  await waitFor(async () => (await fetch(`${base}/readyz`)).ok, 'readyz');
+  return { base, dir, log: join(dir, 'dlccd.log') };
+}
+
+// ---- the page server: dlccd itself, or dist/dashboard.html with /v1 proxied to it
+
+async function pageServer(daemon) {
+  if (!process.env.DLCC_TEST_PROXY) {
+    const res = await fetch(`${daemon}/`);
+    const type = res.headers.get('content-type') || '';
+    await res.arrayBuffer();
+    if (res.ok && type.startsWith('text/html')) return { base: daemon, proxied: false };
+  }
+  const html = readFileSync(join(dist, 'dashboard.html'));
+  const target = new URL(daemon);
+  const server = createServer((req, res) => {
+    if (req.url === '/' || req.url === '/index.html') {
+      res.writeHead(200, { 'Content-Type': 'text/html; charset=utf-8', 'Content-Length': html.length, 'Cache-Control': 'no-store' });
+      res.end(req.method === 'HEAD' ? undefined : html);
+      return;
+    }
+    if (!/^\/(v1\/|healthz|readyz|metrics)/.test(req.url)) {
+      res.writeHead(404, { 'Content-Type': 'text/plain' });
+      res.end('not found');
+      return;
+    }
+    const up = httpRequest({ host: target.hostname, port: target.port, method: req.method, path: req.url, headers: { ...req.headers, host: target.host } }, (upRes) => {
+      res.writeHead(upRes.statusCode, upRes.headers);
+      upRes.pipe(res);
+    });
+    up.on('error', (e) => {
+      if (!res.headersSent) res.writeHead(502, { 'Content-Type': 'text/plain' });
+      res.end(String(e.message));
+    });
+    res.on('close', () => up.destroy());
+    req.pipe(up);
+  });
+  await new Promise((r) => server.listen(0, '127.0.0.1', r));
+  cleanups.push(() => new Promise((r) => server.close(r)));
+  // SSE connections stay open: end them when the test ends.
+  cleanups.push(() => server.closeAllConnections?.());
+  return { base: `http://127.0.0.1:${server.address().port}`, proxied: true };
+}
+
+// ---- the browser
+
+async function browserContext(opts = {}) {
+  const profile = mkdtempSync(join(tmpdir(), 'dlcc-chromium-'));
+  const context = await chromium.launchPersistentContext(profile, {
+    executablePath: CHROMIUM,
+    headless: true,
+    args: BROWSER_ARGS,
+    viewport: { width: 1360, height: 900 },
+    deviceScaleFactor: 1,
+    ...opts,
+  });
+  cleanups.push(async () => {
+    await context.close();
+    rmSync(profile, { recursive: true, force: true });
+  });
+  return context;
+}
+
+// Collects console errors and page errors; `allow(msg)` may excuse an expected one.
+function watch(page, label) {
+  const errors = [];
+  const state = { allow: () => false };
+  page.on('console', (msg) => {
+    if (msg.type() !== 'error') return;
+    const entry = { text: msg.text(), url: msg.location()?.url || '' };
+    if (state.allow(entry)) return;
+    errors.push(`${label}: console error: ${entry.text} (${entry.url})`);
+  });
+  page.on('pageerror', (e) => errors.push(`${label}: page error: ${e.message}`));
+  return { errors, state };
+}
+
+// Per figure: whether it has a canvas and how many of its pixels are coloured (the series; axes,
+// grid and text are grey).
+function plotPixels(page, scope = 'body') {
+  return page.evaluate((scope) => {
+    return [...document.querySelector(scope).querySelectorAll('figure.plot')].map((f) => {
+      const c = f.querySelector('canvas');
+      if (!c) return { id: f.dataset.plot, canvas: false, colored: 0 };
+      const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+      let colored = 0;
+      for (let i = 0; i < d.length; i += 4) {
+        if (d[i + 3] < 40) continue;
+        if (Math.max(d[i], d[i + 1], d[i + 2]) - Math.min(d[i], d[i + 1], d[i + 2]) > 60) colored++;
+      }
+      return { id: f.dataset.plot, canvas: true, width: c.width, height: c.height, colored };
+    });
+  }, scope);
+}
+
+async function checkPlots(page, expected, label, scope = 'body') {
+  let plots = [];
+  try {
+    await waitFor(async () => {
+      plots = await plotPixels(page, scope);
+      return expected.every((id) => plots.some((p) => p.id === id && p.colored > 150));
+    }, `${label} plots to draw`, 15000);
+  } catch {
+    /* reported below */
+  }
+  for (const id of expected) {
+    const p = plots.find((q) => q.id === id);
+    check(!!p, `${label}: figure ${id} exists`);
+    if (p) check(p.canvas && p.colored > 150 && p.width > 200 && p.height > 100, `${label}: figure ${id} has a drawn canvas`, p);
+  }
+  const extra = plots.filter((p) => !expected.includes(p.id));
+  for (const p of extra) check(p.canvas && p.colored > 150, `${label}: extra figure ${p.id} is drawn`, p);
+  return plots;
+}
+
+async function shot(page, name) {
+  mkdirSync(SHOTS, { recursive: true });
+  const path = join(SHOTS, name);
+  await page.screenshot({ path, fullPage: true });
+  console.log(`     screenshot ${path}`);
+}
+
+// ---- the steps
+
+async function testDashboard(daemon, server) {
+  const context = await browserContext();
+  const page = await context.newPage();
+  const { errors, state } = watch(page, 'dashboard');
+  const go = async (hash) => {
+    await page.goto(`${server.base}/${hash}`);
+  };
+
+  // Jobs list (empty at first).
+  await go('#/jobs');
+  await page.waitForSelector('table.jobs');
+  check((await page.textContent('main')).includes('No jobs yet'), 'jobs page lists no jobs at first');
+
+  // Submit the arm2-line example through the form.
+  await go('#/submit');
+  await page.waitForSelector('#example option[value="arm2-line"]', { state: 'attached' });
+  await page.selectOption('#example', 'arm2-line');
+  await page.waitForFunction(() => document.querySelector('#job-text').value.includes('arm2 line task'));
+  await page.click('#submit');
+  await page.waitForFunction(() => /^#\/jobs\/j[a-z0-9]+$/.test(location.hash), null, { timeout: 15000 });
+  const jobId = (await page.evaluate(() => location.hash)).split('/')[2];
+  check(/^j[a-z0-9]+$/.test(jobId), 'submitting the example goes to its job page', jobId);
+  await page.waitForSelector('#job-status[data-status="succeeded"]', { timeout: 180000 });
+  check(true, 'the job page shows succeeded');
+  await page.waitForSelector('#result[data-ready="true"]', { timeout: 30000 });
+  const expected = ['ee-path', 'dlcc-iterations', 'starts-agreement', 'joint-angles:0', 'joint-angles:1', 'joint-velocities:0', 'joint-velocities:1', 'jerk:0', 'jerk:1', 'torque:0', 'torque:1', 'euler-vs-refined'];
+  await checkPlots(page, expected, 'job page', '#result');
+  check(!(await page.$('figure.plot[data-plot="zmp"]')), 'job page: no ZMP figure for arm2 (no support)');
+  const summaryRows = await page.$$eval('table.summary tr[data-row]', (rows) => rows.map((r) => [r.dataset.row, r.querySelector('td.num').textContent]));
+  for (const key of ['dlcc_i', 'torque_only', 'dlcc_ii', 'refined', 'ipopt', 'agreement', 'headline']) {
+    const row = summaryRows.find(([k]) => k === key);
+    check(row && row[1] !== '—', `summary table has ${key}`, row);
+  }
+  const explanation = await page.textContent('.certificate .explanation');
+  check(/limited to .* kg/.test(explanation), 'the certificate explains what limits the payload', explanation);
+  const starts = await page.$$('section[data-section="starts"] tbody tr');
+  check(starts.length === 4, 'the starts table lists 4 starts', starts.length);
+  // Fig. 5 holds every start (from optimal_history.csv) and the refinement.
+  const legend = await page.$$eval('figure[data-plot="dlcc-iterations"] .u-legend .u-series', (s) => s.length);
+  check(legend >= 6, 'Fig. 5 has a series per start plus the refinement', legend);
+  const jerkLegend = await page.textContent('figure[data-plot="jerk:0"] .u-legend');
+  check(jerkLegend.includes('+jerk_max') && jerkLegend.includes('−jerk_max'), 'the jerk figure has ±jerk_max', jerkLegend);
+  // Every download answers.
+  const downloads = await page.$$eval('[data-section="downloads"] a[data-download]', (as) => as.map((a) => a.getAttribute('href')));
+  check(downloads.length >= 6, 'downloads: archive, result.json, job.json and the CSVs', downloads);
+  const statuses = await page.evaluate(async (urls) => Promise.all(urls.map(async (u) => (await fetch(u)).status)), downloads);
+  check(statuses.every((s) => s === 200), 'every download link answers 200', statuses);
+  await shot(page, '02-job.png');
+
+  // An invalid job: the problem list names /task/duration_s and its line is marked.
+  await go('#/submit');
+  await page.waitForSelector('#example option[value="arm2-line"]', { state: 'attached' });
+  await page.selectOption('#example', 'arm2-line');
+  await page.waitForFunction(() => document.querySelector('#job-text').value.includes('arm2 line task'));
+  const text = await page.inputValue('#job-text');
+  const bad = text.replace(/"duration_s":\s*[0-9.]+/, '"duration_s": -1');
+  check(bad !== text, 'the example has a duration to break');
+  await page.fill('#job-text', bad);
+  state.allow = (e) => /status of 400/.test(e.text) && /\/v1\/jobs(\?|$)/.test(e.url);
+  await page.click('#submit');
+  const li = await page.waitForSelector('#problems li[data-pointer="/task/duration_s"]', { timeout: 15000 });
+  state.allow = () => false;
+  const liText = await li.textContent();
+  check(liText.includes('/task/duration_s') && /must be > 0/.test(liText), 'the problem list shows /task/duration_s with its message', liText);
+  const expectLine = bad.split('\n').findIndex((l) => l.includes('"duration_s"')) + 1;
+  check(Number(await li.getAttribute('data-line')) === expectLine, 'the problem points at the duration line', { line: await li.getAttribute('data-line'), expectLine });
+  const marked = await page.$$eval('.editor .backdrop span.bad', (s) => s.map((x) => x.dataset.problemLine));
+  check(marked.includes(String(expectLine)), 'the editor highlights the offending line', marked);
+  check((await page.evaluate(() => location.hash)) === '#/submit', 'an invalid job stays on the submit page');
+  await li.click();
+  await shot(page, '03-submit-invalid.png');
+
+  // A sweep of 2 jobs without the solver, submitted through the API.
+  const template = JSON.parse(text);
+  template.solver = { enabled: false };
+  const sweepRes = await fetch(`${daemon}/v1/sweeps`, {
+    method: 'POST',
+    headers: { 'Content-Type': 'application/json' },
+    body: JSON.stringify({ schema: 'dlcc.sweep/1', name: 'duration sweep', template, parameters: [{ pointer: '/task/duration_s', values: [1.0, 1.5] }] }),
+  });
+  const sweep = await sweepRes.json();
+  check(sweepRes.status === 201, 'the sweep is accepted', sweep);
+  await go('#/sweeps');
+  await page.waitForSelector(`tr[data-sweep="${sweep.id}"]`);
+  check(true, 'the sweeps page lists the sweep');
+  await go(`#/sweeps/${sweep.id}`);
+  await page.waitForSelector('[data-section="sweep-summary"][data-ready="true"]', { timeout: 60000 });
+  const rows = await page.$$eval('table.sweep-summary tbody tr', (trs) => trs.map((tr) => [...tr.querySelectorAll('td')].map((td) => td.textContent.trim())));
+  check(rows.length === 2, 'the sweep summary has 2 rows', rows);
+  check(rows.every((r) => r.includes('succeeded') && r.some((c) => /\d kg$/.test(c))), 'each row succeeded with a DLCC', rows);
+  check(rows[0]?.includes('1') && rows[1]?.includes('1.5'), 'the rows carry the swept durations', rows);
+  const counts = await page.textContent('[data-count="succeeded"]');
+  check(counts.includes('2'), 'the sweep counts 2 succeeded', counts);
+  await checkPlots(page, ['sweep:/task/duration_s'], 'sweep page');
+  const sweepLinks = await page.$$eval('a[data-download]', (as) => as.map((a) => a.getAttribute('href')));
+  const sweepStatuses = await page.evaluate(async (urls) => Promise.all(urls.map(async (u) => (await fetch(u)).status)), sweepLinks);
+  check(sweepLinks.length === 3 && sweepStatuses.every((s) => s === 200), 'sweep archive and summary downloads answer 200', { sweepLinks, sweepStatuses });
+  await shot(page, '04-sweep.png');
+  await go('#/sweeps');
+  await page.waitForSelector(`tr[data-sweep="${sweep.id}"] .badge.st-succeeded`);
+  await shot(page, '05-sweeps.png');
+
+  // A schedule run twice by hand: its runs and trend.
+  const schedRes = await fetch(`${daemon}/v1/schedules`, {
+    method: 'POST',
+    headers: { 'Content-Type': 'application/json' },
+    body: JSON.stringify({ schema: 'dlcc.schedule/1', name: 'nightly durations', cron: '0 3 * * *', time_zone: 'Europe/Berlin', sweep: { schema: 'dlcc.sweep/1', name: 'nightly', template, parameters: [{ pointer: '/task/duration_s', values: [1.0, 1.5] }] } }),
+  });
+  const sched = await schedRes.json();
+  check(schedRes.status === 201, 'the schedule is accepted', sched);
+  for (let i = 0; i < 2; i++) {
+    const t = await fetch(`${daemon}/v1/schedules/${sched.id}/trigger`, { method: 'POST', headers: { 'Content-Length': '0' } });
+    await t.arrayBuffer();
+    check(t.status === 201 || t.status === 200, `schedule trigger ${i + 1} answers`, t.status);
+    await waitFor(async () => {
+      const tr = await (await fetch(`${daemon}/v1/schedules/${sched.id}/trend`)).json();
+      return tr.runs.length === i + 1 && tr.runs.every((r) => r.status === 'finished');
+    }, 'the scheduled sweep to finish', 60000);
+  }
+  await go('#/schedules');
+  await page.waitForSelector(`tr[data-schedule="${sched.id}"]`);
+  const schedRow = await page.textContent(`tr[data-schedule="${sched.id}"]`);
+  check(schedRow.includes('0 3 * * *') && schedRow.includes('Europe/Berlin'), 'the schedules page shows cron and zone', schedRow);
+  await shot(page, '06-schedules.png');
+  await go(`#/schedules/${sched.id}`);
+  await page.waitForSelector('figure[data-plot="schedule-trend"]', { timeout: 20000 });
+  await checkPlots(page, ['schedule-trend'], 'schedule page');
+  const runRows = await page.$$('[data-section="runs"] tbody tr');
+  check(runRows.length === 2, 'the schedule page lists its 2 runs', runRows.length);
+  await shot(page, '07-schedule.png');
+
+  // The jobs list now: the submitted job with its headline DLCC; the status filter.
+  await go('#/jobs');
+  await page.waitForSelector(`tr[data-job="${jobId}"]`);
+  const jobRowText = await page.textContent(`tr[data-job="${jobId}"]`);
+  check(/succeeded/.test(jobRowText) && /\d kg/.test(jobRowText), 'the jobs list shows the job with its headline DLCC', jobRowText);
+  await page.selectOption('#status-filter', 'succeeded');
+  await page.waitForFunction(() => location.hash === '#/jobs?status=succeeded');
+  await page.waitForSelector('table.jobs tbody tr[data-status]');
+  const listed = await page.$$eval('table.jobs tbody tr[data-status]', (trs) => trs.map((t) => t.dataset.status));
+  check(listed.length >= 7 && listed.every((s) => s === 'succeeded'), 'the status filter lists only succeeded jobs', listed);
+  await page.selectOption('#status-filter', '');
+  await page.waitForSelector(`tr[data-job="${jobId}"]`);
+  await shot(page, '01-jobs.png');
+
+  check(errors.length === 0, 'the dashboard logged no console or page error', errors);
+}
+
+// A biped10-line result: the sample when it exists, else one the daemon computes now.
+async function reportSample(daemon) {
+  if (existsSync(SAMPLE)) return { json: readFileSync(SAMPLE, 'utf8'), from: SAMPLE };
+  const job = await (await fetch(`${daemon}/v1/examples/biped10-line`)).text();
+  const res = await fetch(`${daemon}/v1/jobs`, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: job });
+  const { id } = await res.json();
+  await waitFor(async () => (await (await fetch(`${daemon}/v1/jobs/${id}`)).json()).status === 'succeeded', 'the biped10-line job', 180000);
+  return { json: await (await fetch(`${daemon}/v1/jobs/${id}/result`)).text(), from: `job ${id}` };
+}
+
+async function testReport(daemon) {
+  const template = readFileSync(join(dist, 'report.html.in'), 'utf8');
+  check(template.split(PLACEHOLDER).length === 2, 'the report template holds the placeholder exactly once');
+  const { json, from } = await reportSample(daemon);
+  console.log(`     report data from ${from}`);
+  const filled = template.replace(PLACEHOLDER, () => PLACEHOLDER.replace('@DLCC_DATA@', json.replace(/<\//g, '<\\/')));
+  const dir = mkdtempSync(join(tmpdir(), 'dlcc-report-'));
+  cleanups.push(() => rmSync(dir, { recursive: true, force: true }));
+  const file = join(dir, 'report.html');
+  writeFileSync(file, filled);
+
+  const context = await browserContext({ offline: true });
+  const page = await context.newPage();
+  const { errors } = watch(page, 'report');
+  const requests = [];
+  page.on('request', (r) => {
+    if (!r.url().startsWith('file:') && !r.url().startsWith('blob:') && !r.url().startsWith('data:')) requests.push(r.url());
+  });
+  await page.goto(pathToFileURL(file).href);
+  await page.waitForSelector('body[data-ready="true"]', { timeout: 20000 });
+  const expected = ['ee-path', 'dlcc-iterations', 'starts-agreement', 'joint-angles:0', 'joint-angles:1', 'joint-velocities:0', 'joint-velocities:1', 'zmp', 'jerk:0', 'jerk:1', 'torque:0', 'torque:1', 'euler-vs-refined'];
+  await checkPlots(page, expected, 'report');
+  const title = await page.textContent('h1');
+  check(title.includes('biped10 line task'), 'the report is titled with the job name', title);
+  const cert = await page.textContent('.certificate .explanation');
+  check(cert.includes('zmp'), 'the report certificate names the ZMP bound', cert);
+  const zmpLegend = await page.textContent('figure[data-plot="zmp"] .u-legend');
+  check(zmpLegend.includes('lower bound') && zmpLegend.includes('upper bound'), 'the ZMP figure has its support bounds', zmpLegend);
+  check(requests.length === 0, 'the report makes no network request', requests);
+  await shot(page, '08-report.png');
+  check(errors.length === 0, 'the report logged no console or page error', errors);
+}
+
+async function main() {
+  const binary = process.argv[2];
+  if (!binary || !existsSync(binary)) {
+    console.error('usage: node test/dashboard.test.mjs PATH_TO_DLCCD');
+    process.exit(2);
+  }
+  if (!existsSync(CHROMIUM)) {
+    console.error(`no Chromium at ${CHROMIUM} (apt-get install chromium, or set CHROMIUM)`);
+    process.exit(2);
+  }
+  // dist/ must be what build.mjs makes of src/ now.
+  const built = build();
+  for (const [name, text] of Object.entries(built)) {
+    const path = join(dist, name);
+    check(existsSync(path) && readFileSync(path, 'utf8') === text, `dist/${name} is up to date (node build.mjs)`);
+  }
+  const daemon = await startDaemon(resolve(binary));
+  const server = await pageServer(daemon.base);
+  console.log(`dlccd at ${daemon.base}; dashboard at ${server.base} (${server.proxied ? 'test proxy: dlccd does not serve / yet' : 'served by dlccd'})`);
+  await testDashboard(daemon.base, server);
+  await testReport(daemon.base);
+}
+
+try {
+  await main();
+} catch (e) {
+  check(false, 'the test ran to the end', e.stack || e.message);
+} finally {
+  await cleanup();
+  console.log(`${passed} passed, ${failed} failed`);
+  process.exit(failed ? 1 : 0);
+}
