@@ -71,6 +71,16 @@ if(DLCC_BUILD_TESTS)
   else()
     message(WARNING "node not found: the ajv schema tests are not registered")
   endif()
+  # The Python client (standard library only) against real daemons.
+  find_package(Python3 COMPONENTS Interpreter)
+  if(Python3_FOUND)
+    add_test(NAME python_client
+             COMMAND ${Python3_EXECUTABLE} -m unittest discover -s ${PROJECT_SOURCE_DIR}/clients/python/tests)
+    set_tests_properties(python_client PROPERTIES LABELS "integration" TIMEOUT 300
+                         ENVIRONMENT "DLCCD=$<TARGET_FILE:dlccd>")
+  else()
+    message(WARNING "python3 not found: the Python client tests are not registered")
+  endif()
 endif()
 
 if(DLCC_BUILD_BENCHMARKS)
