@@ -10,6 +10,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(DLCC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(DLCC_SANITIZE_THREAD "Build with ThreadSanitizer (not together with DLCC_SANITIZE)" OFF)
 option(DLCC_WERROR "Treat warnings as errors (CI)" OFF)
 option(DLCC_BUILD_TESTS "Build the tests" ON)
 option(DLCC_BUILD_BENCHMARKS "Build the benchmarks" ON)
@@ -23,6 +24,10 @@ target_compile_options(dlcc_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
 if(DLCC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(DLCC_SANITIZE_THREAD)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED CONFIG)

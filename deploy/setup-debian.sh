@@ -10,6 +10,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev
   libcpp-httplib-dev libsqlite3-dev libarchive-dev libspdlog-dev libfmt-dev libtomlplusplus-dev
   sqlite3 curl python3 tzdata
+  chromium
   libgtest-dev libgmock-dev libbenchmark-dev
   nodejs npm
 )

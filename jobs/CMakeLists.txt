@@ -7,6 +7,10 @@ dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/sqlite/0002_sweeps.
 dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/sqlite/0003_schedules.sql
   dlcc::jobs::internal kSqliteMigration0003 migration_0003_cc)
 
+# The offline report template, built by clients/dashboard (build.mjs) and kept in the tree.
+dlcc_embed_text(${PROJECT_SOURCE_DIR}/clients/dashboard/dist/report.html.in
+  dlcc::jobs::internal kReportTemplate report_template_cc)
+
 add_library(dlcc_jobs
   json_reader.cc
   job_decoder.cc
@@ -17,6 +21,7 @@ add_library(dlcc_jobs
   ${migration_0001_cc}
   ${migration_0002_cc}
   ${migration_0003_cc}
+  ${report_template_cc}
   store/sqlite_schedules.cc
   schedule/schedule_spec.cc
   scheduler.cc

@@ -10,7 +10,15 @@
 #include "jobs/artifacts.h"
 
 namespace dlcc::jobs {
+
+namespace internal {
+// clients/dashboard/dist/report.html.in, compiled in (jobs/CMakeLists.txt).
+extern const char* const kReportTemplate;
+}  // namespace internal
+
 namespace {
+
+constexpr std::string_view kDataPlaceholder = "@DLCC_DATA@";
 
 bool IsPlainName(const std::string& name) {
   if (name.empty() || name.front() == '/' || name.size() > 200) return false;
@@ -22,6 +30,25 @@ bool IsPlainName(const std::string& name) {
 }
 
 }  // namespace
+
+std::string JobReportHtml(const std::string& data_json) {
+  std::string html = internal::kReportTemplate;
+  const size_t at = html.find(kDataPlaceholder);
+  DLCC_DEMAND(at != std::string::npos);
+  // Inside <script> the JSON must not contain "</" or "<!--": every '<' (it can only stand in a
+  // JSON string) becomes the JSON escape \u003c, which parses back to the same text.
+  std::string data;
+  data.reserve(data_json.size() + 64);
+  for (const char c : data_json) {
+    if (c == '<') {
+      data += "\\u003c";
+    } else {
+      data += c;
+    }
+  }
+  html.replace(at, kDataPlaceholder.size(), data);
+  return html;
+}
 
 std::string DescribeResultFile(const std::string& name) {
   static const std::map<std::string, std::string> kDescriptions = {
@@ -38,6 +65,9 @@ std::string DescribeResultFile(const std::string& name) {
        "bounds, ZMP, end-effector position"},
       {"optimal_history.csv", "the ILP's iteration history of every start: DLCC, step, defect"},
       {"README.txt", "this file"},
+      {"report.html",
+       "the offline report: open it in a browser (no network needed) for the plots of the "
+       "dashboard's job page"},
   };
   auto it = kDescriptions.find(name);
   return it == kDescriptions.end() ? std::string() : it->second;

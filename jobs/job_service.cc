@@ -250,6 +250,20 @@ std::filesystem::path JobService::ArchivePath(const JobRecord& job) {
     std::optional<std::string> content = artifacts_.Read(job.result_directory, name);
     if (content) members.push_back({name, std::move(*content)});
   }
+  // The offline report: the job, its result and every start's iteration history inline.
+  nlohmann::json report = {{"id", job.id}};
+  for (const JobFile& member : members) {
+    if (member.name == "result.json" || member.name == "job.json") {
+      report[member.name == "job.json" ? "job" : "result"] =
+          nlohmann::json::parse(member.content, nullptr, false);
+    } else if (member.name == "optimal_history.csv") {
+      report["optimal_history_csv"] = member.content;
+    }
+  }
+  if (report.contains("result") && !report["result"].is_discarded()) {
+    members.push_back({"report.html", JobReportHtml(report.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace))});
+    names.push_back("report.html");
+  }
   names.push_back("README.txt");
   members.push_back({"README.txt", JobArchiveReadme(job.id, names)});
   WriteTarGz(path, "dlcc-" + job.id, members, job.finished_ms.value_or(NowMs()) / 1000);

@@ -80,6 +80,32 @@ tags:
     description: Sweeps and jobs started by a cron expression in an IANA time zone.
 
 paths:
+  /:
+    parameters:
+      - $ref: "#/components/parameters/RequestId"
+    get:
+      operationId: getDashboard
+      tags: [health]
+      summary: The web dashboard
+      description: |
+        The dashboard (clients/dashboard): one self-contained HTML page, no network needed beyond
+        this server. Its API calls send the bearer token the user types in, so the page itself
+        needs no token.
+      x-dlcc-role: public
+      security: []
+      responses:
+        "200":
+          description: The page.
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/XRequestId"
+          content:
+            text/html:
+              schema:
+                type: string
+        "500":
+          $ref: "#/components/responses/Internal"
+
   /healthz:
     parameters:
       - $ref: "#/components/parameters/RequestId"

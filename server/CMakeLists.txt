@@ -15,6 +15,9 @@ foreach(example ${DLCC_EXAMPLES})
   string(APPEND DLCC_EXAMPLE_DECLARATIONS "extern const char* const kExample_${symbol};\n")
   string(APPEND DLCC_EXAMPLE_ENTRIES "      {\"${example}\", internal::kExample_${symbol}},\n")
 endforeach()
+# The web dashboard served at `/`, built by clients/dashboard (build.mjs) and kept in the tree.
+dlcc_embed_text(${PROJECT_SOURCE_DIR}/clients/dashboard/dist/dashboard.html
+  dlcc::server::internal kDashboardHtml dashboard_cc)
 configure_file(examples.cc.in ${CMAKE_CURRENT_BINARY_DIR}/examples.cc @ONLY)
 
 add_library(dlcc_server
@@ -24,6 +27,7 @@ add_library(dlcc_server
   http_api.cc
   ${CMAKE_CURRENT_BINARY_DIR}/examples.cc
   ${example_sources}
+  ${dashboard_cc}
 )
 target_include_directories(dlcc_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(dlcc_server PUBLIC ${HTTPLIB_CFLAGS_OTHER})

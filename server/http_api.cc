@@ -17,6 +17,11 @@
 
 namespace dlcc::server {
 
+namespace internal {
+// clients/dashboard/dist/dashboard.html, compiled in (server/CMakeLists.txt).
+extern const char* const kDashboardHtml;
+}  // namespace internal
+
 // One request as a handler sees it.
 struct HttpApi::Context {
   const httplib::Request& request;
@@ -123,6 +128,7 @@ HttpApi::HttpApi(jobs::JobService& service, jobs::Scheduler& scheduler, const Da
   auto bind = [this](void (HttpApi::*handler)(Context&)) {
     return [this, handler](Context& c) { (this->*handler)(c); };
   };
+  Add("GET", "/", false, R::kRead, bind(&HttpApi::Dashboard));
   Add("GET", "/healthz", false, R::kRead, bind(&HttpApi::Health));
   Add("GET", "/readyz", false, R::kRead, bind(&HttpApi::Ready));
   Add("GET", "/metrics", true, R::kRead, bind(&HttpApi::MetricsText));
@@ -305,6 +311,15 @@ void HttpApi::Dispatch(const httplib::Request& request, httplib::Response& respo
   metrics_.ObserveRequest(c.route, request.method, response.status, seconds);
   log_->debug("[{}] {} {} -> {} in {:.2f} ms{}", request_id, request.method, request.path,
               response.status, seconds * 1e3, c.token_name.empty() ? "" : " by " + c.token_name);
+}
+
+void HttpApi::Dashboard(Context& c) {
+  // A static page: its API calls carry the token the user types in.
+  c.response.status = 200;
+  c.response.set_header("Cache-Control", "no-cache");
+  c.response.set_header("X-Content-Type-Options", "nosniff");
+  c.response.set_header("X-Frame-Options", "DENY");
+  c.response.set_content(internal::kDashboardHtml, "text/html; charset=utf-8");
 }
 
 void HttpApi::Health(Context& c) { c.Json(200, {{"status", "ok"}}); }

@@ -68,6 +68,7 @@ class HttpApi {
   bool Authorize(Context& context, const Route& route);
 
   // Handlers.
+  void Dashboard(Context& c);
   void Health(Context& c);
   void Ready(Context& c);
   void MetricsText(Context& c);

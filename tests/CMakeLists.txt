@@ -64,6 +64,13 @@ if(DLCC_BUILD_TESTS)
              COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/remote_test.sh $<TARGET_FILE:dlcc> $<TARGET_FILE:dlccd>
                      ${PROJECT_SOURCE_DIR})
     set_tests_properties(cli_remote_end_to_end PROPERTIES LABELS "integration" TIMEOUT 300)
+    # The dashboard: dist/ is what build.mjs makes of src/, and the pages work in Chromium.
+    add_test(NAME dashboard_dist_up_to_date
+             COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/clients/dashboard/build.mjs --check)
+    set_tests_properties(dashboard_dist_up_to_date PROPERTIES LABELS "unit")
+    add_test(NAME dashboard_browser
+             COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/clients/dashboard/test/dashboard.test.mjs $<TARGET_FILE:dlccd>)
+    set_tests_properties(dashboard_browser PROPERTIES LABELS "browser;integration" TIMEOUT 300)
     # schemas/openapi.yaml against the live routes of a real dlccd (every operation exercised).
     add_test(NAME openapi_live_routes
              COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/tests/schema/check_openapi.mjs $<TARGET_FILE:dlccd>)

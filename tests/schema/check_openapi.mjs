@@ -695,7 +695,9 @@ async function waitFinished(api, id, timeoutMs = 60000) {
 async function mainScenario(api) {
   const unknownId = "nosuchjob0";
 
-  // Health and discovery.
+  // The dashboard, health and discovery.
+  const page = await api.call("GET /", { expect: [200] });
+  if (page.status === 200 && !/<html/i.test(page.text)) fail("GET /", "not an HTML page");
   await api.call("GET /healthz", { expect: [200] });
   await api.call("GET /readyz", { expect: [200] });
   const metrics = await api.call("GET /metrics", { expect: [200] });

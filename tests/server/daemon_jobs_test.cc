@@ -87,7 +87,8 @@ TEST(DaemonJobs, EveryShippedExampleFromSubmissionToArchiveMatchesDlccSolve) {
       files.insert(entry.path().filename().string());
     }
     for (const char* expected : {"job.json", "result.json", "given_path_series.csv",
-                                 "optimal_trajectory.csv", "optimal_history.csv", "README.txt"}) {
+                                 "optimal_trajectory.csv", "optimal_history.csv", "README.txt",
+                                 "report.html"}) {
       EXPECT_TRUE(files.count(expected)) << expected << " missing from the archive";
     }
     EXPECT_EQ(nlohmann::json::parse(ReadText(folder / "job.json")),
@@ -95,6 +96,10 @@ TEST(DaemonJobs, EveryShippedExampleFromSubmissionToArchiveMatchesDlccSolve) {
     EXPECT_EQ(nlohmann::json::parse(ReadText(folder / "result.json")), served);
     const std::string readme = ReadText(folder / "README.txt");
     for (const std::string& file : files) EXPECT_NE(readme.find(file), std::string::npos) << file;
+    // The offline report carries the result inline (every '<' escaped), not the placeholder.
+    const std::string report = ReadText(folder / "report.html");
+    EXPECT_EQ(report.find("@DLCC_DATA@"), std::string::npos);
+    EXPECT_NE(report.find("\"headline_dlcc_kg\""), std::string::npos);
     const std::string series = ReadText(folder / "given_path_series.csv");
     EXPECT_EQ(series.rfind("t_s,", 0), 0u) << series.substr(0, 80);
 

@@ -46,6 +46,7 @@ function route() {
   const m = re.exec(path);
   if (m[1]) params.id = m[1];
   document.body.dataset.page = path.split('/')[1] + (m[1] ? '-detail' : '');
+  document.body.dataset.route = location.hash;
   fn(view, params, { signal: controller.signal });
 }
 

@@ -40,12 +40,12 @@ function widthOf(box) {
   return Math.max(280, Math.floor(w));
 }
 
-function track(u, box, height, aspect) {
+function track(u, box, height, aspect, fit = (w) => w) {
   live.add(u);
   if (typeof ResizeObserver !== 'undefined') {
-    let last = widthOf(box);
+    let last = fit(widthOf(box));
     const ro = new ResizeObserver(() => {
-      const w = widthOf(box);
+      const w = fit(widthOf(box));
       if (w !== last && u.root.isConnected) {
         last = w;
         u.setSize({ width: w, height: aspect ? aspectHeight(w, aspect, height) : height });
@@ -74,7 +74,6 @@ function axis(label, extra = {}) {
     font: '11px system-ui, sans-serif',
     grid: { stroke: '#e6e8ec', width: 1 },
     ticks: { stroke: '#c9cdd4', width: 1, size: 4 },
-    values: (u, splits) => splits.map((v) => (v == null ? '' : num(v, 3))),
     ...extra,
   };
 }
@@ -139,7 +138,10 @@ export function lineChart(box, series, opts = {}) {
       ...series.map(seriesOpts),
     ],
     axes: [
-      axis(opts.xLabel, opts.time ? { values: undefined } : opts.xValues ? { values: opts.xValues, splits: opts.xSplits } : {}),
+      axis(opts.xLabel, {
+        ...(opts.time ? { values: undefined } : opts.xValues ? { values: opts.xValues, splits: opts.xSplits } : {}),
+        ...(opts.xAxisSize ? { size: opts.xAxisSize } : {}),
+      }),
       axis(opts.yLabel, { size: 62 }),
     ],
     bands: opts.bands,
@@ -199,8 +201,10 @@ export function xyChart(box, series, opts = {}) {
   const ex = extent(...series.map((s) => s.x));
   const ey = extent(...series.map((s) => s.y));
   const maxHeight = opts.height || 420;
-  const w0 = widthOf(box);
   const aspect = ex && ey ? Math.min(3, Math.max(0.9, (ex[1] - ex[0] || 1) / (ey[1] - ey[0] || 1))) : 1.6;
+  // As wide as the path needs at the largest height (plus room for the axes), not wider.
+  const fit = (w) => Math.min(w, Math.round(maxHeight * aspect * 1.25 + 120));
+  const w0 = fit(widthOf(box));
   const h0 = aspectHeight(w0, aspect, maxHeight);
   const ranges = (u) => {
     const w = u.bbox?.width ? u.bbox.width : w0 - 80;
@@ -233,26 +237,34 @@ export function xyChart(box, series, opts = {}) {
       })),
     ],
     axes: [axis(opts.xLabel), axis(opts.yLabel, { size: 62 })],
-    hooks: {
-      setSize: [
-        (u) => {
-          const r = ranges(u);
-          u.batch(() => {
-            u.setScale('x', { min: r.x[0], max: r.x[1] });
-            u.setScale('y', { min: r.y[0], max: r.y[1] });
-          });
-        },
-      ],
-    },
+    hooks: { setSize: [(u) => equalize(u, ranges)] },
   };
   const data = [null, ...series.map((s) => [s.x, s.y])];
   const u = new uPlot(o, data, box);
+  equalize(u, ranges);
+  return track(u, box, maxHeight, aspect, fit);
+}
+
+// Sets the scales of an equal-scale plot to its ranges for the current size; a size change
+// caused by the new scales (wider tick labels) comes back here and stops once nothing changes.
+function equalize(u, ranges) {
+  if (u._equalizing) return;
   const r = ranges(u);
-  u.batch(() => {
-    u.setScale('x', { min: r.x[0], max: r.x[1] });
-    u.setScale('y', { min: r.y[0], max: r.y[1] });
-  });
-  return track(u, box, maxHeight, aspect);
+  const same = (k, [lo, hi]) => {
+    const s = u.scales[k];
+    const tol = 1e-9 * Math.max(1e-12, hi - lo);
+    return s && Math.abs(s.min - lo) <= tol && Math.abs(s.max - hi) <= tol;
+  };
+  if (same('x', r.x) && same('y', r.y)) return;
+  u._equalizing = true;
+  try {
+    u.batch(() => {
+      u.setScale('x', { min: r.x[0], max: r.x[1] });
+      u.setScale('y', { min: r.y[0], max: r.y[1] });
+    });
+  } finally {
+    u._equalizing = false;
+  }
 }
 
 // A bar chart with labelled categories. bars: [{label, values (per category, null to skip),
@@ -331,4 +343,21 @@ function markersOnly(size) {
     }
     return { stroke: path, fill: null, clip: null, band: null, gaps: null, flags: 0 };
   };
+}
+
+// Splits at whole numbers only (iteration axes).
+export function integerSplits(u, axisIdx, min, max) {
+  const lo = Math.ceil(min);
+  const hi = Math.floor(max);
+  const step = Math.max(1, Math.ceil((hi - lo + 1) / 12));
+  const out = [];
+  for (let v = lo; v <= hi; v += step) out.push(v);
+  return out;
+}
+
+// A range with some room on both sides, so lines at the extremes are not drawn on the frame.
+export function padRange(u, min, max) {
+  if (min == null || max == null) return [0, 1];
+  const d = max - min || Math.abs(max) || 1;
+  return [min - 0.06 * d, max + 0.06 * d];
 }

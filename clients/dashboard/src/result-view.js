@@ -2,7 +2,7 @@
 // the starts and every figure. Used by the dashboard's job page and by the offline report.
 
 import { h, num, kg, percent, duration, withUnit, facts, table, col, extent, isNumber } from './util.js';
-import { figure, lineChart, xyChart, barChart, PALETTE, GREY } from './plots.js';
+import { figure, lineChart, xyChart, barChart, integerSplits, padRange, PALETTE, GREY } from './plots.js';
 
 // One colour per source, the same in every figure.
 export const SOURCE = {
@@ -229,7 +229,7 @@ export function renderFigures(result, ctx = {}) {
   const ilpFigs = [];
   const hists = iterationHistories(result, ctx.historyRows);
   if (hists.length || result.refined?.history?.length) {
-    plot(ilpFigs, 'dlcc-iterations', 'DLCC per ILP iteration (Fig. 5)', hists.length > 1 || !o?.starts?.length || ctx.historyRows ? 'Payload of each LP solve, every start; the refinement on the continuous model dashed.' : 'Payload of each LP solve of the best start (the result keeps only its history); the refinement dashed.', (box) => {
+    plot(ilpFigs, 'dlcc-iterations', 'DLCC per ILP iteration (Fig. 5)', hists.length > 1 || !o?.starts?.length || ctx.historyRows ? 'Payload of each LP solve, every start; the refinement on the continuous model dashed.' : `Payload of each LP solve of the best start, ${o.best_start} (result.json keeps only its history; optimal_history.csv has every start’s); the refinement on the continuous model dashed.`, (box) => {
       const series = hists.map((s, i) => ({
         label: s.label,
         x: s.history.map((it) => it.iteration),
@@ -252,7 +252,7 @@ export function renderFigures(result, ctx = {}) {
         { label: 'differs', values: o.starts.map((s, i) => (agrees[i] === false ? s.dlcc_kg : null)), color: '#d1342f' },
       ];
       const lines = isNumber(g.dlcc_kg) ? [{ label: 'DLCC I (given path)', value: g.dlcc_kg, color: SOURCE.given.color }] : [];
-      return barChart(box, cats.map(shortLabel), bars.filter((b) => b.values.some((v) => v != null)), { xLabel: 'start', yLabel: 'DLCC II (kg)', lines, height: 280 });
+      return barChart(box, cats.map(shortLabel), bars.filter((b) => b.values.some((v) => v != null)), { xLabel: 'start', yLabel: 'DLCC II (kg)', lines, height: 280, xAxisSize: 64 });
     });
   }
   groups.push({ title: null, figs: ilpFigs });
@@ -319,8 +319,8 @@ export function renderFigures(result, ctx = {}) {
         const series = [{ label: SOURCE.given.label, x: gs.t_s, y: col(gs.tau_Nm, j), color: SOURCE.given.color, width: 2 }];
         if (ot?.tau_Nm) series.push({ label: SOURCE.optimal.label, ...heldOver(ot, col(ot.tau_Nm, j)), color: SOURCE.optimal.color, width: 1.8, stepped: true });
         if (rt?.tau_Nm) series.push({ label: SOURCE.refined.label, ...heldOver(rt, col(rt.tau_Nm, j)), color: SOURCE.refined.color, width: 1.8, stepped: true, dash: [7, 5] });
-        if (gs.tau_lower_Nm) series.push({ label: 'lower bound', x: gs.t_s, y: col(gs.tau_lower_Nm, j), color: GREY, dash: [4, 4], width: 1.5 });
-        if (gs.tau_upper_Nm) series.push({ label: 'upper bound', x: gs.t_s, y: col(gs.tau_upper_Nm, j), color: GREY, dash: [10, 4], width: 1.5 });
+        if (gs.tau_lower_Nm) series.push({ label: 'lower bound (given)', x: gs.t_s, y: col(gs.tau_lower_Nm, j), color: GREY, dash: [4, 4], width: 1.5 });
+        if (gs.tau_upper_Nm) series.push({ label: 'upper bound (given)', x: gs.t_s, y: col(gs.tau_upper_Nm, j), color: GREY, dash: [10, 4], width: 1.5 });
         if (ot?.tau_lower_Nm) series.push({ label: 'lower bound (optimal)', ...heldOver(ot, col(ot.tau_lower_Nm, j)), color: '#b07a7a', dash: [2, 3], width: 1.2, stepped: true });
         if (ot?.tau_upper_Nm) series.push({ label: 'upper bound (optimal)', ...heldOver(ot, col(ot.tau_upper_Nm, j)), color: '#b07a7a', dash: [2, 3], width: 1.2, stepped: true });
         return lineChart(box, series, { xLabel: 'time (s)', yLabel: 'torque (N m)', yRange: padRange });
@@ -355,25 +355,11 @@ function legendKey(optimal, refined) {
   return h('p.keys', item(SOURCE.given), optimal ? item(SOURCE.optimal) : null, refined ? item(SOURCE.refined, true) : null, item(SOURCE.bound, true));
 }
 
+// A start's label on two lines: "perturbed(given_path, seed 1)" -> "perturbed" / "given_path, seed 1".
 function shortLabel(label) {
-  return label.length > 22 ? `${label.slice(0, 21)}…` : label;
-}
-
-// Splits at whole numbers only (iteration axes).
-function integerSplits(u, axisIdx, min, max) {
-  const lo = Math.ceil(min);
-  const hi = Math.floor(max);
-  const step = Math.max(1, Math.ceil((hi - lo + 1) / 12));
-  const out = [];
-  for (let v = lo; v <= hi; v += step) out.push(v);
-  return out;
-}
-
-// y range with some room above and below, so bounds are not drawn on the frame.
-function padRange(u, min, max) {
-  if (min == null || max == null) return [0, 1];
-  const d = max - min || Math.abs(max) || 1;
-  return [min - 0.06 * d, max + 0.06 * d];
+  const cut = (s) => (s.length > 20 ? `${s.slice(0, 19)}…` : s);
+  const m = /^([^(]+)\((.*)\)$/.exec(label);
+  return m ? `${cut(m[1])}\n${cut(m[2])}` : cut(label);
 }
 
 // Everything for one result: summary, certificate, starts, verification and figures.

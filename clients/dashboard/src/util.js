@@ -136,10 +136,6 @@ export function facts(pairs) {
   );
 }
 
-export function escapeRegExp(s) {
-  return s.replace(/[.*+?^${}()|[\]\\]/g, '\\$&');
-}
-
 export function isNumber(v) {
   return isNum(v);
 }
@@ -199,4 +195,10 @@ export function parseCsv(text) {
   const [head, ...body] = rows.filter((r) => r.length > 1 || r[0] !== '');
   if (!head) return [];
   return body.map((r) => Object.fromEntries(head.map((k, i) => [k, r[i] ?? ''])));
+}
+
+// Replaces an element's children (arrays flattened; null, undefined and false skipped).
+export function replace(el, ...children) {
+  clear(el);
+  return append(el, children);
 }

@@ -6,13 +6,16 @@
 // dashboard itself (GET / answers text/html) the browser talks to it directly; until then a small
 // HTTP server here serves dist/dashboard.html at / and proxies /v1/* to the daemon.
 // Environment: CHROMIUM (default /usr/bin/chromium), DLCC_SHOTS (screenshots, default
-// /tmp/dlcc-dashboard-shots), DLCC_TEST_PROXY=1 forces the proxy even when dlccd serves /.
+// /tmp/dlcc-dashboard-shots), DLCC_TEST_PROXY=1 forces the proxy even when dlccd serves /,
+// DLCC_CHECK_ARCHIVE_REPORT=1 checks the archive's report.html even when dlccd was built from
+// another dist/ (it is checked anyway when dlccd serves exactly dist/dashboard.html).
 // Ends with the line "N passed, M failed" and exits 1 on any failure.
 
 import { spawn } from 'node:child_process';
 import { mkdtempSync, mkdirSync, readFileSync, writeFileSync, existsSync, rmSync } from 'node:fs';
 import { createServer, request as httpRequest } from 'node:http';
 import { tmpdir } from 'node:os';
+import { gunzipSync } from 'node:zlib';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath, pathToFileURL } from 'node:url';
 import { chromium } from 'playwright-core';
@@ -79,11 +82,16 @@ async function waitFor(fn, what, ms = 20000) {
 
 // ---- the daemon
 
-async function startDaemon(binary) {
+async function startDaemon(binary, config = null) {
   const dir = mkdtempSync(join(tmpdir(), 'dlcc-dash-test-'));
   cleanups.push(() => rmSync(dir, { recursive: true, force: true }));
   const portFile = join(dir, 'port');
-  const child = spawn(binary, ['--data-dir', join(dir, 'data'), '--listen', '127.0.0.1:0', '--port-file', portFile, '--workers', '2', '--log-file', join(dir, 'dlccd.log')], {
+  const extra = [];
+  if (config) {
+    writeFileSync(join(dir, 'dlccd.toml'), config);
+    extra.push('--config', join(dir, 'dlccd.toml'));
+  }
+  const child = spawn(binary, [...extra, '--data-dir', join(dir, 'data'), '--listen', '127.0.0.1:0', '--port-file', portFile, '--workers', '2', '--log-file', join(dir, 'dlccd.log')], {
     stdio: ['ignore', 'inherit', 'inherit'],
   });
   let exited = null;
@@ -108,14 +116,22 @@ async function startDaemon(binary) {
 
 // ---- the page server: dlccd itself, or dist/dashboard.html with /v1 proxied to it
 
-async function pageServer(daemon) {
-  if (!process.env.DLCC_TEST_PROXY) {
+// dlccd compiles dist/dashboard.html in: when it serves exactly that file the test uses dlccd
+// itself; when it serves another one (a binary built before dist/ last changed) the test says so
+// and tests dist/dashboard.html through the proxy.
+async function pageServer(daemon, { forceProxy = false } = {}) {
+  const html = readFileSync(join(dist, 'dashboard.html'));
+  let served = 'none';
+  if (!process.env.DLCC_TEST_PROXY && !forceProxy) {
     const res = await fetch(`${daemon}/`);
     const type = res.headers.get('content-type') || '';
-    await res.arrayBuffer();
-    if (res.ok && type.startsWith('text/html')) return { base: daemon, proxied: false };
+    const body = Buffer.from(await res.arrayBuffer());
+    if (res.ok && type.startsWith('text/html')) {
+      if (body.equals(html)) return { base: daemon, proxied: false, inSync: true };
+      served = 'stale';
+      console.log('NOTE dlccd serves a dashboard other than dist/dashboard.html (built before dist/ changed?): testing dist/ through the proxy');
+    }
   }
-  const html = readFileSync(join(dist, 'dashboard.html'));
   const target = new URL(daemon);
   const server = createServer((req, res) => {
     if (req.url === '/' || req.url === '/index.html') {
@@ -143,7 +159,7 @@ async function pageServer(daemon) {
   cleanups.push(() => new Promise((r) => server.close(r)));
   // SSE connections stay open: end them when the test ends.
   cleanups.push(() => server.closeAllConnections?.());
-  return { base: `http://127.0.0.1:${server.address().port}`, proxied: true };
+  return { base: `http://127.0.0.1:${server.address().port}`, proxied: true, inSync: false, served };
 }
 
 // ---- the browser
@@ -230,8 +246,10 @@ async function testDashboard(daemon, server) {
   const context = await browserContext();
   const page = await context.newPage();
   const { errors, state } = watch(page, 'dashboard');
+  // Goes to a page and waits until the router has shown it (a hash change is handled later).
   const go = async (hash) => {
     await page.goto(`${server.base}/${hash}`);
+    await page.waitForFunction((h) => document.body.dataset.route === h, hash);
   };
 
   // Jobs list (empty at first).
@@ -298,6 +316,23 @@ async function testDashboard(daemon, server) {
   await li.click();
   await shot(page, '03-submit-invalid.png');
 
+  // A slow job: live progress per start from its event stream, then the cancel button.
+  const slow = JSON.parse(await (await fetch(`${daemon}/v1/examples/biped10-line`)).text());
+  slow.name = 'slow biped10 line (cancelled by the test)';
+  slow.discretization = { set_points: 300 };
+  const slowRes = await fetch(`${daemon}/v1/jobs`, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(slow) });
+  const slowJob = await slowRes.json();
+  check(slowRes.status === 201, 'the slow job is accepted', slowJob);
+  await go(`#/jobs/${slowJob.id}`);
+  await page.waitForFunction(() => document.querySelectorAll('[data-section="progress"] tbody tr').length >= 4, null, { timeout: 60000 });
+  const liveRows = await page.$$eval('[data-section="progress"] tbody tr', (trs) => trs.map((t) => [...t.cells].map((c) => c.textContent.trim())));
+  check(liveRows.length >= 4 && liveRows.every((r) => r.length === 8), 'live progress lists every start with iteration, DLCC and defect', liveRows);
+  await checkPlots(page, ['live-iterations'], 'running job');
+  await shot(page, '09-job-running.png');
+  await page.click('#cancel');
+  await page.waitForSelector('#job-status[data-status="cancelled"]', { timeout: 120000 });
+  check((await page.textContent('main')).includes('Error: cancelled'), 'the cancelled job shows its error code');
+
   // A sweep of 2 jobs without the solver, submitted through the API.
   const template = JSON.parse(text);
   template.solver = { enabled: false };
@@ -315,7 +350,7 @@ async function testDashboard(daemon, server) {
   await page.waitForSelector('[data-section="sweep-summary"][data-ready="true"]', { timeout: 60000 });
   const rows = await page.$$eval('table.sweep-summary tbody tr', (trs) => trs.map((tr) => [...tr.querySelectorAll('td')].map((td) => td.textContent.trim())));
   check(rows.length === 2, 'the sweep summary has 2 rows', rows);
-  check(rows.every((r) => r.includes('succeeded') && r.some((c) => /\d kg$/.test(c))), 'each row succeeded with a DLCC', rows);
+  check(rows.every((r) => r.includes('succeeded') && r.some((c) => /\d\s*kg$/.test(c))), 'each row succeeded with a DLCC', rows);
   check(rows[0]?.includes('1') && rows[1]?.includes('1.5'), 'the rows carry the swept durations', rows);
   const counts = await page.textContent('[data-count="succeeded"]');
   check(counts.includes('2'), 'the sweep counts 2 succeeded', counts);
@@ -361,7 +396,7 @@ async function testDashboard(daemon, server) {
   await go('#/jobs');
   await page.waitForSelector(`tr[data-job="${jobId}"]`);
   const jobRowText = await page.textContent(`tr[data-job="${jobId}"]`);
-  check(/succeeded/.test(jobRowText) && /\d kg/.test(jobRowText), 'the jobs list shows the job with its headline DLCC', jobRowText);
+  check(/succeeded/.test(jobRowText) && /\d\s*kg/.test(jobRowText), 'the jobs list shows the job with its headline DLCC', jobRowText);
   await page.selectOption('#status-filter', 'succeeded');
   await page.waitForFunction(() => location.hash === '#/jobs?status=succeeded');
   await page.waitForSelector('table.jobs tbody tr[data-status]');
@@ -371,7 +406,24 @@ async function testDashboard(daemon, server) {
   await page.waitForSelector(`tr[data-job="${jobId}"]`);
   await shot(page, '01-jobs.png');
 
+  // Pages of 3 jobs: next_page_token forward and back.
+  await go('#/jobs?limit=3');
+  const pageIds = () => page.$$eval('table.jobs tbody tr[data-job]', (trs) => trs.map((t) => t.dataset.job));
+  await page.waitForSelector('table.jobs tbody tr[data-job]');
+  const first = await pageIds();
+  check(first.length === 3, 'a page holds 3 jobs with limit=3', first);
+  await page.click('[data-pager="older"]');
+  await waitFor(async () => (await page.textContent('.pager')).includes('page 2'), 'page 2');
+  await page.waitForFunction((ids) => [...document.querySelectorAll('table.jobs tbody tr[data-job]')].every((t) => !ids.includes(t.dataset.job)), first);
+  const second = await pageIds();
+  check(second.length === 3 && second.every((id) => !first.includes(id)), 'the older page shows the next 3 jobs', { first, second });
+  await page.click('[data-pager="newer"]');
+  await waitFor(async () => (await page.textContent('.pager')).includes('page 1'), 'page 1 again');
+  await page.waitForFunction((ids) => [...document.querySelectorAll('table.jobs tbody tr[data-job]')].map((t) => t.dataset.job).join() === ids.join(), first);
+  check(true, 'the newer button goes back to the first page');
+
   check(errors.length === 0, 'the dashboard logged no console or page error', errors);
+  return { jobId };
 }
 
 // A biped10-line result: the sample when it exists, else one the daemon computes now.
@@ -384,37 +436,153 @@ async function reportSample(daemon) {
   return { json: await (await fetch(`${daemon}/v1/jobs/${id}/result`)).text(), from: `job ${id}` };
 }
 
+// The envelope form of the report data: the job adds the jerk limit from its constraints, the
+// history CSV every start's iterations. And the bare template says it has no data.
+async function testReportEnvelope(daemon, jobId) {
+  const template = readFileSync(join(dist, 'report.html.in'), 'utf8');
+  const get = async (name) => (await fetch(`${daemon}/v1/jobs/${jobId}/files/${name}`)).text();
+  const envelope = { id: jobId, result: JSON.parse(await get('result.json')), job: JSON.parse(await get('job.json')), optimal_history_csv: await get('optimal_history.csv') };
+  const dir = mkdtempSync(join(tmpdir(), 'dlcc-envelope-'));
+  cleanups.push(() => rmSync(dir, { recursive: true, force: true }));
+  const file = join(dir, 'report.html');
+  // Escaped as dlccd does it: every '<' as \u003c (so neither </script> nor <!-- can occur).
+  envelope.result.job_name += ' <!--<script> </script>';
+  const data = JSON.stringify(envelope).replace(/</g, '\\u003c');
+  writeFileSync(file, template.replace('@DLCC_DATA@', () => data));
+  const page = await openReport(file, ['ee-path', 'dlcc-iterations', 'jerk:0', 'jerk:1'], 'envelope report');
+  check((await page.textContent('h1')).endsWith(' <!--<script> </script>'), 'envelope report: a name with <!--<script> survives \\u003c escaping');
+  const series = await page.$$eval('figure[data-plot="dlcc-iterations"] .u-legend .u-series', (x) => x.length);
+  check(series >= 6, 'envelope report: Fig. 5 has every start from the history CSV', series);
+  const caption = await page.textContent('figure[data-plot="jerk:0"] figcaption');
+  check(caption.includes('job’s constraints'), 'envelope report: the jerk limit comes from the job', caption);
+  check((await page.textContent('main')).includes(`job ${jobId}`), 'envelope report: names the job id');
+
+  const empty = join(dir, 'empty.html');
+  writeFileSync(empty, template);
+  const context = await browserContext({ offline: true });
+  const p2 = await context.newPage();
+  const { errors } = watch(p2, 'unfilled template');
+  await p2.goto(pathToFileURL(empty).href);
+  await p2.waitForSelector('section.error');
+  check((await p2.textContent('main')).includes('No report data'), 'the unfilled template says it has no data');
+  check(errors.length === 0, 'the unfilled template logs no error', errors);
+}
+
 async function testReport(daemon) {
   const template = readFileSync(join(dist, 'report.html.in'), 'utf8');
   check(template.split(PLACEHOLDER).length === 2, 'the report template holds the placeholder exactly once');
-  const { json, from } = await reportSample(daemon);
-  console.log(`     report data from ${from}`);
+  const sample = await reportSample(daemon);
+  console.log(`     report data from ${sample.from}`);
+  // A job name that would end the <script> early unless `</` is escaped as the contract says.
+  const doc = JSON.parse(sample.json);
+  doc.job_name = `${doc.job_name} </script><!-- x`;
+  const json = JSON.stringify(doc);
   const filled = template.replace(PLACEHOLDER, () => PLACEHOLDER.replace('@DLCC_DATA@', json.replace(/<\//g, '<\\/')));
   const dir = mkdtempSync(join(tmpdir(), 'dlcc-report-'));
   cleanups.push(() => rmSync(dir, { recursive: true, force: true }));
   const file = join(dir, 'report.html');
   writeFileSync(file, filled);
 
-  const context = await browserContext({ offline: true });
-  const page = await context.newPage();
-  const { errors } = watch(page, 'report');
-  const requests = [];
-  page.on('request', (r) => {
-    if (!r.url().startsWith('file:') && !r.url().startsWith('blob:') && !r.url().startsWith('data:')) requests.push(r.url());
-  });
-  await page.goto(pathToFileURL(file).href);
-  await page.waitForSelector('body[data-ready="true"]', { timeout: 20000 });
   const expected = ['ee-path', 'dlcc-iterations', 'starts-agreement', 'joint-angles:0', 'joint-angles:1', 'joint-velocities:0', 'joint-velocities:1', 'zmp', 'jerk:0', 'jerk:1', 'torque:0', 'torque:1', 'euler-vs-refined'];
-  await checkPlots(page, expected, 'report');
+  const page = await openReport(file, expected, 'report', '08-report.png');
   const title = await page.textContent('h1');
-  check(title.includes('biped10 line task'), 'the report is titled with the job name', title);
+  check(title.includes('biped10 line task </script><!-- x'), 'the report is titled with the job name, </script> and all', title);
   const cert = await page.textContent('.certificate .explanation');
   check(cert.includes('zmp'), 'the report certificate names the ZMP bound', cert);
   const zmpLegend = await page.textContent('figure[data-plot="zmp"] .u-legend');
   check(zmpLegend.includes('lower bound') && zmpLegend.includes('upper bound'), 'the ZMP figure has its support bounds', zmpLegend);
-  check(requests.length === 0, 'the report makes no network request', requests);
-  await shot(page, '08-report.png');
-  check(errors.length === 0, 'the report logged no console or page error', errors);
+}
+
+// A daemon with authentication on: the page asks for a token; with it typed in, every call
+// (lists, submission, the event stream, downloads) carries it.
+const TOKEN = 'dashboard-test-token-0123456789abcdef';
+async function testAuth(binary) {
+  const daemon = await startDaemon(binary, `[[auth.tokens]]\nname = "tester"\ntoken = "${TOKEN}"\nrole = "submit"\n`);
+  const server = await pageServer(daemon.base, { forceProxy: true });
+  const caps = await fetch(`${daemon.base}/v1/capabilities`);
+  await caps.arrayBuffer();
+  check(caps.status === 401, 'the auth daemon wants a token', caps.status);
+  const context = await browserContext();
+  const page = await context.newPage();
+  const { errors, state } = watch(page, 'auth');
+  state.allow = (e) => /status of 401/.test(e.text) && /\/v1\/(jobs|capabilities)/.test(e.url);
+  await page.goto(`${server.base}/#/jobs`);
+  await page.waitForSelector('[data-error="401"]');
+  check((await page.textContent('[data-error="401"]')).includes('Token'), 'without a token the page says to enter one');
+  await page.fill('#token', TOKEN);
+  await page.click('#token-form button');
+  state.allow = () => false;
+  await page.waitForSelector('table.jobs');
+  check((await page.textContent('#token-state')) === 'token set', 'the token is kept');
+  check((await page.evaluate(() => localStorage.getItem('dlcc.token'))) === TOKEN, 'the token is in localStorage');
+  await page.goto(`${server.base}/#/submit`);
+  await page.waitForSelector('#example option[value="arm2-line"]', { state: 'attached' });
+  await page.selectOption('#example', 'arm2-line');
+  await page.waitForFunction(() => document.querySelector('#job-text').value.includes('arm2 line task'));
+  await page.click('#submit');
+  await page.waitForSelector('#job-status[data-status="succeeded"]', { timeout: 180000 });
+  await page.waitForSelector('#result[data-ready="true"]', { timeout: 30000 });
+  await checkPlots(page, ['ee-path', 'dlcc-iterations', 'torque:0'], 'auth job page', '#result');
+  const [dl] = await Promise.all([page.waitForEvent('download'), page.click('[data-download$="result.json"]')]);
+  const saved = join(daemon.dir, 'downloaded-result.json');
+  await dl.saveAs(saved);
+  const doc = JSON.parse(readFileSync(saved, 'utf8'));
+  check(doc.schema === 'dlcc.result/1', 'a download with the token saves the result', doc.schema);
+  check(errors.length === 0, 'auth: no console or page error', errors);
+}
+
+// The members of a .tar.gz: {name: Buffer}.
+function untar(gz) {
+  const tar = gunzipSync(gz);
+  const out = {};
+  for (let off = 0; off + 512 <= tar.length; ) {
+    const header = tar.subarray(off, off + 512);
+    if (header.every((b) => b === 0)) break;
+    const str = (a, b) => header.subarray(a, b).toString('utf8').replace(/\0.*$/s, '');
+    const size = parseInt(str(124, 136).trim() || '0', 8);
+    const prefix = str(345, 500);
+    const name = (prefix ? `${prefix}/` : '') + str(0, 100);
+    if (header[156] === 0 || header[156] === 48) out[name] = tar.subarray(off + 512, off + 512 + size);
+    off += 512 + Math.ceil(size / 512) * 512;
+  }
+  return out;
+}
+
+// Renders an HTML report file offline (no network at all): every figure drawn, no error.
+async function openReport(file, expected, label, shotName) {
+  const context = await browserContext({ offline: true });
+  const page = await context.newPage();
+  const { errors } = watch(page, label);
+  const requests = [];
+  page.on('request', (r) => {
+    if (!/^(file|blob|data):/.test(r.url())) requests.push(r.url());
+  });
+  await page.goto(pathToFileURL(file).href);
+  await page.waitForSelector('body[data-ready="true"]', { timeout: 20000 });
+  await checkPlots(page, expected, label);
+  check(requests.length === 0, `${label}: no network request`, requests);
+  if (shotName) await shot(page, shotName);
+  check(errors.length === 0, `${label}: no console or page error`, errors);
+  return page;
+}
+
+// The report.html dlccd puts into a job's archive (once it does), opened offline.
+async function testArchiveReport(daemon, server, jobId) {
+  const res = await fetch(`${daemon}/v1/jobs/${jobId}/archive`);
+  const members = untar(Buffer.from(await res.arrayBuffer()));
+  const name = Object.keys(members).find((n) => n.endsWith('/report.html'));
+  if (!server.inSync && !process.env.DLCC_CHECK_ARCHIVE_REPORT) {
+    console.log(`NOTE archive report ${name ? 'present' : 'absent'}; not checked: dlccd was built from another dist/`);
+    return;
+  }
+  if (!check(!!name, 'the job archive holds report.html', Object.keys(members))) return;
+  const dir = mkdtempSync(join(tmpdir(), 'dlcc-archive-'));
+  cleanups.push(() => rmSync(dir, { recursive: true, force: true }));
+  const file = join(dir, 'report.html');
+  writeFileSync(file, members[name]);
+  check(!members[name].toString('utf8').includes('@DLCC_DATA@'), 'the archive report has its data filled in');
+  const expected = ['ee-path', 'dlcc-iterations', 'starts-agreement', 'joint-angles:0', 'joint-angles:1', 'jerk:0', 'torque:0', 'euler-vs-refined'];
+  await openReport(file, expected, 'archive report', '10-archive-report.png');
 }
 
 async function main() {
@@ -435,9 +603,13 @@ async function main() {
   }
   const daemon = await startDaemon(resolve(binary));
   const server = await pageServer(daemon.base);
-  console.log(`dlccd at ${daemon.base}; dashboard at ${server.base} (${server.proxied ? 'test proxy: dlccd does not serve / yet' : 'served by dlccd'})`);
-  await testDashboard(daemon.base, server);
+  const how = !server.proxied ? 'served by dlccd' : server.served === 'stale' ? 'test proxy: dlccd serves an older build' : process.env.DLCC_TEST_PROXY ? 'test proxy (DLCC_TEST_PROXY)' : 'test proxy: dlccd does not serve / yet';
+  console.log(`dlccd at ${daemon.base}; dashboard at ${server.base} (${how})`);
+  const { jobId } = await testDashboard(daemon.base, server);
+  await testArchiveReport(daemon.base, server, jobId);
   await testReport(daemon.base);
+  await testReportEnvelope(daemon.base, jobId);
+  await testAuth(resolve(binary));
 }
 
 try {

@@ -1,6 +1,6 @@
 // Pieces every page uses: error cards, download links, pagers, polling.
 
-import { h } from '../util.js';
+import { h, replace } from '../util.js';
 import { download, getToken, ApiError } from '../api.js';
 
 export function errorCard(e, what = 'Request failed') {
@@ -57,7 +57,7 @@ export class Pager {
   update(next, count) {
     this.next = next;
     const page = this.stack.length + 1;
-    this.el.replaceChildren(
+    replace(this.el,
       h('button', { type: 'button', disabled: !this.stack.length, dataset: { pager: 'newer' }, onclick: () => this.back() }, '← Newer'),
       h('span.muted', `page ${page}${count != null ? ` · ${count} shown` : ''}`),
       h('button', { type: 'button', disabled: !next, dataset: { pager: 'older' }, onclick: () => this.forward() }, 'Older →'),

@@ -1,11 +1,11 @@
 // #/jobs/{id}: one job. While it runs: live progress per start from its event stream; once it
 // has succeeded: downloads, the certificate, the summary and every figure.
 
-import { h, num, kg, duration, timeCell, statusBadge, facts, table, parseCsv } from '../util.js';
+import { h, replace, num, kg, duration, timeCell, statusBadge, facts, table, parseCsv } from '../util.js';
 import { getJson, getText, postEmpty, streamEvents, ApiError } from '../api.js';
 import { errorCard, downloadLink, poll } from './common.js';
 import { renderResult } from '../result-view.js';
-import { figure, lineChart, mergeSeries, PALETTE } from '../plots.js';
+import { figure, lineChart, mergeSeries, integerSplits, PALETTE } from '../plots.js';
 import { runTime } from './jobs.js';
 
 const FINISHED = ['succeeded', 'failed', 'cancelled'];
@@ -29,7 +29,7 @@ export function jobView(view, params, { signal }) {
   function showJob(j) {
     job = j;
     const cancellable = !FINISHED.includes(j.status);
-    head.replaceChildren(
+    replace(head,
       h('h1', j.name || 'Job'),
       statusBadge(j.status),
       h('code', j.id),
@@ -39,13 +39,13 @@ export function jobView(view, params, { signal }) {
         : null,
     );
     head.dataset.status = j.status;
-    info.replaceChildren(
+    replace(info,
       facts([
         ['Status', h('span#job-status', { dataset: { status: j.status } }, j.status, j.cancel_requested && cancellable ? ' (cancel requested)' : '')],
         ['Created', timeCell(j.created_at)],
         ['Started', timeCell(j.started_at)],
         ['Finished', timeCell(j.finished_at)],
-        ['Run time', runTime(j)],
+        ['Run time', h('span#run-time', runTime(j))],
         ['Attempts', `${j.attempts} of at most ${j.max_attempts}`],
         ['Priority', String(j.priority)],
         ['Time limit', duration(j.time_limit_s)],
@@ -79,11 +79,12 @@ export function jobView(view, params, { signal }) {
     if (p.refinement) record('refinement', p.refinement);
     const running = !FINISHED.includes(status);
     if (!p.starts?.length && !p.refinement) {
-      live.replaceChildren(running ? h('section.card', h('h2', 'Progress'), h('p', `Phase ${p.phase}, ${duration(p.elapsed_s)} elapsed.`)) : '');
+      replace(live, running ? h('section.card', h('h2', 'Progress'), h('p', `Phase ${p.phase}, ${duration(p.elapsed_s)} elapsed.`)) : '');
       return;
     }
-    if (!running && rendered) {
-      live.replaceChildren();
+    if (status === 'succeeded') {
+      // The result shows everything; a failed or cancelled job keeps its last snapshot.
+      replace(live);
       return;
     }
     const rows = (p.starts || []).map((s) => iterRow(s.label, s));
@@ -93,29 +94,34 @@ export function jobView(view, params, { signal }) {
       livePhase = h('p');
       liveTable = h('div.table-wrap');
       const { fig, box } = figure('live-iterations', 'DLCC per iteration, live', 'Latest payload of each start as the ILPs iterate.');
-      live.replaceChildren(h('section.card', { dataset: { section: 'progress' } }, h('h2', 'Progress'), livePhase, liveTable, h('div.plots', fig)));
+      replace(live, h('section.card', { dataset: { section: 'progress' } }, h('h2', 'Progress'), livePhase, liveTable, h('div.plots', { style: { marginTop: '1rem' } }, fig)));
       liveChart = { box, u: null, keys: [] };
     }
-    livePhase.replaceChildren(`Phase `, h('strong', p.phase), ` · attempt ${p.attempt} · ${duration(p.elapsed_s)} elapsed`);
-    liveTable.replaceChildren(t);
+    const rt = document.getElementById('run-time');
+    if (rt && running) rt.textContent = `${duration(p.elapsed_s)} (running)`;
+    replace(livePhase, `Phase `, h('strong', p.phase), ` · attempt ${p.attempt} · ${duration(p.elapsed_s)} elapsed`);
+    replace(liveTable, t);
     drawLive(p);
   }
 
   function drawLive(p) {
-    const keys = [...iterations.keys()];
-    const labels = keys.map((k) => (k === 'refinement' ? 'refinement' : p.starts?.[k]?.label ?? `start ${k}`));
-    const series = keys.map((k, i) => {
-      const m = iterations.get(k);
+    // One series per start (its colour by its index, as in the result's figures) and the refinement.
+    const keys = (p.starts || []).map((s) => s.index);
+    if (p.refinement || iterations.has('refinement')) keys.push('refinement');
+    const series = keys.map((k) => {
+      const m = iterations.get(k) || new Map();
       const its = [...m.keys()].sort((a, b) => a - b);
-      return { label: labels[i], x: its, y: its.map((n) => m.get(n)), color: k === 'refinement' ? '#39404d' : PALETTE[i % PALETTE.length], dash: k === 'refinement' ? [6, 4] : null, points: true, width: 1.8 };
+      const refinement = k === 'refinement';
+      const label = refinement ? 'refinement (continuous)' : p.starts.find((s) => s.index === k)?.label ?? `start ${k}`;
+      return { label, x: its, y: its.map((n) => m.get(n)), color: refinement ? '#39404d' : PALETTE[k % PALETTE.length], dash: refinement ? [6, 4] : null, points: true, width: 1.8 };
     });
-    if (!series.length) return;
+    if (!series.some((s) => s.x.length)) return;
     if (liveChart.u && liveChart.keys.join() === keys.join()) {
       liveChart.u.setData(mergeSeries(series));
     } else {
       if (liveChart.u) liveChart.u.destroy();
-      liveChart.box.replaceChildren();
-      liveChart.u = lineChart(liveChart.box, series, { xLabel: 'LP iteration', yLabel: 'payload (kg)', height: 240 });
+      replace(liveChart.box);
+      liveChart.u = lineChart(liveChart.box, series, { xLabel: 'LP iteration', yLabel: 'payload (kg)', height: 260, xSplits: integerSplits });
       liveChart.keys = keys;
     }
   }
@@ -132,12 +138,12 @@ export function jobView(view, params, { signal }) {
     try {
       result = await getJson(job.links.result, { signal });
     } catch (e) {
-      if (!signal.aborted) resultBox.replaceChildren(errorCard(e, 'Could not load the result'));
+      if (!signal.aborted) replace(resultBox, errorCard(e, 'Could not load the result'));
       return;
     }
     if (signal.aborted) return;
     if (result.optimal?.trajectory) files.push(['optimal_trajectory.csv', 'optimal trajectory (CSV)'], ['optimal_history.csv', 'ILP history (CSV)']);
-    downloads.replaceChildren(
+    replace(downloads,
       h(
         'section.card',
         { dataset: { section: 'downloads' } },
@@ -154,12 +160,12 @@ export function jobView(view, params, { signal }) {
       result.optimal?.trajectory ? getText(`/v1/jobs/${job.id}/files/optimal_history.csv`, { signal }).then(parseCsv).catch(() => null) : null,
     ]);
     if (signal.aborted) return;
-    live.replaceChildren();
+    replace(live);
     liveChart?.u?.destroy();
     liveChart = null;
     liveTable = null;
     const r = renderResult(result, { job: jobDoc, historyRows: history });
-    resultBox.replaceChildren(r.el);
+    replace(resultBox, r.el);
     r.draw();
     resultBox.dataset.ready = 'true';
   }
@@ -168,7 +174,7 @@ export function jobView(view, params, { signal }) {
     showJob(j);
     if (j.status === 'succeeded') showResult();
     else if (FINISHED.includes(j.status)) {
-      live.replaceChildren();
+      replace(live);
       resultBox.dataset.ready = 'true';
     }
   }
@@ -194,7 +200,7 @@ export function jobView(view, params, { signal }) {
         if (ended || FINISHED.includes(j.status)) return;
       } catch (e) {
         if (signal.aborted) return;
-        if (e instanceof ApiError && e.status === 404) return info.replaceChildren(errorCard(e, 'No such job'));
+        if (e instanceof ApiError && e.status === 404) return replace(info, errorCard(e, 'No such job'));
         // Fall back to polling.
         return poll(
           async () => {
@@ -231,7 +237,7 @@ export function jobView(view, params, { signal }) {
       if (!FINISHED.includes(j.status)) follow();
     })
     .catch((e) => {
-      if (!signal.aborted) info.replaceChildren(errorCard(e, e.status === 404 ? 'No such job' : 'Could not load the job'));
+      if (!signal.aborted) replace(info, errorCard(e, e.status === 404 ? 'No such job' : 'Could not load the job'));
     });
 }
 

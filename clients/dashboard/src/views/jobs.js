@@ -1,6 +1,6 @@
 // #/jobs: every job, newest first, refreshed every 2 s; filter by status; pages.
 
-import { h, kg, duration, timeCell, statusBadge, table } from '../util.js';
+import { h, replace, kg, duration, timeCell, statusBadge, table } from '../util.js';
 import { getJson, query } from '../api.js';
 import { errorCard, downloadLink, Pager, poll } from './common.js';
 
@@ -40,11 +40,12 @@ export function jobsTable(jobs, empty) {
 
 export function jobsView(view, params, { signal }) {
   const status = STATUSES.includes(params.status) ? params.status : '';
+  const limit = /^[1-9][0-9]{0,3}$/.test(params.limit || '') ? Number(params.limit) : 25;
   const select = h(
     'select#status-filter',
     {
       onchange: () => {
-        location.hash = `#/jobs${query({ status: select.value, sweep: params.sweep })}`;
+        location.hash = `#/jobs${query({ status: select.value, sweep: params.sweep, limit: params.limit })}`;
       },
     },
     h('option', { value: '' }, 'all statuses'),
@@ -59,14 +60,14 @@ export function jobsView(view, params, { signal }) {
   );
   async function refresh() {
     try {
-      const page = await getJson(`/v1/jobs${query({ status, sweep: params.sweep, limit: 25, page_token: pager.token })}`, { signal });
+      const page = await getJson(`/v1/jobs${query({ status, sweep: params.sweep, limit, page_token: pager.token })}`, { signal });
       if (signal.aborted) return;
-      body.replaceChildren(jobsTable(page.jobs, status ? `No ${status} jobs.` : 'No jobs yet: submit one.'));
+      replace(body, jobsTable(page.jobs, status ? `No ${status} jobs.` : 'No jobs yet: submit one.'));
       pager.update(page.next_page_token, page.jobs.length);
       stamp.textContent = `updated ${new Date().toLocaleTimeString()}`;
     } catch (e) {
       if (signal.aborted) return;
-      body.replaceChildren(errorCard(e, 'Could not list the jobs'));
+      replace(body, errorCard(e, 'Could not list the jobs'));
     }
   }
   poll(refresh, 2000, signal);

@@ -1,10 +1,10 @@
 // #/schedules and #/schedules/{id}: cron schedules that submit sweeps or jobs; one schedule's runs
 // and the trend of its headline DLCC (min / mean / max per run) over time.
 
-import { h, kg, timeCell, ago, table, isNumber } from '../util.js';
+import { h, replace, kg, timeCell, ago, table, isNumber } from '../util.js';
 import { getJson, postEmpty, patchJson } from '../api.js';
 import { errorCard, Pager, poll } from './common.js';
-import { figure, lineChart, pruneCharts } from '../plots.js';
+import { figure, lineChart, pruneCharts, padRange } from '../plots.js';
 
 function pausedBadge(paused) {
   return paused ? h('span.badge.st-cancelled', 'paused') : h('span.badge.st-succeeded', 'active');
@@ -35,10 +35,10 @@ export function schedulesView(view, params, { signal }) {
           h('td', s.concurrency),
         ),
       );
-      body.replaceChildren(table(['State', 'Name', 'Target', 'Cron', 'Zone', 'Next fire', 'Last slot', 'Concurrency'], rows, { empty: 'No schedules yet: submit one (schema dlcc.schedule/1) on the Submit page.' }));
+      replace(body, table(['State', 'Name', 'Target', 'Cron', 'Zone', 'Next fire', 'Last slot', 'Concurrency'], rows, { empty: 'No schedules yet: submit one (schema dlcc.schedule/1) on the Submit page.' }));
       pager.update(page.next_page_token, page.schedules.length);
     } catch (e) {
-      if (!signal.aborted) body.replaceChildren(errorCard(e, 'Could not list the schedules'));
+      if (!signal.aborted) replace(body, errorCard(e, 'Could not list the schedules'));
     }
   }
   poll(refresh, 5000, signal);
@@ -63,7 +63,7 @@ export function scheduleView(view, params, { signal }) {
       ]);
       if (signal.aborted) return;
       schedule = s;
-      head.replaceChildren(
+      replace(head,
         h('h1', s.name || 'Schedule'),
         pausedBadge(s.paused),
         h('code', s.id),
@@ -71,7 +71,7 @@ export function scheduleView(view, params, { signal }) {
         h('button', { type: 'button', onclick: trigger }, '▶ Run now'),
         h('button', { type: 'button', onclick: togglePause }, s.paused ? 'Resume' : 'Pause'),
       );
-      info.replaceChildren(
+      replace(info,
         h(
           'dl.facts',
           [
@@ -92,7 +92,7 @@ export function scheduleView(view, params, { signal }) {
       showRuns(runs.runs);
       showTrend(trend.runs);
     } catch (e) {
-      if (!signal.aborted) info.replaceChildren(errorCard(e, 'Could not load the schedule'));
+      if (!signal.aborted) replace(info, errorCard(e, 'Could not load the schedule'));
     }
   }
 
@@ -126,7 +126,7 @@ export function scheduleView(view, params, { signal }) {
         h('td', typeof r.detail === 'string' ? r.detail : JSON.stringify(r.detail)),
       ),
     );
-    runsBox.replaceChildren(h('h2', 'Runs'), h('div.table-wrap', table(['Slot', 'Fired', 'Trigger', 'Outcome', 'Submitted', 'Detail'], rows, { empty: 'It has not fired yet.' })));
+    replace(runsBox, h('h2', 'Runs'), h('div.table-wrap', table(['Slot', 'Fired', 'Trigger', 'Outcome', 'Submitted', 'Detail'], rows, { empty: 'It has not fired yet.' })));
   }
 
   function showTrend(runs) {
@@ -135,7 +135,7 @@ export function scheduleView(view, params, { signal }) {
     if (key === trendKey) return;
     trendKey = key;
     pruneCharts();
-    trendBox.replaceChildren(h('h2', 'Trend of the headline DLCC'));
+    replace(trendBox, h('h2', 'Trend of the headline DLCC'));
     if (!pts.length) {
       trendBox.append(h('p.muted', 'No finished run with a DLCC yet.'));
       return;
@@ -151,7 +151,7 @@ export function scheduleView(view, params, { signal }) {
         { label: 'mean', x: t, y: pts.map((r) => r.headline.mean_kg), color: '#1f6fd1', width: 2.5, points: true },
         { label: 'min', x: t, y: pts.map((r) => r.headline.min_kg), color: '#e07b00', width: 1.5, points: true },
       ],
-      { xLabel: 'fired at', yLabel: 'headline DLCC (kg)', time: true, bands: [{ series: [1, 3], fill: 'rgba(31,111,209,0.08)' }] },
+      { xLabel: 'fired at', yLabel: 'headline DLCC (kg)', time: true, yRange: padRange, bands: [{ series: [1, 3], fill: 'rgba(31,111,209,0.08)' }] },
     );
   }
 

@@ -2,7 +2,7 @@
 // its line in the editor. A job goes to POST /v1/jobs, a sweep (schema dlcc.sweep/1) to
 // POST /v1/sweeps and a schedule (dlcc.schedule/1) to POST /v1/schedules.
 
-import { h } from '../util.js';
+import { h, replace } from '../util.js';
 import { getJson, getText, request, ApiError, query } from '../api.js';
 import { errorCard } from './common.js';
 import { locateAll, problemLine } from '../jsonpos.js';
@@ -43,8 +43,8 @@ export function submitView(view, params, { signal }) {
 
   function paint() {
     const lines = textarea.value.split('\n');
-    gutter.replaceChildren(...lines.map((_, i) => h('span', { class: marks.has(i + 1) ? 'bad' : null }, String(i + 1))));
-    backdrop.replaceChildren(
+    replace(gutter, ...lines.map((_, i) => h('span', { class: marks.has(i + 1) ? 'bad' : null }, String(i + 1))));
+    replace(backdrop,
       ...lines.map((l, i) => h('span', { class: [marks.has(i + 1) ? 'bad' : null, focusLine === i + 1 ? 'focus' : null], dataset: marks.has(i + 1) ? { problemLine: String(i + 1) } : {} }, l || ' ')),
     );
     sync();
@@ -99,7 +99,7 @@ export function submitView(view, params, { signal }) {
         h('span.message', p.message),
       );
     });
-    problemsBox.replaceChildren(
+    replace(problemsBox,
       h('h2', `${items.length} problem${items.length === 1 ? '' : 's'}`),
       h('p.muted', problem.title || ''),
       h('ul.problems', items),
@@ -122,7 +122,7 @@ export function submitView(view, params, { signal }) {
       textarea.value = pretty;
       textarea.dispatchEvent(new Event('input'));
       status.textContent = `loaded example ${name}`;
-      problemsBox.replaceChildren(h('p.muted', 'Edit the document, then submit it.'));
+      replace(problemsBox, h('p.muted', 'Edit the document, then submit it.'));
     } catch (e) {
       if (!signal.aborted) status.textContent = `could not load ${name}: ${e.message}`;
     }
@@ -151,7 +151,7 @@ export function submitView(view, params, { signal }) {
           else {
             marks = new Map();
             paint();
-            problemsBox.replaceChildren(errorCard(e, `The ${target.kind} was not accepted`));
+            replace(problemsBox, errorCard(e, `The ${target.kind} was not accepted`));
           }
         } finally {
           submit.disabled = false;
@@ -175,7 +175,7 @@ export function submitView(view, params, { signal }) {
   getJson('/v1/examples', { signal })
     .then((list) => {
       if (signal.aborted) return;
-      examples.replaceChildren(
+      replace(examples,
         h('option', { value: '' }, '— pick an example —'),
         list.examples.map((x) => h('option', { value: x.name }, x.title ? `${x.name} — ${x.title}` : x.name)),
       );
@@ -186,7 +186,7 @@ export function submitView(view, params, { signal }) {
     })
     .catch((e) => {
       if (signal.aborted) return;
-      examples.replaceChildren(h('option', { value: '' }, 'examples unavailable'));
+      replace(examples, h('option', { value: '' }, 'examples unavailable'));
       status.textContent = e.message;
     });
 }

@@ -1,10 +1,10 @@
 // #/sweeps and #/sweeps/{id}: sweeps with their jobs counted by status; one sweep's summary table
 // and its DLCCs against each swept parameter.
 
-import { h, kg, duration, timeCell, statusBadge, table, isNumber } from '../util.js';
+import { h, replace, kg, duration, timeCell, statusBadge, table, isNumber } from '../util.js';
 import { getJson, postEmpty, query } from '../api.js';
 import { errorCard, downloadLink, Pager, poll, progressBar } from './common.js';
-import { figure, lineChart, scatterChart, pruneCharts } from '../plots.js';
+import { figure, lineChart, scatterChart, pruneCharts, padRange } from '../plots.js';
 import { SOURCE } from '../result-view.js';
 import { STATUSES } from './jobs.js';
 
@@ -38,10 +38,10 @@ export function sweepsView(view, params, { signal }) {
           h('td', timeCell(s.finished_at)),
         ),
       );
-      body.replaceChildren(table(['Status', 'Name', { label: 'Jobs', class: 'num' }, 'Progress', 'By status', 'Created', 'Finished'], rows, { empty: 'No sweeps yet: submit one (schema dlcc.sweep/1) on the Submit page.' }));
+      replace(body, table(['Status', 'Name', { label: 'Jobs', class: 'num' }, 'Progress', 'By status', 'Created', 'Finished'], rows, { empty: 'No sweeps yet: submit one (schema dlcc.sweep/1) on the Submit page.' }));
       pager.update(page.next_page_token, page.sweeps.length);
     } catch (e) {
-      if (!signal.aborted) body.replaceChildren(errorCard(e, 'Could not list the sweeps'));
+      if (!signal.aborted) replace(body, errorCard(e, 'Could not list the sweeps'));
     }
   }
   poll(refresh, 2000, signal);
@@ -72,7 +72,7 @@ export function sweepView(view, params, { signal }) {
       const [s, summary] = await Promise.all([getJson(`/v1/sweeps/${id}`, { signal }), getJson(`/v1/sweeps/${id}/summary`, { signal })]);
       if (signal.aborted) return;
       finished = FINISHED.includes(s.status);
-      head.replaceChildren(
+      replace(head,
         h('h1', s.name || 'Sweep'),
         statusBadge(s.status),
         h('code', s.id),
@@ -80,7 +80,7 @@ export function sweepView(view, params, { signal }) {
         !finished ? h('button.danger', { type: 'button', onclick: () => cancel(s) }, 'Cancel sweep') : null,
       );
       head.dataset.status = s.status;
-      info.replaceChildren(
+      replace(info,
         h('div.row', progressBar(s.progress.fraction), h('span', `${s.progress.finished} of ${s.progress.total} jobs finished`)),
         h('div', { style: { marginTop: '0.6rem' } }, counts(s.counts)),
         h('p.muted', 'Created ', timeCell(s.created_at), s.finished_at ? [' · finished ', timeCell(s.finished_at)] : null, s.schedule_id ? [' · by schedule ', h('a', { href: `#/schedules/${s.schedule_id}` }, s.schedule_id)] : null, ' · ', h('a', { href: `#/jobs?sweep=${s.id}` }, 'list its jobs')),
@@ -95,7 +95,7 @@ export function sweepView(view, params, { signal }) {
       showPlots(summary);
       tableBox.dataset.ready = finished ? 'true' : 'false';
     } catch (e) {
-      if (!signal.aborted) info.replaceChildren(errorCard(e, 'Could not load the sweep'));
+      if (!signal.aborted) replace(info, errorCard(e, 'Could not load the sweep'));
     }
   }
 
@@ -127,14 +127,14 @@ export function sweepView(view, params, { signal }) {
         h('td', r.error_code || ''),
       ),
     );
-    tableBox.replaceChildren(h('h2', 'Summary'), h('div.table-wrap', table(headers, rows, { class: 'sweep-summary' })));
+    replace(tableBox, h('h2', 'Summary'), h('div.table-wrap', table(headers, rows, { class: 'sweep-summary' })));
   }
 
   function showPlots(summary) {
     const key = JSON.stringify(summary.rows.map((r) => [r.status, r.dlcc_given_path_kg, r.dlcc_optimal_kg, r.dlcc_refined_kg]));
     if (key === lastPlotKey) return;
     lastPlotKey = key;
-    plotsBox.replaceChildren(h('h2', 'DLCC against each swept parameter'));
+    replace(plotsBox, h('h2', 'DLCC against each swept parameter'));
     pruneCharts();
     const figs = [];
     const pending = [];
@@ -159,7 +159,7 @@ export function sweepView(view, params, { signal }) {
           return { label, x: pts.map((q) => q[0]), y: pts.map((q) => q[1]), color, width: 2, points: true };
         });
         const label = p.split('/').pop();
-        return single ? lineChart(box, series, { xLabel: label, yLabel: 'DLCC (kg)' }) : scatterChart(box, series, { xLabel: label, yLabel: 'DLCC (kg)' });
+        return single ? lineChart(box, series, { xLabel: label, yLabel: 'DLCC (kg)', xRange: padRange, yRange: padRange }) : scatterChart(box, series, { xLabel: label, yLabel: 'DLCC (kg)' });
       });
     }
     plotsBox.append(h('div.plots', figs));
