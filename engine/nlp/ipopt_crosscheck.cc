@@ -8,6 +8,7 @@
 #include <mutex>
 #include <sstream>
 #include <stop_token>
+#include <thread>
 #include <vector>
 
 #include <Eigen/Core>
@@ -31,9 +32,11 @@ double Finite(double bound) { return std::isfinite(bound) ? bound : std::copysig
 
 // Ipopt 3.11 + MUMPS is not thread-safe, and destroying an IpoptApplication calls MUMPS too
 // (docs/DEPENDENCIES.md): the one piece of process-wide state this module needs.
-std::timed_mutex& IpoptMutex() {
-  static std::timed_mutex mutex;
-  return mutex;
+// Never destroyed, so a solve still unwinding on some thread while the process exits cannot
+// find it gone.
+std::mutex& IpoptMutex() {
+  static std::mutex* const mutex = new std::mutex;
+  return *mutex;
 }
 
 // Column layout, the same as the ILP's sparse LP (ilp.cc).
@@ -527,8 +530,12 @@ IpoptResult SolveWithIpopt(const Model& model, const ConstraintSet& constraints,
     // Declared first, released last: the application and the TNLP die inside the lock.
     // Another thread's solve may hold the lock for minutes: wait in slices so a stop request
     // (a cancelled job) is honoured while waiting too.
-    std::unique_lock<std::timed_mutex> lock(IpoptMutex(), std::defer_lock);
-    while (!lock.try_lock_for(std::chrono::milliseconds(50))) {
+    // try_lock and a short sleep rather than a timed wait: GCC 12's timed_mutex waits with
+    // pthread_mutex_clocklock, which ThreadSanitizer does not see, and then reported every
+    // unlock as "unlock of an unlocked mutex".
+    std::unique_lock<std::mutex> lock(IpoptMutex(), std::defer_lock);
+    while (!lock.try_lock()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
       if (stop.stop_requested()) {
         result.status = "cancelled";
         result.message = "Ipopt was not run: the solve was cancelled while waiting for Ipopt.";
