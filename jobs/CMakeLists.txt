@@ -27,6 +27,7 @@ add_library(dlcc_jobs
   scheduler.cc
   time_text.cc
   sweep.cc
+  sweep_report.cc
   schedule/time_zone.cc
   schedule/cron.cc
   worker_pool.cc

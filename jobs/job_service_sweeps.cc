@@ -8,6 +8,7 @@
 
 #include "jobs/archive.h"
 #include "jobs/job_service.h"
+#include "jobs/sweep_report.h"
 
 namespace dlcc::jobs {
 namespace {
@@ -210,10 +211,17 @@ std::filesystem::path JobService::SweepArchivePath(const SweepRecord& sweep) {
          << "\n\nsweep.json\n    the sweep as submitted (dlcc.sweep/1)\nsummary.json, summary.csv\n"
          << "    one row per job: its index, id, parameter values, status, DLCC I, DLCC II, refined "
             "DLCC, agreement, run time\njobs/INDEX-ID.tar.gz\n    each succeeded job's own "
-            "archive (job.json, result.json, CSV series, README.txt)\n";
+            "archive (job.json, result.json, CSV series, report.html, README.txt)\nreport.html\n"
+            "    open it in a browser (no network needed): DLCC against each swept parameter and "
+            "the summary table\n";
   members.push_back({"sweep.json", nlohmann::json::parse(sweep.description).dump(2) + "\n"});
   members.push_back({"summary.json", summary.dump(2) + "\n"});
   members.push_back({"summary.csv", SweepSummaryCsv(summary)});
+  const int64_t succeeded = sweep.counts.count(JobStatus::kSucceeded) ? sweep.counts.at(JobStatus::kSucceeded) : 0;
+  const std::string status = succeeded == sweep.job_count ? "succeeded"
+                             : sweep.cancel_requested    ? "cancelled"
+                                                         : "failed";
+  members.push_back({"report.html", SweepReportHtml(summary, status)});
   int without = 0;
   for (const JobRecord& job : store_.SweepJobs(sweep.id)) {
     if (job.status != JobStatus::kSucceeded || job.result_directory.empty()) {

@@ -102,6 +102,12 @@ TEST(DaemonSweeps, AGridSweepEqualsSingleJobsAndArchivesEveryJob) {
   const std::filesystem::path folder = scratch.path() / ("dlcc-sweep-" + id);
   EXPECT_EQ(nlohmann::json::parse(ReadText(folder / "summary.json"))["rows"], summary["rows"]);
   EXPECT_EQ(ReadText(folder / "summary.csv"), csv->body);
+  const std::string report = ReadText(folder / "report.html");
+  // The sweep's own report: two plots (one per parameter), 12 jobs x 3 DLCCs as points in each.
+  EXPECT_NE(report.find("<svg"), std::string::npos);
+  size_t points = 0;
+  for (size_t at = report.find("<circle"); at != std::string::npos; at = report.find("<circle", at + 1)) ++points;
+  EXPECT_EQ(points, 2u * 12u * 3u);
   int job_archives = 0;
   for (const auto& entry : std::filesystem::directory_iterator(folder / "jobs")) {
     ++job_archives;
