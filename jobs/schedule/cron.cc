@@ -136,6 +136,13 @@ bool ParseField(std::string_view text, const FieldSpec& spec, uint64_t* bits, st
       if (!ParseValue(range, item, spec, &low, why)) return false;
       high = slash == std::string_view::npos ? low : spec.star_max;
     }
+    if (low > high) {
+      // "7/2" in day-of-week: from 7 to the field's last value (6) is nothing. Found by fuzzing:
+      // the field matched no value and printed back as an empty field.
+      *why = prefix + "\"" + std::string(item) + "\" matches no value (it starts after " +
+             std::to_string(high) + ")";
+      return false;
+    }
     for (int v = low; v <= high; v += step) *bits |= uint64_t{1} << (spec.max == 7 ? v % 7 : v);
     if (comma == std::string_view::npos) return true;
     begin = comma + 1;

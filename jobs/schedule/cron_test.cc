@@ -211,6 +211,10 @@ TEST(CronParse, ErrorMessagesNameTheFieldAndTheProblem) {
       {"0 0 32 * *", "day-of-month field: 32 out of range 1-31"},
       {"0 0 * 13 *", "month field: 13 out of range 1-12"},
       {"0 0 * * 8", "day-of-week field: 8 out of range 0-7"},
+      // Regression (issue 9, found by fuzz_cron): "7/2" matched no day and printed back as an
+      // empty field, which did not parse.
+      {"0-59/7 * */3 */1 7/2", "day-of-week field: \"7/2\" matches no value (it starts after 6)"},
+      {"0 0 * * SAT,7/3", "day-of-week field: \"7/3\" matches no value (it starts after 6)"},
       {"0 0 * JANUARY *", "month field: unknown name \"JANUARY\""},
       {"abc * * * *", "minute field: \"abc\" is not a number"},
       {"1-2-3 * * * *", "minute field: \"2-3\" is not a number"},
