@@ -130,16 +130,11 @@ SubmitResult JobService::Submit(const SubmitRequest& request) {
   out.problems = CheckLimits(job);
   if (!out.problems.empty()) return out;
 
-  NewJob record;
-  record.id = NewId();
-  record.name = job.name;
+  // The canonical text (keys sorted, no spaces) is what idempotent retries are compared by.
+  NewJob record = MakeNewJob(job.name, job.description.dump(), request.priority,
+                             request.time_limit_s, NowMs());
   record.sweep_id = request.sweep_id;
-  record.priority = request.priority;
-  record.max_attempts = options_.max_attempts;
-  record.time_limit_s = request.time_limit_s.value_or(options_.default_time_limit_s);
   record.idempotency_key = request.idempotency_key;
-  record.description = job.description.dump();  // canonical: keys sorted, no spaces
-  record.created_ms = NowMs();
   InsertOutcome inserted = store_.Insert(record, options_.max_queued);
   out.job = std::move(inserted.job);
   out.kind = SubmitKind(inserted.kind);
@@ -148,6 +143,19 @@ SubmitResult JobService::Submit(const SubmitRequest& request) {
     if (pool_) pool_->Wake();
   }
   return out;
+}
+
+NewJob JobService::MakeNewJob(std::string name, std::string description, int priority,
+                              std::optional<double> time_limit_s, int64_t created_ms) {
+  NewJob job;
+  job.id = NewId();
+  job.name = std::move(name);
+  job.priority = priority;
+  job.max_attempts = options_.max_attempts;
+  job.time_limit_s = time_limit_s.value_or(options_.default_time_limit_s);
+  job.description = std::move(description);
+  job.created_ms = created_ms;
+  return job;
 }
 
 SubmitResult::Kind JobService::SubmitKind(InsertOutcome::Kind kind) {

@@ -204,6 +204,10 @@ class JobService {
   void SupervisorLoop();
   void PersistProgress(std::map<std::string, uint64_t>* saved);
   void RemoveExpired();
+  // A queued job to store: a new id, the server's attempt limit, the time limit asked for or the
+  // default. `description` is the job's canonical JSON text.
+  NewJob MakeNewJob(std::string name, std::string description, int priority,
+                    std::optional<double> time_limit_s, int64_t created_ms);
   static SubmitResult::Kind SubmitKind(InsertOutcome::Kind kind);
   // The server's limits on a decoded job, as problems.
   std::vector<Problem> CheckLimits(const Job& job) const;

@@ -58,16 +58,10 @@ PreparedSubmission JobService::PrepareSweep(const nlohmann::json& description, i
   sweep.created_ms = NowMs();
   out.jobs.reserve(spec.members.size());
   for (const SweepMember& member : spec.members) {
-    NewJob job;
-    job.id = NewId();
     const std::string base = !spec.name.empty() ? spec.name : member.job.value("name", std::string("sweep"));
-    job.name = base.substr(0, 180) + " #" + std::to_string(member.index);
+    NewJob job = MakeNewJob(base.substr(0, 180) + " #" + std::to_string(member.index),
+                            member.job.dump(), priority, time_limit_s, sweep.created_ms);
     job.sweep_id = sweep.id;
-    job.priority = priority;
-    job.max_attempts = options_.max_attempts;
-    job.time_limit_s = time_limit_s.value_or(options_.default_time_limit_s);
-    job.description = member.job.dump();
-    job.created_ms = sweep.created_ms;
     job.sweep_index = member.index;
     job.sweep_values = member.values.dump();
     out.jobs.push_back(std::move(job));
@@ -85,15 +79,7 @@ PreparedSubmission JobService::PrepareJob(const nlohmann::json& description, int
     for (Problem& p : decoded.problems) out.problems.push_back({std::move(p), -1, nullptr});
     return out;
   }
-  NewJob job;
-  job.id = NewId();
-  job.name = decoded.job->name;
-  job.priority = priority;
-  job.max_attempts = options_.max_attempts;
-  job.time_limit_s = time_limit_s.value_or(options_.default_time_limit_s);
-  job.description = description.dump();
-  job.created_ms = NowMs();
-  out.jobs.push_back(std::move(job));
+  out.jobs.push_back(MakeNewJob(decoded.job->name, description.dump(), priority, time_limit_s, NowMs()));
   return out;
 }
 
