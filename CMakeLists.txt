@@ -66,6 +66,26 @@ if(DLCC_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
 
+# The web dashboard and the offline report template (clients/dashboard) are built from their
+# sources into the build tree at configure time and compiled into dlccd and dlcc_jobs; their
+# output is never kept in the repository. Needs Node.js and `npm ci` in clients/dashboard
+# (deploy/build.sh does it).
+find_program(NODE node REQUIRED)
+set(DLCC_DASHBOARD_DIST ${CMAKE_BINARY_DIR}/dashboard)
+set(dashboard_dir ${PROJECT_SOURCE_DIR}/clients/dashboard)
+execute_process(COMMAND ${NODE} build.mjs --out ${DLCC_DASHBOARD_DIST}
+                WORKING_DIRECTORY ${dashboard_dir} RESULT_VARIABLE dashboard_result
+                OUTPUT_VARIABLE dashboard_output ERROR_VARIABLE dashboard_output)
+if(NOT dashboard_result EQUAL 0)
+  message(FATAL_ERROR "building the dashboard failed (run `npm ci` in clients/dashboard):\n${dashboard_output}")
+endif()
+foreach(source build.mjs package-lock.json src/api.js src/app.js src/dashboard.html src/jsonpos.js
+               src/plots.js src/report.html src/report.js src/result-view.js src/style.css src/util.js
+               src/views/common.js src/views/job.js src/views/jobs.js src/views/schedules.js
+               src/views/submit.js src/views/sweeps.js)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${dashboard_dir}/${source})
+endforeach()
+
 add_subdirectory(engine)
 add_subdirectory(jobs)
 add_subdirectory(server)

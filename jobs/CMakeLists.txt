@@ -7,8 +7,8 @@ dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/sqlite/0002_sweeps.
 dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/sqlite/0003_schedules.sql
   dlcc::jobs::internal kSqliteMigration0003 migration_0003_cc)
 
-# The offline report template, built by clients/dashboard (build.mjs) and kept in the tree.
-dlcc_embed_text(${PROJECT_SOURCE_DIR}/clients/dashboard/dist/report.html.in
+# The offline report template, built from clients/dashboard at configure time (top level).
+dlcc_embed_text(${DLCC_DASHBOARD_DIST}/report.html.in
   dlcc::jobs::internal kReportTemplate report_template_cc)
 
 add_library(dlcc_jobs

@@ -15,8 +15,8 @@ foreach(example ${DLCC_EXAMPLES})
   string(APPEND DLCC_EXAMPLE_DECLARATIONS "extern const char* const kExample_${symbol};\n")
   string(APPEND DLCC_EXAMPLE_ENTRIES "      {\"${example}\", internal::kExample_${symbol}},\n")
 endforeach()
-# The web dashboard served at `/`, built by clients/dashboard (build.mjs) and kept in the tree.
-dlcc_embed_text(${PROJECT_SOURCE_DIR}/clients/dashboard/dist/dashboard.html
+# The web dashboard served at `/`, built from clients/dashboard at configure time (top level).
+dlcc_embed_text(${DLCC_DASHBOARD_DIST}/dashboard.html
   dlcc::server::internal kDashboardHtml dashboard_cc)
 configure_file(examples.cc.in ${CMAKE_CURRENT_BINARY_DIR}/examples.cc @ONLY)
 

@@ -51,7 +51,6 @@ if(DLCC_BUILD_TESTS)
   gtest_discover_tests(daemon_tests PROPERTIES LABELS "integration" TIMEOUT 600)
 
   # The JSON Schema side of the contract: ajv on the same examples, and on real results.
-  find_program(NODE node)
   if(NODE)
     add_test(NAME schema_examples_ajv
              COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/tests/schema/validate_examples.mjs)
@@ -64,13 +63,11 @@ if(DLCC_BUILD_TESTS)
              COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/remote_test.sh $<TARGET_FILE:dlcc> $<TARGET_FILE:dlccd>
                      ${PROJECT_SOURCE_DIR})
     set_tests_properties(cli_remote_end_to_end PROPERTIES LABELS "integration" TIMEOUT 300)
-    # The dashboard: dist/ is what build.mjs makes of src/, and the pages work in Chromium.
-    add_test(NAME dashboard_dist_up_to_date
-             COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/clients/dashboard/build.mjs --check)
-    set_tests_properties(dashboard_dist_up_to_date PROPERTIES LABELS "unit")
+    # The dashboard in Chromium against a real dlccd, from the pages this build compiled in.
     add_test(NAME dashboard_browser
              COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/clients/dashboard/test/dashboard.test.mjs $<TARGET_FILE:dlccd>)
-    set_tests_properties(dashboard_browser PROPERTIES LABELS "browser;integration" TIMEOUT 300)
+    set_tests_properties(dashboard_browser PROPERTIES LABELS "browser;integration" TIMEOUT 300
+                         ENVIRONMENT "DLCC_DASHBOARD_DIST=${DLCC_DASHBOARD_DIST}")
     # schemas/openapi.yaml against the live routes of a real dlccd (every operation exercised).
     add_test(NAME openapi_live_routes
              COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/tests/schema/check_openapi.mjs $<TARGET_FILE:dlccd>)

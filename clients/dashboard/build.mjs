@@ -12,7 +12,9 @@
 // declarations whose names it returns. Only those two forms of import and export are allowed
 // (the build fails on any other), which keeps the linking exact.
 //
-// Usage: node build.mjs [--check]   (--check: fail if dist/ differs from what would be written)
+// Usage: node build.mjs [--out DIR] [--check]   (DIR defaults to dist/; --check: fail if DIR
+// differs from what would be written). The C++ build runs it with --out in its build tree and
+// compiles the result into dlccd; nothing it writes is kept in the repository.
 
 import { readFileSync, writeFileSync, mkdirSync, existsSync } from 'node:fs';
 import { dirname, join, normalize, relative } from 'node:path';
@@ -20,7 +22,8 @@ import { fileURLToPath } from 'node:url';
 
 const root = dirname(fileURLToPath(import.meta.url));
 const src = join(root, 'src');
-const dist = join(root, 'dist');
+const outAt = process.argv.indexOf('--out');
+const dist = outAt > 0 && process.argv[outAt + 1] ? process.argv[outAt + 1] : join(root, 'dist');
 const uplotDir = join(root, 'node_modules', 'uplot', 'dist');
 
 export const PLACEHOLDER = '<script id="dlcc-data" type="application/json">@DLCC_DATA@</script>';
@@ -147,13 +150,13 @@ if (process.argv[1] && normalize(process.argv[1]) === fileURLToPath(import.meta.
     if (check) {
       const same = existsSync(path) && read(path) === text;
       if (!same) {
-        console.error(`dist/${name} is out of date: run node build.mjs`);
+        console.error(`${path} is out of date: run node build.mjs`);
         stale++;
       }
       continue;
     }
     writeFileSync(path, text);
-    console.log(`wrote dist/${name} (${(Buffer.byteLength(text) / 1024).toFixed(1)} KiB)`);
+    console.log(`wrote ${path} (${(Buffer.byteLength(text) / 1024).toFixed(1)} KiB)`);
   }
   if (stale) process.exit(1);
 }

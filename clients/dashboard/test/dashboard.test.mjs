@@ -23,7 +23,8 @@ import { build, PLACEHOLDER } from '../build.mjs';
 
 const here = dirname(fileURLToPath(import.meta.url));
 const root = resolve(here, '..');
-const dist = join(root, 'dist');
+// The built pages: DLCC_DASHBOARD_DIST (the C++ build's copy, which dlccd compiles in) or dist/.
+const dist = process.env.DLCC_DASHBOARD_DIST || join(root, 'dist');
 const repo = resolve(root, '..', '..');
 const SHOTS = process.env.DLCC_SHOTS || '/tmp/dlcc-dashboard-shots';
 const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
@@ -599,7 +600,7 @@ async function main() {
   const built = build();
   for (const [name, text] of Object.entries(built)) {
     const path = join(dist, name);
-    check(existsSync(path) && readFileSync(path, 'utf8') === text, `dist/${name} is up to date (node build.mjs)`);
+    check(existsSync(path) && readFileSync(path, 'utf8') === text, `${path} is up to date (node build.mjs)`);
   }
   const daemon = await startDaemon(resolve(binary));
   const server = await pageServer(daemon.base);
