@@ -55,6 +55,7 @@ find_package(LibArchive REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(tomlplusplus REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(PQXX REQUIRED IMPORTED_TARGET libpqxx)
 include(cmake/embed_text.cmake)
 
 if(DLCC_BUILD_TESTS)

@@ -1,5 +1,8 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package dlcc needs to build, run and test. Idempotent and quiet.
+# PostgreSQL and Slurm (with munge) are for the multi-machine store and executor and their tests
+# (tests/services/postgres.sh and slurm.sh start throwaway instances of their own, whatever a
+# package may have started).
 # Usage: deploy/setup-debian.sh            (as root, or with sudo available)
 set -euo pipefail
 
@@ -10,6 +13,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev
   libcpp-httplib-dev libsqlite3-dev libarchive-dev libspdlog-dev libfmt-dev libtomlplusplus-dev
   sqlite3 curl python3 tzdata
+  libpqxx-dev postgresql slurm-wlm munge
   chromium
   libgtest-dev libgmock-dev libbenchmark-dev
   nodejs npm

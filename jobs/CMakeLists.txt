@@ -1,11 +1,15 @@
 # dlcc_jobs: job descriptions (decoding, validation), result documents, running a job, and the
-# durable queue: the store (SQLite), the worker pool, the job service, archives.
+# durable queue: the stores (SQLite, PostgreSQL), the worker pool, the job service, archives.
 dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/sqlite/0001_initial.sql
   dlcc::jobs::internal kSqliteMigration0001 migration_0001_cc)
 dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/sqlite/0002_sweeps.sql
   dlcc::jobs::internal kSqliteMigration0002 migration_0002_cc)
 dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/sqlite/0003_schedules.sql
   dlcc::jobs::internal kSqliteMigration0003 migration_0003_cc)
+dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/sqlite/0004_leases.sql
+  dlcc::jobs::internal kSqliteMigration0004 migration_0004_cc)
+dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/postgresql/0001_initial.sql
+  dlcc::jobs::internal kPostgresMigration0001 pg_migration_0001_cc)
 
 # The offline report template, built from clients/dashboard at configure time (top level).
 dlcc_embed_text(${DLCC_DASHBOARD_DIST}/report.html.in
@@ -17,10 +21,15 @@ add_library(dlcc_jobs
   solver_decoder.cc
   result_json.cc
   job_runner.cc
+  store/job_store.cc
   store/sqlite_job_store.cc
   ${migration_0001_cc}
   ${migration_0002_cc}
   ${migration_0003_cc}
+  ${migration_0004_cc}
+  store/postgres_job_store.cc
+  store/open_store.cc
+  ${pg_migration_0001_cc}
   ${report_template_cc}
   store/sqlite_schedules.cc
   schedule/schedule_spec.cc
@@ -40,4 +49,4 @@ add_library(dlcc_jobs
 target_include_directories(dlcc_jobs PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dlcc_jobs
   PUBLIC dlcc_engine nlohmann_json::nlohmann_json
-  PRIVATE dlcc_warnings SQLite::SQLite3 LibArchive::LibArchive Threads::Threads)
+  PRIVATE dlcc_warnings SQLite::SQLite3 PkgConfig::PQXX LibArchive::LibArchive Threads::Threads)

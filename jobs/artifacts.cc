@@ -126,10 +126,14 @@ void ArtifactStore::Remove(const std::string& directory) const {
   std::filesystem::remove_all(data_dir_ / directory, ignored);
 }
 
-void ArtifactStore::RemoveIncomplete() const {
+void ArtifactStore::RemoveIncomplete(std::chrono::seconds min_age) const {
   std::error_code error;
+  const auto now = std::filesystem::file_time_type::clock::now();
   for (const auto& entry : std::filesystem::directory_iterator(data_dir_ / kResults, error)) {
     if (entry.path().filename().string().starts_with(kIncomingPrefix)) {
+      std::error_code age_error;
+      const auto written = std::filesystem::last_write_time(entry.path(), age_error);
+      if (min_age.count() > 0 && (age_error || now - written < min_age)) continue;
       std::error_code ignored;
       std::filesystem::remove_all(entry.path(), ignored);
     }

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <chrono>
 #include <filesystem>
 #include <optional>
 #include <stdexcept>
@@ -37,7 +38,9 @@ class ArtifactStore {
   std::filesystem::path Resolve(const std::string& directory) const { return data_dir_ / directory; }
   void Remove(const std::string& directory) const;
   // Leftovers of writes interrupted by a crash (temporary folders); removed at start-up.
-  void RemoveIncomplete() const;
+  // Only folders older than `min_age` (several instances sharing one data directory must not
+  // remove a folder another one is writing right now); zero removes all.
+  void RemoveIncomplete(std::chrono::seconds min_age = std::chrono::seconds(0)) const;
 
  private:
   std::filesystem::path data_dir_;

@@ -1,5 +1,7 @@
 #include "jobs/job_service.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
@@ -19,6 +21,16 @@ nlohmann::json ErrorJson(std::string_view code, std::string_view message,
   nlohmann::json error = {{"code", code}, {"message", message}};
   if (!problems.empty()) error["problems"] = ProblemsToJson(problems);
   return error;
+}
+
+// host:pid:random, unique per process start, readable in logs and in GET /v1/jobs/{id}.
+std::string MakeInstanceName() {
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0) host[0] = 0;
+  std::ostringstream name;
+  name << (host[0] != 0 ? host : "host") << ':' << getpid() << ':' << std::hex
+       << (std::random_device{}() & 0xffffffu);
+  return name.str();
 }
 
 }  // namespace
@@ -51,6 +63,7 @@ int JsonNestingDepth(std::string_view text) {
 JobService::JobService(JobStore& store, ServiceOptions options, ServiceHooks hooks)
     : store_(store),
       options_(std::move(options)),
+      lease_{options_.instance.empty() ? MakeInstanceName() : options_.instance, options_.lease_ms},
       hooks_(std::move(hooks)),
       artifacts_(options_.data_dir),
       id_random_(std::random_device{}()) {}
@@ -77,8 +90,12 @@ std::string JobService::NewId(char prefix) {
 }
 
 RecoveryReport JobService::Start() {
-  artifacts_.RemoveIncomplete();
-  RecoveryReport report = store_.RecoverInterrupted(NowMs());
+  // Alone on its store, whatever still runs was interrupted; sharing it, only what nobody
+  // renews (and only result folders nobody can still be writing).
+  const bool shared = store_.shared();
+  artifacts_.RemoveIncomplete(shared ? std::chrono::seconds(3600) : std::chrono::seconds(0));
+  RecoveryReport report = store_.RecoverInterrupted(
+      NowMs(), shared ? RecoveryScope::kExpiredLeases : RecoveryScope::kEveryRunningJob);
   for (const std::string& id : report.requeued) Log("warn", id, "requeued: the daemon stopped while it ran");
   for (const std::string& id : report.failed) Log("error", id, "failed: interrupted on its last attempt");
   supervisor_ = std::thread([this] { SupervisorLoop(); });
@@ -282,7 +299,7 @@ std::optional<std::function<void()>> JobService::ClaimJob() {
   if (!claiming_) return std::nullopt;
   std::optional<JobRecord> record;
   try {
-    record = store_.ClaimNext(NowMs());
+    record = store_.ClaimNext(NowMs(), lease_);
   } catch (const std::exception& e) {
     Log("error", "", std::string("cannot claim a job: ") + e.what());
     return std::nullopt;
@@ -315,7 +332,10 @@ void JobService::Execute(const JobRecord& record) {
         last->progress["phase"] = JobStatusName(status);
         store_.SaveProgress(id, last->progress.dump(), NowMs());
       }
-      store_.Finish(id, status, error.is_null() ? std::string() : error.dump(), result, NowMs());
+      if (!store_.Finish(id, lease_.owner, status, error.is_null() ? std::string() : error.dump(),
+                         result, NowMs())) {
+        Log("warn", id, "outcome not recorded: this instance no longer holds the job's lease");
+      }
     } catch (const std::exception& e) {
       // The job stays `running` in the store and is recovered at the next start-up.
       Log("error", id, std::string("cannot record the outcome: ") + e.what());
@@ -351,8 +371,11 @@ void JobService::Execute(const JobRecord& record) {
       if (run.outcome == JobRun::Outcome::kCancelled) {
         switch (running->reason.load()) {
           case StopReason::kShutdown:
-            store_.Requeue(id, /*count_attempt=*/false, NowMs());
+            store_.Requeue(id, lease_.owner, /*count_attempt=*/false, NowMs());
             final_status = "requeued";
+            break;
+          case StopReason::kLeaseLost:
+            final_status = "lease lost";
             break;
           case StopReason::kTimeLimit: {
             std::ostringstream message;
@@ -436,9 +459,45 @@ void JobService::RemoveExpired() {
   }
 }
 
+void JobService::Heartbeat() {
+  LeaseRenewal renewal;
+  try {
+    renewal = store_.RenewLeases(lease_, NowMs());
+  } catch (const std::exception& e) {
+    // Not renewed this time; the lease outlasts several heartbeats.
+    Log("warn", "", std::string("cannot renew leases: ") + e.what());
+    return;
+  }
+  {
+    const std::lock_guard<std::mutex> lock(running_mutex_);
+    for (auto& [id, job] : running_) {
+      // A job claimed after the renewal's snapshot is not in `held` yet: only a job that was
+      // running here before the heartbeat began can have been lost.
+      const bool held = std::find(renewal.held.begin(), renewal.held.end(), id) != renewal.held.end();
+      if (!held && job->claimed_before_heartbeat) {
+        Log("warn", id, "lease lost to another instance; stopping here without recording");
+        job->Stop(StopReason::kLeaseLost);
+      }
+      job->claimed_before_heartbeat = true;
+    }
+    for (const std::string& id : renewal.cancel_requested) {
+      if (auto it = running_.find(id); it != running_.end()) it->second->Stop(StopReason::kCancelled);
+    }
+  }
+  try {
+    RecoveryReport report = store_.RecoverInterrupted(NowMs(), RecoveryScope::kExpiredLeases);
+    for (const std::string& id : report.requeued) Log("warn", id, "requeued: its instance stopped renewing its lease");
+    for (const std::string& id : report.failed) Log("error", id, "failed: its instance stopped renewing on its last attempt");
+    if (!report.requeued.empty() && pool_) pool_->Wake();
+  } catch (const std::exception& e) {
+    Log("warn", "", std::string("cannot recover expired leases: ") + e.what());
+  }
+}
+
 void JobService::SupervisorLoop() {
   using Clock = std::chrono::steady_clock;
   std::map<std::string, uint64_t> saved;
+  Clock::time_point next_heartbeat = Clock::now();
   Clock::time_point next_persist = Clock::now();
   Clock::time_point next_retention = Clock::now();
   std::unique_lock<std::mutex> lock(supervisor_mutex_);
@@ -452,6 +511,10 @@ void JobService::SupervisorLoop() {
       for (auto& [id, job] : running_) {
         if (now >= job->deadline) job->Stop(StopReason::kTimeLimit);
       }
+    }
+    if (now >= next_heartbeat) {
+      Heartbeat();
+      next_heartbeat = now + std::chrono::milliseconds(options_.heartbeat_ms);
     }
     if (now >= next_persist) {
       PersistProgress(&saved);

@@ -56,6 +56,12 @@ struct ServiceOptions {
   int progress_interval_ms = 1000;      // how often live progress is written to the store
   int poll_interval_ms = 1000;          // idle workers look for jobs at least this often
   int worker_nice = 10;                 // workers' niceness: solves yield to HTTP threads
+  // Leases on claimed jobs (job_store.h): how long one lasts, how often this instance renews
+  // its own and looks for expired ones of others. A shared store needs lease_ms well above
+  // heartbeat_ms plus the longest pause an instance may take.
+  int64_t lease_ms = 30000;
+  int heartbeat_ms = 2000;
+  std::string instance;                 // this instance's name in leases; empty: host:pid:random
 };
 
 // What the service tells the daemon about; every field may be empty.
@@ -178,6 +184,7 @@ class JobService {
   }
 
   const ServiceOptions& options() const { return options_; }
+  const std::string& instance() const { return lease_.owner; }
   bool accepting() const { return accepting_.load(); }
   int workers() const { return pool_ ? pool_->size() : 0; }
   int busy_workers() const { return pool_ ? pool_->busy() : 0; }
@@ -187,11 +194,14 @@ class JobService {
   JobStore& store() { return store_; }
 
  private:
-  enum class StopReason { kNone, kCancelled, kTimeLimit, kShutdown };
+  // kLeaseLost: another instance took the job over (this one paused past its lease); the
+  // worker stops without touching the store.
+  enum class StopReason { kNone, kCancelled, kTimeLimit, kShutdown, kLeaseLost };
   struct RunningJob {
     std::stop_source stop;
     std::atomic<StopReason> reason{StopReason::kNone};
     std::chrono::steady_clock::time_point deadline;
+    bool claimed_before_heartbeat = false;  // guarded by running_mutex_
     void Stop(StopReason why) {
       StopReason none = StopReason::kNone;
       reason.compare_exchange_strong(none, why);
@@ -204,6 +214,9 @@ class JobService {
   void SupervisorLoop();
   void PersistProgress(std::map<std::string, uint64_t>* saved);
   void RemoveExpired();
+  // Renews this instance's leases, stops jobs it lost or that were cancelled elsewhere, and
+  // takes back jobs whose holder stopped renewing.
+  void Heartbeat();
   // A queued job to store: a new id, the server's attempt limit, the time limit asked for or the
   // default. `description` is the job's canonical JSON text.
   NewJob MakeNewJob(std::string name, std::string description, int priority,
@@ -218,6 +231,7 @@ class JobService {
 
   JobStore& store_;
   const ServiceOptions options_;
+  const WorkerLease lease_;
   const ServiceHooks hooks_;
   ArtifactStore artifacts_;
   LiveProgress live_;

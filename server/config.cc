@@ -7,6 +7,8 @@
 #include <CLI/CLI.hpp>
 #include <toml++/toml.h>
 
+#include "jobs/store/open_store.h"
+
 namespace dlcc::server {
 namespace {
 
@@ -124,10 +126,12 @@ class TomlReader {
     Text(t, s, "log_file", &config_->log_file);
   }
   void Store(const toml::table& t) {
-    Keys(t, "store", {"data_dir", "url", "synchronous_full"});
+    Keys(t, "store", {"data_dir", "url", "synchronous_full", "lease_s", "heartbeat_s"});
     Text(t, "store", "data_dir", &config_->data_dir);
     Text(t, "store", "url", &config_->store);
     Bool(t, "store", "synchronous_full", &config_->synchronous_full);
+    Number(t, "store", "lease_s", 1, 86400, &config_->lease_s);
+    Number(t, "store", "heartbeat_s", 0.1, 3600, &config_->heartbeat_s);
   }
   void Workers(const toml::table& t) {
     const std::string s = "workers";
@@ -308,9 +312,12 @@ std::optional<DaemonConfig> ParseDaemonConfig(int argc, char** argv, std::string
     problems.push_back("log level must be trace, debug, info, warn or error, got \"" +
                        config.log_level + "\"");
   }
-  if (!config.store.empty() && config.store.rfind("sqlite:", 0) != 0) {
-    problems.push_back("store \"" + config.store +
-                       "\" is not supported by this build (sqlite:PATH, or empty for the data dir)");
+  if (std::optional<std::string> problem = jobs::CheckStoreUrl(config.store)) {
+    problems.push_back(*problem);
+  }
+  if (!(config.heartbeat_s * 3 <= config.lease_s)) {
+    problems.push_back("[store] lease_s must be at least 3 times heartbeat_s, so a lease survives "
+                       "a missed renewal");
   }
   if (!config.auth_enabled() && !IsLoopback(config.listen_host)) {
     problems.push_back("refusing to listen on " + config.listen_host +

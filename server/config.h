@@ -31,6 +31,8 @@ struct DaemonConfig {
   std::string data_dir = "dlcc-data";
   std::string store;                      // empty: sqlite at <data_dir>/dlcc.sqlite3
   bool synchronous_full = false;
+  double lease_s = 30;                    // a claimed job is taken back this long after its
+  double heartbeat_s = 2;                 // instance's last renewal; renewals this often
   // [workers]
   int workers = 0;                        // 0: the number of cores
   int max_attempts = 3;

@@ -17,7 +17,7 @@
 
 #include "jobs/artifacts.h"
 #include "jobs/job_service.h"
-#include "jobs/store/sqlite_job_store.h"
+#include "jobs/store/open_store.h"
 #include "server/config.h"
 #include "server/http_api.h"
 #include "server/metrics.h"
@@ -42,10 +42,6 @@ std::shared_ptr<spdlog::logger> MakeLogger(const dlcc::server::DaemonConfig& con
   return log;
 }
 
-std::string SqlitePath(const dlcc::server::DaemonConfig& config) {
-  if (config.store.rfind("sqlite:", 0) == 0) return config.store.substr(7);
-  return (std::filesystem::path(config.data_dir) / "dlcc.sqlite3").string();
-}
 
 }  // namespace
 
@@ -72,10 +68,12 @@ int main(int argc, char** argv) {
   server::Metrics metrics;
   try {
     std::filesystem::create_directories(config.data_dir);
-    jobs::SqliteStoreOptions store_options;
-    store_options.path = SqlitePath(config);
-    store_options.synchronous_full = config.synchronous_full;
-    jobs::SqliteJobStore store(store_options);
+    jobs::StoreSettings store_settings;
+    store_settings.url = config.store;
+    store_settings.data_dir = config.data_dir;
+    store_settings.synchronous_full = config.synchronous_full;
+    const std::unique_ptr<jobs::JobStore> opened = jobs::OpenJobStore(store_settings);
+    jobs::JobStore& store = *opened;
 
     jobs::ServiceOptions options;
     options.data_dir = config.data_dir;
@@ -88,6 +86,8 @@ int main(int argc, char** argv) {
     options.max_starts = config.max_starts;
     options.max_sweep_jobs = config.max_sweep_jobs;
     options.retention_days = config.retention_days;
+    options.lease_ms = static_cast<int64_t>(config.lease_s * 1000);
+    options.heartbeat_ms = static_cast<int>(config.heartbeat_s * 1000);
     jobs::ServiceHooks hooks;
     hooks.log = [log](std::string_view level, std::string_view job, std::string_view text) {
       const spdlog::level::level_enum l = level == "error" ? spdlog::level::err
@@ -129,7 +129,7 @@ int main(int argc, char** argv) {
     const jobs::RecoveryReport recovered = service.Start();
     scheduler.Start();
     log->info("store {} (schema {}), data dir {}, {} workers; recovered {} job(s), failed {}",
-              store_options.path, store.schema_version(), config.data_dir, service.workers(),
+              store.location(), store.schema_version(), config.data_dir, service.workers(),
               recovered.requeued.size(), recovered.failed.size());
 
     httplib::Server http;

@@ -19,6 +19,11 @@ if(DLCC_BUILD_TESTS)
   target_compile_definitions(jobs_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
   gtest_discover_tests(jobs_tests PROPERTIES LABELS "unit")
 
+  # The store contract against SQLite and, when DLCC_TEST_POSTGRES_ADMIN_URL is set, PostgreSQL.
+  add_executable(store_tests ${PROJECT_SOURCE_DIR}/jobs/store/job_store_test.cc)
+  target_link_libraries(store_tests PRIVATE dlcc_jobs PkgConfig::PQXX GTest::gtest_main Threads::Threads)
+  gtest_discover_tests(store_tests PROPERTIES LABELS "unit;integration")
+
   add_executable(given_path_tests given_path_bisection_test.cc)
   target_link_libraries(given_path_tests PRIVATE dlcc_jobs GTest::gtest_main)
   target_compile_definitions(given_path_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")

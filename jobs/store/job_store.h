@@ -3,17 +3,25 @@
 // (sqlite_job_store.h) or, for several instances, on PostgreSQL, unchanged.
 //
 // State machine of a job (every transition is one transaction):
-//   queued -> running      ClaimNext (attempts + 1)
-//   running -> succeeded | failed | cancelled   Finish
+//   queued -> running      ClaimNext (attempts + 1, a lease for the claiming instance)
+//   running -> succeeded | failed | cancelled   Finish (by the lease holder only)
 //   running -> queued      Requeue (shutdown), RecoverInterrupted (a crash; attempts left)
 //   running -> failed      RecoverInterrupted (no attempts left)
 //   queued -> cancelled    Cancel; a running job only gets cancel_requested, its worker ends it.
-// Thread-safe: every method may be called from any thread at once.
+//
+// Leases: a running job belongs to the instance that claimed it until its lease expires. The
+// holder renews its leases (RenewLeases) well before they run out; an instance that dies stops
+// renewing, and any instance's RecoverInterrupted(kExpiredLeases) then puts its jobs back in the
+// queue. Finish and Requeue check the holder, so a worker that lost its lease (a long pause) can
+// never overwrite the outcome of the instance that took the job over.
+// Thread-safe: every method may be called from any thread, and (for a shared store) from any
+// number of instances, at once.
 #pragma once
 
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -21,6 +29,9 @@
 namespace dlcc::jobs {
 
 enum class JobStatus { kQueued, kRunning, kSucceeded, kFailed, kCancelled };
+inline constexpr JobStatus kAllJobStatuses[] = {JobStatus::kQueued, JobStatus::kRunning,
+                                                JobStatus::kSucceeded, JobStatus::kFailed,
+                                                JobStatus::kCancelled};
 const char* JobStatusName(JobStatus status);  // "queued", "running", ...
 std::optional<JobStatus> ParseJobStatus(std::string_view name);
 inline bool IsFinished(JobStatus status) {
@@ -46,6 +57,7 @@ struct JobRecord {
   std::optional<int64_t> started_ms, finished_ms;
   std::optional<int> sweep_index;  // position in its sweep
   std::string sweep_values;        // JSON {pointer: value} of its sweep parameters
+  std::string lease_owner;         // the instance that claimed it (last), empty when never run
   // Filled by Get and SweepJobs only (not by List or ClaimNext):
   std::string progress;          // last stored snapshot (JSON), empty when none
   std::string result_directory;  // relative to the data directory, empty when no result
@@ -169,33 +181,75 @@ struct JobResultRef {
   int64_t bytes = 0;
 };
 
+// Errors of the database itself (cannot connect, disk full, corrupt) are thrown as StoreError.
+class StoreError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Who holds a claimed job, and for how long after each claim or renewal.
+struct WorkerLease {
+  std::string owner;          // the instance: unique per process start
+  int64_t duration_ms = 30000;
+};
+
+// The holder's running jobs after a renewal.
+struct LeaseRenewal {
+  std::vector<std::string> held;              // still this instance's (leases extended)
+  std::vector<std::string> cancel_requested;  // of those, the ones a cancel reached
+};
+
+enum class RecoveryScope {
+  kEveryRunningJob,  // start-up of the only instance: whatever runs was interrupted
+  kExpiredLeases,    // any time, with other instances alive: only jobs whose lease ran out
+};
+
 // What start-up recovery did with jobs that were running when the process died.
 struct RecoveryReport {
   std::vector<std::string> requeued, failed;
 };
 
+// Every status with a count of 0 (counts by status list all five).
+std::map<JobStatus, int64_t> ZeroStatusCounts();
+// The record of `job` as stored with `seq` in `sweep_id` (empty: none), before anything ran.
+JobRecord NewJobRecord(const NewJob& job, int64_t seq, std::string_view sweep_id);
+// The record of `sweep` as stored with `seq` and `job_count` jobs (its counts not yet filled).
+SweepRecord NewSweepRecord(const NewSweep& sweep, int64_t seq, int job_count);
+
 class JobStore {
  public:
   virtual ~JobStore() = default;
 
+  // True when several instances may work this store at once (PostgreSQL); then start-up
+  // recovery must wait for leases to expire instead of taking every running job back.
+  virtual bool shared() const = 0;
+  // Where the data is, for logs ("sqlite:PATH", the URL without its password).
+  virtual std::string location() const = 0;
+  virtual int schema_version() const = 0;
+
   virtual InsertOutcome Insert(const NewJob& job, int64_t max_queued) = 0;
   virtual std::optional<JobRecord> Get(std::string_view id) = 0;
   virtual JobPage List(const JobFilter& filter) = 0;
-  // The queued job of highest priority, oldest first, now running; none when the queue is empty.
-  virtual std::optional<JobRecord> ClaimNext(int64_t now_ms) = 0;
+  // The queued job of highest priority, oldest first, now running under `lease`; none when the
+  // queue is empty. Fair between sweeps: see the implementations.
+  virtual std::optional<JobRecord> ClaimNext(int64_t now_ms, const WorkerLease& lease) = 0;
+  // Extends every lease `lease.owner` holds to now + duration.
+  virtual LeaseRenewal RenewLeases(const WorkerLease& lease, int64_t now_ms) = 0;
   virtual void SaveProgress(std::string_view id, std::string_view snapshot, int64_t now_ms) = 0;
   // running -> final status, with the result (succeeded) or an error JSON (failed, cancelled).
-  // False when the job was not running (nothing changed).
-  virtual bool Finish(std::string_view id, JobStatus status, std::string_view error,
-                      const std::optional<JobResultRef>& result, int64_t now_ms) = 0;
+  // False when the job was not running under `owner`'s lease (nothing changed).
+  virtual bool Finish(std::string_view id, std::string_view owner, JobStatus status,
+                      std::string_view error, const std::optional<JobResultRef>& result,
+                      int64_t now_ms) = 0;
   // running -> queued. `count_attempt` false gives the attempt back (an orderly shutdown).
-  virtual bool Requeue(std::string_view id, bool count_attempt, int64_t now_ms) = 0;
+  virtual bool Requeue(std::string_view id, std::string_view owner, bool count_attempt,
+                       int64_t now_ms) = 0;
   // A queued job is cancelled at once; a running one is marked cancel_requested. Returns the
   // job's status afterwards, none when there is no such job.
   virtual std::optional<JobStatus> Cancel(std::string_view id, int64_t now_ms) = 0;
-  // Start-up: every job still `running` was interrupted by a crash. Requeued while it has
-  // attempts left, else failed with the reason.
-  virtual RecoveryReport RecoverInterrupted(int64_t now_ms) = 0;
+  // Running jobs whose worker is gone (all of them, or those with an expired lease): requeued
+  // while they have attempts left, else failed with the reason.
+  virtual RecoveryReport RecoverInterrupted(int64_t now_ms, RecoveryScope scope) = 0;
   virtual std::map<JobStatus, int64_t> CountByStatus() = 0;
   // Finished jobs older than `finished_before_ms`, oldest first, at most `limit`.
   virtual std::vector<JobRecord> FinishedBefore(int64_t finished_before_ms, int limit) = 0;

@@ -16,6 +16,7 @@ namespace internal {
 extern const char* const kSqliteMigration0001;
 extern const char* const kSqliteMigration0002;
 extern const char* const kSqliteMigration0003;
+extern const char* const kSqliteMigration0004;
 }  // namespace internal
 
 namespace internal {
@@ -69,12 +70,13 @@ const Migration kMigrations[] = {
     {1, internal::kSqliteMigration0001},
     {2, internal::kSqliteMigration0002},
     {3, internal::kSqliteMigration0003},
+    {4, internal::kSqliteMigration0004},
 };
 
 constexpr const char* kJobColumns =
     "seq, id, name, sweep_id, status, priority, attempts, max_attempts, time_limit_s, "
     "cancel_requested, idempotency_key, description, error, created_ms, started_ms, finished_ms, "
-    "sweep_index, sweep_values";
+    "sweep_index, sweep_values, lease_owner";
 
 JobRecord ReadJob(const Statement& row) {
   JobRecord job;
@@ -96,24 +98,8 @@ JobRecord ReadJob(const Statement& row) {
   job.finished_ms = row.OptionalInt(15);
   if (auto index = row.OptionalInt(16)) job.sweep_index = static_cast<int>(*index);
   job.sweep_values = row.Text(17);
+  job.lease_owner = row.Text(18);
   return job;
-}
-
-JobRecord RecordOf(const NewJob& job, int64_t seq, std::string_view sweep_id) {
-  JobRecord record;
-  record.seq = seq;
-  record.id = job.id;
-  record.name = job.name;
-  record.sweep_id = std::string(sweep_id);
-  record.priority = job.priority;
-  record.max_attempts = job.max_attempts;
-  record.time_limit_s = job.time_limit_s;
-  record.idempotency_key = job.idempotency_key;
-  record.description = job.description;
-  record.created_ms = job.created_ms;
-  record.sweep_index = job.sweep_index;
-  record.sweep_values = job.sweep_values;
-  return record;
 }
 
 int64_t QueuedCount(sqlite3* db) {
@@ -142,10 +128,7 @@ SweepRecord ReadSweep(const Statement& row) {
 
 // Fills counts and finished_ms of a sweep from its jobs.
 void AddSweepCounts(sqlite3* db, SweepRecord* sweep) {
-  for (JobStatus s : {JobStatus::kQueued, JobStatus::kRunning, JobStatus::kSucceeded,
-                      JobStatus::kFailed, JobStatus::kCancelled}) {
-    sweep->counts[s] = 0;
-  }
+  sweep->counts = ZeroStatusCounts();
   Statement counts(db, "SELECT status, COUNT(*), MAX(finished_ms) FROM jobs WHERE sweep_id = ?1 GROUP BY status");
   counts.Bind(1, sweep->id);
   int64_t finished = 0, last = 0;
@@ -180,30 +163,6 @@ void EndAttempt(sqlite3* db, std::string_view id, int64_t now_ms, std::string_vi
 }
 
 }  // namespace
-
-const char* JobStatusName(JobStatus status) {
-  switch (status) {
-    case JobStatus::kQueued:
-      return "queued";
-    case JobStatus::kRunning:
-      return "running";
-    case JobStatus::kSucceeded:
-      return "succeeded";
-    case JobStatus::kFailed:
-      return "failed";
-    case JobStatus::kCancelled:
-      return "cancelled";
-  }
-  return "failed";
-}
-
-std::optional<JobStatus> ParseJobStatus(std::string_view name) {
-  for (JobStatus s : {JobStatus::kQueued, JobStatus::kRunning, JobStatus::kSucceeded,
-                      JobStatus::kFailed, JobStatus::kCancelled}) {
-    if (name == JobStatusName(s)) return s;
-  }
-  return std::nullopt;
-}
 
 SqliteJobStore::SqliteJobStore(SqliteStoreOptions options) : options_(std::move(options)) {
   const std::filesystem::path folder = std::filesystem::path(options_.path).parent_path();
@@ -312,7 +271,7 @@ InsertOutcome SqliteJobStore::Insert(const NewJob& job, int64_t max_queued) {
   const int64_t seq = InsertJobRow(db, job, job.sweep_id);
   transaction.Commit();
   outcome.kind = InsertOutcome::Kind::kCreated;
-  outcome.job = RecordOf(job, seq, job.sweep_id);
+  outcome.job = NewJobRecord(job, seq, job.sweep_id);
   return outcome;
 }
 
@@ -360,7 +319,7 @@ JobPage SqliteJobStore::List(const JobFilter& filter) {
   JobPage page;
   while (select.Step()) {
     page.jobs.push_back(ReadJob(select));
-    page.jobs.back().summary = select.Text(18);
+    page.jobs.back().summary = select.Text(19);
   }
   if (static_cast<int>(page.jobs.size()) > filter.limit) {
     page.jobs.pop_back();
@@ -369,7 +328,7 @@ JobPage SqliteJobStore::List(const JobFilter& filter) {
   return page;
 }
 
-std::optional<JobRecord> SqliteJobStore::ClaimNext(int64_t now_ms) {
+std::optional<JobRecord> SqliteJobStore::ClaimNext(int64_t now_ms, const WorkerLease& lease_of) {
   Lease lease(*this);
   sqlite3* db = lease.db();
   WriteTransaction transaction(db, write_mutex_);
@@ -393,9 +352,10 @@ std::optional<JobRecord> SqliteJobStore::ClaimNext(int64_t now_ms) {
   }
   if (!seq) return std::nullopt;
   Statement claim(db, std::string("UPDATE jobs SET status = 'running', attempts = attempts + 1, "
-                                  "started_ms = ?1 WHERE seq = ?2 AND status = 'queued' RETURNING ") +
+                                  "started_ms = ?1, lease_owner = ?3, lease_expires_ms = ?4 WHERE "
+                                  "seq = ?2 AND status = 'queued' RETURNING ") +
                           kJobColumns);
-  claim.Bind(1, now_ms).Bind(2, *seq);
+  claim.Bind(1, now_ms).Bind(2, *seq).Bind(3, lease_of.owner).Bind(4, now_ms + lease_of.duration_ms);
   if (!claim.Step()) return std::nullopt;
   JobRecord job = ReadJob(claim);
   claim.Run();
@@ -406,6 +366,25 @@ std::optional<JobRecord> SqliteJobStore::ClaimNext(int64_t now_ms) {
       .Run();
   transaction.Commit();
   return job;
+}
+
+LeaseRenewal SqliteJobStore::RenewLeases(const WorkerLease& lease_of, int64_t now_ms) {
+  Lease lease(*this);
+  sqlite3* db = lease.db();
+  WriteTransaction transaction(db, write_mutex_);
+  Statement(db, "UPDATE jobs SET lease_expires_ms = ?2 WHERE status = 'running' AND lease_owner = ?1")
+      .Bind(1, lease_of.owner)
+      .Bind(2, now_ms + lease_of.duration_ms)
+      .Run();
+  LeaseRenewal renewal;
+  Statement held(db, "SELECT id, cancel_requested FROM jobs WHERE status = 'running' AND lease_owner = ?1");
+  held.Bind(1, lease_of.owner);
+  while (held.Step()) {
+    renewal.held.push_back(held.Text(0));
+    if (held.Int(1) != 0) renewal.cancel_requested.push_back(held.Text(0));
+  }
+  transaction.Commit();
+  return renewal;
 }
 
 void SqliteJobStore::SaveProgress(std::string_view id, std::string_view snapshot, int64_t now_ms) {
@@ -420,17 +399,23 @@ void SqliteJobStore::SaveProgress(std::string_view id, std::string_view snapshot
       .Run();
 }
 
-bool SqliteJobStore::Finish(std::string_view id, JobStatus status, std::string_view error,
-                            const std::optional<JobResultRef>& result, int64_t now_ms) {
+bool SqliteJobStore::Finish(std::string_view id, std::string_view owner, JobStatus status,
+                            std::string_view error, const std::optional<JobResultRef>& result,
+                            int64_t now_ms) {
   Lease lease(*this);
   sqlite3* db = lease.db();
   WriteTransaction transaction(db, write_mutex_);
-  EndAttempt(db, id, now_ms, JobStatusName(status));
   Statement update(db,
                    "UPDATE jobs SET status = ?1, error = ?2, finished_ms = ?3 WHERE id = ?4 AND "
-                   "status = 'running'");
-  update.Bind(1, JobStatusName(status)).BindOptionalText(2, error).Bind(3, now_ms).Bind(4, id).Run();
+                   "status = 'running' AND lease_owner = ?5");
+  update.Bind(1, JobStatusName(status))
+      .BindOptionalText(2, error)
+      .Bind(3, now_ms)
+      .Bind(4, id)
+      .Bind(5, owner)
+      .Run();
   if (sqlite3_changes(db) == 0) return false;
+  EndAttempt(db, id, now_ms, JobStatusName(status));
   if (result) {
     Statement(db,
               "INSERT OR REPLACE INTO results (job_id, directory, summary, bytes, created_ms) "
@@ -446,10 +431,16 @@ bool SqliteJobStore::Finish(std::string_view id, JobStatus status, std::string_v
   return true;
 }
 
-bool SqliteJobStore::Requeue(std::string_view id, bool count_attempt, int64_t now_ms) {
+bool SqliteJobStore::Requeue(std::string_view id, std::string_view owner, bool count_attempt,
+                             int64_t now_ms) {
   Lease lease(*this);
   sqlite3* db = lease.db();
   WriteTransaction transaction(db, write_mutex_);
+  {
+    Statement holder(db, "SELECT 1 FROM jobs WHERE id = ?1 AND status = 'running' AND lease_owner = ?2");
+    holder.Bind(1, id).Bind(2, owner);
+    if (!holder.Step()) return false;
+  }
   if (count_attempt) {
     EndAttempt(db, id, now_ms, "requeued");
   } else {
@@ -492,14 +483,17 @@ std::optional<JobStatus> SqliteJobStore::Cancel(std::string_view id, int64_t now
   return now;
 }
 
-RecoveryReport SqliteJobStore::RecoverInterrupted(int64_t now_ms) {
+RecoveryReport SqliteJobStore::RecoverInterrupted(int64_t now_ms, RecoveryScope scope) {
   Lease lease(*this);
   sqlite3* db = lease.db();
   WriteTransaction transaction(db, write_mutex_);
   RecoveryReport report;
   std::vector<std::pair<std::string, bool>> interrupted;  // (id, attempts left)
   {
-    Statement running(db, "SELECT id, attempts < max_attempts, cancel_requested FROM jobs WHERE status = 'running'");
+    Statement running(db,
+                      "SELECT id, attempts < max_attempts, cancel_requested FROM jobs WHERE status "
+                      "= 'running' AND (?1 OR COALESCE(lease_expires_ms, 0) < ?2)");
+    running.Bind(1, scope == RecoveryScope::kEveryRunningJob ? 1 : 0).Bind(2, now_ms);
     while (running.Step()) interrupted.emplace_back(running.Text(0), running.Int(1) != 0 && running.Int(2) == 0);
   }
   for (const auto& [id, again] : interrupted) {
@@ -529,11 +523,7 @@ RecoveryReport SqliteJobStore::RecoverInterrupted(int64_t now_ms) {
 
 std::map<JobStatus, int64_t> SqliteJobStore::CountByStatus() {
   Lease lease(*this);
-  std::map<JobStatus, int64_t> counts;
-  for (JobStatus s : {JobStatus::kQueued, JobStatus::kRunning, JobStatus::kSucceeded,
-                      JobStatus::kFailed, JobStatus::kCancelled}) {
-    counts[s] = 0;
-  }
+  std::map<JobStatus, int64_t> counts = ZeroStatusCounts();
   Statement select(lease.db(), "SELECT status, COUNT(*) FROM jobs GROUP BY status");
   while (select.Step()) {
     if (auto status = ParseJobStatus(select.Text(0))) counts[*status] = select.Int(1);
@@ -585,16 +575,10 @@ InsertSweepOutcome SqliteJobStore::InsertSweep(const NewSweep& sweep,
     outcome.kind = InsertOutcome::Kind::kQueueFull;
     return outcome;
   }
-  outcome.sweep.seq = InsertSweepRow(db, sweep, static_cast<int64_t>(jobs.size()));
+  const int64_t seq = InsertSweepRow(db, sweep, static_cast<int64_t>(jobs.size()));
   for (const NewJob& job : jobs) InsertJobRow(db, job, sweep.id);
   outcome.kind = InsertOutcome::Kind::kCreated;
-  outcome.sweep.id = sweep.id;
-  outcome.sweep.name = sweep.name;
-  outcome.sweep.description = sweep.description;
-  outcome.sweep.idempotency_key = sweep.idempotency_key;
-  outcome.sweep.schedule_id = sweep.schedule_id;
-  outcome.sweep.job_count = static_cast<int>(jobs.size());
-  outcome.sweep.created_ms = sweep.created_ms;
+  outcome.sweep = NewSweepRecord(sweep, seq, static_cast<int>(jobs.size()));
   AddSweepCounts(db, &outcome.sweep);
   transaction.Commit();
   return outcome;
@@ -643,8 +627,8 @@ std::vector<JobRecord> SqliteJobStore::SweepJobs(std::string_view id) {
   std::vector<JobRecord> jobs;
   while (select.Step()) {
     JobRecord job = ReadJob(select);
-    job.result_directory = select.Text(18);
-    job.summary = select.Text(19);
+    job.result_directory = select.Text(19);
+    job.summary = select.Text(20);
     jobs.push_back(std::move(job));
   }
   return jobs;

@@ -14,7 +14,6 @@
 #include <condition_variable>
 #include <memory>
 #include <mutex>
-#include <stdexcept>
 #include <thread>
 #include <string>
 #include <vector>
@@ -32,12 +31,6 @@ struct SqliteStoreOptions {
   int checkpoint_interval_ms = 500;  // background WAL checkpoints; 0: SQLite's own, on commit
 };
 
-// Errors of the database itself (cannot open, disk full, corrupt) are thrown as StoreError.
-class StoreError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
 class SqliteJobStore final : public JobStore {
  public:
   // Opens (creating if needed) and migrates the database. Throws StoreError.
@@ -46,18 +39,23 @@ class SqliteJobStore final : public JobStore {
   SqliteJobStore(const SqliteJobStore&) = delete;
   SqliteJobStore& operator=(const SqliteJobStore&) = delete;
 
-  int schema_version() const { return schema_version_; }
+  int schema_version() const override { return schema_version_; }
+  std::string location() const override { return "sqlite:" + options_.path; }
 
   InsertOutcome Insert(const NewJob& job, int64_t max_queued) override;
   std::optional<JobRecord> Get(std::string_view id) override;
   JobPage List(const JobFilter& filter) override;
-  std::optional<JobRecord> ClaimNext(int64_t now_ms) override;
+  bool shared() const override { return false; }
+  std::optional<JobRecord> ClaimNext(int64_t now_ms, const WorkerLease& lease) override;
+  LeaseRenewal RenewLeases(const WorkerLease& lease, int64_t now_ms) override;
   void SaveProgress(std::string_view id, std::string_view snapshot, int64_t now_ms) override;
-  bool Finish(std::string_view id, JobStatus status, std::string_view error,
-              const std::optional<JobResultRef>& result, int64_t now_ms) override;
-  bool Requeue(std::string_view id, bool count_attempt, int64_t now_ms) override;
+  bool Finish(std::string_view id, std::string_view owner, JobStatus status,
+              std::string_view error, const std::optional<JobResultRef>& result,
+              int64_t now_ms) override;
+  bool Requeue(std::string_view id, std::string_view owner, bool count_attempt,
+               int64_t now_ms) override;
   std::optional<JobStatus> Cancel(std::string_view id, int64_t now_ms) override;
-  RecoveryReport RecoverInterrupted(int64_t now_ms) override;
+  RecoveryReport RecoverInterrupted(int64_t now_ms, RecoveryScope scope) override;
   std::map<JobStatus, int64_t> CountByStatus() override;
   std::vector<JobRecord> FinishedBefore(int64_t finished_before_ms, int limit) override;
   bool Delete(std::string_view id) override;

@@ -1,0 +1,65 @@
+// What every store shares: status names and the record of a job just stored.
+#include "jobs/store/job_store.h"
+
+namespace dlcc::jobs {
+
+const char* JobStatusName(JobStatus status) {
+  switch (status) {
+    case JobStatus::kQueued:
+      return "queued";
+    case JobStatus::kRunning:
+      return "running";
+    case JobStatus::kSucceeded:
+      return "succeeded";
+    case JobStatus::kFailed:
+      return "failed";
+    case JobStatus::kCancelled:
+      return "cancelled";
+  }
+  return "failed";
+}
+
+std::optional<JobStatus> ParseJobStatus(std::string_view name) {
+  for (JobStatus s : kAllJobStatuses) {
+    if (name == JobStatusName(s)) return s;
+  }
+  return std::nullopt;
+}
+
+std::map<JobStatus, int64_t> ZeroStatusCounts() {
+  std::map<JobStatus, int64_t> counts;
+  for (JobStatus s : kAllJobStatuses) counts[s] = 0;
+  return counts;
+}
+
+JobRecord NewJobRecord(const NewJob& job, int64_t seq, std::string_view sweep_id) {
+  JobRecord record;
+  record.seq = seq;
+  record.id = job.id;
+  record.name = job.name;
+  record.sweep_id = std::string(sweep_id);
+  record.priority = job.priority;
+  record.max_attempts = job.max_attempts;
+  record.time_limit_s = job.time_limit_s;
+  record.idempotency_key = job.idempotency_key;
+  record.description = job.description;
+  record.created_ms = job.created_ms;
+  record.sweep_index = job.sweep_index;
+  record.sweep_values = job.sweep_values;
+  return record;
+}
+
+SweepRecord NewSweepRecord(const NewSweep& sweep, int64_t seq, int job_count) {
+  SweepRecord record;
+  record.seq = seq;
+  record.id = sweep.id;
+  record.name = sweep.name;
+  record.description = sweep.description;
+  record.idempotency_key = sweep.idempotency_key;
+  record.schedule_id = sweep.schedule_id;
+  record.job_count = job_count;
+  record.created_ms = sweep.created_ms;
+  return record;
+}
+
+}  // namespace dlcc::jobs

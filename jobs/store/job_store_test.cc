@@ -1,0 +1,456 @@
+// The store contract (job_store.h), one suite run unchanged against every backend: SQLite in a
+// temporary folder, and PostgreSQL in a fresh database per test when
+// DLCC_TEST_POSTGRES_ADMIN_URL names a server (tests/services/postgres.sh starts one; .ci/run
+// does). Without it the PostgreSQL cases are skipped, and say so.
+#include <gtest/gtest.h>
+#include <pqxx/pqxx>
+
+#include <atomic>
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+#include <set>
+#include <thread>
+
+#include "jobs/store/open_store.h"
+#include "jobs/store/postgres_job_store.h"
+#include "jobs/store/sqlite_job_store.h"
+
+namespace dlcc::jobs {
+namespace {
+
+constexpr int64_t kT0 = 1'800'000'000'000;  // a fixed "now" (2027), so tests control time
+
+// One empty store location per test; several stores may be opened on it (instances).
+class Backend {
+ public:
+  explicit Backend(std::string kind) : kind_(std::move(kind)) {}
+  ~Backend() {
+    if (!database_.empty()) {
+      try {
+        pqxx::connection admin(AdminUrl());
+        pqxx::nontransaction tx(admin);
+        tx.exec("DROP DATABASE IF EXISTS " + database_ + " WITH (FORCE)");
+      } catch (const std::exception&) {
+      }
+    }
+    if (!folder_.empty()) std::filesystem::remove_all(folder_);
+  }
+  static const char* AdminUrl() { return std::getenv("DLCC_TEST_POSTGRES_ADMIN_URL"); }
+  bool available() const { return kind_ == "sqlite" || AdminUrl() != nullptr; }
+
+  // The URL of this test's store, made on first use.
+  std::string Url() {
+    if (!url_.empty()) return url_;
+    if (kind_ == "sqlite") {
+      folder_ = std::filesystem::temp_directory_path() /
+                ("dlcc-store-test-" + std::to_string(getpid()) + "-" + std::to_string(Counter()));
+      std::filesystem::create_directories(folder_);
+      url_ = "sqlite:" + (folder_ / "dlcc.sqlite3").string();
+      return url_;
+    }
+    database_ = "dlcc_store_test_" + std::to_string(getpid()) + "_" + std::to_string(Counter());
+    {
+      pqxx::connection admin(AdminUrl());
+      pqxx::nontransaction tx(admin);
+      tx.exec("CREATE DATABASE " + database_);
+    }
+    // postgresql://user@host:port/postgres -> .../<database>
+    std::string admin = AdminUrl();
+    url_ = admin.substr(0, admin.rfind('/') + 1) + database_;
+    return url_;
+  }
+  std::unique_ptr<JobStore> Open() {
+    StoreSettings settings;
+    settings.url = Url();
+    return OpenJobStore(settings);
+  }
+
+ private:
+  static int Counter() {
+    static std::atomic<int> counter{0};
+    return ++counter;
+  }
+  std::string kind_;
+  std::string url_, database_;
+  std::filesystem::path folder_;
+};
+
+NewJob MakeJob(const std::string& id, int priority = 0, int64_t created = kT0) {
+  NewJob job;
+  job.id = id;
+  job.name = "name-" + id;
+  job.priority = priority;
+  job.max_attempts = 2;
+  job.time_limit_s = 60;
+  job.description = R"({"job":")" + id + R"("})";
+  job.created_ms = created;
+  return job;
+}
+
+const WorkerLease kA{"instance-a", 10'000};
+const WorkerLease kB{"instance-b", 10'000};
+
+class JobStoreContract : public ::testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override {
+    backend_ = std::make_unique<Backend>(GetParam());
+    if (!backend_->available()) {
+      GTEST_SKIP() << "DLCC_TEST_POSTGRES_ADMIN_URL is not set: no PostgreSQL server to test on "
+                      "(tests/services/postgres.sh start DIR starts one)";
+    }
+    store_ = backend_->Open();
+  }
+  std::unique_ptr<Backend> backend_;
+  std::unique_ptr<JobStore> store_;
+};
+
+TEST_P(JobStoreContract, StoresAJobAndReadsItBack) {
+  NewJob job = MakeJob("j1", 3);
+  job.idempotency_key = "key-1";
+  const InsertOutcome inserted = store_->Insert(job, 100);
+  ASSERT_EQ(inserted.kind, InsertOutcome::Kind::kCreated);
+  EXPECT_GT(inserted.job.seq, 0);
+  const std::optional<JobRecord> read = store_->Get("j1");
+  ASSERT_TRUE(read);
+  EXPECT_EQ(read->id, "j1");
+  EXPECT_EQ(read->name, "name-j1");
+  EXPECT_EQ(read->status, JobStatus::kQueued);
+  EXPECT_EQ(read->priority, 3);
+  EXPECT_EQ(read->max_attempts, 2);
+  EXPECT_EQ(read->time_limit_s, 60);
+  EXPECT_EQ(read->description, job.description);
+  EXPECT_EQ(read->idempotency_key, "key-1");
+  EXPECT_EQ(read->created_ms, kT0);
+  EXPECT_FALSE(read->started_ms);
+  EXPECT_FALSE(store_->Get("nope"));
+  EXPECT_EQ(store_->schema_version() > 0, true);
+  EXPECT_FALSE(store_->location().empty());
+}
+
+TEST_P(JobStoreContract, IdempotencyKeysReplayOrConflict) {
+  NewJob job = MakeJob("j1");
+  job.idempotency_key = "k";
+  ASSERT_EQ(store_->Insert(job, 100).kind, InsertOutcome::Kind::kCreated);
+  NewJob again = MakeJob("j2");
+  again.idempotency_key = "k";
+  again.description = job.description;
+  const InsertOutcome replay = store_->Insert(again, 100);
+  EXPECT_EQ(replay.kind, InsertOutcome::Kind::kExisting);
+  EXPECT_EQ(replay.job.id, "j1");
+  again.description = R"({"other":1})";
+  const InsertOutcome conflict = store_->Insert(again, 100);
+  EXPECT_EQ(conflict.kind, InsertOutcome::Kind::kConflict);
+  EXPECT_EQ(conflict.job.id, "j1");
+  EXPECT_FALSE(store_->Get("j2"));
+}
+
+TEST_P(JobStoreContract, AFullQueueStoresNothing) {
+  ASSERT_EQ(store_->Insert(MakeJob("j1"), 2).kind, InsertOutcome::Kind::kCreated);
+  ASSERT_EQ(store_->Insert(MakeJob("j2"), 2).kind, InsertOutcome::Kind::kCreated);
+  EXPECT_EQ(store_->Insert(MakeJob("j3"), 2).kind, InsertOutcome::Kind::kQueueFull);
+  EXPECT_FALSE(store_->Get("j3"));
+  EXPECT_EQ(store_->CountByStatus()[JobStatus::kQueued], 2);
+}
+
+TEST_P(JobStoreContract, ListsNewestFirstWithFiltersAndPages) {
+  for (int i = 0; i < 7; ++i) store_->Insert(MakeJob("j" + std::to_string(i), 0, kT0 + i), 100);
+  JobFilter filter;
+  filter.limit = 3;
+  std::vector<std::string> seen;
+  for (;;) {
+    const JobPage page = store_->List(filter);
+    for (const JobRecord& job : page.jobs) seen.push_back(job.id);
+    if (!page.next_before_seq) break;
+    filter.before_seq = page.next_before_seq;
+  }
+  EXPECT_EQ(seen, (std::vector<std::string>{"j6", "j5", "j4", "j3", "j2", "j1", "j0"}));
+  JobFilter by_time;
+  by_time.created_from_ms = kT0 + 2;
+  by_time.created_to_ms = kT0 + 4;
+  EXPECT_EQ(store_->List(by_time).jobs.size(), 2u);
+  JobFilter by_name;
+  by_name.name = "name-j3";
+  ASSERT_EQ(store_->List(by_name).jobs.size(), 1u);
+  JobFilter by_status;
+  by_status.status = JobStatus::kRunning;
+  EXPECT_TRUE(store_->List(by_status).jobs.empty());
+}
+
+TEST_P(JobStoreContract, ClaimsByPriorityThenAgeUnderALease) {
+  store_->Insert(MakeJob("low", -5), 100);
+  store_->Insert(MakeJob("old", 0), 100);
+  store_->Insert(MakeJob("new", 0), 100);
+  store_->Insert(MakeJob("high", 7), 100);
+  std::vector<std::string> order;
+  while (std::optional<JobRecord> job = store_->ClaimNext(kT0, kA)) {
+    EXPECT_EQ(job->status, JobStatus::kRunning);
+    EXPECT_EQ(job->attempts, 1);
+    EXPECT_EQ(job->lease_owner, "instance-a");
+    order.push_back(job->id);
+  }
+  EXPECT_EQ(order, (std::vector<std::string>{"high", "old", "new", "low"}));
+  EXPECT_EQ(store_->Get("old")->started_ms, kT0);
+}
+
+TEST_P(JobStoreContract, SharesWorkFairlyBetweenSweeps) {
+  NewSweep a{"sa", "A", "{}", "", "", kT0}, b{"sb", "B", "{}", "", "", kT0};
+  std::vector<NewJob> ja, jb;
+  for (int i = 0; i < 3; ++i) {
+    ja.push_back(MakeJob("a" + std::to_string(i)));
+    ja.back().sweep_index = i;
+    jb.push_back(MakeJob("b" + std::to_string(i)));
+    jb.back().sweep_index = i;
+  }
+  ASSERT_EQ(store_->InsertSweep(a, ja, 100).kind, InsertOutcome::Kind::kCreated);
+  ASSERT_EQ(store_->InsertSweep(b, jb, 100).kind, InsertOutcome::Kind::kCreated);
+  // Two claims at a time: one from each sweep, although all of A was submitted first.
+  const auto first = store_->ClaimNext(kT0, kA);
+  const auto second = store_->ClaimNext(kT0, kA);
+  ASSERT_TRUE(first && second);
+  EXPECT_NE(first->sweep_id, second->sweep_id);
+  const std::optional<SweepRecord> sweep = store_->GetSweep("sa");
+  ASSERT_TRUE(sweep);
+  EXPECT_EQ(sweep->job_count, 3);
+  EXPECT_EQ(sweep->counts.at(JobStatus::kRunning) + sweep->counts.at(JobStatus::kQueued), 3);
+  const std::vector<JobRecord> jobs = store_->SweepJobs("sb");
+  ASSERT_EQ(jobs.size(), 3u);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(jobs[i].sweep_index, i);
+}
+
+TEST_P(JobStoreContract, OnlyTheLeaseHolderFinishesOrRequeues) {
+  store_->Insert(MakeJob("j"), 100);
+  ASSERT_TRUE(store_->ClaimNext(kT0, kA));
+  EXPECT_FALSE(store_->Finish("j", "instance-b", JobStatus::kSucceeded, "", std::nullopt, kT0 + 1));
+  EXPECT_FALSE(store_->Requeue("j", "instance-b", true, kT0 + 1));
+  EXPECT_EQ(store_->Get("j")->status, JobStatus::kRunning);
+  JobResultRef result{"results/j", R"({"dlcc_kg":1.5})", 1234};
+  EXPECT_TRUE(store_->Finish("j", "instance-a", JobStatus::kSucceeded, "", result, kT0 + 2));
+  const std::optional<JobRecord> done = store_->Get("j");
+  EXPECT_EQ(done->status, JobStatus::kSucceeded);
+  EXPECT_EQ(done->finished_ms, kT0 + 2);
+  EXPECT_EQ(done->result_directory, "results/j");
+  EXPECT_EQ(done->summary, R"({"dlcc_kg":1.5})");
+  EXPECT_EQ(store_->ResultBytes(), 1234);
+  EXPECT_FALSE(store_->Finish("j", "instance-a", JobStatus::kFailed, "{}", std::nullopt, kT0 + 3));
+}
+
+TEST_P(JobStoreContract, RequeueAtShutdownGivesTheAttemptBack) {
+  store_->Insert(MakeJob("j"), 100);
+  ASSERT_TRUE(store_->ClaimNext(kT0, kA));
+  EXPECT_TRUE(store_->Requeue("j", "instance-a", /*count_attempt=*/false, kT0 + 1));
+  EXPECT_EQ(store_->Get("j")->status, JobStatus::kQueued);
+  EXPECT_EQ(store_->Get("j")->attempts, 0);
+  ASSERT_TRUE(store_->ClaimNext(kT0 + 2, kB));
+  EXPECT_EQ(store_->Get("j")->attempts, 1);
+  EXPECT_EQ(store_->Get("j")->lease_owner, "instance-b");
+}
+
+TEST_P(JobStoreContract, CancelStopsQueuedAtOnceAndFlagsRunning) {
+  store_->Insert(MakeJob("queued"), 100);
+  store_->Insert(MakeJob("running", 5), 100);
+  ASSERT_EQ(store_->ClaimNext(kT0, kA)->id, "running");
+  EXPECT_EQ(store_->Cancel("queued", kT0 + 1), JobStatus::kCancelled);
+  EXPECT_EQ(store_->Get("queued")->finished_ms, kT0 + 1);
+  EXPECT_EQ(store_->Cancel("running", kT0 + 1), JobStatus::kRunning);
+  EXPECT_TRUE(store_->Get("running")->cancel_requested);
+  EXPECT_FALSE(store_->Cancel("nope", kT0));
+  // The holder learns of it at its next renewal (the cancel may have reached another instance).
+  const LeaseRenewal renewal = store_->RenewLeases(kA, kT0 + 2);
+  EXPECT_EQ(renewal.held, std::vector<std::string>{"running"});
+  EXPECT_EQ(renewal.cancel_requested, std::vector<std::string>{"running"});
+  EXPECT_TRUE(store_->RenewLeases(kB, kT0 + 2).held.empty());
+}
+
+TEST_P(JobStoreContract, ExpiredLeasesAreTakenBackAndRenewedOnesAreNot) {
+  for (const char* id : {"kept", "lost", "last"}) store_->Insert(MakeJob(id), 100);
+  ASSERT_EQ(store_->ClaimNext(kT0, kA)->id, "kept");
+  ASSERT_EQ(store_->ClaimNext(kT0, kB)->id, "lost");
+  // "last" has one attempt left after this claim, which also dies.
+  ASSERT_EQ(store_->ClaimNext(kT0, kB)->id, "last");
+  ASSERT_TRUE(store_->Requeue("last", "instance-b", /*count_attempt=*/true, kT0 + 1));
+  ASSERT_EQ(store_->ClaimNext(kT0 + 1, kB)->attempts, 2);
+  // A renews; B has died. Before B's lease runs out nothing is taken back.
+  store_->RenewLeases(kA, kT0 + 9'000);
+  EXPECT_TRUE(store_->RecoverInterrupted(kT0 + 9'000, RecoveryScope::kExpiredLeases).requeued.empty());
+  const RecoveryReport report = store_->RecoverInterrupted(kT0 + 12'000, RecoveryScope::kExpiredLeases);
+  EXPECT_EQ(report.requeued, std::vector<std::string>{"lost"});
+  EXPECT_EQ(report.failed, std::vector<std::string>{"last"});
+  EXPECT_EQ(store_->Get("kept")->status, JobStatus::kRunning);
+  EXPECT_EQ(store_->Get("lost")->status, JobStatus::kQueued);
+  EXPECT_EQ(store_->Get("last")->status, JobStatus::kFailed);
+  EXPECT_NE(store_->Get("last")->error.find("interrupted"), std::string::npos);
+  // B comes back from a long pause: its outcome for the job it lost is not recorded.
+  EXPECT_FALSE(store_->Finish("lost", "instance-b", JobStatus::kSucceeded, "", std::nullopt, kT0 + 13'000));
+  // Start-up of the only instance takes back everything, lease or not.
+  EXPECT_EQ(store_->RecoverInterrupted(kT0 + 13'000, RecoveryScope::kEveryRunningJob).requeued,
+            std::vector<std::string>{"kept"});
+}
+
+TEST_P(JobStoreContract, ConcurrentClaimersTakeEachJobExactlyOnce) {
+  constexpr int kJobs = 120;
+  for (int i = 0; i < kJobs; ++i) store_->Insert(MakeJob("j" + std::to_string(i)), 1000);
+  // Two instances (two store objects on one database), two claiming threads each.
+  std::unique_ptr<JobStore> other = backend_->Open();
+  std::mutex mutex;
+  std::multiset<std::string> claimed;
+  auto claimer = [&](JobStore* store, const WorkerLease& lease) {
+    while (std::optional<JobRecord> job = store->ClaimNext(kT0, lease)) {
+      EXPECT_TRUE(store->Finish(job->id, lease.owner, JobStatus::kSucceeded, "", std::nullopt, kT0));
+      const std::lock_guard<std::mutex> lock(mutex);
+      claimed.insert(job->id);
+    }
+  };
+  std::vector<std::thread> threads;
+  threads.emplace_back(claimer, store_.get(), kA);
+  threads.emplace_back(claimer, store_.get(), kA);
+  threads.emplace_back(claimer, other.get(), kB);
+  threads.emplace_back(claimer, other.get(), kB);
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(claimed.size(), static_cast<size_t>(kJobs));
+  EXPECT_EQ(std::set<std::string>(claimed.begin(), claimed.end()).size(), static_cast<size_t>(kJobs));
+  EXPECT_EQ(store_->CountByStatus()[JobStatus::kSucceeded], kJobs);
+}
+
+TEST_P(JobStoreContract, ASweepIsStoredWholeAndCancelledWhole) {
+  NewSweep sweep{"s1", "sweep", R"({"s":1})", "sk", "", kT0};
+  std::vector<NewJob> jobs;
+  for (int i = 0; i < 4; ++i) {
+    jobs.push_back(MakeJob("s1-" + std::to_string(i)));
+    jobs.back().sweep_index = i;
+    jobs.back().sweep_values = R"({"/x":)" + std::to_string(i) + "}";
+  }
+  EXPECT_EQ(store_->InsertSweep(sweep, jobs, 3).kind, InsertOutcome::Kind::kQueueFull);
+  EXPECT_FALSE(store_->GetSweep("s1"));
+  ASSERT_EQ(store_->InsertSweep(sweep, jobs, 100).kind, InsertOutcome::Kind::kCreated);
+  EXPECT_EQ(store_->InsertSweep(sweep, jobs, 100).kind, InsertOutcome::Kind::kExisting);
+  ASSERT_TRUE(store_->ClaimNext(kT0, kA));
+  const auto running = store_->CancelSweep("s1", kT0 + 1);
+  ASSERT_TRUE(running);
+  EXPECT_EQ(running->size(), 1u);
+  const SweepRecord after = *store_->GetSweep("s1");
+  EXPECT_TRUE(after.cancel_requested);
+  EXPECT_EQ(after.counts.at(JobStatus::kCancelled), 3);
+  EXPECT_EQ(after.counts.at(JobStatus::kRunning), 1);
+  EXPECT_FALSE(after.finished_ms);
+  EXPECT_EQ(store_->SweepJobs("s1")[2].sweep_values, R"({"/x":2})");
+  EXPECT_FALSE(store_->CancelSweep("nope", kT0));
+  EXPECT_EQ(store_->ListSweeps({}).sweeps.size(), 1u);
+}
+
+TEST_P(JobStoreContract, RetentionFindsAndDeletesFinishedJobs) {
+  store_->Insert(MakeJob("old"), 100);
+  store_->Insert(MakeJob("new"), 100);
+  store_->Cancel("old", kT0);
+  store_->Cancel("new", kT0 + 10'000);
+  const std::vector<JobRecord> expired = store_->FinishedBefore(kT0 + 5'000, 10);
+  ASSERT_EQ(expired.size(), 1u);
+  EXPECT_EQ(expired[0].id, "old");
+  EXPECT_TRUE(store_->Delete("old"));
+  EXPECT_FALSE(store_->Delete("old"));
+  EXPECT_FALSE(store_->Get("old"));
+}
+
+TEST_P(JobStoreContract, SchedulesFireEachSlotOnceEvenFromTwoInstances) {
+  ScheduleRecord schedule;
+  schedule.id = "c1";
+  schedule.name = "nightly";
+  schedule.description = R"({"cron":"0 2 * * *"})";
+  schedule.baseline_ms = kT0;
+  schedule.idempotency_key = "ck";
+  schedule.created_ms = kT0;
+  ScheduleRecord stored;
+  ASSERT_EQ(store_->InsertSchedule(schedule, &stored), InsertOutcome::Kind::kCreated);
+  EXPECT_EQ(store_->InsertSchedule(schedule, &stored), InsertOutcome::Kind::kExisting);
+  std::unique_ptr<JobStore> other = backend_->Open();
+  auto fire = [&](JobStore* store, const std::string& job_id) {
+    FireRequest request;
+    request.run = {"c1", kT0 + 3'600'000, "cron", kT0 + 3'600'000, "started", "", "", job_id};
+    request.jobs.push_back(MakeJob(job_id));
+    return store->FireSchedule(request);
+  };
+  std::atomic<int> fired{0}, handled{0};
+  std::thread t1([&] { (fire(store_.get(), "from-a") == FireOutcome::kFired ? fired : handled)++; });
+  std::thread t2([&] { (fire(other.get(), "from-b") == FireOutcome::kFired ? fired : handled)++; });
+  t1.join();
+  t2.join();
+  EXPECT_EQ(fired.load(), 1);
+  EXPECT_EQ(handled.load(), 1);
+  EXPECT_EQ(store_->CountByStatus()[JobStatus::kQueued], 1);
+  EXPECT_EQ(store_->ScheduleRuns("c1", 10).size(), 1u);
+  EXPECT_EQ(store_->GetSchedule("c1")->last_slot_ms, kT0 + 3'600'000);
+  schedule.paused = true;
+  schedule.updated_ms = kT0 + 1;
+  EXPECT_TRUE(store_->UpdateSchedule(schedule, kT0 + 1));
+  EXPECT_TRUE(store_->GetSchedule("c1")->paused);
+  EXPECT_FALSE(store_->GetSchedule("c1")->last_slot_ms);
+  EXPECT_EQ(store_->ListSchedules(std::nullopt, 10).size(), 1u);
+  EXPECT_TRUE(store_->DeleteSchedule("c1"));
+  EXPECT_FALSE(store_->GetSchedule("c1"));
+}
+
+TEST_P(JobStoreContract, InstancesStartingTogetherMigrateOnce) {
+  // store_ already migrated; four more instances open the same database at the same moment.
+  std::vector<std::thread> threads;
+  std::atomic<int> opened{0};
+  for (int i = 0; i < 4; ++i) {
+    threads.emplace_back([&] {
+      if (backend_->Open()->schema_version() == store_->schema_version()) ++opened;
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(opened.load(), 4);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, JobStoreContract, ::testing::Values("sqlite", "postgresql"),
+                         [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
+
+TEST(PostgresStore, AFreshDatabaseMigratesConcurrently) {
+  if (Backend::AdminUrl() == nullptr) GTEST_SKIP() << "DLCC_TEST_POSTGRES_ADMIN_URL is not set";
+  Backend backend("postgresql");
+  const std::string url = backend.Url();
+  std::vector<std::thread> threads;
+  std::atomic<int> ok{0};
+  for (int i = 0; i < 4; ++i) {
+    threads.emplace_back([&] {
+      try {
+        PostgresStoreOptions options;
+        options.url = url;
+        if (PostgresJobStore(options).schema_version() == 1) ++ok;
+      } catch (const StoreError& e) {
+        ADD_FAILURE() << e.what();
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(ok.load(), 4);
+  pqxx::connection connection(url);
+  pqxx::work tx(connection);
+  EXPECT_EQ(tx.exec1("SELECT COUNT(*) FROM schema_migrations")[0].as<int>(), 1);
+}
+
+TEST(PostgresStore, AnUnreachableServerIsAStoreErrorNamingIt) {
+  PostgresStoreOptions options;
+  options.url = "postgresql://nobody:secret@127.0.0.1:1/none?connect_timeout=2";
+  try {
+    PostgresJobStore store(options);
+    FAIL() << "connected to nothing";
+  } catch (const StoreError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("cannot connect to PostgreSQL"), std::string::npos) << message;
+    EXPECT_EQ(message.find("secret"), std::string::npos) << "the password leaked: " << message;
+  }
+}
+
+TEST(StoreUrl, NamesWhatItCannotOpen) {
+  EXPECT_FALSE(CheckStoreUrl(""));
+  EXPECT_FALSE(CheckStoreUrl("sqlite:/tmp/x.sqlite3"));
+  EXPECT_FALSE(CheckStoreUrl("postgresql://u@h/db"));
+  EXPECT_TRUE(CheckStoreUrl("sqlite:"));
+  EXPECT_TRUE(CheckStoreUrl("mysql://u@h/db"));
+  EXPECT_EQ(RedactStoreUrl("postgresql://u:pw@h:5432/db"), "postgresql://u:***@h:5432/db");
+  EXPECT_EQ(RedactStoreUrl("postgresql://u@h/db"), "postgresql://u@h/db");
+}
+
+}  // namespace
+}  // namespace dlcc::jobs
