@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package dlcc needs to build, run and test. Idempotent and quiet.
+# clang (with its sanitizer and libFuzzer runtimes) is for deploy/sanitizers.sh and tests/fuzz.
 # PostgreSQL and Slurm (with munge) are for the multi-machine store and executor and their tests
 # (tests/services/postgres.sh and slurm.sh start throwaway instances of their own, whatever a
 # package may have started).
@@ -16,6 +17,7 @@ packages=(
   libpqxx-dev postgresql slurm-wlm munge
   chromium
   libgtest-dev libgmock-dev libbenchmark-dev
+  clang libclang-rt-14-dev
   nodejs npm
 )
 

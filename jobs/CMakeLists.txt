@@ -29,6 +29,10 @@ add_library(dlcc_jobs
   ${migration_0004_cc}
   store/postgres_job_store.cc
   store/open_store.cc
+  executor/command.cc
+  executor/start_file.cc
+  executor/worker.cc
+  executor/slurm_executor.cc
   ${pg_migration_0001_cc}
   ${report_template_cc}
   store/sqlite_schedules.cc

@@ -48,7 +48,9 @@ struct JobObserver {
   std::function<void(int, const engine::IlpIteration&)> iteration;
 };
 
+// The optimal study's starts run on `executor`, or by `remote` when it is set (a batch system;
+// jobs/executor/slurm_executor.h).
 JobRun RunJob(const Job& job, const engine::Executor& executor, std::stop_token stop = {},
-              const JobObserver& observer = {});
+              const JobObserver& observer = {}, const engine::RemoteStarts& remote = {});
 
 }  // namespace dlcc::jobs

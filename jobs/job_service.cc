@@ -367,7 +367,22 @@ void JobService::Execute(const JobRecord& record) {
       forward(start, it);
     };
     try {
-      JobRun run = RunJob(job, pool_->executor(), running->stop.get_token(), observer);
+      engine::RemoteStarts remote;
+      if (options_.slurm) {
+        SlurmJobContext context;
+        context.job_id = id;
+        context.description = job.description;
+        context.max_tries = record.max_attempts;
+        context.keep_tasks_on_stop = [running] {
+          const StopReason why = running->reason.load();
+          return why == StopReason::kShutdown || why == StopReason::kLeaseLost;
+        };
+        context.log = [this, id](std::string_view level, std::string_view message) {
+          Log(level, id, message);
+        };
+        remote = options_.slurm->StartsFor(std::move(context));
+      }
+      JobRun run = RunJob(job, pool_->executor(), running->stop.get_token(), observer, remote);
       if (run.outcome == JobRun::Outcome::kCancelled) {
         switch (running->reason.load()) {
           case StopReason::kShutdown:

@@ -33,6 +33,7 @@
 #include <nlohmann/json.hpp>
 
 #include "jobs/artifacts.h"
+#include "jobs/executor/slurm_executor.h"
 #include "jobs/live_progress.h"
 #include "jobs/problems.h"
 #include "jobs/store/job_store.h"
@@ -62,6 +63,8 @@ struct ServiceOptions {
   int64_t lease_ms = 30000;
   int heartbeat_ms = 2000;
   std::string instance;                 // this instance's name in leases; empty: host:pid:random
+  // Set: the optimal study's starts run as Slurm array tasks (the rest of a job stays here).
+  std::shared_ptr<const SlurmExecutor> slurm;
 };
 
 // What the service tells the daemon about; every field may be empty.

@@ -485,7 +485,7 @@ paths:
         "500":
           $ref: "#/components/responses/Internal"
         "503":
-          $ref: "#/components/responses/ShuttingDown"
+          $ref: "#/components/responses/Unavailable"
     get:
       operationId: listJobs
       tags: [jobs]
@@ -943,8 +943,12 @@ paths:
                         const: 409
         "413":
           $ref: "#/components/responses/BodyTooLarge"
+        "415":
+          $ref: "#/components/responses/UnsupportedMediaType"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/StoreBusy"
 
   /v1/sweeps:
     parameters:
@@ -1063,7 +1067,7 @@ paths:
         "500":
           $ref: "#/components/responses/Internal"
         "503":
-          $ref: "#/components/responses/ShuttingDown"
+          $ref: "#/components/responses/Unavailable"
     get:
       operationId: listSweeps
       tags: [sweeps]
@@ -1219,8 +1223,12 @@ paths:
                         const: 409
         "413":
           $ref: "#/components/responses/BodyTooLarge"
+        "415":
+          $ref: "#/components/responses/UnsupportedMediaType"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/StoreBusy"
 
   /v1/sweeps/{id}/summary:
     parameters:
@@ -1489,6 +1497,8 @@ paths:
           $ref: "#/components/responses/UnsupportedMediaType"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/StoreBusy"
     get:
       operationId: listSchedules
       tags: [schedules]
@@ -1655,6 +1665,8 @@ paths:
                         const: 415
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/StoreBusy"
     delete:
       operationId: deleteSchedule
       tags: [schedules]
@@ -1682,6 +1694,8 @@ paths:
           $ref: "#/components/responses/UnknownSchedule"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/StoreBusy"
 
   /v1/schedules/{id}/trigger:
     parameters:
@@ -1770,8 +1784,12 @@ paths:
                         const: 409
         "413":
           $ref: "#/components/responses/BodyTooLarge"
+        "415":
+          $ref: "#/components/responses/UnsupportedMediaType"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/StoreBusy"
 
   /v1/schedules/{id}/runs:
     parameters:
@@ -2065,7 +2083,7 @@ components:
                   status:
                     const: 400
     UnsupportedMediaType:
-      description: "`unsupported-media-type`: the body was not sent as `application/json`; `detail` says what `Content-Type` arrived."
+      description: "`unsupported-media-type`: the body was not sent as `application/json`; `detail` says what `Content-Type` arrived. `unsupported-content-encoding`: the request has a `Content-Encoding` (other than `identity`); request bodies are never inflated (a small compressed body could inflate to gigabytes), so send them uncompressed. `parameter` is `Content-Encoding`; answered before the body is read, and the connection is closed."
       headers:
         X-Request-Id:
           $ref: "#/components/headers/XRequestId"
@@ -2077,7 +2095,9 @@ components:
               - type: object
                 properties:
                   type:
-                    const: https://dlcc.dev/problems/unsupported-media-type
+                    enum:
+                      - https://dlcc.dev/problems/unsupported-media-type
+                      - https://dlcc.dev/problems/unsupported-content-encoding
                   status:
                     const: 415
     QueueFull:
@@ -2098,6 +2118,44 @@ components:
                     const: https://dlcc.dev/problems/queue-full
                   status:
                     const: 429
+    StoreBusy:
+      description: "`store-busy`: the job store's database stayed locked (SQLite busy or locked: another process holds its write lock) for its whole busy timeout (10 s); nothing was changed. Retry after `Retry-After` seconds."
+      headers:
+        X-Request-Id:
+          $ref: "#/components/headers/XRequestId"
+        Retry-After:
+          $ref: "#/components/headers/RetryAfter"
+      content:
+        application/problem+json:
+          schema:
+            allOf:
+              - $ref: "#/components/schemas/Problem"
+              - type: object
+                properties:
+                  type:
+                    const: https://dlcc.dev/problems/store-busy
+                  status:
+                    const: 503
+    Unavailable:
+      description: "`shutting-down`: the daemon is stopping; `store-busy`: the job store's database stayed locked for its whole busy timeout and nothing was stored. Either way retry after `Retry-After` seconds."
+      headers:
+        X-Request-Id:
+          $ref: "#/components/headers/XRequestId"
+        Retry-After:
+          $ref: "#/components/headers/RetryAfter"
+      content:
+        application/problem+json:
+          schema:
+            allOf:
+              - $ref: "#/components/schemas/Problem"
+              - type: object
+                properties:
+                  type:
+                    enum:
+                      - https://dlcc.dev/problems/shutting-down
+                      - https://dlcc.dev/problems/store-busy
+                  status:
+                    const: 503
     ShuttingDown:
       description: "`shutting-down`: the daemon is stopping; retry after `Retry-After` seconds (against the next instance)."
       headers:
@@ -2252,9 +2310,10 @@ components:
         `unknown-schedule` (404), `method-not-allowed` (405, with an `Allow` header),
         `idempotency-conflict`, `already-finished`, `not-finished`, `no-result`,
         `not-triggered` (409),
-        `body-too-large` (413), `unsupported-media-type` (415), `queue-full`,
-        `too-many-streams` (429), `internal`, `missing-result`, `missing-archive` (500),
-        `not-ready`, `shutting-down` (503), `insufficient-storage` (507).
+        `body-too-large` (413), `unsupported-media-type`, `unsupported-content-encoding` (415),
+        `queue-full`, `too-many-streams` (429), `internal`, `missing-result`,
+        `missing-archive` (500), `not-ready`, `shutting-down`, `store-busy` (503),
+        `insufficient-storage` (507).
       type: object
       additionalProperties: false
       required: [type, title, status]
@@ -2285,6 +2344,7 @@ components:
             - https://dlcc.dev/problems/not-triggered
             - https://dlcc.dev/problems/body-too-large
             - https://dlcc.dev/problems/unsupported-media-type
+            - https://dlcc.dev/problems/unsupported-content-encoding
             - https://dlcc.dev/problems/queue-full
             - https://dlcc.dev/problems/too-many-streams
             - https://dlcc.dev/problems/internal
@@ -2292,6 +2352,7 @@ components:
             - https://dlcc.dev/problems/missing-archive
             - https://dlcc.dev/problems/not-ready
             - https://dlcc.dev/problems/shutting-down
+            - https://dlcc.dev/problems/store-busy
             - https://dlcc.dev/problems/insufficient-storage
         title:
           description: A short sentence for people; the same for every occurrence of the type.
@@ -2306,7 +2367,7 @@ components:
           description: The specifics of this occurrence (the value that was refused, the job's status, ...).
           type: string
         parameter:
-          description: For `invalid-parameter`, the query parameter or header at fault.
+          description: For `invalid-parameter`, the query parameter or header at fault; for `unsupported-content-encoding`, `Content-Encoding`.
           type: string
         problems:
           description: For `invalid-job`, `invalid-sweep` and `invalid-schedule`, every problem found.
@@ -2467,6 +2528,7 @@ components:
         - priority
         - attempts
         - max_attempts
+        - instance
         - time_limit_s
         - cancel_requested
         - created_at
@@ -2503,6 +2565,9 @@ components:
           description: How many times a worker has started it (0 while it first waits).
           type: integer
           minimum: 0
+        instance:
+          description: "The dlccd instance that claimed it last (`host:pid:tag`); null until one has. With several instances on one PostgreSQL store, the one that runs or ran it."
+          type: [string, "null"]
         max_attempts:
           description: How many attempts it gets at most when the daemon stops while it runs.
           type: integer

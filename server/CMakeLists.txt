@@ -25,6 +25,7 @@ add_library(dlcc_server
   metrics.cc
   views.cc
   http_api.cc
+  http_front.cc
   ${CMAKE_CURRENT_BINARY_DIR}/examples.cc
   ${example_sources}
   ${dashboard_cc}

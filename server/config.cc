@@ -32,6 +32,8 @@ class TomlReader {
         Store(*t);
       } else if (table == "workers") {
         Workers(*t);
+      } else if (table == "executor") {
+        Executor(*t);
       } else if (table == "limits") {
         Limits(*t);
       } else if (table == "retention") {
@@ -40,7 +42,7 @@ class TomlReader {
       } else if (table == "auth") {
         Auth(*t);
       } else {
-        Problem(table, "", "unknown table (known: server, store, workers, limits, retention, auth)");
+        Problem(table, "", "unknown table (known: server, store, executor, workers, limits, retention, auth)");
       }
     }
   }
@@ -108,7 +110,7 @@ class TomlReader {
   void Server(const toml::table& t) {
     const std::string s = "server";
     Keys(t, s, {"listen", "port_file", "http_threads", "read_timeout_s", "write_timeout_s",
-                "keep_alive_timeout_s", "log_level", "log_file"});
+                "keep_alive_timeout_s", "request_timeout_s", "log_level", "log_file"});
     if (const toml::node* node = t.get("listen")) {
       std::string listen;
       Text(t, s, "listen", &listen);
@@ -122,6 +124,7 @@ class TomlReader {
     Integer(t, s, "read_timeout_s", 1, 3600, &config_->read_timeout_s);
     Integer(t, s, "write_timeout_s", 1, 3600, &config_->write_timeout_s);
     Integer(t, s, "keep_alive_timeout_s", 1, 3600, &config_->keep_alive_timeout_s);
+    Integer(t, s, "request_timeout_s", 1, 3600, &config_->request_timeout_s);
     Text(t, s, "log_level", &config_->log_level);
     Text(t, s, "log_file", &config_->log_file);
   }
@@ -140,6 +143,29 @@ class TomlReader {
     Integer(t, s, "max_attempts", 1, 100, &config_->max_attempts);
     Number(t, s, "default_time_limit_s", 1, 1e7, &config_->default_time_limit_s);
     Number(t, s, "max_time_limit_s", 1, 1e7, &config_->max_time_limit_s);
+  }
+  void Executor(const toml::table& t) {
+    const std::string s = "executor";
+    Keys(t, s, {"kind", "shared_dir", "worker_command", "partition", "poll_s", "sbatch_args"});
+    Text(t, s, "kind", &config_->executor);
+    Text(t, s, "shared_dir", &config_->slurm_shared_dir);
+    Text(t, s, "worker_command", &config_->slurm_worker_command);
+    Text(t, s, "partition", &config_->slurm_partition);
+    Number(t, s, "poll_s", 0.1, 3600, &config_->slurm_poll_s);
+    if (const toml::node* node = t.get("sbatch_args")) {
+      const toml::array* list = node->as_array();
+      bool ok = list != nullptr;
+      if (ok) {
+        for (const toml::node& item : *list) {
+          if (auto v = item.value<std::string>()) {
+            config_->slurm_sbatch_args.push_back(*v);
+          } else {
+            ok = false;
+          }
+        }
+      }
+      if (!ok) Problem(s, "sbatch_args", "must be an array of strings");
+    }
   }
   void Limits(const toml::table& t) {
     const std::string s = "limits";
@@ -239,7 +265,8 @@ std::optional<DaemonConfig> ParseDaemonConfig(int argc, char** argv, std::string
   std::string config_file, listen, data_dir, store, port_file, log_level, log_file;
   std::optional<int> workers, http_threads;
   std::optional<long long> max_queued;
-  std::optional<double> retention_days;
+  std::optional<double> retention_days, lease_s, heartbeat_s, slurm_poll_s;
+  std::optional<std::string> executor, slurm_shared_dir, slurm_worker, slurm_partition;
   app.add_option("--config", config_file, "TOML configuration file (see deploy/dlccd.example.toml)");
   app.add_option("--listen", listen, "HOST:PORT to listen on (port 0: any free port)");
   app.add_option("--data-dir", data_dir, "folder for the database and result files");
@@ -249,6 +276,13 @@ std::optional<DaemonConfig> ParseDaemonConfig(int argc, char** argv, std::string
   app.add_option("--http-threads", http_threads, "HTTP connection threads");
   app.add_option("--max-queued", max_queued, "refuse submissions beyond this many queued jobs");
   app.add_option("--retention-days", retention_days, "remove finished jobs older than this (0: keep)");
+  app.add_option("--lease-s", lease_s, "a claimed job's lease: taken back this long after its instance's last renewal");
+  app.add_option("--heartbeat-s", heartbeat_s, "how often an instance renews its leases");
+  app.add_option("--executor", executor, "where the optimal study's starts run: local or slurm");
+  app.add_option("--slurm-shared-dir", slurm_shared_dir, "slurm: spool directory shared with the compute nodes");
+  app.add_option("--slurm-worker", slurm_worker, "slurm: the dlcc program on the compute nodes");
+  app.add_option("--slurm-partition", slurm_partition, "slurm: sbatch --partition");
+  app.add_option("--slurm-poll-s", slurm_poll_s, "slurm: squeue interval");
   app.add_option("--log-level", log_level, "trace, debug, info, warn or error");
   app.add_option("--log-file", log_file, "log here instead of standard error");
   bool print_routes = false;
@@ -299,6 +333,13 @@ std::optional<DaemonConfig> ParseDaemonConfig(int argc, char** argv, std::string
   if (http_threads) config.http_threads = *http_threads;
   if (max_queued) config.max_queued = *max_queued;
   if (retention_days) config.retention_days = *retention_days;
+  if (lease_s) config.lease_s = *lease_s;
+  if (heartbeat_s) config.heartbeat_s = *heartbeat_s;
+  if (executor) config.executor = *executor;
+  if (slurm_shared_dir) config.slurm_shared_dir = *slurm_shared_dir;
+  if (slurm_worker) config.slurm_worker_command = *slurm_worker;
+  if (slurm_partition) config.slurm_partition = *slurm_partition;
+  if (slurm_poll_s) config.slurm_poll_s = *slurm_poll_s;
 
   if (config.workers < 0 || config.workers > 1024) problems.push_back("--workers must be 0 to 1024");
   if (config.http_threads < 2 || config.http_threads > 1024) problems.push_back("--http-threads must be 2 to 1024");
@@ -314,6 +355,20 @@ std::optional<DaemonConfig> ParseDaemonConfig(int argc, char** argv, std::string
   }
   if (std::optional<std::string> problem = jobs::CheckStoreUrl(config.store)) {
     problems.push_back(*problem);
+  }
+  if (!(config.lease_s >= 1 && config.lease_s <= 86400)) problems.push_back("--lease-s must be 1 to 86400");
+  if (!(config.heartbeat_s >= 0.1 && config.heartbeat_s <= 3600)) {
+    problems.push_back("--heartbeat-s must be 0.1 to 3600");
+  }
+  if (config.executor != "local" && config.executor != "slurm") {
+    problems.push_back("[executor] kind must be \"local\" or \"slurm\", got \"" + config.executor + "\"");
+  }
+  if (config.executor == "slurm") {
+    if (config.slurm_shared_dir.empty()) problems.push_back("[executor] shared_dir is needed for kind = \"slurm\"");
+    if (config.slurm_worker_command.empty()) {
+      problems.push_back("[executor] worker_command (the dlcc program on the compute nodes) is needed for kind = \"slurm\"");
+    }
+    if (!(config.slurm_poll_s >= 0.1 && config.slurm_poll_s <= 3600)) problems.push_back("--slurm-poll-s must be 0.1 to 3600");
   }
   if (!(config.heartbeat_s * 3 <= config.lease_s)) {
     problems.push_back("[store] lease_s must be at least 3 times heartbeat_s, so a lease survives "

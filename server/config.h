@@ -25,6 +25,7 @@ struct DaemonConfig {
   std::string port_file;                  // write the bound port here once listening
   int http_threads = 16;
   int read_timeout_s = 10, write_timeout_s = 10, keep_alive_timeout_s = 5;
+  int request_timeout_s = 30;             // a whole request (headers and body), from its first byte
   std::string log_level = "info";         // trace, debug, info, warn, error
   std::string log_file;                   // empty: standard error
   // [store]
@@ -33,6 +34,13 @@ struct DaemonConfig {
   bool synchronous_full = false;
   double lease_s = 30;                    // a claimed job is taken back this long after its
   double heartbeat_s = 2;                 // instance's last renewal; renewals this often
+  // [executor]
+  std::string executor = "local";         // local: the [workers] threads; slurm: a cluster
+  std::string slurm_shared_dir;           // spool on storage shared with the compute nodes
+  std::string slurm_worker_command;       // dlcc on the compute nodes
+  std::string slurm_partition;            // empty: the cluster's default
+  double slurm_poll_s = 2;
+  std::vector<std::string> slurm_sbatch_args;
   // [workers]
   int workers = 0;                        // 0: the number of cores
   int max_attempts = 3;

@@ -12,6 +12,7 @@
 #include <spdlog/spdlog.h>
 
 #include "engine/model/builders.h"
+#include "jobs/store/sqlite_job_store.h"
 #include "server/examples.h"
 #include "server/views.h"
 
@@ -121,43 +122,57 @@ std::optional<long long> ParseInteger(const std::string& text, long long lo, lon
 
 }  // namespace
 
+// Every route: the dispatch table, the 404/405 answers, the roles and `dlccd --print-routes`.
+const std::vector<HttpApi::RouteSpec>& HttpApi::Table() {
+  using R = Role;
+  static const std::vector<RouteSpec> table = {
+      {"GET", "/", false, R::kRead, &HttpApi::Dashboard},
+      {"GET", "/healthz", false, R::kRead, &HttpApi::Health},
+      {"GET", "/readyz", false, R::kRead, &HttpApi::Ready},
+      {"GET", "/metrics", true, R::kRead, &HttpApi::MetricsText},
+      {"GET", "/v1/capabilities", true, R::kRead, &HttpApi::Capabilities},
+      {"GET", "/v1/presets", true, R::kRead, &HttpApi::Presets},
+      {"GET", "/v1/examples", true, R::kRead, &HttpApi::Examples},
+      {"GET", "/v1/examples/{name}", true, R::kRead, &HttpApi::Example},
+      {"POST", "/v1/jobs", true, R::kSubmit, &HttpApi::SubmitJob},
+      {"GET", "/v1/jobs", true, R::kRead, &HttpApi::ListJobs},
+      {"GET", "/v1/jobs/{id}", true, R::kRead, &HttpApi::GetJob},
+      {"GET", "/v1/jobs/{id}/events", true, R::kRead, &HttpApi::JobEvents},
+      {"GET", "/v1/jobs/{id}/result", true, R::kRead, &HttpApi::JobResult},
+      {"GET", "/v1/jobs/{id}/files/{name}", true, R::kRead, &HttpApi::JobFile},
+      {"GET", "/v1/jobs/{id}/archive", true, R::kRead, &HttpApi::JobArchive},
+      {"POST", "/v1/jobs/{id}/cancel", true, R::kSubmit, &HttpApi::CancelJob},
+      {"POST", "/v1/sweeps", true, R::kSubmit, &HttpApi::SubmitSweep},
+      {"GET", "/v1/sweeps", true, R::kRead, &HttpApi::ListSweeps},
+      {"GET", "/v1/sweeps/{id}", true, R::kRead, &HttpApi::GetSweep},
+      {"POST", "/v1/sweeps/{id}/cancel", true, R::kSubmit, &HttpApi::CancelSweep},
+      {"GET", "/v1/sweeps/{id}/summary", true, R::kRead, &HttpApi::SweepSummary},
+      {"GET", "/v1/sweeps/{id}/archive", true, R::kRead, &HttpApi::SweepArchive},
+      {"POST", "/v1/schedules", true, R::kSubmit, &HttpApi::CreateSchedule},
+      {"GET", "/v1/schedules", true, R::kRead, &HttpApi::ListSchedules},
+      {"GET", "/v1/schedules/{id}", true, R::kRead, &HttpApi::GetSchedule},
+      {"PATCH", "/v1/schedules/{id}", true, R::kSubmit, &HttpApi::PatchSchedule},
+      {"DELETE", "/v1/schedules/{id}", true, R::kSubmit, &HttpApi::DeleteSchedule},
+      {"POST", "/v1/schedules/{id}/trigger", true, R::kSubmit, &HttpApi::TriggerSchedule},
+      {"GET", "/v1/schedules/{id}/runs", true, R::kRead, &HttpApi::ScheduleRuns},
+      {"GET", "/v1/schedules/{id}/trend", true, R::kRead, &HttpApi::ScheduleTrend},
+  };
+  return table;
+}
+
+std::vector<HttpApi::RouteInfo> HttpApi::RouteTable() {
+  std::vector<RouteInfo> out;
+  for (const RouteSpec& spec : Table()) out.push_back({spec.method, spec.path, spec.authenticated, spec.role});
+  return out;
+}
+
 HttpApi::HttpApi(jobs::JobService& service, jobs::Scheduler& scheduler, const DaemonConfig& config,
                  Metrics& metrics, std::shared_ptr<spdlog::logger> log)
     : service_(service), scheduler_(scheduler), config_(config), metrics_(metrics), log_(std::move(log)) {
-  using R = Role;
-  auto bind = [this](void (HttpApi::*handler)(Context&)) {
-    return [this, handler](Context& c) { (this->*handler)(c); };
-  };
-  Add("GET", "/", false, R::kRead, bind(&HttpApi::Dashboard));
-  Add("GET", "/healthz", false, R::kRead, bind(&HttpApi::Health));
-  Add("GET", "/readyz", false, R::kRead, bind(&HttpApi::Ready));
-  Add("GET", "/metrics", true, R::kRead, bind(&HttpApi::MetricsText));
-  Add("GET", "/v1/capabilities", true, R::kRead, bind(&HttpApi::Capabilities));
-  Add("GET", "/v1/presets", true, R::kRead, bind(&HttpApi::Presets));
-  Add("GET", "/v1/examples", true, R::kRead, bind(&HttpApi::Examples));
-  Add("GET", "/v1/examples/{name}", true, R::kRead, bind(&HttpApi::Example));
-  Add("POST", "/v1/jobs", true, R::kSubmit, bind(&HttpApi::SubmitJob));
-  Add("GET", "/v1/jobs", true, R::kRead, bind(&HttpApi::ListJobs));
-  Add("GET", "/v1/jobs/{id}", true, R::kRead, bind(&HttpApi::GetJob));
-  Add("GET", "/v1/jobs/{id}/events", true, R::kRead, bind(&HttpApi::JobEvents));
-  Add("GET", "/v1/jobs/{id}/result", true, R::kRead, bind(&HttpApi::JobResult));
-  Add("GET", "/v1/jobs/{id}/files/{name}", true, R::kRead, bind(&HttpApi::JobFile));
-  Add("GET", "/v1/jobs/{id}/archive", true, R::kRead, bind(&HttpApi::JobArchive));
-  Add("POST", "/v1/jobs/{id}/cancel", true, R::kSubmit, bind(&HttpApi::CancelJob));
-  Add("POST", "/v1/sweeps", true, R::kSubmit, bind(&HttpApi::SubmitSweep));
-  Add("GET", "/v1/sweeps", true, R::kRead, bind(&HttpApi::ListSweeps));
-  Add("GET", "/v1/sweeps/{id}", true, R::kRead, bind(&HttpApi::GetSweep));
-  Add("POST", "/v1/sweeps/{id}/cancel", true, R::kSubmit, bind(&HttpApi::CancelSweep));
-  Add("GET", "/v1/sweeps/{id}/summary", true, R::kRead, bind(&HttpApi::SweepSummary));
-  Add("GET", "/v1/sweeps/{id}/archive", true, R::kRead, bind(&HttpApi::SweepArchive));
-  Add("POST", "/v1/schedules", true, R::kSubmit, bind(&HttpApi::CreateSchedule));
-  Add("GET", "/v1/schedules", true, R::kRead, bind(&HttpApi::ListSchedules));
-  Add("GET", "/v1/schedules/{id}", true, R::kRead, bind(&HttpApi::GetSchedule));
-  Add("PATCH", "/v1/schedules/{id}", true, R::kSubmit, bind(&HttpApi::PatchSchedule));
-  Add("DELETE", "/v1/schedules/{id}", true, R::kSubmit, bind(&HttpApi::DeleteSchedule));
-  Add("POST", "/v1/schedules/{id}/trigger", true, R::kSubmit, bind(&HttpApi::TriggerSchedule));
-  Add("GET", "/v1/schedules/{id}/runs", true, R::kRead, bind(&HttpApi::ScheduleRuns));
-  Add("GET", "/v1/schedules/{id}/trend", true, R::kRead, bind(&HttpApi::ScheduleTrend));
+  for (const RouteSpec& spec : Table()) {
+    Add(spec.method, spec.path, spec.authenticated, spec.role,
+        [this, handler = spec.handler](Context& c) { (this->*handler)(c); });
+  }
 }
 
 HttpApi::~HttpApi() = default;
@@ -181,8 +196,13 @@ void HttpApi::Install(httplib::Server& server) {
   server.set_read_timeout(config_.read_timeout_s, 0);
   server.set_write_timeout(config_.write_timeout_s, 0);
   server.set_keep_alive_timeout(config_.keep_alive_timeout_s);
-  const int threads = config_.http_threads;
-  server.new_task_queue = [threads] { return new httplib::ThreadPool(static_cast<size_t>(threads)); };
+  // (The connection threads and the whole-request deadline are the server's: server/http_front.h.)
+  // Before cpp-httplib reads a body: refuse a Content-Encoding, which it would inflate without
+  // any bound (max_body_bytes limits the bytes on the wire), and a Content-Length over the limit.
+  server.set_pre_routing_handler([this](const httplib::Request& request, httplib::Response& response) {
+    return RefuseBeforeBody(request, response) ? httplib::Server::HandlerResponse::Handled
+                                               : httplib::Server::HandlerResponse::Unhandled;
+  });
   auto dispatch = [this](const httplib::Request& request, httplib::Response& response) {
     Dispatch(request, response);
   };
@@ -231,6 +251,48 @@ void HttpApi::Install(httplib::Server& server) {
   });
 }
 
+std::string HttpApi::RequestId(const httplib::Request& request) {
+  std::string request_id = request.get_header_value("X-Request-Id");
+  if (!IsPrintable(request_id, 64)) {
+    request_id = "r" + std::to_string(std::chrono::duration_cast<std::chrono::microseconds>(
+                                          std::chrono::system_clock::now().time_since_epoch())
+                                          .count()) +
+                 "-" + std::to_string(++request_counter_);
+  }
+  return request_id;
+}
+
+bool HttpApi::RefuseBeforeBody(const httplib::Request& request, httplib::Response& response) {
+  const std::string encoding = request.get_header_value("Content-Encoding");
+  std::optional<long long> length;
+  if (request.has_header("Content-Length")) {
+    length = ParseInteger(request.get_header_value("Content-Length"), 0, 999999999999999999LL);
+  }
+  const bool encoded = request.has_header("Content-Encoding") && encoding != "identity";
+  const bool too_long = length && *length > config_.max_body_bytes;
+  if (!encoded && !too_long) return false;
+  Context c{request, response, RequestId(request), "before-routing", ""};
+  response.set_header("X-Request-Id", c.request_id);
+  // The connection closes after this answer: the body is never read (server/http_front.h).
+  if (encoded) {
+    ProblemDocument p;
+    p.status = 415;
+    p.type = "unsupported-content-encoding";
+    p.title = "request bodies must not be compressed (no Content-Encoding)";
+    p.detail = "got Content-Encoding: " + encoding.substr(0, 100);
+    p.parameter = "Content-Encoding";
+    c.Problem(p);
+  } else {
+    c.Problem(413, "body-too-large", "the request body is larger than this server accepts",
+              "Content-Length " + std::to_string(*length) + " is over max_body_bytes (" +
+                  std::to_string(config_.max_body_bytes) + ")");
+  }
+  metrics_.ObserveRequest(c.route, request.method, response.status, 0);
+  log_->debug("[{}] {} {} -> {} before reading the body", c.request_id, request.method,
+              request.path, response.status);
+  return true;
+}
+
 bool HttpApi::Authorize(Context& c, const Route& route) {
   if (!config_.auth_enabled() || !route.info.authenticated) return true;
   const std::string header = c.request.get_header_value("Authorization");
@@ -260,13 +322,7 @@ bool HttpApi::Authorize(Context& c, const Route& route) {
 
 void HttpApi::Dispatch(const httplib::Request& request, httplib::Response& response) {
   const auto started = std::chrono::steady_clock::now();
-  std::string request_id = request.get_header_value("X-Request-Id");
-  if (!IsPrintable(request_id, 64)) {
-    request_id = "r" + std::to_string(std::chrono::duration_cast<std::chrono::microseconds>(
-                                          std::chrono::system_clock::now().time_since_epoch())
-                                          .count()) +
-                 "-" + std::to_string(++request_counter_);
-  }
+  const std::string request_id = RequestId(request);
   Context c{request, response, request_id, "", ""};
   response.set_header("X-Request-Id", request_id);
   const Route* match = nullptr;
@@ -300,6 +356,13 @@ void HttpApi::Dispatch(const httplib::Request& request, httplib::Response& respo
     if (Authorize(c, *match)) {
       try {
         match->handler(c);
+      } catch (const jobs::StoreBusy& e) {
+        // The database's lock is held elsewhere past the busy timeout: nothing was written, the
+        // same request may succeed in a moment.
+        log_->warn("[{}] {} {}: {}", request_id, request.method, request.path, e.what());
+        response.set_header("Retry-After", "5");
+        c.Problem(503, "store-busy", "the job store is busy (its database is locked); try again later",
+                  e.what());
       } catch (const std::exception& e) {
         log_->error("[{}] {} {}: {}", request_id, request.method, request.path, e.what());
         c.Problem(500, "internal", "internal error; it is logged with the request id");

@@ -51,6 +51,8 @@ class HttpApi {
   void Install(httplib::Server& server);
   // Every route, in table order.
   std::vector<RouteInfo> Routes() const;
+  // The same without a daemon (no store, no service): `dlccd --print-routes`.
+  static std::vector<RouteInfo> RouteTable();
   int sse_streams() const { return sse_streams_.load(); }
   // Event streams end within a second after this (shutdown).
   void StopStreams() { stopping_ = true; }
@@ -63,9 +65,21 @@ class HttpApi {
     std::regex pattern;
     Handler handler;
   };
+  struct RouteSpec {
+    const char* method;
+    const char* path;
+    bool authenticated;
+    Role role;
+    void (HttpApi::*handler)(Context&);
+  };
+  static const std::vector<RouteSpec>& Table();
   void Add(const char* method, const char* path, bool authenticated, Role role, Handler handler);
   void Dispatch(const httplib::Request& request, httplib::Response& response);
   bool Authorize(Context& context, const Route& route);
+  // The request's X-Request-Id when it is printable (1..64), else a new one.
+  std::string RequestId(const httplib::Request& request);
+  // 415 for a Content-Encoding, 413 for a Content-Length over max_body_bytes; true when it answered.
+  bool RefuseBeforeBody(const httplib::Request& request, httplib::Response& response);
 
   // Handlers.
   void Dashboard(Context& c);

@@ -20,6 +20,7 @@
 #include "jobs/store/open_store.h"
 #include "server/config.h"
 #include "server/http_api.h"
+#include "server/http_front.h"
 #include "server/metrics.h"
 
 // After Eigen (through the engine headers): with OpenSSL support, httplib.h pulls in system
@@ -64,6 +65,15 @@ int main(int argc, char** argv) {
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   signal(SIGPIPE, SIG_IGN);
 
+  if (config.print_routes) {
+    // The route table alone: no store is opened, nothing is created.
+    for (const auto& route : server::HttpApi::RouteTable()) {
+      std::cout << route.method << " " << route.path << " "
+                << (route.authenticated ? server::RoleName(route.role) : "public") << "\n";
+    }
+    return 0;
+  }
+
   std::shared_ptr<spdlog::logger> log = MakeLogger(config);
   server::Metrics metrics;
   try {
@@ -86,6 +96,20 @@ int main(int argc, char** argv) {
     options.max_starts = config.max_starts;
     options.max_sweep_jobs = config.max_sweep_jobs;
     options.retention_days = config.retention_days;
+    if (config.executor == "slurm") {
+      jobs::SlurmOptions slurm;
+      slurm.shared_dir = config.slurm_shared_dir;
+      slurm.worker_command = config.slurm_worker_command;
+      slurm.partition = config.slurm_partition;
+      slurm.poll_s = config.slurm_poll_s;
+      slurm.sbatch_args = config.slurm_sbatch_args;
+      auto executor = std::make_shared<jobs::SlurmExecutor>(slurm);
+      if (std::optional<std::string> problem = executor->Check()) {
+        throw std::runtime_error("the Slurm executor cannot start: " + *problem);
+      }
+      options.slurm = executor;
+      log->info("executor slurm: spool {}, worker {}", slurm.shared_dir.string(), slurm.worker_command);
+    }
     options.lease_ms = static_cast<int64_t>(config.lease_s * 1000);
     options.heartbeat_ms = static_cast<int>(config.heartbeat_s * 1000);
     jobs::ServiceHooks hooks;
@@ -118,13 +142,6 @@ int main(int argc, char** argv) {
     }
     jobs::Scheduler scheduler(service, scheduler_options);
     server::HttpApi api(service, scheduler, config, metrics, log);
-    if (config.print_routes) {
-      for (const auto& route : api.Routes()) {
-        std::cout << route.method << " " << route.path << " "
-                  << (route.authenticated ? server::RoleName(route.role) : "public") << "\n";
-      }
-      return 0;
-    }
 
     const jobs::RecoveryReport recovered = service.Start();
     scheduler.Start();
@@ -132,7 +149,10 @@ int main(int argc, char** argv) {
               store.location(), store.schema_version(), config.data_dir, service.workers(),
               recovered.requeued.size(), recovered.failed.size());
 
-    httplib::Server http;
+    server::FrontLimits front;
+    front.threads = config.http_threads;
+    front.request_timeout_s = config.request_timeout_s;
+    server::FrontServer http(front);
     api.Install(http);
     int port = config.listen_port;
     if (port == 0) {

@@ -111,6 +111,7 @@ nlohmann::json JobToJson(const jobs::JobRecord& job, const nlohmann::json* progr
       {"priority", job.priority},
       {"attempts", job.attempts},
       {"max_attempts", job.max_attempts},
+      {"instance", job.lease_owner.empty() ? nlohmann::json(nullptr) : nlohmann::json(job.lease_owner)},
       {"time_limit_s", job.time_limit_s},
       {"cancel_requested", job.cancel_requested},
       {"created_at", FormatTime(job.created_ms)},

@@ -22,7 +22,7 @@ if(DLCC_BUILD_TESTS)
   # The store contract against SQLite and, when DLCC_TEST_POSTGRES_ADMIN_URL is set, PostgreSQL.
   add_executable(store_tests ${PROJECT_SOURCE_DIR}/jobs/store/job_store_test.cc)
   target_link_libraries(store_tests PRIVATE dlcc_jobs PkgConfig::PQXX GTest::gtest_main Threads::Threads)
-  gtest_discover_tests(store_tests PROPERTIES LABELS "unit;integration")
+  gtest_discover_tests(store_tests PROPERTIES LABELS "postgresql")
 
   add_executable(given_path_tests given_path_bisection_test.cc)
   target_link_libraries(given_path_tests PRIVATE dlcc_jobs GTest::gtest_main)
@@ -46,14 +46,26 @@ if(DLCC_BUILD_TESTS)
   gtest_discover_tests(integrate_tests PROPERTIES LABELS "property" DISCOVERY_TIMEOUT 60)
 
   # dlccd over real HTTP: each test starts the real daemon on port 0 with a temporary data dir.
+  # The same suite twice: on SQLite, and (prefix "postgresql.", label postgresql) on a fresh
+  # PostgreSQL database per daemon, which needs DLCC_TEST_POSTGRES_ADMIN_URL (deploy/test.sh
+  # starts a server; `ctest -LE postgresql` leaves these out).
   add_executable(daemon_tests server/daemon_jobs_test.cc server/daemon_input_test.cc
-                              server/daemon_sweeps_test.cc server/daemon_schedules_test.cc)
-  target_link_libraries(daemon_tests PRIVATE dlcc_server GTest::gtest_main Threads::Threads)
+                              server/daemon_sweeps_test.cc server/daemon_schedules_test.cc
+                              server/daemon_shared_queue_test.cc server/daemon_slurm_test.cc)
+  target_link_libraries(daemon_tests PRIVATE dlcc_server PkgConfig::PQXX GTest::gtest_main Threads::Threads)
   target_compile_definitions(daemon_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}"
     DLCCD_PATH="$<TARGET_FILE:dlccd>" DLCC_CLI_PATH="$<TARGET_FILE:dlcc>"
     DLCC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(daemon_tests dlccd dlcc)
   gtest_discover_tests(daemon_tests PROPERTIES LABELS "integration" TIMEOUT 600)
+  # (One label each: gtest_discover_tests flattens a "a;b" value into the property list.)
+  gtest_discover_tests(daemon_tests TEST_PREFIX "postgresql."
+                       PROPERTIES ENVIRONMENT "DLCC_TEST_STORE=postgresql" LABELS "postgresql"
+                       TIMEOUT 600)
+  # And a third time with the Slurm executor (needs SLURM_CONF: tests/services/slurm.sh).
+  gtest_discover_tests(daemon_tests TEST_PREFIX "slurm."
+                       PROPERTIES ENVIRONMENT "DLCC_TEST_EXECUTOR=slurm" LABELS "slurm"
+                       TIMEOUT 600)
 
   # The JSON Schema side of the contract: ajv on the same examples, and on real results.
   if(NODE)
@@ -90,6 +102,8 @@ if(DLCC_BUILD_TESTS)
   else()
     message(WARNING "python3 not found: the Python client tests are not registered")
   endif()
+  # Fault injection, load and security checks against real daemons (tests/reliability).
+  add_subdirectory(reliability)
 endif()
 
 if(DLCC_BUILD_BENCHMARKS)

@@ -8,6 +8,7 @@
 
 #include "clients/cli/remote.h"
 #include "clients/cli/solve_command.h"
+#include "jobs/executor/worker.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"dlcc: dynamic load carrying capacity of robots.\n"
@@ -29,6 +30,16 @@ int main(int argc, char** argv) {
                             "also write result.json and given_path_series.csv into this folder");
   solve_command->add_flag("--no-series", no_series, "leave the time series out of stdout");
 
+  std::string worker_spec, worker_out;
+  int worker_start = -1;
+  CLI::App* worker_command = app.add_subcommand(
+      "worker", "Solve one start of a job's optimal study from a worker spec (run by dlccd's "
+                "Slurm executor on a compute node; exit 0 written, 2 bad spec or start, 1 error)");
+  worker_command->add_option("--spec", worker_spec, "the job's spec.json")->required();
+  worker_command->add_option("--start", worker_start, "the start's index, from 0")->required();
+  worker_command->add_option("--out", worker_out, "where its outcome goes (written atomically)")
+      ->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -39,6 +50,7 @@ int main(int argc, char** argv) {
       solve.with_series = !no_series;
       return dlcc::cli::RunSolve(solve);
     }
+    if (*worker_command) return dlcc::jobs::RunWorkerStart(worker_spec, worker_start, worker_out, std::cerr);
     if (remote_command) return remote_command();
   } catch (const std::exception& e) {
     std::cerr << "dlcc: internal error: " << e.what() << "\n";

@@ -100,48 +100,81 @@ const char* StudyPhaseName(StudyPhase phase) {
   return "unknown";
 }
 
-OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
-                                   const ConstraintSet& constraints,
-                                   const OptimalStudyOptions& options, double m_l_guess,
-                                   const Executor& executor, std::stop_token stop,
-                                   const StudyObserver& observer) {
-  auto enter = [&observer](StudyPhase phase) {
-    if (observer.phase) observer.phase(phase);
-  };
-  OptimalStudyResult study;
-  study.starts.resize(options.starts.size());
+namespace {
+
+// The ILP options of every start: the study's, with the static bound of Eq. (34) (the smaller
+// static capacity of the two end configurations) when asked for and computable.
+IlpOptions StartIlpOptions(const Model& model, const Task& task, const ConstraintSet& constraints,
+                           const OptimalStudyOptions& options) {
   IlpOptions ilp = options.ilp;
   if (options.static_bound && constraints.torque_speed) {
-    // Eq. (34): the smaller static capacity of the two end configurations.
     DiscreteTrajectory ends;
     StartSpec line;
     line.kind = StartKind::kJointLine;
     if (!MakeStart(model, task, line, 2, 0.0, &ends)) {
       DynamicsData data(model);
-      study.static_bound_kg = std::min(StaticCapacity(model, data, ends.q.front()),
-                                       StaticCapacity(model, data, ends.q.back()));
-      ilp.static_bound_kg = study.static_bound_kg;
+      ilp.static_bound_kg = std::min(StaticCapacity(model, data, ends.q.front()),
+                                     StaticCapacity(model, data, ends.q.back()));
     }
   }
-  enter(StudyPhase::kStarts);
-  std::vector<std::function<void()>> tasks;
-  for (size_t k = 0; k < options.starts.size(); ++k) {
-    tasks.push_back([&, k] {
-      StartOutcome& outcome = study.starts[k];
-      outcome.spec = options.starts[k];
-      DiscreteTrajectory start;
-      if (auto failure = MakeStart(model, task, outcome.spec, options.intervals, m_l_guess, &start)) {
-        outcome.error = failure->message;
-        return;
-      }
-      IlpProgress forward;
-      if (observer.iteration) {
-        forward = [&, k](const IlpIteration& it) { observer.iteration(static_cast<int>(k), it); };
-      }
-      outcome.result = SolveIlp(model, constraints, ilp, start, stop, forward);
-    });
+  return ilp;
+}
+
+StartOutcome SolveStart(const Model& model, const Task& task, const ConstraintSet& constraints,
+                        const OptimalStudyOptions& options, const IlpOptions& ilp,
+                        double m_l_guess, size_t index, std::stop_token stop,
+                        const IlpProgress& progress) {
+  StartOutcome outcome;
+  outcome.spec = options.starts[index];
+  DiscreteTrajectory start;
+  if (auto failure = MakeStart(model, task, outcome.spec, options.intervals, m_l_guess, &start)) {
+    outcome.error = failure->message;
+    return outcome;
   }
-  executor(tasks);
+  outcome.result = SolveIlp(model, constraints, ilp, start, stop, progress);
+  return outcome;
+}
+
+}  // namespace
+
+StartOutcome SolveStudyStart(const Model& model, const Task& task, const ConstraintSet& constraints,
+                             const OptimalStudyOptions& options, double m_l_guess, size_t index,
+                             std::stop_token stop, const IlpProgress& progress) {
+  return SolveStart(model, task, constraints, options,
+                    StartIlpOptions(model, task, constraints, options), m_l_guess, index, stop,
+                    progress);
+}
+
+OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
+                                   const ConstraintSet& constraints,
+                                   const OptimalStudyOptions& options, double m_l_guess,
+                                   const Executor& executor, std::stop_token stop,
+                                   const StudyObserver& observer, const RemoteStarts& remote) {
+  auto enter = [&observer](StudyPhase phase) {
+    if (observer.phase) observer.phase(phase);
+  };
+  OptimalStudyResult study;
+  const IlpOptions ilp = StartIlpOptions(model, task, constraints, options);
+  study.static_bound_kg = ilp.static_bound_kg;
+  enter(StudyPhase::kStarts);
+  if (remote) {
+    study.starts = remote(m_l_guess, options.starts.size(), stop, observer.iteration);
+    study.starts.resize(options.starts.size());
+    for (size_t k = 0; k < options.starts.size(); ++k) study.starts[k].spec = options.starts[k];
+  } else {
+    study.starts.resize(options.starts.size());
+    std::vector<std::function<void()>> tasks;
+    for (size_t k = 0; k < options.starts.size(); ++k) {
+      tasks.push_back([&, k] {
+        IlpProgress forward;
+        if (observer.iteration) {
+          forward = [&, k](const IlpIteration& it) { observer.iteration(static_cast<int>(k), it); };
+        }
+        study.starts[k] = SolveStart(model, task, constraints, options, ilp, m_l_guess, k, stop, forward);
+      });
+    }
+    executor(tasks);
+  }
   for (size_t k = 0; k < study.starts.size(); ++k) {
     const StartOutcome& s = study.starts[k];
     if (s.error || s.result.status != IlpStatus::kConverged) continue;

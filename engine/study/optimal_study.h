@@ -109,12 +109,29 @@ struct StudyObserver {
 };
 inline constexpr int kRefinementStart = -1;
 
+// Solves every start somewhere else and returns their outcomes in order, each exactly as
+// SolveStudyStart would have made it here (a batch system running `dlcc worker`, which calls
+// SolveStudyStart). Called with the study's m_l guess and its number of starts; reports the
+// iterations it learns of to `iteration` (start index, record; may be empty) and must return
+// early on a stop request.
+using StartIteration = std::function<void(int start, const IlpIteration& iteration)>;
+using RemoteStarts = std::function<std::vector<StartOutcome>(
+    double m_l_guess, size_t starts, std::stop_token stop, const StartIteration& iteration)>;
+
 // A stop request ends the running stage at its next check (each ILP iteration, each Ipopt
 // iteration) and skips the stages after it; the result then holds what had finished.
+// The starts run as tasks on `executor`, or, when `remote` is set, by `remote`.
 OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
                                    const ConstraintSet& constraints,
                                    const OptimalStudyOptions& options, double m_l_guess,
                                    const Executor& executor, std::stop_token stop = {},
-                                   const StudyObserver& observer = {});
+                                   const StudyObserver& observer = {},
+                                   const RemoteStarts& remote = {});
+
+// Start `index` of a study on its own, as RunOptimalStudy solves it (the static bound of
+// Eq. 34 included): what a remote worker runs.
+StartOutcome SolveStudyStart(const Model& model, const Task& task, const ConstraintSet& constraints,
+                             const OptimalStudyOptions& options, double m_l_guess, size_t index,
+                             std::stop_token stop = {}, const IlpProgress& progress = {});
 
 }  // namespace dlcc::engine

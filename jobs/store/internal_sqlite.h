@@ -14,8 +14,16 @@
 
 namespace dlcc::jobs::internal {
 
+// Busy and locked (the primary codes of every extended one) are StoreBusy: temporary.
+inline bool IsBusy(int rc) {
+  return (rc & 0xff) == SQLITE_BUSY || (rc & 0xff) == SQLITE_LOCKED;
+}
+
 [[noreturn]] inline void Fail(sqlite3* db, const std::string& what) {
-  throw StoreError("job store: " + what + ": " + (db != nullptr ? sqlite3_errmsg(db) : "no database"));
+  const std::string message =
+      "job store: " + what + ": " + (db != nullptr ? sqlite3_errmsg(db) : "no database");
+  if (db != nullptr && IsBusy(sqlite3_extended_errcode(db))) throw StoreBusy(message);
+  throw StoreError(message);
 }
 
 // One prepared statement; binds by 1-based index, steps, reads columns. Finalized on scope exit.
@@ -86,9 +94,11 @@ class Statement {
 
 inline void Execute(sqlite3* db, const char* sql) {
   char* message = nullptr;
-  if (sqlite3_exec(db, sql, nullptr, nullptr, &message) != SQLITE_OK) {
+  const int rc = sqlite3_exec(db, sql, nullptr, nullptr, &message);
+  if (rc != SQLITE_OK) {
     std::string text = message != nullptr ? message : "unknown error";
     sqlite3_free(message);
+    if (IsBusy(rc)) throw StoreBusy(std::string("job store: ") + text);
     throw StoreError(std::string("job store: ") + text);
   }
 }

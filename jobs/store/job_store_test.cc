@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <pqxx/pqxx>
 
+#include <unistd.h>
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
@@ -15,6 +16,7 @@
 #include "jobs/store/open_store.h"
 #include "jobs/store/postgres_job_store.h"
 #include "jobs/store/sqlite_job_store.h"
+#include "tests/support/postgres_database.h"
 
 namespace dlcc::jobs {
 namespace {
@@ -26,39 +28,21 @@ class Backend {
  public:
   explicit Backend(std::string kind) : kind_(std::move(kind)) {}
   ~Backend() {
-    if (!database_.empty()) {
-      try {
-        pqxx::connection admin(AdminUrl());
-        pqxx::nontransaction tx(admin);
-        tx.exec("DROP DATABASE IF EXISTS " + database_ + " WITH (FORCE)");
-      } catch (const std::exception&) {
-      }
-    }
     if (!folder_.empty()) std::filesystem::remove_all(folder_);
   }
-  static const char* AdminUrl() { return std::getenv("DLCC_TEST_POSTGRES_ADMIN_URL"); }
+  static const char* AdminUrl() { return testing_support::TemporaryPostgresDatabase::AdminUrl(); }
   bool available() const { return kind_ == "sqlite" || AdminUrl() != nullptr; }
 
   // The URL of this test's store, made on first use.
   std::string Url() {
-    if (!url_.empty()) return url_;
-    if (kind_ == "sqlite") {
+    if (kind_ != "sqlite") return database_.Url();
+    if (folder_.empty()) {
+      static std::atomic<int> counter{0};
       folder_ = std::filesystem::temp_directory_path() /
-                ("dlcc-store-test-" + std::to_string(getpid()) + "-" + std::to_string(Counter()));
+                ("dlcc-store-test-" + std::to_string(getpid()) + "-" + std::to_string(++counter));
       std::filesystem::create_directories(folder_);
-      url_ = "sqlite:" + (folder_ / "dlcc.sqlite3").string();
-      return url_;
     }
-    database_ = "dlcc_store_test_" + std::to_string(getpid()) + "_" + std::to_string(Counter());
-    {
-      pqxx::connection admin(AdminUrl());
-      pqxx::nontransaction tx(admin);
-      tx.exec("CREATE DATABASE " + database_);
-    }
-    // postgresql://user@host:port/postgres -> .../<database>
-    std::string admin = AdminUrl();
-    url_ = admin.substr(0, admin.rfind('/') + 1) + database_;
-    return url_;
+    return "sqlite:" + (folder_ / "dlcc.sqlite3").string();
   }
   std::unique_ptr<JobStore> Open() {
     StoreSettings settings;
@@ -67,12 +51,8 @@ class Backend {
   }
 
  private:
-  static int Counter() {
-    static std::atomic<int> counter{0};
-    return ++counter;
-  }
   std::string kind_;
-  std::string url_, database_;
+  testing_support::TemporaryPostgresDatabase database_;
   std::filesystem::path folder_;
 };
 

@@ -24,6 +24,15 @@ struct sqlite3;
 
 namespace dlcc::jobs {
 
+// Thrown instead of a plain StoreError when SQLite answers SQLITE_BUSY or SQLITE_LOCKED: the
+// database's lock was held (by another process or connection) for all of `busy_timeout_ms`.
+// Nothing was written; the same call may succeed later, so dlccd answers 503 `store-busy` with
+// Retry-After (server/http_api.cc), not 500.
+class StoreBusy : public StoreError {
+ public:
+  using StoreError::StoreError;
+};
+
 struct SqliteStoreOptions {
   std::string path;              // database file; created with its folder if missing
   int busy_timeout_ms = 10000;   // how long a writer waits for the lock before failing

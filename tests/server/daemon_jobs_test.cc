@@ -206,7 +206,12 @@ TEST(DaemonJobs, CancelStopsARunningJobWithinASecondAndTheWorkerTakesTheNext) {
   EXPECT_EQ(job["status"], "cancelled") << job.dump();
   EXPECT_EQ(job["error"]["code"], "cancelled");
   // Not a timing benchmark: 1 s is the promise users are given (a check per ILP iteration).
-  EXPECT_LT(seconds, 1.0);
+  // An instrumented build (DLCC_TEST_SLOW_BUILD=1: deploy/sanitizers.sh under ThreadSanitizer,
+  // whose ILP iterations are 10-20x slower) keeps every other check; the job must still end
+  // cancelled, within 60 s instead.
+  const char* slow_build = std::getenv("DLCC_TEST_SLOW_BUILD");
+  const bool slow = slow_build != nullptr && std::string(slow_build) == "1";
+  EXPECT_LT(seconds, slow ? 60.0 : 1.0) << (slow ? "(DLCC_TEST_SLOW_BUILD=1)" : "");
   const nlohmann::json next = WaitFinished(*client, next_id);
   EXPECT_EQ(next["status"], "succeeded") << next.dump();
   // A cancelled job has no result.

@@ -2,6 +2,15 @@
 // and an HTTP client for it. Start, kill (any signal, -9 included), restart on the same data
 // directory. The daemon's log goes to <data dir>/../dlccd-N.log and is printed when a test fails.
 // Tests define DLCCD_PATH (tests/CMakeLists.txt).
+//
+// The store: SQLite in the data directory, or, with DLCC_TEST_STORE=postgresql, a fresh
+// PostgreSQL database per daemon (tests/support/postgres_database.h) with short leases (3 s),
+// so the same tests run on both stores. ShareStoreOf makes a second instance of the same
+// service: the other's store and data directory.
+//
+// The executor: local threads, or, with DLCC_TEST_EXECUTOR=slurm, the Slurm cluster SLURM_CONF
+// names (tests/services/slurm.sh), with a spool in the daemon's temporary folder and
+// DLCC_CLI_PATH as the worker.
 #pragma once
 
 #include <signal.h>
@@ -22,6 +31,8 @@
 #include <gtest/gtest.h>
 #include <httplib.h>
 #include <nlohmann/json.hpp>
+
+#include "tests/support/postgres_database.h"
 
 extern char** environ;
 
@@ -61,7 +72,33 @@ class DaemonProcess {
   DaemonProcess(const DaemonProcess&) = delete;
   DaemonProcess& operator=(const DaemonProcess&) = delete;
 
-  std::filesystem::path data_dir() const { return root_.path() / "data"; }
+  static bool OnSlurm() {
+    const char* executor = std::getenv("DLCC_TEST_EXECUTOR");
+    return executor != nullptr && std::string(executor) == "slurm";
+  }
+  std::filesystem::path spool_dir() const { return data_dir() / "slurm-spool"; }
+  // Before Start: run the starts on Slurm whatever DLCC_TEST_EXECUTOR says.
+  void UseSlurm() { slurm_ = true; }
+
+  static bool OnPostgres() {
+    const char* store = std::getenv("DLCC_TEST_STORE");
+    return store != nullptr && std::string(store) == "postgresql";
+  }
+
+  // Before Start: work the same store and data directory as `other` (a second instance).
+  void ShareStoreOf(DaemonProcess& other) {
+    store_url_ = other.StoreUrl();
+    shared_data_dir_ = other.data_dir();
+  }
+  // The --store URL this daemon runs on; empty for SQLite in its data directory.
+  const std::string& StoreUrl() {
+    if (store_url_.empty() && OnPostgres()) store_url_ = database_.Url();
+    return store_url_;
+  }
+
+  std::filesystem::path data_dir() const {
+    return shared_data_dir_.empty() ? root_.path() / "data" : shared_data_dir_;
+  }
   std::filesystem::path root() const { return root_.path(); }
   int port() const { return port_; }
   pid_t pid() const { return pid_; }
@@ -75,6 +112,15 @@ class DaemonProcess {
     std::vector<std::string> args = {DLCCD_PATH, "--data-dir", data_dir().string(), "--listen",
                                      "127.0.0.1:0", "--port-file", port_file.string(),
                                      "--log-file", log_.string()};
+    if (!StoreUrl().empty()) {
+      args.insert(args.end(), {"--store", StoreUrl(), "--lease-s", "3", "--heartbeat-s", "0.5"});
+    }
+#ifdef DLCC_CLI_PATH
+    if (OnSlurm() || slurm_) {
+      args.insert(args.end(), {"--executor", "slurm", "--slurm-shared-dir", spool_dir().string(),
+                               "--slurm-worker", DLCC_CLI_PATH, "--slurm-poll-s", "0.3"});
+    }
+#endif
     args.insert(args.end(), extra_.begin(), extra_.end());
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
@@ -122,6 +168,10 @@ class DaemonProcess {
  private:
   std::vector<std::string> extra_;
   TempDir root_;
+  testing_support::TemporaryPostgresDatabase database_;  // dropped after the daemon is killed
+  std::string store_url_;
+  std::filesystem::path shared_data_dir_;
+  bool slurm_ = false;
   std::filesystem::path log_;
   pid_t pid_ = -1;
   int port_ = 0;
@@ -135,6 +185,29 @@ inline nlohmann::json ParseBody(const httplib::Result& result) {
 
 inline std::string ExampleText(const std::string& name) {
   return ReadText(std::filesystem::path(DLCC_EXAMPLES_DIR) / "valid" / (name + ".json"));
+}
+
+// POST /v1/jobs with `body`, expecting 201; the new job's id ("" on failure).
+inline std::string SubmitJob(httplib::Client& client, const std::string& body) {
+  httplib::Result r = client.Post("/v1/jobs", body, "application/json");
+  EXPECT_TRUE(r);
+  if (!r) return "";
+  EXPECT_EQ(r->status, 201) << r->body;
+  return nlohmann::json::parse(r->body).value("id", "");
+}
+
+// Polls GET /v1/jobs/{id} until the job runs (at most 12 s); returns the job as last seen.
+inline nlohmann::json WaitRunning(httplib::Client& client, const std::string& id) {
+  nlohmann::json job;
+  for (int i = 0; i < 600; ++i) {
+    httplib::Result r = client.Get("/v1/jobs/" + id);
+    if (r && r->status == 200) {
+      job = nlohmann::json::parse(r->body);
+      if (job["status"] == "running") break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return job;
 }
 
 // Polls GET /v1/jobs/{id} until the job has finished or `timeout` passes; returns the job.
