@@ -11,6 +11,7 @@ endif()
 
 option(DLCC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DLCC_SANITIZE_THREAD "Build with ThreadSanitizer (not together with DLCC_SANITIZE)" OFF)
+option(DLCC_SANITIZE_ENGINE "With DLCC_SANITIZE or DLCC_SANITIZE_THREAD: instrument the numerics (engine/) too; OFF keeps only its parallel starts instrumented (engine/CMakeLists.txt)" ON)
 option(DLCC_BUILD_FUZZERS "Build the libFuzzer targets (clang; instruments everything)" OFF)
 option(DLCC_WERROR "Treat warnings as errors (CI)" OFF)
 option(DLCC_BUILD_TESTS "Build the tests" ON)

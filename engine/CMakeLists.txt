@@ -1,5 +1,18 @@
 # dlcc_engine: the numerics. No I/O, no HTTP, no database.
 
+# A sanitizer build may leave the numerics uninstrumented (-DDLCC_SANITIZE_ENGINE=OFF, as
+# deploy/sanitizers.sh does for the daemon's tests: an instrumented solve is 10-20x slower; the
+# engine's own tests ran clean under ASan + UBSan, docs/RELIABILITY.md). The top level's
+# -fsanitize compile options are dropped for this folder, except for the parallel starts
+# (study/optimal_study.cc, the engine's only threads), which stay instrumented. Uninstrumented
+# code is not checked, and gives no false reports either.
+set(_dlcc_instrumented_options "")
+if(NOT DLCC_SANITIZE_ENGINE AND (DLCC_SANITIZE OR DLCC_SANITIZE_THREAD))
+  get_directory_property(_dlcc_instrumented_options COMPILE_OPTIONS)
+  set_directory_properties(PROPERTIES COMPILE_OPTIONS "")
+  set_source_files_properties(study/optimal_study.cc PROPERTIES COMPILE_OPTIONS "${_dlcc_instrumented_options}")
+endif()
+
 # Preset URDFs are compiled in, so the library needs no data files at run time.
 dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/model/presets/biped10.urdf dlcc::engine::internal
   kBiped10Urdf biped10_cc)

@@ -214,6 +214,13 @@ std::vector<Problem> JobService::CheckLimits(const Job& job) const {
                         "this server allows at most " + std::to_string(options_.max_set_points) +
                             " set points, got " + std::to_string(job.optimal.intervals)});
   }
+  for (size_t i = 0; i < job.optimal.mesh_study.size(); ++i) {
+    if (job.optimal.mesh_study[i] > options_.max_set_points) {
+      problems.push_back({"/refine/mesh_study/" + std::to_string(i), "over_limit",
+                          "this server allows at most " + std::to_string(options_.max_set_points) +
+                              " set points, got " + std::to_string(job.optimal.mesh_study[i])});
+    }
+  }
   if (static_cast<int>(job.optimal.starts.size()) > options_.max_starts) {
     problems.push_back({"/solver/starts", "over_limit",
                         "this server allows at most " + std::to_string(options_.max_starts) +

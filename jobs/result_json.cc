@@ -99,7 +99,7 @@ json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
   if (optimal != nullptr) {
     out["optimal"] = OptimalToJson(job, *optimal);
     if (optimal->ipopt) out["crosscheck"] = CrosscheckToJson(*optimal);
-    if (optimal->refined) out["refined"] = RefinedToJson(job, *optimal->refined);
+    if (optimal->refined) out["refined"] = RefinedToJson(job, *optimal->refined, optimal->mesh_study);
     if (optimal->best >= 0) {
       const double best = optimal->agreement.best_kg;
       summary["dlcc_optimal_kg"] = best;
@@ -297,7 +297,8 @@ json OptimalToJson(const Job& job, const engine::OptimalStudyResult& study) {
   return out;
 }
 
-json RefinedToJson(const Job& job, const engine::RefinedResult& refined) {
+json RefinedToJson(const Job& job, const engine::RefinedResult& refined,
+                   const std::vector<engine::MeshPoint>& mesh_study) {
   const engine::IlpResult& r = refined.result;
   json out;
   out["status"] = engine::ToString(r.status);
@@ -310,6 +311,22 @@ json RefinedToJson(const Job& job, const engine::RefinedResult& refined) {
   out["explanation"] = r.explanation;
   out["max_violation"] = r.max_violation;
   out["history"] = History(r);
+  if (!mesh_study.empty()) {
+    json points = json::array();
+    for (const engine::MeshPoint& p : mesh_study) {
+      auto optional = [](const std::optional<double>& x) { return x ? json(*x) : json(nullptr); };
+      points.push_back({{"set_points", p.intervals},
+                        {"euler_dlcc_kg", p.euler_kg},
+                        {"euler_status", engine::ToString(p.euler_status)},
+                        {"euler_final_state_error", optional(p.euler_final_state_error)},
+                        {"refined_dlcc_kg", optional(p.refined_kg)},
+                        {"refined_status", p.refined_status ? json(engine::ToString(*p.refined_status)) : json(nullptr)},
+                        {"refined_final_state_error", optional(p.refined_final_state_error)},
+                        {"reached_tolerance", p.reached_tolerance},
+                        {"time_s", p.time_s}});
+    }
+    out["mesh_study"] = points;
+  }
   out["trajectory"] = TrajectoryToJson(job, r.trajectory);
   if (refined.verification) {
     out["final_state_error"] = refined.verification->final_state_error;

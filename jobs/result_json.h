@@ -22,7 +22,8 @@ nlohmann::json OptimalToJson(const Job& job, const engine::OptimalStudyResult& s
 // {"ipopt": {dlcc_kg, status, relative_difference, ..., "cold": {...}}} (warm at the top level).
 nlohmann::json CrosscheckToJson(const engine::OptimalStudyResult& study);
 // The refinement: the ILP on the continuous model, its trajectory and its verification.
-nlohmann::json RefinedToJson(const Job& job, const engine::RefinedResult& refined);
+nlohmann::json RefinedToJson(const Job& job, const engine::RefinedResult& refined,
+                             const std::vector<engine::MeshPoint>& mesh_study = {});
 // `optimal` may be null when the job did not ask for the optimal trajectory.
 nlohmann::json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
                             const engine::OptimalStudyResult* optimal, const Timings& timings);

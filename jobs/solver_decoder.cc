@@ -138,6 +138,31 @@ void ReadRefine(const Json& value, Job* job, Problems* problems) {
   if (auto v = r.Integer("max_iterations", false, 1, 1000)) ilp.max_iterations = *v;
   // The refinement's discrete model holds the torque over each interval, as the ILP does.
   r.Enum("hold", false, {"zoh"});
+  if (const Json* list = r.Get("mesh_study", false)) {
+    const std::string at = r.PointerTo("mesh_study");
+    if (!list->is_array()) {
+      problems->Add(at, "type", "must be an array of numbers of set points, e.g. [20, 40, 80, 160]");
+    } else if (list->empty() || list->size() > 8) {
+      problems->Add(at, "size", "must hold 1 to 8 numbers of set points, got " + std::to_string(list->size()));
+    } else {
+      for (size_t i = 0; i < list->size(); ++i) {
+        const std::string pointer = at + "/" + std::to_string(i);
+        const Json& m = (*list)[i];
+        if (!m.is_number_integer()) {
+          problems->Add(pointer, "type", "must be an integer number of set points");
+        } else if (m.get<int64_t>() < 2 || m.get<int64_t>() > 5000) {
+          problems->Add(pointer, "out_of_range", "must be in [2, 5000], got " + m.dump());
+        } else if (i > 0 && m.get<int64_t>() <= (*list)[i - 1].get<int64_t>()) {
+          problems->Add(pointer, "out_of_range", "must be larger than the one before it");
+        } else {
+          job->optimal.mesh_study.push_back(m.get<int>());
+        }
+      }
+    }
+    if (!job->optimal.refine) {
+      problems->Add(at, "exclusive", "a mesh study refines each mesh: it needs refine.enabled true");
+    }
+  }
   r.Finish();
 }
 

@@ -40,6 +40,46 @@ Solved Solve(const jobs::Job& job, engine::LpBackend backend,
   return run;
 }
 
+// The mesh study on arm2's line task: the mesh equal to the study's own reproduces its numbers
+// exactly, every mesh's refinement reaches the tolerance, and both the Euler overstatement and
+// the change of the refined DLCC shrink as the mesh is refined.
+TEST(MeshStudy, ConvergesWithTheMeshAndReproducesTheStudy) {
+  const jobs::Job job = Load("arm2-line.json");
+  engine::OptimalStudyOptions options = job.optimal;
+  options.ipopt_crosscheck = false;
+  options.mesh_study = {20, 40, 80, 160};
+  ASSERT_EQ(options.intervals, 40);
+  const engine::GivenPathResult given =
+      engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
+  const engine::OptimalStudyResult study = engine::RunOptimalStudy(
+      job.model, job.task, job.constraints, options, given.dlcc_kg, engine::ThreadExecutor(2));
+  ASSERT_TRUE(study.refined);
+  ASSERT_EQ(study.mesh_study.size(), 4u);
+  double last_gap = 1e9, last_change = 1e9, last_refined = 0.0;
+  for (const engine::MeshPoint& p : study.mesh_study) {
+    ASSERT_EQ(p.euler_status, engine::IlpStatus::kConverged) << p.intervals;
+    ASSERT_TRUE(p.refined_kg && p.refined_final_state_error) << p.intervals;
+    EXPECT_TRUE(p.reached_tolerance) << p.intervals;
+    EXPECT_LT(*p.refined_final_state_error, 1e-6) << p.intervals;
+    EXPECT_GT(*p.euler_final_state_error, 1e-2) << "the Euler optimum should miss in continuous time";
+    const double gap = std::abs(p.euler_kg - *p.refined_kg);
+    EXPECT_LT(gap, last_gap) << "the Euler error should shrink with the mesh, m = " << p.intervals;
+    if (last_refined > 0.0) {
+      const double change = std::abs(*p.refined_kg - last_refined);
+      EXPECT_LT(change, last_change) << "the refined DLCC should converge, m = " << p.intervals;
+      last_change = change;
+    }
+    last_gap = gap;
+    last_refined = *p.refined_kg;
+    std::printf("mesh m=%4d  Euler %.9f kg (continuous miss %.3g)  refined %.9f kg (miss %.3g)\n",
+                p.intervals, p.euler_kg, *p.euler_final_state_error, *p.refined_kg,
+                *p.refined_final_state_error);
+  }
+  // The mesh of the study's own size (40) is the study, number for number.
+  EXPECT_EQ(study.mesh_study[1].euler_kg, study.starts[study.best].result.trajectory.m_l);
+  EXPECT_EQ(*study.mesh_study[1].refined_kg, study.refined->result.trajectory.m_l);
+}
+
 class OptimalStudy : public testing::TestWithParam<std::string> {};
 
 TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {

@@ -1,5 +1,7 @@
 #include "engine/study/optimal_study.h"
 
+#include <chrono>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -96,6 +98,8 @@ const char* StudyPhaseName(StudyPhase phase) {
       return "refinement";
     case StudyPhase::kCrosscheck:
       return "crosscheck";
+    case StudyPhase::kMeshStudy:
+      return "mesh_study";
   }
   return "unknown";
 }
@@ -236,6 +240,39 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
                                 options.ipopt, stop);
     check.warm_relative_difference = relative(check.warm);
     study.ipopt = std::move(check);
+  }
+  if (!options.mesh_study.empty() && study.refined && !stop.stop_requested()) {
+    enter(StudyPhase::kMeshStudy);
+    // Each mesh: the best start alone, its Euler optimum verified and refined, no cross-check.
+    OptimalStudyOptions mesh = options;
+    mesh.starts = {options.starts[study.best]};
+    mesh.ipopt_crosscheck = false;
+    mesh.verify = true;
+    mesh.refine = true;
+    mesh.mesh_study.clear();
+    for (int intervals : options.mesh_study) {
+      if (stop.stop_requested()) break;
+      const auto began = std::chrono::steady_clock::now();
+      mesh.intervals = intervals;
+      const OptimalStudyResult at = RunOptimalStudy(model, task, constraints, mesh, m_l_guess,
+                                                    ThreadExecutor(1), stop);
+      MeshPoint point;
+      point.intervals = intervals;
+      const IlpResult& euler = at.starts.front().result;
+      point.euler_status = euler.status;
+      point.euler_kg = euler.trajectory.m_l;
+      if (at.verification) point.euler_final_state_error = at.verification->final_state_error;
+      if (at.refined) {
+        point.refined_status = at.refined->result.status;
+        point.refined_kg = at.refined->result.trajectory.m_l;
+        if (at.refined->verification) {
+          point.refined_final_state_error = at.refined->verification->final_state_error;
+        }
+        point.reached_tolerance = at.refined->reached_tolerance;
+      }
+      point.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+      study.mesh_study.push_back(point);
+    }
   }
   return study;
 }

@@ -52,6 +52,21 @@ struct OptimalStudyOptions {
     o.transition.atol = 1e-14;
     return o;
   }();
+  // A mesh study (needs refine): the best start solved again, Euler then refined, at each of
+  // these numbers of set points, so a user sees how the DLCC converges with the mesh.
+  std::vector<int> mesh_study;
+};
+
+// One mesh of a mesh study: the Euler optimum and its refinement at `intervals` set points.
+struct MeshPoint {
+  int intervals = 0;
+  IlpStatus euler_status = IlpStatus::kLpFailure;
+  double euler_kg = 0.0;
+  std::optional<double> euler_final_state_error;  // of the Euler optimum, continuous
+  std::optional<IlpStatus> refined_status;
+  std::optional<double> refined_kg, refined_final_state_error;
+  bool reached_tolerance = false;
+  double time_s = 0.0;
 };
 
 struct RefinedResult {
@@ -94,10 +109,11 @@ struct OptimalStudyResult {
   // The best optimum's torques applied to the continuous robot (METHOD section 7).
   std::optional<VerifyResult> verification;
   std::optional<RefinedResult> refined;  // when asked for and some start converged
+  std::vector<MeshPoint> mesh_study;     // when asked for and refined
 };
 
 // The stages of a study, in the order they run (stages not asked for are skipped).
-enum class StudyPhase { kStarts, kVerification, kRefinement, kCrosscheck };
+enum class StudyPhase { kStarts, kVerification, kRefinement, kCrosscheck, kMeshStudy };
 const char* StudyPhaseName(StudyPhase phase);  // "starts", "verification", ...
 
 // Live progress, for a daemon to show. Callbacks may come from several threads at once (the
