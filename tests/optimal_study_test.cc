@@ -80,6 +80,45 @@ TEST(MeshStudy, ConvergesWithTheMeshAndReproducesTheStudy) {
   EXPECT_EQ(*study.mesh_study[1].refined_kg, study.refined->result.trajectory.m_l);
 }
 
+// The refinement's LP carries the torque-speed and joint-limit rows at interior check points too,
+// so its optimum keeps them on the integrator's dense output, not only at the set points
+// (without them, arm2's line task broke the lower torque-speed line of joint 2 by 1.44 N m just
+// before a node). Both arm2 tasks, with the job's own verification settings (10 dense-output
+// check points per interval).
+TEST(Refinement, KeepsTorqueSpeedAndJointLimitsBetweenTheSetPoints) {
+  for (const char* name : {"arm2-line.json", "arm2-circle.json"}) {
+    const jobs::Job job = Load(name);
+    engine::OptimalStudyOptions options = job.optimal;
+    options.ipopt_crosscheck = false;
+    ASSERT_EQ(options.refine_ilp.interior_checks, 3);
+    const engine::GivenPathResult given =
+        engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
+    const engine::OptimalStudyResult study = engine::RunOptimalStudy(
+        job.model, job.task, job.constraints, options, given.dlcc_kg, engine::ThreadExecutor(2));
+    ASSERT_TRUE(study.refined && study.refined->verification) << name;
+    EXPECT_TRUE(study.refined->reached_tolerance) << name;
+    int checked = 0;
+    for (const engine::Violation& v : study.refined->verification->worst) {
+      if (v.constraint != "torque_speed" && v.constraint != "joint_limits") continue;
+      ++checked;
+      // Between the check points a residual of second order in h/K remains (1.5e-5 N m seen on
+      // the circle, a millionth of the stall torque).
+      EXPECT_LE(v.value, 1e-4) << name << ": " << v.constraint << " " << v.side << " " << v.joint
+                               << " at t = " << v.time_s;
+    }
+    EXPECT_EQ(checked, 2) << name;
+    // And the LP with the interior rows is still the same LP at the set points: the refined
+    // optimum cannot carry more than the one with node rows only.
+    options.refine_ilp.interior_checks = 0;
+    const engine::OptimalStudyResult nodes_only = engine::RunOptimalStudy(
+        job.model, job.task, job.constraints, options, given.dlcc_kg, engine::ThreadExecutor(2));
+    ASSERT_TRUE(nodes_only.refined) << name;
+    EXPECT_LE(study.refined->result.trajectory.m_l, nodes_only.refined->result.trajectory.m_l * (1 + 1e-9));
+    std::printf("%s: refined %.6f kg with interior checks, %.6f kg at the nodes only\n", name,
+                study.refined->result.trajectory.m_l, nodes_only.refined->result.trajectory.m_l);
+  }
+}
+
 class OptimalStudy : public testing::TestWithParam<std::string> {};
 
 TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {

@@ -82,6 +82,21 @@ double Infeasibility(const Model& model, const ConstraintSet& constraints,
         worst = std::max(worst, (std::abs(value) - limit) / limit);
       }
     }
+    for (int c = 1; c <= options.interior_checks; ++c) {
+      const double at = p * c / options.interior_checks;
+      if (!dynamics.Next(state, t.tau[j], t.m_l, at, &next, &error)) return kInf;
+      for (int i = 0; i < n; ++i) {
+        if (constraints.torque_speed) {
+          const Motor& motor = model.motors[i];
+          const double load = t.tau[j][i] + motor.Slope() * next[n + i];
+          worst = std::max(worst, (std::abs(load) - motor.stall_torque_Nm) / motor.stall_torque_Nm);
+        }
+        if (constraints.joint_limits) {
+          worst = std::max(worst, next[i] - model.q_upper_rad[i]);
+          worst = std::max(worst, model.q_lower_rad[i] - next[i]);
+        }
+      }
+    }
     if (zmp) {
       const double x = ComputeZmp(model, data, t.q[j], t.qd[j], f).X(t.m_l);
       const double foot = model.support->toe_m + model.support->heel_m;
@@ -138,6 +153,8 @@ class IlpSolver {
   Scales scales_;
   DiscreteTrajectory x_;  // current iterate
   std::vector<LinearTransition> transitions_;
+  // interior_[j][c]: the state at the c-th interior check point of interval j, linearised.
+  std::vector<std::vector<LinearTransition>> interior_;
   std::vector<ForwardDynamicsJacobians> f_;  // ZMP rows only
   std::vector<ZmpDerivatives> zmp_;
   // Condensed assembly: X(j) = P_[j] + G_[j] [m_l; tau(0..m-1)] (Eq. 24-28), j = 0..m.
@@ -160,6 +177,12 @@ bool IlpSolver::Linearize(std::string* error) {
   for (int j = 0; j < m; ++j) {
     state << x_.q[j], x_.qd[j];
     if (!dynamics_->Linearize(state, x_.tau[j], x_.m_l, p, &transitions_[j], error)) return false;
+    interior_.resize(m);
+    interior_[j].resize(options_.interior_checks);
+    for (int c = 0; c < options_.interior_checks; ++c) {
+      const double at = p * (c + 1) / options_.interior_checks;
+      if (!dynamics_->Linearize(state, x_.tau[j], x_.m_l, at, &interior_[j][c], error)) return false;
+    }
     if (zmp) {
       ForwardDynamicsDerivatives(model_, data_, x_.q[j], x_.qd[j], x_.tau[j], x_.m_l, &f_[j]);
       ComputeZmpDerivatives(model_, data_, x_.q[j], x_.qd[j], f_[j].qdd, &zmp_[j]);
@@ -328,6 +351,50 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
         lp.row_lower[row] += rhs;
         lp.row_upper[row] += rhs;
         add_slacks(row, k1);
+      }
+    }
+  }
+
+  // The same limits inside the intervals and at their ends (where tau(j) still acts with the
+  // next node's speed), at the state X(j + theta) ~ next + A (X(j) - X_bar) + B (tau(j) -
+  // tau_bar) + c (m_l - m_bar) of each check point theta = 1/K, 2/K, ..., 1: rows in X(j),
+  // tau(j) and m_l.
+  for (int j = 0; j < m && options_.interior_checks > 0; ++j) {
+    Eigen::VectorXd state(2 * n);
+    state << x_.q[j], x_.qd[j];
+    for (const LinearTransition& t : interior_[j]) {
+      const Eigen::VectorXd constant = t.next - t.A * state - t.B * x_.tau[j] - t.c * x_.m_l;
+      // coef * (entry k of the interior state) into `row`; its constant into *rhs.
+      auto add_interior = [&](int row, int k, double coef, double* rhs) {
+        *rhs -= coef * constant[k];
+        for (int l = 0; l < 2 * n; ++l) {
+          if (t.A(k, l) != 0.0) add_state(row, j, l, coef * t.A(k, l), rhs);
+        }
+        for (int r = 0; r < n; ++r) {
+          if (t.B(k, r) != 0.0) lp.Add(row, layout_.Tau(j, r), coef * t.B(k, r));
+        }
+        if (t.c[k] != 0.0) lp.Add(row, layout_.Mass(), coef * t.c[k]);
+      };
+      for (int i = 0; i < n; ++i) {
+        if (constraints_.torque_speed) {
+          const Motor& motor = model_.motors[i];
+          const double k1 = motor.stall_torque_Nm, k2 = motor.Slope();
+          const int row = lp.AddRow(-k1, k1);
+          double rhs = 0.0;
+          lp.Add(row, layout_.Tau(j, i), 1.0);
+          add_interior(row, n + i, k2, &rhs);
+          lp.row_lower[row] += rhs;
+          lp.row_upper[row] += rhs;
+          add_slacks(row, k1);
+        }
+        if (constraints_.joint_limits) {
+          const int row = lp.AddRow(model_.q_lower_rad[i], model_.q_upper_rad[i]);
+          double rhs = 0.0;
+          add_interior(row, i, 1.0, &rhs);
+          lp.row_lower[row] += rhs;
+          lp.row_upper[row] += rhs;
+          add_slacks(row, 1.0);
+        }
       }
     }
   }
@@ -607,6 +674,10 @@ bool IlpOptions::IsValid(std::string* why) const {
   if (!(time_limit_s > 0.0)) return fail("time_limit_s must be > 0");
   if (!(initial_trust_radius > 0.0)) return fail("initial_trust_radius must be > 0");
   if (!(elastic_penalty > 0.0)) return fail("elastic_penalty must be > 0");
+  if (interior_checks < 0 || interior_checks > 100) return fail("interior_checks must be 0 to 100");
+  if (interior_checks > 0 && discrete_model != DiscreteModel::kContinuous) {
+    return fail("interior_checks need the continuous discrete model");
+  }
   return true;
 }
 

@@ -67,6 +67,11 @@ struct IlpOptions {
   std::optional<double> static_bound_kg;  // m_l <= m_l+ (Eq. 34) when set
   double initial_trust_radius = 1.0;  // scaled units: rad, no-load speeds, stall torques, kg
   double elastic_penalty = 1e4;       // weight of the dynamics slacks against m_l
+  // kContinuous only: the torque-speed and joint-limit rows also at K = interior_checks points
+  // h/K, 2h/K, ..., h after every node (the last one is where the interval's torque meets the
+  // next node's speed), their states from CVODES with sensitivities like the nodes', so the
+  // continuous trajectory keeps those limits between the nodes too. 0: nodes only.
+  int interior_checks = 0;
   bool IsValid(std::string* why) const;
 };
 

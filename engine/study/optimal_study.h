@@ -50,6 +50,7 @@ struct OptimalStudyOptions {
     o.discrete_model = DiscreteModel::kContinuous;
     o.transition.rtol = 1e-12;
     o.transition.atol = 1e-14;
+    o.interior_checks = 3;
     return o;
   }();
   // A mesh study (needs refine): the best start solved again, Euler then refined, at each of
