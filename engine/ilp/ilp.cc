@@ -82,9 +82,13 @@ double Infeasibility(const Model& model, const ConstraintSet& constraints,
         worst = std::max(worst, (std::abs(value) - limit) / limit);
       }
     }
+    Eigen::VectorXd end = next;  // X(j + 1) under tau(j), from above
     for (int c = 1; c <= options.interior_checks; ++c) {
-      const double at = p * c / options.interior_checks;
-      if (!dynamics.Next(state, t.tau[j], t.m_l, at, &next, &error)) return kInf;
+      if (c == options.interior_checks) {
+        next = end;
+      } else if (!dynamics.Next(state, t.tau[j], t.m_l, p * c / options.interior_checks, &next, &error)) {
+        return kInf;
+      }
       for (int i = 0; i < n; ++i) {
         if (constraints.torque_speed) {
           const Motor& motor = model.motors[i];
@@ -180,6 +184,10 @@ bool IlpSolver::Linearize(std::string* error) {
     interior_.resize(m);
     interior_[j].resize(options_.interior_checks);
     for (int c = 0; c < options_.interior_checks; ++c) {
+      if (c + 1 == options_.interior_checks) {
+        interior_[j][c] = transitions_[j];  // the interval's end: its transition, already known
+        continue;
+      }
       const double at = p * (c + 1) / options_.interior_checks;
       if (!dynamics_->Linearize(state, x_.tau[j], x_.m_l, at, &interior_[j][c], error)) return false;
     }
