@@ -63,6 +63,13 @@ class ArrayRun {
           continue;
         }
         if (std::optional<engine::StartOutcome> outcome = ReadOutcome(k)) {
+          // The iterations the progress file did not show (a task faster than a poll).
+          for (const engine::IlpIteration& it : outcome->result.history) {
+            if (iteration && it.iteration > reported[k]) {
+              reported[k] = it.iteration;
+              iteration(static_cast<int>(k), it);
+            }
+          }
           outcomes[k] = std::move(outcome);
           ++done;
           continue;

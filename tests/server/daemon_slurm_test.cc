@@ -2,6 +2,7 @@
 // must name it, deploy/test.sh sets it): a job's starts run as one array, one task per start; the
 // result equals the local executor's; cancel leaves nothing in Slurm; a task killed with scancel
 // is retried; a restart re-attaches to the running array instead of submitting again.
+#include <fstream>
 #include <regex>
 
 #include "jobs/executor/command.h"
@@ -139,18 +140,32 @@ TEST(SlurmExecutor, ATaskKilledWithScancelIsRetried) {
   const std::string id = SubmitJob(*client, slower.dump());
   const std::string array = WaitForRunningArray(daemon, id);
   ASSERT_FALSE(array.empty());
-  // A task that runs and has not written its outcome yet.
+  // A task that runs and is far from done (no outcome, fewest iterations so far), killed with
+  // scancel. Should it have finished in the moment between the look and the signal, the next
+  // one is taken: the test needs a task that died without its outcome.
+  const std::filesystem::path spool = daemon.spool_dir() / id;
+  auto iterations_of = [&](int k) {
+    std::ifstream in(spool / ("start-" + std::to_string(k) + ".progress.json"));
+    nlohmann::json progress = nlohmann::json::parse(in, nullptr, false);
+    return progress.is_array() && !progress.empty() ? progress[0].get<int>() : 0;
+  };
   std::string victim;
-  const std::string states = jobs::RunCommand({"squeue", "-h", "-r", "-o", "%i %T", "-j", array}).out;
-  for (int k = 3; k >= 0 && victim.empty(); --k) {
-    const std::string ref = array + "_" + std::to_string(k);
-    if (states.find(ref + " RUNNING") != std::string::npos &&
-        !std::filesystem::exists(daemon.spool_dir() / id / ("start-" + std::to_string(k) + ".json"))) {
-      victim = ref;
+  for (int round = 0; round < 4 && victim.empty(); ++round) {
+    const std::string states = jobs::RunCommand({"squeue", "-h", "-r", "-o", "%i %T", "-j", array}).out;
+    int chosen = -1;
+    for (int k = 0; k < 4; ++k) {
+      if (states.find(array + "_" + std::to_string(k) + " RUNNING") == std::string::npos) continue;
+      if (std::filesystem::exists(spool / ("start-" + std::to_string(k) + ".json"))) continue;
+      if (chosen < 0 || iterations_of(k) < iterations_of(chosen)) chosen = k;
     }
+    ASSERT_GE(chosen, 0) << "no running task left to kill: " << states;
+    const std::string ref = array + "_" + std::to_string(chosen);
+    ASSERT_TRUE(jobs::RunCommand({"scancel", ref}).ok());
+    std::this_thread::sleep_for(std::chrono::seconds(1));
+    if (!std::filesystem::exists(spool / ("start-" + std::to_string(chosen) + ".json"))) victim = ref;
   }
-  ASSERT_FALSE(victim.empty()) << states;
-  ASSERT_TRUE(jobs::RunCommand({"scancel", victim}).ok());
+  ASSERT_FALSE(victim.empty()) << "every task finished before its scancel";
+  EXPECT_NE(ArrayTasks(array).find(victim + " CANCELLED"), std::string::npos) << ArrayTasks(array);
   const nlohmann::json job = WaitFinished(*client, id);
   ASSERT_EQ(job["status"], "succeeded") << job.dump() << daemon.Log();
   EXPECT_NE(daemon.Log().find("submitting it again, try 2 of"), std::string::npos) << daemon.Log();
