@@ -27,6 +27,13 @@ std::string QuickJob(int index) {
   return job.dump();
 }
 
+// biped10's line task on a finer grid: long enough to be seen running, killed or cancelled.
+std::string SlowJob(int set_points) {
+  nlohmann::json job = nlohmann::json::parse(ExampleText("biped10-line"));
+  job["discretization"] = {{"set_points", set_points}};
+  return job.dump();
+}
+
 #define REQUIRE_POSTGRES()                                                                   \
   if (!DaemonProcess::OnPostgres()) {                                                        \
     GTEST_SKIP() << "needs DLCC_TEST_STORE=postgresql (several instances share a PostgreSQL " \
@@ -84,9 +91,7 @@ TEST(SharedQueue, AJobOfAKilledInstanceIsFinishedByTheOtherAfterItsLease) {
   ASSERT_TRUE(a.Start());
   auto client_a = a.Client();
   // A long job on A, B not yet started (so A takes it).
-  nlohmann::json slow = nlohmann::json::parse(ExampleText("biped10-line"));
-  slow["discretization"] = {{"set_points", 120}};
-  const std::string id = SubmitJob(*client_a, slow.dump());
+  const std::string id = SubmitJob(*client_a, SlowJob(120));
   nlohmann::json job = WaitRunning(*client_a, id);
   ASSERT_EQ(job["status"], "running");
   const std::string first_instance = job["instance"];
@@ -114,9 +119,7 @@ TEST(SharedQueue, ACancelReachesTheJobThroughTheOtherInstance) {
   b.ShareStoreOf(a);
   ASSERT_TRUE(a.Start());
   auto client_a = a.Client();
-  nlohmann::json slow = nlohmann::json::parse(ExampleText("biped10-line"));
-  slow["discretization"] = {{"set_points", 400}};
-  const std::string id = SubmitJob(*client_a, slow.dump());
+  const std::string id = SubmitJob(*client_a, SlowJob(400));
   nlohmann::json job = WaitRunning(*client_a, id);
   ASSERT_EQ(job["status"], "running");
   ASSERT_TRUE(b.Start());
