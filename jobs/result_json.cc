@@ -307,7 +307,8 @@ json RefinedToJson(const Job& job, const engine::RefinedResult& refined,
   out["iterations"] = r.iterations;
   out["rounds"] = refined.rounds;
   out["reached_tolerance"] = refined.reached_tolerance;
-  out["time_s"] = r.time_s;
+  out["added_checks"] = refined.added_checks;
+  out["time_s"] = refined.time_s;
   out["explanation"] = r.explanation;
   out["max_violation"] = r.max_violation;
   out["history"] = History(r);

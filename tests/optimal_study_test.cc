@@ -80,13 +80,17 @@ TEST(MeshStudy, ConvergesWithTheMeshAndReproducesTheStudy) {
   EXPECT_EQ(*study.mesh_study[1].refined_kg, study.refined->result.trajectory.m_l);
 }
 
-// The refinement's LP carries the torque-speed and joint-limit rows at interior check points too,
-// so its optimum keeps them on the integrator's dense output, not only at the set points
-// (without them, arm2's line task broke the lower torque-speed line of joint 2 by 1.44 N m just
-// before a node). Both arm2 tasks, with the job's own verification settings (10 dense-output
-// check points per interval).
-TEST(Refinement, KeepsTorqueSpeedAndJointLimitsBetweenTheSetPoints) {
-  for (const char* name : {"arm2-line.json", "arm2-circle.json"}) {
+// The refinement's LP carries the torque-speed, joint-limit and ZMP rows at interior check points
+// too, its jerk rows are the change of q'' from node to node that the verification measures, and
+// a round whose verification finds a violation between the check points is repeated with a check
+// point added there. So its optimum keeps every constraint on the integrator's dense output, not
+// only at the set points (without the interior rows, arm2's line task broke the lower
+// torque-speed line of joint 2 by 1.44 N m just before a node; with the Euler jerk rows it broke
+// the jerk limit by 7.9 rad/s^3, and biped10's line task the ZMP's heel bound by 5.5 mm at a
+// node). Checked independently of the refinement's own verification: every shipped optimal task,
+// re-integrated with the other CVODES method, tighter, at 4x the check points.
+TEST(Refinement, KeepsEveryConstraintOnTheDenseOutput) {
+  for (const char* name : {"arm2-line.json", "arm2-circle.json", "biped10-line.json", "biped10-circle.json"}) {
     const jobs::Job job = Load(name);
     engine::OptimalStudyOptions options = job.optimal;
     options.ipopt_crosscheck = false;
@@ -96,26 +100,42 @@ TEST(Refinement, KeepsTorqueSpeedAndJointLimitsBetweenTheSetPoints) {
     const engine::OptimalStudyResult study = engine::RunOptimalStudy(
         job.model, job.task, job.constraints, options, given.dlcc_kg, engine::ThreadExecutor(2));
     ASSERT_TRUE(study.refined && study.refined->verification) << name;
-    EXPECT_TRUE(study.refined->reached_tolerance) << name;
-    int checked = 0;
-    for (const engine::Violation& v : study.refined->verification->worst) {
-      if (v.constraint != "torque_speed" && v.constraint != "joint_limits") continue;
-      ++checked;
-      // Between the check points a residual of second order in h/K remains (1.5e-5 N m seen on
-      // the circle, a millionth of the stall torque).
-      EXPECT_LE(v.value, 1e-4) << name << ": " << v.constraint << " " << v.side << " " << v.joint
-                               << " at t = " << v.time_s;
+    EXPECT_TRUE(study.refined->reached_tolerance) << name << ": " << study.refined->verification->message;
+    engine::VerifyOptions dense;
+    dense.method = engine::IntegratorMethod::kAdams;
+    dense.rtol = 1e-13;
+    dense.atol = 1e-15;
+    dense.checks_per_interval = 4 * options.verify_options.checks_per_interval;
+    const engine::VerifyResult again =
+        engine::VerifyTrajectory(job.model, job.constraints, study.refined->result.trajectory, dense);
+    ASSERT_TRUE(again.ok) << name << ": " << again.message;
+    const size_t kinds = 2 + (job.constraints.zmp ? 1 : 0) + (job.constraints.jerk_max_rad_s3 ? 1 : 0);
+    EXPECT_EQ(again.worst.size(), kinds) << name;
+    for (const engine::Violation& v : again.worst) {
+      // Each kind over its natural size, as the refinement's tolerance (1e-6) is meant; it holds on
+      // the refinement's own check points, and between them a residual of second order in the
+      // spacing remains (6.4e-6 of biped10's foot, 0.8 um of ZMP, seen at 4x the points).
+      double size = 1.0;
+      if (v.constraint == "torque_speed") size = job.model.motors[v.joint].stall_torque_Nm;
+      if (v.constraint == "zmp") size = job.model.support->toe_m + job.model.support->heel_m;
+      if (v.constraint == "jerk") size = (*job.constraints.jerk_max_rad_s3)[v.joint];
+      EXPECT_LE(v.value / size, 1e-5) << name << ": " << v.constraint << " " << v.side << " "
+                                      << v.joint << " at t = " << v.time_s << " (" << v.value << ")";
     }
-    EXPECT_EQ(checked, 2) << name;
+    EXPECT_LE(again.max_scaled_violation, 1e-5) << name;
     // And the LP with the interior rows is still the same LP at the set points: the refined
     // optimum cannot carry more than the one with node rows only.
     options.refine_ilp.interior_checks = 0;
+    options.refine_add_checks = false;
     const engine::OptimalStudyResult nodes_only = engine::RunOptimalStudy(
         job.model, job.task, job.constraints, options, given.dlcc_kg, engine::ThreadExecutor(2));
     ASSERT_TRUE(nodes_only.refined) << name;
     EXPECT_LE(study.refined->result.trajectory.m_l, nodes_only.refined->result.trajectory.m_l * (1 + 1e-9));
-    std::printf("%s: refined %.6f kg with interior checks, %.6f kg at the nodes only\n", name,
-                study.refined->result.trajectory.m_l, nodes_only.refined->result.trajectory.m_l);
+    std::printf("%s: refined %.6f kg (%d rounds, %d added check points, %.2f s), %.6f kg with the "
+                "node rows only; worst scaled violation on 4x the check points %.2g\n",
+                name, study.refined->result.trajectory.m_l, study.refined->rounds,
+                study.refined->added_checks, study.refined->time_s,
+                nodes_only.refined->result.trajectory.m_l, again.max_scaled_violation);
   }
 }
 

@@ -3,6 +3,27 @@
 #include "engine/dynamics/dynamics.h"
 
 namespace dlcc::engine {
+
+bool DiscreteDynamics::NextThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
+                                   double m_l, const std::vector<double>& p,
+                                   std::vector<Eigen::VectorXd>* next, std::string* error) {
+  next->resize(p.size());
+  for (size_t k = 0; k < p.size(); ++k) {
+    if (!Next(x, tau, m_l, p[k], &(*next)[k], error)) return false;
+  }
+  return true;
+}
+
+bool DiscreteDynamics::LinearizeThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
+                                        double m_l, const std::vector<double>& p,
+                                        std::vector<LinearTransition>* out, std::string* error) {
+  out->resize(p.size());
+  for (size_t k = 0; k < p.size(); ++k) {
+    if (!Linearize(x, tau, m_l, p[k], &(*out)[k], error)) return false;
+  }
+  return true;
+}
+
 namespace {
 
 // Explicit Euler: q(j+1) = q + p q', q'(j+1) = q' + p f(q, q', tau, m_l).
@@ -64,16 +85,39 @@ class ContinuousDynamics : public DiscreteDynamics {
   bool Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l, double p,
                  LinearTransition* out, std::string* error) override {
     if (!transition_.Step(x, tau, m_l, p, true, &scratch_, error)) return false;
-    out->next = scratch_.next;
-    out->A = scratch_.d_x;
-    out->B = scratch_.d_tau;
-    out->c = scratch_.d_m_l;
+    Copy(scratch_, out);
+    return true;
+  }
+
+  bool NextThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l,
+                   const std::vector<double>& p, std::vector<Eigen::VectorXd>* next,
+                   std::string* error) override {
+    if (!transition_.StepThrough(x, tau, m_l, p, false, &through_, error)) return false;
+    next->resize(p.size());
+    for (size_t k = 0; k < p.size(); ++k) (*next)[k] = through_[k].next;
+    return true;
+  }
+
+  bool LinearizeThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l,
+                        const std::vector<double>& p, std::vector<LinearTransition>* out,
+                        std::string* error) override {
+    if (!transition_.StepThrough(x, tau, m_l, p, true, &through_, error)) return false;
+    out->resize(p.size());
+    for (size_t k = 0; k < p.size(); ++k) Copy(through_[k], &(*out)[k]);
     return true;
   }
 
  private:
+  static void Copy(const Transition& from, LinearTransition* to) {
+    to->next = from.next;
+    to->A = from.d_x;
+    to->B = from.d_tau;
+    to->c = from.d_m_l;
+  }
+
   ContinuousTransition transition_;
   Transition scratch_;
+  std::vector<Transition> through_;
 };
 
 }  // namespace

@@ -8,6 +8,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -31,6 +32,14 @@ class DiscreteDynamics {
                     Eigen::VectorXd* next, std::string* error) = 0;
   virtual bool Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l,
                          double p, LinearTransition* out, std::string* error) = 0;
+  // The same at the times 0 < p[0] < ... < p.back() of one interval (its check points), one
+  // entry each; the continuous model integrates once through all of them.
+  virtual bool NextThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l,
+                           const std::vector<double>& p, std::vector<Eigen::VectorXd>* next,
+                           std::string* error);
+  virtual bool LinearizeThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l,
+                                const std::vector<double>& p, std::vector<LinearTransition>* out,
+                                std::string* error);
 };
 
 std::unique_ptr<DiscreteDynamics> MakeEulerDynamics(const Model& model);

@@ -50,6 +50,92 @@ Scales MakeScales(const Model& model, double m_l) {
   return s;
 }
 
+bool ZmpInLp(const ConstraintSet& constraints, const IlpOptions& options) {
+  return constraints.zmp && options.zmp_mode == RowMode::kInLp;
+}
+bool JerkInLp(const ConstraintSet& constraints, const IlpOptions& options) {
+  return constraints.jerk_max_rad_s3.has_value() && options.jerk_mode == RowMode::kInLp;
+}
+
+// Which jerk rows the LP carries. The Euler model: the paper's finite difference of the node speeds,
+//   (q'(j+2) - 2 q'(j+1) + q'(j)) / p^2,  j = 0..m-2  (Eq. 33).
+// The continuous model: the change of q'' from node to node, q''(t_j +) = f(X(j), tau(j), m_l),
+//   (q''(t_j+1 +) - q''(t_j +)) / p,  j = 0..m-2,  and  (q''(T -) - q''(t_m-1 +)) / p,
+// q''(T -) = f(X(m), tau(m-1), m_l): on the Euler model the first m-1 are the paper's rows, and
+// all m are what the verification (verify.h) measures on the continuous solution.
+bool NodeJerkInLp(const ConstraintSet& constraints, const IlpOptions& options) {
+  return JerkInLp(constraints, options) && options.discrete_model == DiscreteModel::kContinuous;
+}
+
+// The check points of interval j as fractions of it, ascending, each once: k/K for k = 1..K
+// (K = interior_checks; the last is the interval's end) and the interval's extra_checks.
+std::vector<double> CheckFractions(const IlpOptions& options, int j) {
+  std::vector<double> fractions;
+  for (int k = 1; k <= options.interior_checks; ++k) {
+    fractions.push_back(k == options.interior_checks ? 1.0 : static_cast<double>(k) / options.interior_checks);
+  }
+  if (j < static_cast<int>(options.extra_checks.size())) {
+    fractions.insert(fractions.end(), options.extra_checks[j].begin(), options.extra_checks[j].end());
+  }
+  std::sort(fractions.begin(), fractions.end());
+  fractions.erase(std::unique(fractions.begin(), fractions.end()), fractions.end());
+  return fractions;
+}
+
+// A scalar quantity linearised at one point of an interval, in the variables there:
+//   value_bar + d_x (X - X_bar) + d_tau (tau - tau_bar) + d_m (m_l - m_bar),
+// X = [q; q'] the point's state, tau the interval's torque.
+struct Linearized {
+  double value = 0.0;
+  Eigen::RowVectorXd d_x, d_tau;
+  double d_m = 0.0;
+};
+
+// Entry i of q'' = f at a point, from f's Jacobians there.
+Linearized Acceleration(const ForwardDynamicsJacobians& f, int i) {
+  const int n = static_cast<int>(f.qdd.size());
+  Linearized a;
+  a.value = f.qdd[i];
+  a.d_x.resize(2 * n);
+  a.d_x << f.d_q.row(i), f.d_qd.row(i);
+  a.d_tau = f.d_tau.row(i);
+  a.d_m = f.d_m_l[i];
+  return a;
+}
+
+// One side of the ZMP bound (Eq. 32) at a point with q'' = f, divided by the ZMP's denominator:
+// (N - toe D) / D <= 0 (upper, side 0) or (heel D - N) / D <= 0 (lower, side 1).
+Linearized ZmpSide(const Support& support, const ZmpDerivatives& z,
+                   const ForwardDynamicsJacobians& f, double m_l, int side) {
+  const int n = static_cast<int>(f.qdd.size());
+  const double sign = side == 0 ? 1.0 : -1.0;
+  const double bound = side == 0 ? support.UpperX() : support.LowerX();
+  const double D = z.value.denominator_0 + m_l * z.value.denominator_p;
+  const double g = sign * (z.value.numerator_0 + m_l * z.value.numerator_p - bound * D);
+  const Eigen::RowVectorXd grad =
+      sign * (z.numerator_0 + m_l * z.numerator_p - bound * (z.denominator_0 + m_l * z.denominator_p));
+  const Eigen::RowVectorXd g_qdd = grad.segment(2 * n, n);
+  Linearized out;
+  out.value = g / D;
+  out.d_x.resize(2 * n);
+  out.d_x << grad.segment(0, n) + g_qdd * f.d_q, grad.segment(n, n) + g_qdd * f.d_qd;
+  out.d_x /= D;
+  out.d_tau = g_qdd * f.d_tau / D;
+  out.d_m = (sign * (z.value.numerator_p - bound * z.value.denominator_p) + g_qdd.dot(f.d_m_l)) / D;
+  return out;
+}
+
+double ZmpOf(const Model& model, DynamicsData& data, const Eigen::VectorXd& q,
+             const Eigen::VectorXd& qd, const Eigen::VectorXd& qdd, double m_l) {
+  return ComputeZmp(model, data, q, qd, qdd).X(m_l);
+}
+
+// Scaled violation of the ZMP bounds at x, over the foot's length.
+double ZmpExcess(const Support& support, double x) {
+  const double foot = support.toe_m + support.heel_m;
+  return std::max(x - support.UpperX(), support.LowerX() - x) / foot;
+}
+
 // Largest scaled infeasibility of a trajectory on the nonlinear Euler model: the dynamics
 // defect (rad, and velocity over its scale) and the violation of every constraint row the LP
 // carries (torque over the stall torque, ZMP over the foot length, jerk over its limit).
@@ -59,15 +145,31 @@ double Infeasibility(const Model& model, const ConstraintSet& constraints,
                      const DiscreteTrajectory& t, const Scales& scales) {
   const int m = t.intervals(), n = model.dof();
   const double p = t.step_s();
-  Eigen::VectorXd f(n), state(2 * n), next(2 * n);
+  Eigen::VectorXd state(2 * n), next(2 * n), interior_qdd(n);
+  std::vector<Eigen::VectorXd> checks;  // the states at the check points of one interval
   std::string error;
   double worst = 0.0;
-  const bool zmp = constraints.zmp && options.zmp_mode == RowMode::kInLp;
-  const bool jerk = constraints.jerk_max_rad_s3 && options.jerk_mode == RowMode::kInLp;
+  const bool zmp = ZmpInLp(constraints, options);
+  const bool jerk = JerkInLp(constraints, options);
+  const bool node_jerk = NodeJerkInLp(constraints, options);
+  // q'' at the nodes from the right, and at the end from the left (q''(T -)).
+  std::vector<Eigen::VectorXd> qdd(m + 1, Eigen::VectorXd(n));
+  for (int j = 0; j <= m; ++j) {
+    const int interval = std::min(j, m - 1);
+    ForwardDynamics(model, data, t.q[j], t.qd[j], t.tau[interval], t.m_l, qdd[j]);
+  }
   for (int j = 0; j < m; ++j) {
     state << t.q[j], t.qd[j];
-    if (!dynamics.Next(state, t.tau[j], t.m_l, p, &next, &error)) return kInf;
-    ForwardDynamics(model, data, t.q[j], t.qd[j], t.tau[j], t.m_l, f);
+    const std::vector<double> fractions = CheckFractions(options, j);
+    if (fractions.empty()) {
+      if (!dynamics.Next(state, t.tau[j], t.m_l, p, &next, &error)) return kInf;
+    } else {
+      std::vector<double> times;
+      for (double f : fractions) times.push_back(p * f);
+      if (fractions.back() != 1.0) times.push_back(p);
+      if (!dynamics.NextThrough(state, t.tau[j], t.m_l, times, &checks, &error)) return kInf;
+      next = checks.back();
+    }
     for (int i = 0; i < n; ++i) {
       worst = std::max(worst, std::abs(t.q[j + 1][i] - next[i]));
       worst = std::max(worst, std::abs(t.qd[j + 1][i] - next[n + i]) / scales.speed[i]);
@@ -76,36 +178,35 @@ double Infeasibility(const Model& model, const ConstraintSet& constraints,
         const double load = t.tau[j][i] + motor.Slope() * t.qd[j][i];
         worst = std::max(worst, (std::abs(load) - motor.stall_torque_Nm) / motor.stall_torque_Nm);
       }
-      if (jerk && j + 2 <= m) {
+      if (jerk && (node_jerk || j + 2 <= m)) {
         const double limit = (*constraints.jerk_max_rad_s3)[i];
-        const double value = (t.qd[j + 2][i] - 2.0 * t.qd[j + 1][i] + t.qd[j][i]) / (p * p);
+        const double value = node_jerk
+                                 ? (qdd[j + 1][i] - qdd[j][i]) / p
+                                 : (t.qd[j + 2][i] - 2.0 * t.qd[j + 1][i] + t.qd[j][i]) / (p * p);
         worst = std::max(worst, (std::abs(value) - limit) / limit);
       }
     }
-    Eigen::VectorXd end = next;  // X(j + 1) under tau(j), from above
-    for (int c = 1; c <= options.interior_checks; ++c) {
-      if (c == options.interior_checks) {
-        next = end;
-      } else if (!dynamics.Next(state, t.tau[j], t.m_l, p * c / options.interior_checks, &next, &error)) {
-        return kInf;
-      }
+    for (size_t c = 0; c < fractions.size(); ++c) {
+      const Eigen::VectorXd& at = checks[c];
       for (int i = 0; i < n; ++i) {
         if (constraints.torque_speed) {
           const Motor& motor = model.motors[i];
-          const double load = t.tau[j][i] + motor.Slope() * next[n + i];
+          const double load = t.tau[j][i] + motor.Slope() * at[n + i];
           worst = std::max(worst, (std::abs(load) - motor.stall_torque_Nm) / motor.stall_torque_Nm);
         }
         if (constraints.joint_limits) {
-          worst = std::max(worst, next[i] - model.q_upper_rad[i]);
-          worst = std::max(worst, model.q_lower_rad[i] - next[i]);
+          worst = std::max(worst, at[i] - model.q_upper_rad[i]);
+          worst = std::max(worst, model.q_lower_rad[i] - at[i]);
         }
+      }
+      if (zmp) {
+        const Eigen::VectorXd q = at.head(n), qd = at.tail(n);
+        ForwardDynamics(model, data, q, qd, t.tau[j], t.m_l, interior_qdd);
+        worst = std::max(worst, ZmpExcess(*model.support, ZmpOf(model, data, q, qd, interior_qdd, t.m_l)));
       }
     }
     if (zmp) {
-      const double x = ComputeZmp(model, data, t.q[j], t.qd[j], f).X(t.m_l);
-      const double foot = model.support->toe_m + model.support->heel_m;
-      worst = std::max(worst, (x - model.support->UpperX()) / foot);
-      worst = std::max(worst, (model.support->LowerX() - x) / foot);
+      worst = std::max(worst, ZmpExcess(*model.support, ZmpOf(model, data, t.q[j], t.qd[j], qdd[j], t.m_l)));
     }
   }
   return worst;
@@ -159,8 +260,13 @@ class IlpSolver {
   std::vector<LinearTransition> transitions_;
   // interior_[j][c]: the state at the c-th interior check point of interval j, linearised.
   std::vector<std::vector<LinearTransition>> interior_;
-  std::vector<ForwardDynamicsJacobians> f_;  // ZMP rows only
+  // q'' = f and the ZMP at the nodes under their interval's torque, j = 0..m-1; for the jerk rows
+  // of the continuous model also f at the last node under the last torque (j = m).
+  std::vector<ForwardDynamicsJacobians> f_;
   std::vector<ZmpDerivatives> zmp_;
+  // The same at the interior check points (continuous model with ZMP rows): [j][c] like interior_.
+  std::vector<std::vector<ForwardDynamicsJacobians>> interior_f_;
+  std::vector<std::vector<ZmpDerivatives>> interior_zmp_;
   // Condensed assembly: X(j) = P_[j] + G_[j] [m_l; tau(0..m-1)] (Eq. 24-28), j = 0..m.
   std::vector<Eigen::VectorXd> P_;
   std::vector<Eigen::MatrixXd> G_;
@@ -170,31 +276,52 @@ class IlpSolver {
 bool IlpSolver::Linearize(std::string* error) {
   const int m = layout_.m, n = layout_.n;
   const double p = x_.step_s();
-  const bool zmp = constraints_.zmp && options_.zmp_mode == RowMode::kInLp;
-  if (zmp) {
-    // The ZMP rows need q'' = f at the nodes and its derivatives, whatever the discrete model.
-    f_.resize(m, ForwardDynamicsJacobians(n));
-    zmp_.resize(m);
-  }
+  const bool zmp = ZmpInLp(constraints_, options_);
+  const bool node_jerk = NodeJerkInLp(constraints_, options_);
+  const bool interior_zmp = zmp && (options_.interior_checks > 0 || !options_.extra_checks.empty());
+  const int accelerations = zmp || node_jerk ? (node_jerk ? m + 1 : m) : 0;
+  f_.resize(accelerations, ForwardDynamicsJacobians(n));
+  zmp_.resize(zmp ? m : 0);
   transitions_.resize(m);
+  interior_.resize(m);
+  interior_f_.resize(interior_zmp ? m : 0);
+  interior_zmp_.resize(interior_zmp ? m : 0);
   Eigen::VectorXd state(2 * n);
   for (int j = 0; j < m; ++j) {
     state << x_.q[j], x_.qd[j];
-    if (!dynamics_->Linearize(state, x_.tau[j], x_.m_l, p, &transitions_[j], error)) return false;
-    interior_.resize(m);
-    interior_[j].resize(options_.interior_checks);
-    for (int c = 0; c < options_.interior_checks; ++c) {
-      if (c + 1 == options_.interior_checks) {
-        interior_[j][c] = transitions_[j];  // the interval's end: its transition, already known
-        continue;
+    const std::vector<double> fractions = CheckFractions(options_, j);
+    if (fractions.empty()) {
+      if (!dynamics_->Linearize(state, x_.tau[j], x_.m_l, p, &transitions_[j], error)) return false;
+      interior_[j].clear();
+    } else {
+      // One integration through the check points to the interval's end.
+      std::vector<double> times;
+      for (double f : fractions) times.push_back(p * f);
+      if (fractions.back() != 1.0) times.push_back(p);
+      if (!dynamics_->LinearizeThrough(state, x_.tau[j], x_.m_l, times, &interior_[j], error)) {
+        return false;
       }
-      const double at = p * (c + 1) / options_.interior_checks;
-      if (!dynamics_->Linearize(state, x_.tau[j], x_.m_l, at, &interior_[j][c], error)) return false;
+      transitions_[j] = interior_[j].back();
+      interior_[j].resize(fractions.size());
     }
-    if (zmp) {
+    if (accelerations > 0) {
       ForwardDynamicsDerivatives(model_, data_, x_.q[j], x_.qd[j], x_.tau[j], x_.m_l, &f_[j]);
-      ComputeZmpDerivatives(model_, data_, x_.q[j], x_.qd[j], f_[j].qdd, &zmp_[j]);
     }
+    if (zmp) ComputeZmpDerivatives(model_, data_, x_.q[j], x_.qd[j], f_[j].qdd, &zmp_[j]);
+    if (interior_zmp) {
+      interior_f_[j].resize(fractions.size(), ForwardDynamicsJacobians(n));
+      interior_zmp_[j].resize(fractions.size());
+      for (size_t c = 0; c < fractions.size(); ++c) {
+        const Eigen::VectorXd& at = interior_[j][c].next;
+        ForwardDynamicsDerivatives(model_, data_, at.head(n), at.tail(n), x_.tau[j], x_.m_l,
+                                   &interior_f_[j][c]);
+        ComputeZmpDerivatives(model_, data_, at.head(n), at.tail(n), interior_f_[j][c].qdd,
+                              &interior_zmp_[j][c]);
+      }
+    }
+  }
+  if (node_jerk) {
+    ForwardDynamicsDerivatives(model_, data_, x_.q[m], x_.qd[m], x_.tau[m - 1], x_.m_l, &f_[m]);
   }
   if (options_.assembly != Assembly::kCondensed) return true;
   // Unroll the linearised model from the fixed initial state (Eq. 24-28):
@@ -274,7 +401,6 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
       }
     }
   };
-  auto add_q = [&](int row, int j, int i, double coef, double* rhs) { add_state(row, j, i, coef, rhs); };
   auto add_qd = [&](int row, int j, int i, double coef, double* rhs) {
     add_state(row, j, n + i, coef, rhs);
   };
@@ -363,84 +489,87 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
     }
   }
 
+  // coef * (a Linearized quantity at a point of interval `interval`) into `row`, its constant into
+  // *rhs. The point's state is X(node) itself (through == nullptr) or the state a linearised
+  // transition from X(node = interval) reaches, X ~ next + A (X(j) - X_bar) + B (tau(j) -
+  // tau_bar) + c (m_l - m_bar): then the row is in X(j), tau(j) and m_l.
+  auto add_linearized = [&](int row, int node, int interval, const LinearTransition* through,
+                            const Linearized& value, double coef, double* rhs) {
+    Eigen::RowVectorXd d_x = value.d_x, d_tau = value.d_tau;
+    double d_m = value.d_m;
+    if (through != nullptr) {
+      d_x = value.d_x * through->A;
+      d_tau += value.d_x * through->B;
+      d_m += value.d_x.dot(through->c);
+    }
+    Eigen::VectorXd x_bar(2 * n);
+    x_bar << x_.q[node], x_.qd[node];
+    *rhs -= coef * (value.value - d_x.dot(x_bar) - d_tau.dot(x_.tau[interval]) - d_m * x_.m_l);
+    for (int k = 0; k < 2 * n; ++k) {
+      if (d_x[k] != 0.0) add_state(row, node, k, coef * d_x[k], rhs);
+    }
+    for (int i = 0; i < n; ++i) {
+      if (d_tau[i] != 0.0) lp.Add(row, layout_.Tau(interval, i), coef * d_tau[i]);
+    }
+    if (d_m != 0.0) lp.Add(row, layout_.Mass(), coef * d_m);
+  };
+  // A row lo <= value <= hi, elastic in `scale`.
+  auto add_bounded = [&](int node, int interval, const LinearTransition* through,
+                         const Linearized& value, double lo, double hi, double scale) {
+    const int row = lp.AddRow(lo, hi);
+    double rhs = 0.0;
+    add_linearized(row, node, interval, through, value, 1.0, &rhs);
+    lp.row_lower[row] += rhs;
+    lp.row_upper[row] += rhs;
+    add_slacks(row, scale);
+  };
+  auto foot_length = [&] { return model_.support->toe_m + model_.support->heel_m; };
+  // State entry k at a point, as a Linearized quantity.
+  auto state_entry = [&](const Eigen::VectorXd& state_bar, int k) {
+    Linearized v;
+    v.value = state_bar[k];
+    v.d_x = Eigen::RowVectorXd::Unit(2 * n, k);
+    v.d_tau = Eigen::RowVectorXd::Zero(n);
+    return v;
+  };
+
   // The same limits inside the intervals and at their ends (where tau(j) still acts with the
-  // next node's speed), at the state X(j + theta) ~ next + A (X(j) - X_bar) + B (tau(j) -
-  // tau_bar) + c (m_l - m_bar) of each check point theta = 1/K, 2/K, ..., 1: rows in X(j),
-  // tau(j) and m_l.
-  for (int j = 0; j < m && options_.interior_checks > 0; ++j) {
-    Eigen::VectorXd state(2 * n);
-    state << x_.q[j], x_.qd[j];
-    for (const LinearTransition& t : interior_[j]) {
-      const Eigen::VectorXd constant = t.next - t.A * state - t.B * x_.tau[j] - t.c * x_.m_l;
-      // coef * (entry k of the interior state) into `row`; its constant into *rhs.
-      auto add_interior = [&](int row, int k, double coef, double* rhs) {
-        *rhs -= coef * constant[k];
-        for (int l = 0; l < 2 * n; ++l) {
-          if (t.A(k, l) != 0.0) add_state(row, j, l, coef * t.A(k, l), rhs);
-        }
-        for (int r = 0; r < n; ++r) {
-          if (t.B(k, r) != 0.0) lp.Add(row, layout_.Tau(j, r), coef * t.B(k, r));
-        }
-        if (t.c[k] != 0.0) lp.Add(row, layout_.Mass(), coef * t.c[k]);
-      };
+  // next node's speed), at the state of each check point theta = 1/K, 2/K, ..., 1; with ZMP rows,
+  // the ZMP there too (q'' = f under tau(j)).
+  for (int j = 0; j < m; ++j) {
+    for (size_t c = 0; c < interior_[j].size(); ++c) {
+      const LinearTransition& t = interior_[j][c];
       for (int i = 0; i < n; ++i) {
         if (constraints_.torque_speed) {
           const Motor& motor = model_.motors[i];
           const double k1 = motor.stall_torque_Nm, k2 = motor.Slope();
-          const int row = lp.AddRow(-k1, k1);
-          double rhs = 0.0;
-          lp.Add(row, layout_.Tau(j, i), 1.0);
-          add_interior(row, n + i, k2, &rhs);
-          lp.row_lower[row] += rhs;
-          lp.row_upper[row] += rhs;
-          add_slacks(row, k1);
+          Linearized load = state_entry(t.next, n + i);  // tau + k2 q'
+          load.value = x_.tau[j][i] + k2 * t.next[n + i];
+          load.d_x *= k2;
+          load.d_tau[i] = 1.0;
+          add_bounded(j, j, &t, load, -k1, k1, k1);
         }
         if (constraints_.joint_limits) {
-          const int row = lp.AddRow(model_.q_lower_rad[i], model_.q_upper_rad[i]);
-          double rhs = 0.0;
-          add_interior(row, i, 1.0, &rhs);
-          lp.row_lower[row] += rhs;
-          lp.row_upper[row] += rhs;
-          add_slacks(row, 1.0);
+          add_bounded(j, j, &t, state_entry(t.next, i), model_.q_lower_rad[i], model_.q_upper_rad[i], 1.0);
+        }
+      }
+      if (!interior_zmp_.empty()) {
+        for (int side = 0; side < 2; ++side) {
+          const Linearized g = ZmpSide(*model_.support, interior_zmp_[j][c], interior_f_[j][c], x_.m_l, side);
+          add_bounded(j, j, &t, g, -kInf, 0.0, foot_length());
         }
       }
     }
   }
 
-  // ZMP (Eq. 32), linearised with q'' = f linearised too; rows divided by the denominator.
-  if (constraints_.zmp && options_.zmp_mode == RowMode::kInLp) {
+  // ZMP (Eq. 32) at the nodes, linearised with q'' = f linearised too; rows divided by the
+  // denominator.
+  if (ZmpInLp(constraints_, options_)) {
     const double toe = model_.support->UpperX(), heel = model_.support->LowerX();
-    const double foot = model_.support->toe_m + model_.support->heel_m;
+    const double foot = foot_length();
     for (int j = 0; j < m; ++j) {
-      const ZmpDerivatives& z = zmp_[j];
-      const ForwardDynamicsJacobians& f = f_[j];
-      const double mb = x_.m_l;
-      const double D = z.value.denominator_0 + mb * z.value.denominator_p;
       for (int side = 0; side < 2; ++side) {
-        // Upper: N - toe D <= 0. Lower: heel D - N <= 0.
-        const double sign = side == 0 ? 1.0 : -1.0;
-        const double bound = side == 0 ? toe : heel;
-        const double g = sign * (z.value.numerator_0 + mb * z.value.numerator_p - bound * D);
-        const Eigen::RowVectorXd grad =
-            sign * (z.numerator_0 + mb * z.numerator_p - bound * (z.denominator_0 + mb * z.denominator_p));
-        const double g_m = sign * (z.value.numerator_p - bound * z.value.denominator_p);
-        const Eigen::RowVectorXd g_q = grad.segment(0, n), g_qd = grad.segment(n, n),
-                                 g_qdd = grad.segment(2 * n, n);
-        const Eigen::RowVectorXd c_q = g_q + g_qdd * f.d_q, c_qd = g_qd + g_qdd * f.d_qd,
-                                 c_tau = g_qdd * f.d_tau;
-        const double c_m = g_m + g_qdd.dot(f.d_m_l);
-        const double scale = 1.0 / D;
-        double rhs = -g + c_q.dot(x_.q[j]) + c_qd.dot(x_.qd[j]) + c_tau.dot(x_.tau[j]) + c_m * mb;
-        rhs *= scale;
-        const int row = lp.AddRow(-kInf, 0.0);
-        for (int k = 0; k < n; ++k) {
-          add_q(row, j, k, scale * c_q[k], &rhs);
-          add_qd(row, j, k, scale * c_qd[k], &rhs);
-          lp.Add(row, layout_.Tau(j, k), scale * c_tau[k]);
-        }
-        lp.Add(row, layout_.Mass(), scale * c_m);
-        lp.row_upper[row] = rhs;
-        add_slacks(row, foot);
+        add_bounded(j, j, nullptr, ZmpSide(*model_.support, zmp_[j], f_[j], x_.m_l, side), -kInf, 0.0, foot);
       }
     }
     // The final node is at rest: the ZMP there is the COM, affine in m_l alone.
@@ -454,8 +583,22 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
     add_slacks(lower, foot);
   }
 
-  // Jerk (Eq. 33) by finite differences of q': (q'(j+2) - 2 q'(j+1) + q'(j)) / p^2.
-  if (constraints_.jerk_max_rad_s3 && options_.jerk_mode == RowMode::kInLp) {
+  // Jerk (Eq. 33); which rows: NodeJerkInLp.
+  if (NodeJerkInLp(constraints_, options_)) {
+    for (int j = 0; j < m; ++j) {
+      const int next_interval = std::min(j + 1, m - 1);  // at the last node: q''(T -)
+      for (int i = 0; i < n; ++i) {
+        const double limit = (*constraints_.jerk_max_rad_s3)[i];
+        const int row = lp.AddRow(-limit, limit);
+        double rhs = 0.0;
+        add_linearized(row, j + 1, next_interval, nullptr, Acceleration(f_[j + 1], i), 1.0 / p, &rhs);
+        add_linearized(row, j, j, nullptr, Acceleration(f_[j], i), -1.0 / p, &rhs);
+        lp.row_lower[row] += rhs;
+        lp.row_upper[row] += rhs;
+        add_slacks(row, limit);
+      }
+    }
+  } else if (JerkInLp(constraints_, options_)) {
     for (int j = 0; j + 2 <= m; ++j) {
       for (int i = 0; i < n; ++i) {
         const double limit = (*constraints_.jerk_max_rad_s3)[i];
@@ -623,8 +766,9 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     }
     if (stationary >= 1 && !small_defect) {
       // m_l has stopped moving (typically at the static bound, where the LP is degenerate and
-      // its vertex wanders): shrink the box so the remaining steps only close the defect.
-      radius = std::max(std::min(radius, 0.25 * step), 10.0 * kMinTrustRadius);
+      // its vertex wanders): shrink the box so the remaining steps only close the defect, but
+      // not below the defect itself, the size of the steps that can still close it.
+      radius = std::max({std::min(radius, 0.25 * step), std::min(radius, defect), 10.0 * kMinTrustRadius});
     }
     if (small_defect && stationary >= 2) {
       result.status = IlpStatus::kConverged;
@@ -683,8 +827,14 @@ bool IlpOptions::IsValid(std::string* why) const {
   if (!(initial_trust_radius > 0.0)) return fail("initial_trust_radius must be > 0");
   if (!(elastic_penalty > 0.0)) return fail("elastic_penalty must be > 0");
   if (interior_checks < 0 || interior_checks > 100) return fail("interior_checks must be 0 to 100");
-  if (interior_checks > 0 && discrete_model != DiscreteModel::kContinuous) {
-    return fail("interior_checks need the continuous discrete model");
+  if ((interior_checks > 0 || !extra_checks.empty()) &&
+      discrete_model != DiscreteModel::kContinuous) {
+    return fail("interior_checks and extra_checks need the continuous discrete model");
+  }
+  for (const std::vector<double>& fractions : extra_checks) {
+    for (double f : fractions) {
+      if (!(f > 0.0 && f < 1.0)) return fail("extra_checks must be fractions in (0, 1)");
+    }
   }
   return true;
 }

@@ -72,6 +72,10 @@ struct IlpOptions {
   // next node's speed), their states from CVODES with sensitivities like the nodes', so the
   // continuous trajectory keeps those limits between the nodes too. 0: nodes only.
   int interior_checks = 0;
+  // kContinuous only: more check points, per interval j (extra_checks[j], fractions of the
+  // interval in (0, 1)), with the same rows; where a verification found a violation between the
+  // uniform ones (the refinement adds them). Intervals past its size have none.
+  std::vector<std::vector<double>> extra_checks;
   bool IsValid(std::string* why) const;
 };
 

@@ -258,6 +258,20 @@ long ContinuousTransition::last_steps() const { return impl_->last_steps; }
 
 bool ContinuousTransition::Step(const VectorXd& x, const VectorXd& tau, double m_l, double h,
                                 bool jacobians, Transition* out, std::string* error) {
+  if (out == nullptr) {
+    if (error != nullptr) *error = "no output Transition given";
+    return false;
+  }
+  std::vector<Transition> through(1);
+  std::swap(through[0], *out);  // reuse its storage
+  const bool ok = StepThrough(x, tau, m_l, {h}, jacobians, &through, error);
+  std::swap(through[0], *out);
+  return ok;
+}
+
+bool ContinuousTransition::StepThrough(const VectorXd& x, const VectorXd& tau, double m_l,
+                                       const std::vector<double>& h, bool jacobians,
+                                       std::vector<Transition>* out, std::string* error) {
   Impl& s = *impl_;
   Problem& p = s.problem;
   const int n = p.n;
@@ -275,7 +289,12 @@ bool ContinuousTransition::Step(const VectorXd& x, const VectorXd& tau, double m
     else if (!x.allFinite()) text << "x is not finite";
     else if (!tau.allFinite()) text << "tau is not finite";
     else if (!std::isfinite(m_l)) text << "m_l is not finite";
-    else if (!(h > 0.0) || !std::isfinite(h)) text << "h must be > 0, got " << h;
+    else if (h.empty()) text << "no time h given";
+    for (size_t k = 0; k < h.size() && text.str().empty(); ++k) {
+      if (!(h[k] > (k == 0 ? 0.0 : h[k - 1])) || !std::isfinite(h[k])) {
+        text << "h must be > 0 and ascending, got h[" << k << "] = " << h[k];
+      }
+    }
     if (!text.str().empty()) return fail(text.str());
   }
 
@@ -298,33 +317,36 @@ bool ContinuousTransition::Step(const VectorXd& x, const VectorXd& tau, double m
     flag = CVodeSensToggleOff(s.memory);
     if (flag != CV_SUCCESS) return fail(s.Describe("CVodeSensToggleOff failed", flag));
   }
-  flag = CVodeSetStopTime(s.memory, h);
+  flag = CVodeSetStopTime(s.memory, h.back());
   if (flag != CV_SUCCESS) return fail(s.Describe("CVodeSetStopTime failed", flag));
 
-  double reached = 0.0;
-  flag = CVode(s.memory, h, s.y, &reached, CV_NORMAL);
-  CVodeGetNumSteps(s.memory, &s.last_steps);
-  if (flag < 0) {
-    std::ostringstream why;
-    why << "CVODES failed at t = " << reached << " s of h = " << h << " s";
-    return fail(s.Describe(why.str(), flag));
-  }
-  out->next = y;
-  if (!jacobians) return true;
-
-  flag = CVodeGetSens(s.memory, &reached, s.yS);
-  if (flag != CV_SUCCESS) return fail(s.Describe("CVodeGetSens failed", flag));
-  out->d_x.resize(2 * n, 2 * n);
-  out->d_tau.resize(2 * n, n);
-  out->d_m_l.resize(2 * n);
-  for (int i = 0; i < s.sensitivity_count; ++i) {
-    Eigen::Map<const VectorXd> column(N_VGetArrayPointer(s.yS[i]), 2 * n);
-    if (i < 2 * n) {
-      out->d_x.col(i) = column;
-    } else if (i < 3 * n) {
-      out->d_tau.col(i - 2 * n) = column;
-    } else {
-      out->d_m_l = column;
+  out->resize(h.size());
+  for (size_t k = 0; k < h.size(); ++k) {
+    double reached = 0.0;
+    flag = CVode(s.memory, h[k], s.y, &reached, CV_NORMAL);
+    CVodeGetNumSteps(s.memory, &s.last_steps);
+    if (flag < 0) {
+      std::ostringstream why;
+      why << "CVODES failed at t = " << reached << " s of h = " << h[k] << " s";
+      return fail(s.Describe(why.str(), flag));
+    }
+    Transition& o = (*out)[k];
+    o.next = y;
+    if (!jacobians) continue;
+    flag = CVodeGetSens(s.memory, &reached, s.yS);
+    if (flag != CV_SUCCESS) return fail(s.Describe("CVodeGetSens failed", flag));
+    o.d_x.resize(2 * n, 2 * n);
+    o.d_tau.resize(2 * n, n);
+    o.d_m_l.resize(2 * n);
+    for (int i = 0; i < s.sensitivity_count; ++i) {
+      Eigen::Map<const VectorXd> column(N_VGetArrayPointer(s.yS[i]), 2 * n);
+      if (i < 2 * n) {
+        o.d_x.col(i) = column;
+      } else if (i < 3 * n) {
+        o.d_tau.col(i - 2 * n) = column;
+      } else {
+        o.d_m_l = column;
+      }
     }
   }
   return true;

@@ -17,6 +17,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -58,6 +59,13 @@ class ContinuousTransition {
   // unspecified.
   bool Step(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l, double h,
             bool jacobians, Transition* out, std::string* error);
+
+  // Like Step, at each of the times 0 < h[0] < h[1] < ... < h.back() in one integration to
+  // h.back() (the earlier ones from CVODES' interpolating dense output between its steps, as
+  // accurate as the steps): out gets h.size() Transitions. The cost is that of the longest.
+  bool StepThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l,
+                   const std::vector<double>& h, bool jacobians, std::vector<Transition>* out,
+                   std::string* error);
 
   // CVODES steps taken by the last successful or failed Step.
   long last_steps() const;

@@ -2,10 +2,12 @@
 // independent fine RK4; the CVODES sensitivities agree with central differences of the state-only
 // transition; for a short interval they approach the explicit Euler Jacobians at O(h^2); bad
 // options and inputs are reported, not crashed on. Also prints the cost of a Step.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -250,6 +252,37 @@ TEST(Transition, BadOptionsAndInputsAreReportedNotCrashedOn) {
   error.clear();
   EXPECT_FALSE(starved.Step(c.x, c.tau, c.m_l, c.h, false, &out, &error));
   EXPECT_NE(error.find("CV_TOO_MUCH_WORK"), std::string::npos) << error;
+}
+
+// StepThrough's earlier outputs come from CVODES' interpolation between its steps: they must
+// agree with separate integrations to each time (state and Jacobians). Its last output is Step's
+// to the same end up to the tolerance: CVODES chooses its first step from the first output time.
+TEST(Transition, StepThroughAgreesWithSeparateSteps) {
+  for (const Case& c : {Arm2Case(), Biped10Case()}) {
+    ContinuousTransition transition(c.model), separate(c.model);
+    const std::vector<double> h = {c.h / 7, c.h / 3, 0.5 * c.h, 0.9 * c.h, c.h};
+    std::vector<Transition> through;
+    std::string error;
+    ASSERT_TRUE(transition.StepThrough(c.x, c.tau, c.m_l, h, true, &through, &error)) << error;
+    ASSERT_EQ(through.size(), h.size());
+    for (size_t k = 0; k < h.size(); ++k) {
+      Transition alone;
+      ASSERT_TRUE(separate.Step(c.x, c.tau, c.m_l, h[k], true, &alone, &error)) << error;
+      const double state = (through[k].next - alone.next).cwiseAbs().maxCoeff();
+      const double jacobian = std::max({RelativeError(through[k].d_x, alone.d_x),
+                                        RelativeError(through[k].d_tau, alone.d_tau),
+                                        RelativeError(through[k].d_m_l, alone.d_m_l)});
+      EXPECT_LT(state, 1e-9) << "h = " << h[k];
+      EXPECT_LT(jacobian, 1e-7) << "h = " << h[k];
+    }
+    std::vector<Transition> states;
+    ASSERT_TRUE(transition.StepThrough(c.x, c.tau, c.m_l, h, false, &states, &error)) << error;
+    EXPECT_LT((states.back().next - through.back().next).cwiseAbs().maxCoeff(), 5e-9);
+    // Times must be positive and ascending.
+    EXPECT_FALSE(transition.StepThrough(c.x, c.tau, c.m_l, {0.5 * c.h, 0.2 * c.h}, true, &states, &error));
+    EXPECT_NE(error.find("ascending"), std::string::npos) << error;
+    EXPECT_FALSE(transition.StepThrough(c.x, c.tau, c.m_l, {}, true, &states, &error));
+  }
 }
 
 TEST(Transition, ReusedMemoryGivesTheSameAnswerAndCost) {

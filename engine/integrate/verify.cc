@@ -141,6 +141,16 @@ enum Kind { kTorque = 0, kLimits = 1, kZmpKind = 2, kJerkKind = 3, kKinds = 4 };
 constexpr std::array<const char*, kKinds> kKindNames = {"torque_speed", "joint_limits", "zmp",
                                                         "jerk"};
 
+// The natural size of a violation, to compare kinds in different units: the joint's stall
+// torque, 1 rad, the support's length, the joint's jerk limit.
+double Scale(const Model& model, const ConstraintSet& constraints, const Violation& v) {
+  double scale = 1.0;
+  if (v.constraint == kKindNames[kTorque]) scale = model.motors[v.joint].stall_torque_Nm;
+  if (v.constraint == kKindNames[kZmpKind]) scale = model.support->heel_m + model.support->toe_m;
+  if (v.constraint == kKindNames[kJerkKind]) scale = (*constraints.jerk_max_rad_s3)[v.joint];
+  return scale > 0.0 && std::isfinite(scale) ? scale : 1.0;
+}
+
 // Evaluates the constraints at one point of the continuous solution and keeps the worst per kind.
 class Checker {
  public:
@@ -167,9 +177,35 @@ class Checker {
     }
   }
 
-  // The state (q, q') at time t, driven by tau with slope tau_dot. Leaves q'' in qdd().
+  // The state (q, q') at time t, driven by tau with slope tau_dot. Leaves q'' in qdd(). AtInside:
+  // t lies strictly inside interval `interval` (from t0, p long); its worst violation is kept.
   void At(double t, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& qd,
           const VectorXd& tau, const VectorXd& tau_dot) {
+    inside_ = nullptr;
+    Evaluate(t, q, qd, tau, tau_dot);
+  }
+  void AtInside(double t, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& qd,
+                const VectorXd& tau, const VectorXd& tau_dot, int interval, double t0, double p) {
+    InteriorViolation here;
+    here.interval = interval;
+    here.scaled = 0.0;  // only violations count
+    inside_ = &here;
+    Evaluate(t, q, qd, tau, tau_dot);
+    inside_ = nullptr;
+    if (here.scaled <= 0.0) return;
+    here.fraction = (t - t0) / p;
+    if (!interior_.empty() && interior_.back().interval == interval) {
+      if (here.scaled > interior_.back().scaled) interior_.back() = here;
+    } else {
+      interior_.push_back(here);
+    }
+  }
+
+  const std::vector<InteriorViolation>& interior_violations() const { return interior_; }
+
+ private:
+  void Evaluate(double t, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& qd,
+                const VectorXd& tau, const VectorXd& tau_dot) {
     const int n = model_.dof();
     if (applies_[kJerkKind]) {
       ForwardDynamicsDerivatives(model_, data_, q, qd, tau, m_l_, &jacobians_);
@@ -200,6 +236,8 @@ class Checker {
     }
   }
 
+
+ public:
   // The change of q'' across one interval of length p, node to node: the ILP's jerk row.
   void IntervalJerk(double t, const VectorXd& qdd_begin, const VectorXd& qdd_end, double p) {
     if (!applies_[kJerkKind]) return;
@@ -232,6 +270,19 @@ class Checker {
       w.time_s = t;
       w.side = side;
     }
+    if (inside_ != nullptr && kind != kJerkKind) {
+      Violation v;
+      v.value = value;
+      v.constraint = kKindNames[kind];
+      v.joint = joint;
+      v.time_s = t;
+      v.side = side;
+      const double scaled = value / Scale(model_, constraints_, v);
+      if (scaled > inside_->scaled) {
+        inside_->scaled = scaled;
+        inside_->violation = std::move(v);
+      }
+    }
   }
 
   const Model& model_;
@@ -242,6 +293,8 @@ class Checker {
   VectorXd qdd_, jerk_;
   std::array<bool, kKinds> applies_{};
   std::array<Violation, kKinds> worst_;
+  InteriorViolation* inside_ = nullptr;  // the check point being evaluated, when inside
+  std::vector<InteriorViolation> interior_;
 };
 
 // Why the inputs cannot be verified, or empty.
@@ -280,16 +333,6 @@ std::string CheckInputs(const Model& model, const ConstraintSet& constraints,
     return text.str();
   }
   return {};
-}
-
-// The natural size of a violation, to compare kinds in different units: the joint's stall
-// torque, 1 rad, the support's length, the joint's jerk limit.
-double Scale(const Model& model, const ConstraintSet& constraints, const Violation& v) {
-  double scale = 1.0;
-  if (v.constraint == kKindNames[kTorque]) scale = model.motors[v.joint].stall_torque_Nm;
-  if (v.constraint == kKindNames[kZmpKind]) scale = model.support->heel_m + model.support->toe_m;
-  if (v.constraint == kKindNames[kJerkKind]) scale = (*constraints.jerk_max_rad_s3)[v.joint];
-  return scale > 0.0 && std::isfinite(scale) ? scale : 1.0;
 }
 
 }  // namespace
@@ -424,9 +467,13 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
         return fail(why.str());
       }
       profile.At(j, tout, &tau, &tau_dot);
-      if (k <= checks) record(tout);
-      // At k = checks + 1: the next node from the left, still this interval's torque.
-      checker.At(tout, x.head(n), x.tail(n), tau, tau_dot);
+      if (k <= checks) {
+        record(tout);
+        checker.AtInside(tout, x.head(n), x.tail(n), tau, tau_dot, j, t0, t1 - t0);
+      } else {
+        // The next node from the left, still this interval's torque.
+        checker.At(tout, x.head(n), x.tail(n), tau, tau_dot);
+      }
     }
     add_statistics();
     if (j + 1 == m) checker.IntervalJerk(0.5 * (t0 + t1), qdd_begin, checker.qdd(), t1 - t0);
@@ -439,6 +486,7 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
   result.final_state_error = std::max(result.final_q_error_rad.cwiseAbs().maxCoeff(),
                                       result.final_qd_error_rad_s.cwiseAbs().maxCoeff());
   result.worst = checker.Worst();
+  result.interior_violations = checker.interior_violations();
   double largest = -std::numeric_limits<double>::infinity();
   for (const Violation& v : result.worst) {
     const double scaled = v.value / Scale(model, constraints, v);
@@ -460,6 +508,7 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
     if (v.joint >= 0) text << " " << model.active_joint_names[v.joint];
     text << " at t = " << v.time_s << " s (" << v.value << ").";
   }
+  if (!result.max_violation.constraint.empty()) result.max_scaled_violation = largest;
   result.message = text.str();
   result.time_s = elapsed();
   return result;

@@ -75,6 +75,15 @@ struct Violation {
   std::string side;         // "upper" or "lower"
 };
 
+// The worst violation strictly inside one interval (at a check point between its nodes) among
+// the kinds that hold pointwise (torque_speed, joint_limits, zmp), compared by their scaled value.
+struct InteriorViolation {
+  int interval = 0;
+  double fraction = 0.0;  // (t - t_j) / p, in (0, 1)
+  double scaled = 0.0;    // value over its natural size (see max_violation), > 0
+  Violation violation;
+};
+
 struct VerifyResult {
   bool ok = false;          // the integration reached T (the constraints may still be violated)
   std::string message;      // a sentence for people: the outcome, or why it failed
@@ -87,6 +96,10 @@ struct VerifyResult {
   // The largest of `worst`, kinds compared relative to their natural size (the joint's stall
   // torque, 1 rad, the support's length, the jerk limit); constraint empty when no kind applies.
   Violation max_violation;
+  double max_scaled_violation = 0.0;  // max_violation's value over its natural size
+  // Every interval with a violation inside it, in interval order: where a refinement that only
+  // constrains its own check points (IlpOptions::extra_checks) missed one.
+  std::vector<InteriorViolation> interior_violations;
   // The continuous solution at the check points and nodes, in time order, each time once.
   std::vector<double> t_s;
   std::vector<Eigen::VectorXd> q, qd;

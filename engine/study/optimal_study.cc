@@ -206,19 +206,34 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     refine.jerk_mode = ilp.jerk_mode;
     refine.lp = ilp.lp;
     const DiscreteTrajectory* from = &study.starts[study.best].result.trajectory;
-    constexpr int kMaxRounds = 3;
+    const auto began = std::chrono::steady_clock::now();
+    refine.extra_checks.assign(options.intervals, {});
+    constexpr int kMaxRounds = 4;
     for (int round = 0; round < kMaxRounds && !stop.stop_requested(); ++round) {
       IlpResult result = SolveIlp(model, constraints, refine, *from, stop, forward);
       refined.result = std::move(result);
       refined.rounds = round + 1;
       refined.verification = VerifyTrajectory(model, constraints, refined.result.trajectory,
                                               options.verify_options);
-      refined.reached_tolerance = refined.verification->ok &&
-                                  refined.verification->final_state_error <= options.refine_tolerance;
-      if (refined.reached_tolerance || refined.result.status != IlpStatus::kConverged) break;
-      refine.tolerance *= 1e-2;
+      const VerifyResult& verified = *refined.verification;
+      const bool end_state = verified.ok && verified.final_state_error <= options.refine_tolerance;
+      int added = 0;
+      for (const InteriorViolation& v : verified.interior_violations) {
+        if (!options.refine_add_checks || v.scaled <= options.refine_tolerance) continue;
+        refine.extra_checks[v.interval].push_back(v.fraction);
+        ++added;
+      }
+      refined.added_checks += added;
+      refined.reached_tolerance = end_state && verified.max_scaled_violation <= options.refine_tolerance;
+      if (refined.reached_tolerance || !verified.ok) break;
+      if (refined.result.status != IlpStatus::kConverged) break;
+      // What is left over is at a node or of the jerk, which the rows already hold to the ILP's
+      // tolerance: another round of the same cannot help.
+      if (end_state && added == 0) break;
+      if (!end_state) refine.tolerance *= 1e-2;
       from = &refined.result.trajectory;
     }
+    refined.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
     study.refined = std::move(refined);
   }
   if (options.ipopt_crosscheck && study.best >= 0 && !stop.stop_requested()) {

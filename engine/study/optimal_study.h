@@ -42,9 +42,13 @@ struct OptimalStudyOptions {
   // Refinement (METHOD section 7): the same ILP on the continuous model (CVODES transitions),
   // warm-started from the Euler optimum, then verified like it.
   bool refine = true;
-  // The refinement repeats, each time with a 100x tighter ILP tolerance, until the verified
-  // continuous final-state error (rad and rad/s) is below this, at most 3 rounds.
+  // The refinement repeats, warm from its last optimum, until the verified continuous final-state
+  // error (rad and rad/s) and every violation on the dense output (scaled by the constraint's
+  // natural size) are below this, at most 4 rounds: a round with too large a final-state error
+  // tightens the ILP tolerance 100x, one with a violation between the check points adds a check
+  // point where it is (IlpOptions::extra_checks).
   double refine_tolerance = 1e-6;
+  bool refine_add_checks = true;  // false: never add check points (the rows stay where they are)
   IlpOptions refine_ilp = [] {
     IlpOptions o;
     o.discrete_model = DiscreteModel::kContinuous;
@@ -74,7 +78,11 @@ struct RefinedResult {
   IlpResult result;                          // of the last round
   std::optional<VerifyResult> verification;  // of the last round's trajectory
   int rounds = 0;
-  bool reached_tolerance = false;            // the final-state error is below refine_tolerance
+  // The final-state error and every violation on the dense output (scaled, as
+  // VerifyResult::max_violation) are below refine_tolerance.
+  bool reached_tolerance = false;
+  int added_checks = 0;  // check points added where a round's verification found a violation
+  double time_s = 0.0;   // wall clock of every round and its verification
 };
 
 // The same discrete problem solved by Ipopt: cold from the first start, warm from the ILP's

@@ -35,16 +35,16 @@ node -e 'const j=JSON.parse(require("fs").readFileSync(process.argv[1]));j.given
 
 check "submit --wait" 0 "$dlcc" submit "$root/schemas/examples/valid/arm2-line.json" --wait
 contains "submit --wait shows the outcome" "$work/out" "succeeded"
-contains "submit --wait shows the refined DLCC" "$work/out" "refined 4.7036 kg"
+contains "submit --wait shows the refined DLCC" "$work/out" "refined 4.7007 kg"
 id=$(head -1 "$work/out")
 check "status" 0 "$dlcc" status "$id"
-contains "status headline" "$work/out" "headline 4.7036 kg (refined)"
+contains "status headline" "$work/out" "headline 4.7007 kg (refined)"
 check "status --json" 0 "$dlcc" status "$id" --json
 contains "status --json" "$work/out" "\"status\": \"succeeded\""
 check "watch a finished job" 0 "$dlcc" watch "$id"
 check "jobs" 0 "$dlcc" jobs
 contains "jobs table" "$work/out" "$id"
-contains "jobs table headline" "$work/out" "4.7036"
+contains "jobs table headline" "$work/out" "4.7007"
 check "result -o" 0 "$dlcc" result "$id" -o "$work/result.json"
 node -e 'const r=JSON.parse(require("fs").readFileSync(process.argv[1]));if(!(r.refined.dlcc_kg>4.7 && r.refined.dlcc_kg<4.71))process.exit(1)' "$work/result.json" \
   && passed=$((passed+1)) || { failed=$((failed+1)); echo "FAIL result -o content"; }
