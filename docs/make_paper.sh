@@ -91,6 +91,9 @@ function facts(r, job) {
   }
   f.refined = r.refined ? r.refined.dlcc_kg : null;
   f.refinedError = r.refined ? r.refined.final_state_error : null;
+  // Against the Euler optimum, %; and the refined optimum's worst kind on the dense output.
+  f.refinedChange = r.refined && o.dlcc_kg ? (100 * (r.refined.dlcc_kg - o.dlcc_kg)) / o.dlcc_kg : null;
+  f.refinedWorst = r.refined && r.refined.verification ? r.refined.verification.where : null;
   f.eulerError = o.verification ? o.verification.final_state_error : null;
   const ipopt = r.crosscheck && r.crosscheck.ipopt;
   if (ipopt) {
@@ -161,8 +164,19 @@ const sentences = [
   `applied to the continuous robot (SUNDIALS CVODES), miss the target state by ${both(sig(L.eulerError), sig(C.eulerError))} ` +
   "(rad and rad/s). The same ILP on the continuous model (CVODES transitions with forward sensitivities), " +
   `warm-started from the Euler optimum, carries ${both(sig(L.refined), sig(C.refined), " kg")} and misses by ` +
-  `${both(sig(L.refinedError), sig(C.refinedError))}: that is the number the robot bears out.`,
+  `${both(sig(L.refinedError), sig(C.refinedError))}, ${both(pct(L.refinedChange), pct(C.refinedChange))} against the ` +
+  "Euler optimum; its constraints hold at the nodes and at check points inside every interval, and on the " +
+  `verifier's dense output its closest constraint is ${worstText(L.refinedWorst)} (line) and ` +
+  `${worstText(C.refinedWorst)} (circle): that is the number the robot bears out.`,
 ];
+
+// "zmp upper at t = 0.150 s (3.65e-13 m)" from a verification's `where`.
+function worstText(w) {
+  if (!w) return "-";
+  const unit = { torque_speed: "N m", joint_limits: "rad", zmp: "m", jerk: "rad/s^3" }[w.constraint] ?? "";
+  const joint = w.joint ? ` ${w.joint}` : "";
+  return `${w.constraint} ${w.side}${joint} at t = ${w.time_s.toFixed(3)} s (${w.value > 0 ? "over by" : "margin"} ${sig(Math.abs(w.value))} ${unit})`;
+}
 
 const jobText = (job, r, name) => {
   const o = r.optimal || {};
