@@ -137,8 +137,9 @@ void ReadRefine(const Json& value, Job* job, Problems* problems) {
   if (auto v = r.Number("atol", false, Bound{0.0, true}, Bound{1e-2})) ilp.transition.atol = *v;
   if (auto v = r.Integer("max_iterations", false, 1, 1000)) ilp.max_iterations = *v;
   if (auto v = r.Integer("interior_checks", false, 0, 20)) ilp.interior_checks = *v;
-  // The refinement's discrete model holds the torque over each interval, as the ILP does.
-  r.Enum("hold", false, {"zoh"});
+  // The torque between the set points of the refinement's continuous model: held over each
+  // interval (as the Euler ILP assumes) or ramping linearly to the next interval's torque.
+  if (auto hold = r.Enum("hold", false, {"zoh", "linear"})) ilp.transition.linear_hold = *hold == "linear";
   if (const Json* list = r.Get("mesh_study", false)) {
     const std::string at = r.PointerTo("mesh_study");
     if (!list->is_array()) {

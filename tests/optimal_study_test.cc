@@ -139,6 +139,54 @@ TEST(Refinement, KeepsEveryConstraintOnTheDenseOutput) {
   }
 }
 
+// refine.hold = "linear": the refinement's continuous model ramps each interval's torque to the
+// next one's. Decoded from the job, refined to the tolerance under that hold, and checked by an
+// independent re-integration (Adams, tighter, 4x the check points) under the same hold; under
+// the zero-order hold the same torques miss the target, so the hold is really in the model.
+TEST(Refinement, LinearHoldRefinesToTheToleranceUnderItsOwnHold) {
+  const std::string text = R"({"schema": "dlcc.job/1", "name": "arm2 line, linear hold",
+    "robot": {"preset": "arm2"},
+    "task": {"path": {"type": "linear", "start_m": [0.069, 0.1035], "end_m": [0.3, 0.3]},
+             "time_law": "cubic", "duration_s": 1.0, "ik_seed_rad": [-0.33, 2.63]},
+    "constraints": {"torque_speed": true, "joint_limits": true, "jerk_max_rad_s3": 100},
+    "solver": {"starts": [{"type": "given_path"}]},
+    "refine": {"hold": "linear"}})";
+  jobs::DecodeResult decoded = jobs::DecodeJobText(text);
+  ASSERT_TRUE(decoded.job) << decoded.problems.size();
+  const jobs::Job& job = *decoded.job;
+  ASSERT_TRUE(job.optimal.refine_ilp.transition.linear_hold);
+  engine::OptimalStudyOptions options = job.optimal;
+  options.ipopt_crosscheck = false;
+  const engine::GivenPathResult given =
+      engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
+  const engine::OptimalStudyResult study = engine::RunOptimalStudy(
+      job.model, job.task, job.constraints, options, given.dlcc_kg, engine::ThreadExecutor(1));
+  ASSERT_TRUE(study.refined && study.refined->verification);
+  EXPECT_EQ(study.refined->result.status, engine::IlpStatus::kConverged) << study.refined->result.explanation;
+  EXPECT_TRUE(study.refined->reached_tolerance) << study.refined->verification->message;
+  engine::VerifyOptions dense;
+  dense.hold = engine::TorqueHold::kLinear;
+  dense.method = engine::IntegratorMethod::kAdams;
+  dense.rtol = 1e-13;
+  dense.atol = 1e-15;
+  dense.checks_per_interval = 40;
+  const engine::DiscreteTrajectory& refined = study.refined->result.trajectory;
+  const engine::VerifyResult again = engine::VerifyTrajectory(job.model, job.constraints, refined, dense);
+  ASSERT_TRUE(again.ok) << again.message;
+  EXPECT_LT(again.final_state_error, 1e-6) << again.message;
+  // Under this hold q''' is a function inside the intervals and its rows sit at the check points;
+  // between them a second-order residual remains (6.6e-5 of the jerk limit seen at 4x the points).
+  EXPECT_LE(again.max_scaled_violation, 2e-4) << again.message;
+  dense.hold = engine::TorqueHold::kZeroOrder;
+  const engine::VerifyResult held = engine::VerifyTrajectory(job.model, job.constraints, refined, dense);
+  ASSERT_TRUE(held.ok) << held.message;
+  EXPECT_GT(held.final_state_error, 1e-4) << "the linear-hold optimum should miss under the held torque";
+  std::printf("linear hold: refined %.6f kg (Euler %.6f kg), %d rounds, %.2f s; final-state error "
+              "%.2g under its hold, %.2g under the zero-order hold\n",
+              refined.m_l, study.starts[study.best].result.trajectory.m_l, study.refined->rounds,
+              study.refined->time_s, again.final_state_error, held.final_state_error);
+}
+
 class OptimalStudy : public testing::TestWithParam<std::string> {};
 
 TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {

@@ -5,21 +5,23 @@
 namespace dlcc::engine {
 
 bool DiscreteDynamics::NextThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
-                                   double m_l, const std::vector<double>& p,
+                                   const Eigen::VectorXd& tau_end, double m_l,
+                                   const std::vector<double>& p,
                                    std::vector<Eigen::VectorXd>* next, std::string* error) {
   next->resize(p.size());
   for (size_t k = 0; k < p.size(); ++k) {
-    if (!Next(x, tau, m_l, p[k], &(*next)[k], error)) return false;
+    if (!Next(x, tau, tau_end, m_l, p[k], &(*next)[k], error)) return false;
   }
   return true;
 }
 
 bool DiscreteDynamics::LinearizeThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
-                                        double m_l, const std::vector<double>& p,
+                                        const Eigen::VectorXd& tau_end, double m_l,
+                                        const std::vector<double>& p,
                                         std::vector<LinearTransition>* out, std::string* error) {
   out->resize(p.size());
   for (size_t k = 0; k < p.size(); ++k) {
-    if (!Linearize(x, tau, m_l, p[k], &(*out)[k], error)) return false;
+    if (!Linearize(x, tau, tau_end, m_l, p[k], &(*out)[k], error)) return false;
   }
   return true;
 }
@@ -32,8 +34,8 @@ class EulerDynamics : public DiscreteDynamics {
   explicit EulerDynamics(const Model& model)
       : model_(model), data_(model), f_(model.dof()), jacobians_(model.dof()) {}
 
-  bool Next(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l, double p,
-            Eigen::VectorXd* next, std::string* /*error*/) override {
+  bool Next(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, const Eigen::VectorXd& /*tau_end*/,
+            double m_l, double p, Eigen::VectorXd* next, std::string* /*error*/) override {
     const int n = model_.dof();
     ForwardDynamics(model_, data_, x.head(n), x.tail(n), tau, m_l, f_);
     next->resize(2 * n);
@@ -42,8 +44,9 @@ class EulerDynamics : public DiscreteDynamics {
     return true;
   }
 
-  bool Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l, double p,
-                 LinearTransition* out, std::string* /*error*/) override {
+  bool Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
+                 const Eigen::VectorXd& /*tau_end*/, double m_l, double p, LinearTransition* out,
+                 std::string* /*error*/) override {
     const int n = model_.dof();
     ForwardDynamicsDerivatives(model_, data_, x.head(n), x.tail(n), tau, m_l, &jacobians_);
     const ForwardDynamicsJacobians& f = jacobians_;
@@ -57,6 +60,7 @@ class EulerDynamics : public DiscreteDynamics {
     out->A.bottomRightCorner(n, n) = Eigen::MatrixXd::Identity(n, n) + p * f.d_qd;
     out->B.setZero(2 * n, n);
     out->B.bottomRows(n) = p * f.d_tau;
+    out->B_end.resize(2 * n, 0);
     out->c.setZero(2 * n);
     out->c.tail(n) = p * f.d_m_l;
     return true;
@@ -75,48 +79,59 @@ class ContinuousDynamics : public DiscreteDynamics {
   ContinuousDynamics(const Model& model, const TransitionOptions& options)
       : transition_(model, options) {}
 
-  bool Next(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l, double p,
-            Eigen::VectorXd* next, std::string* error) override {
-    if (!transition_.Step(x, tau, m_l, p, false, &scratch_, error)) return false;
-    *next = scratch_.next;
+  bool Next(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, const Eigen::VectorXd& tau_end,
+            double m_l, double p, Eigen::VectorXd* next, std::string* error) override {
+    if (!transition_.StepThrough(x, tau, tau_end, p, m_l, {p}, false, &through_, error)) return false;
+    *next = through_[0].next;
     return true;
   }
 
-  bool Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l, double p,
-                 LinearTransition* out, std::string* error) override {
-    if (!transition_.Step(x, tau, m_l, p, true, &scratch_, error)) return false;
-    Copy(scratch_, out);
+  bool Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
+                 const Eigen::VectorXd& tau_end, double m_l, double p, LinearTransition* out,
+                 std::string* error) override {
+    if (!transition_.StepThrough(x, tau, tau_end, p, m_l, {p}, true, &through_, error)) return false;
+    Copy(through_[0], out);
     return true;
   }
 
-  bool NextThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l,
-                   const std::vector<double>& p, std::vector<Eigen::VectorXd>* next,
-                   std::string* error) override {
-    if (!transition_.StepThrough(x, tau, m_l, p, false, &through_, error)) return false;
+  bool NextThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
+                   const Eigen::VectorXd& tau_end, double m_l, const std::vector<double>& p,
+                   std::vector<Eigen::VectorXd>* next, std::string* error) override {
+    if (p.empty()) return NoTimes(error);
+    if (!transition_.StepThrough(x, tau, tau_end, p.back(), m_l, p, false, &through_, error)) {
+      return false;
+    }
     next->resize(p.size());
     for (size_t k = 0; k < p.size(); ++k) (*next)[k] = through_[k].next;
     return true;
   }
 
-  bool LinearizeThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l,
-                        const std::vector<double>& p, std::vector<LinearTransition>* out,
-                        std::string* error) override {
-    if (!transition_.StepThrough(x, tau, m_l, p, true, &through_, error)) return false;
+  bool LinearizeThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
+                        const Eigen::VectorXd& tau_end, double m_l, const std::vector<double>& p,
+                        std::vector<LinearTransition>* out, std::string* error) override {
+    if (p.empty()) return NoTimes(error);
+    if (!transition_.StepThrough(x, tau, tau_end, p.back(), m_l, p, true, &through_, error)) {
+      return false;
+    }
     out->resize(p.size());
     for (size_t k = 0; k < p.size(); ++k) Copy(through_[k], &(*out)[k]);
     return true;
   }
 
  private:
+  static bool NoTimes(std::string* error) {
+    if (error != nullptr) *error = "no time given";
+    return false;
+  }
   static void Copy(const Transition& from, LinearTransition* to) {
     to->next = from.next;
     to->A = from.d_x;
     to->B = from.d_tau;
+    to->B_end = from.d_tau_end;
     to->c = from.d_m_l;
   }
 
   ContinuousTransition transition_;
-  Transition scratch_;
   std::vector<Transition> through_;
 };
 

@@ -21,23 +21,29 @@ struct LinearTransition {
   Eigen::VectorXd next;  // Phi at the iterate, 2 dof
   Eigen::MatrixXd A;     // dPhi/dX, 2 dof x 2 dof
   Eigen::MatrixXd B;     // dPhi/dtau, 2 dof x dof
+  Eigen::MatrixXd B_end; // dPhi/dtau_end, 2 dof x dof under the linear hold; 0 columns otherwise
   Eigen::VectorXd c;     // dPhi/dm_l, 2 dof
 };
 
 class DiscreteDynamics {
  public:
   virtual ~DiscreteDynamics() = default;
-  // X = [q; q'] over one interval of p seconds; false (with *error) when it cannot be computed.
-  virtual bool Next(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l, double p,
-                    Eigen::VectorXd* next, std::string* error) = 0;
-  virtual bool Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l,
-                         double p, LinearTransition* out, std::string* error) = 0;
-  // The same at the times 0 < p[0] < ... < p.back() of one interval (its check points), one
-  // entry each; the continuous model integrates once through all of them.
-  virtual bool NextThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l,
-                           const std::vector<double>& p, std::vector<Eigen::VectorXd>* next,
-                           std::string* error);
-  virtual bool LinearizeThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l,
+  // X = [q; q'] over one interval of p seconds under the torque tau (held), or ramping from tau
+  // to tau_end (the continuous model under the linear hold; the others ignore tau_end); false
+  // (with *error) when it cannot be computed.
+  virtual bool Next(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
+                    const Eigen::VectorXd& tau_end, double m_l, double p, Eigen::VectorXd* next,
+                    std::string* error) = 0;
+  virtual bool Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
+                         const Eigen::VectorXd& tau_end, double m_l, double p,
+                         LinearTransition* out, std::string* error) = 0;
+  // The same at the times 0 < p[0] < ... < p.back() of one interval p.back() long (its check
+  // points), one entry each; the continuous model integrates once through all of them.
+  virtual bool NextThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
+                           const Eigen::VectorXd& tau_end, double m_l, const std::vector<double>& p,
+                           std::vector<Eigen::VectorXd>* next, std::string* error);
+  virtual bool LinearizeThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
+                                const Eigen::VectorXd& tau_end, double m_l,
                                 const std::vector<double>& p, std::vector<LinearTransition>* out,
                                 std::string* error);
 };

@@ -82,14 +82,82 @@ std::vector<double> CheckFractions(const IlpOptions& options, int j) {
   return fractions;
 }
 
+// The torque interval j ramps to under the linear hold (the next interval's; the last one holds).
+int EndInterval(int j, int m) { return std::min(j + 1, m - 1); }
+
+// The torque at fraction theta of interval j: held, or (linear hold) (1 - theta) tau(j) + theta
+// tau(j + 1).
+Eigen::VectorXd TorqueAt(const IlpOptions& options, const DiscreteTrajectory& t, int j, double theta) {
+  if (!options.transition.linear_hold) return t.tau[j];
+  return (1.0 - theta) * t.tau[j] + theta * t.tau[EndInterval(j, t.intervals())];
+}
+
 // A scalar quantity linearised at one point of an interval, in the variables there:
-//   value_bar + d_x (X - X_bar) + d_tau (tau - tau_bar) + d_m (m_l - m_bar),
-// X = [q; q'] the point's state, tau the interval's torque.
+//   value_bar + d_x (X - X_bar) + d_tau (tau - tau_bar) + d_tau_end (tau_end - tau_end_bar)
+//   + d_m (m_l - m_bar),
+// X = [q; q'] the point's state, tau the interval's torque, tau_end the torque it ramps to under
+// the linear hold (d_tau_end empty otherwise).
 struct Linearized {
   double value = 0.0;
-  Eigen::RowVectorXd d_x, d_tau;
+  Eigen::RowVectorXd d_x, d_tau, d_tau_end;
   double d_m = 0.0;
+  // Under the linear hold at fraction theta: what d_tau holds (the derivative by the torque at
+  // the point) splits into (1 - theta) for tau and theta for tau_end.
+  void SplitTorque(bool linear, double theta) {
+    if (!linear) return;
+    d_tau_end = theta * d_tau;
+    d_tau *= 1.0 - theta;
+  }
 };
+
+// The smooth q''' at a point of an interval under the linear hold,
+//   q''' = f_q q' + f_q' q'' + f_tau tau',   q'' = f,   tau' = (tau_end - tau) / p,
+// per joint, linearised: by central differences of the exact first derivatives (Jets) in the
+// state, the torque at the point and m_l; exactly linear in tau' (coefficient f_tau).
+struct SmoothJerk {
+  Eigen::VectorXd value;                    // n
+  Eigen::MatrixXd d_x, d_tau, d_tau_dot;    // n x 2n, n x n, n x n
+  Eigen::VectorXd d_m;                      // n
+};
+
+SmoothJerk LinearizeSmoothJerk(const Model& model, DynamicsData& data, const Eigen::VectorXd& x,
+                               const Eigen::VectorXd& tau, const Eigen::VectorXd& tau_dot, double m_l) {
+  const int n = model.dof();
+  ForwardDynamicsJacobians f(n);
+  auto jerk = [&](const Eigen::VectorXd& at, const Eigen::VectorXd& torque, double mass) {
+    ForwardDynamicsDerivatives(model, data, at.head(n), at.tail(n), torque, mass, &f);
+    return Eigen::VectorXd(f.d_q * at.tail(n) + f.d_qd * f.qdd + f.d_tau * tau_dot);
+  };
+  SmoothJerk out;
+  out.value = jerk(x, tau, m_l);
+  out.d_tau_dot = f.d_tau;
+  out.d_x.resize(n, 2 * n);
+  out.d_tau.resize(n, n);
+  constexpr double kRelativeStep = 1e-6;
+  for (int k = 0; k < 2 * n; ++k) {
+    const double e = kRelativeStep * std::max(1.0, std::abs(x[k]));
+    Eigen::VectorXd plus = x, minus = x;
+    plus[k] += e;
+    minus[k] -= e;
+    out.d_x.col(k) = (jerk(plus, tau, m_l) - jerk(minus, tau, m_l)) / (2.0 * e);
+  }
+  for (int k = 0; k < n; ++k) {
+    const double e = kRelativeStep * std::max(1.0, std::abs(tau[k]));
+    Eigen::VectorXd plus = tau, minus = tau;
+    plus[k] += e;
+    minus[k] -= e;
+    out.d_tau.col(k) = (jerk(x, plus, m_l) - jerk(x, minus, m_l)) / (2.0 * e);
+  }
+  const double e = kRelativeStep * std::max(1.0, m_l);
+  out.d_m = (jerk(x, tau, m_l + e) - jerk(x, tau, m_l - e)) / (2.0 * e);
+  return out;
+}
+
+// Which points carry smooth-jerk rows: under the linear hold, with jerk rows in the LP, on the
+// continuous model (q'' is continuous there, so q''' is a function the limit can bound).
+bool SmoothJerkInLp(const ConstraintSet& constraints, const IlpOptions& options) {
+  return NodeJerkInLp(constraints, options) && options.transition.linear_hold;
+}
 
 // Entry i of q'' = f at a point, from f's Jacobians there.
 Linearized Acceleration(const ForwardDynamicsJacobians& f, int i) {
@@ -152,6 +220,21 @@ double Infeasibility(const Model& model, const ConstraintSet& constraints,
   const bool zmp = ZmpInLp(constraints, options);
   const bool jerk = JerkInLp(constraints, options);
   const bool node_jerk = NodeJerkInLp(constraints, options);
+  const bool smooth_jerk = SmoothJerkInLp(constraints, options);
+  ForwardDynamicsJacobians derivatives(n);
+  // Scaled excess of the smooth q''' at state x under torque tau with slope tau_dot.
+  auto smooth_jerk_excess = [&](const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
+                                const Eigen::VectorXd& tau_dot) {
+    ForwardDynamicsDerivatives(model, data, x.head(n), x.tail(n), tau, t.m_l, &derivatives);
+    const Eigen::VectorXd q3 = derivatives.d_q * x.tail(n) + derivatives.d_qd * derivatives.qdd +
+                               derivatives.d_tau * tau_dot;
+    double excess = -kInf;
+    for (int i = 0; i < n; ++i) {
+      const double limit = (*constraints.jerk_max_rad_s3)[i];
+      excess = std::max(excess, (std::abs(q3[i]) - limit) / limit);
+    }
+    return excess;
+  };
   // q'' at the nodes from the right, and at the end from the left (q''(T -)).
   std::vector<Eigen::VectorXd> qdd(m + 1, Eigen::VectorXd(n));
   for (int j = 0; j <= m; ++j) {
@@ -162,12 +245,14 @@ double Infeasibility(const Model& model, const ConstraintSet& constraints,
     state << t.q[j], t.qd[j];
     const std::vector<double> fractions = CheckFractions(options, j);
     if (fractions.empty()) {
-      if (!dynamics.Next(state, t.tau[j], t.m_l, p, &next, &error)) return kInf;
+      if (!dynamics.Next(state, t.tau[j], t.tau[EndInterval(j, m)], t.m_l, p, &next, &error)) return kInf;
     } else {
       std::vector<double> times;
       for (double f : fractions) times.push_back(p * f);
       if (fractions.back() != 1.0) times.push_back(p);
-      if (!dynamics.NextThrough(state, t.tau[j], t.m_l, times, &checks, &error)) return kInf;
+      if (!dynamics.NextThrough(state, t.tau[j], t.tau[EndInterval(j, m)], t.m_l, times, &checks, &error)) {
+        return kInf;
+      }
       next = checks.back();
     }
     for (int i = 0; i < n; ++i) {
@@ -186,12 +271,16 @@ double Infeasibility(const Model& model, const ConstraintSet& constraints,
         worst = std::max(worst, (std::abs(value) - limit) / limit);
       }
     }
+    const Eigen::VectorXd tau_dot = (t.tau[EndInterval(j, m)] - t.tau[j]) / p;
+    if (smooth_jerk) worst = std::max(worst, smooth_jerk_excess(state, t.tau[j], tau_dot));
     for (size_t c = 0; c < fractions.size(); ++c) {
       const Eigen::VectorXd& at = checks[c];
+      const Eigen::VectorXd tau = TorqueAt(options, t, j, fractions[c]);
+      if (smooth_jerk) worst = std::max(worst, smooth_jerk_excess(at, tau, tau_dot));
       for (int i = 0; i < n; ++i) {
         if (constraints.torque_speed) {
           const Motor& motor = model.motors[i];
-          const double load = t.tau[j][i] + motor.Slope() * at[n + i];
+          const double load = tau[i] + motor.Slope() * at[n + i];
           worst = std::max(worst, (std::abs(load) - motor.stall_torque_Nm) / motor.stall_torque_Nm);
         }
         if (constraints.joint_limits) {
@@ -201,7 +290,7 @@ double Infeasibility(const Model& model, const ConstraintSet& constraints,
       }
       if (zmp) {
         const Eigen::VectorXd q = at.head(n), qd = at.tail(n);
-        ForwardDynamics(model, data, q, qd, t.tau[j], t.m_l, interior_qdd);
+        ForwardDynamics(model, data, q, qd, tau, t.m_l, interior_qdd);
         worst = std::max(worst, ZmpExcess(*model.support, ZmpOf(model, data, q, qd, interior_qdd, t.m_l)));
       }
     }
@@ -260,6 +349,9 @@ class IlpSolver {
   std::vector<LinearTransition> transitions_;
   // interior_[j][c]: the state at the c-th interior check point of interval j, linearised.
   std::vector<std::vector<LinearTransition>> interior_;
+  std::vector<std::vector<double>> interior_fractions_;  // [j][c]: where, as a fraction of h
+  // Under the linear hold: the smooth q''' at the node ([j][0]) and the check points ([j][c + 1]).
+  std::vector<std::vector<SmoothJerk>> smooth_jerk_;
   // q'' = f and the ZMP at the nodes under their interval's torque, j = 0..m-1; for the jerk rows
   // of the continuous model also f at the last node under the last torque (j = m).
   std::vector<ForwardDynamicsJacobians> f_;
@@ -284,6 +376,9 @@ bool IlpSolver::Linearize(std::string* error) {
   zmp_.resize(zmp ? m : 0);
   transitions_.resize(m);
   interior_.resize(m);
+  interior_fractions_.resize(m);
+  const bool smooth_jerk = SmoothJerkInLp(constraints_, options_);
+  smooth_jerk_.resize(smooth_jerk ? m : 0);
   interior_f_.resize(interior_zmp ? m : 0);
   interior_zmp_.resize(interior_zmp ? m : 0);
   Eigen::VectorXd state(2 * n);
@@ -291,18 +386,33 @@ bool IlpSolver::Linearize(std::string* error) {
     state << x_.q[j], x_.qd[j];
     const std::vector<double> fractions = CheckFractions(options_, j);
     if (fractions.empty()) {
-      if (!dynamics_->Linearize(state, x_.tau[j], x_.m_l, p, &transitions_[j], error)) return false;
+      if (!dynamics_->Linearize(state, x_.tau[j], x_.tau[EndInterval(j, m)], x_.m_l, p, &transitions_[j], error)) {
+        return false;
+      }
       interior_[j].clear();
     } else {
       // One integration through the check points to the interval's end.
       std::vector<double> times;
       for (double f : fractions) times.push_back(p * f);
       if (fractions.back() != 1.0) times.push_back(p);
-      if (!dynamics_->LinearizeThrough(state, x_.tau[j], x_.m_l, times, &interior_[j], error)) {
+      if (!dynamics_->LinearizeThrough(state, x_.tau[j], x_.tau[EndInterval(j, m)], x_.m_l, times,
+                                       &interior_[j], error)) {
         return false;
       }
       transitions_[j] = interior_[j].back();
       interior_[j].resize(fractions.size());
+    }
+    interior_fractions_[j] = fractions;
+    if (smooth_jerk) {
+      // [0]: the node from the right; [c + 1]: check point c.
+      const Eigen::VectorXd tau_dot = (x_.tau[EndInterval(j, m)] - x_.tau[j]) / p;
+      smooth_jerk_[j].clear();
+      smooth_jerk_[j].push_back(LinearizeSmoothJerk(model_, data_, state, x_.tau[j], tau_dot, x_.m_l));
+      for (size_t c = 0; c < fractions.size(); ++c) {
+        smooth_jerk_[j].push_back(LinearizeSmoothJerk(model_, data_, interior_[j][c].next,
+                                                      TorqueAt(options_, x_, j, fractions[c]),
+                                                      tau_dot, x_.m_l));
+      }
     }
     if (accelerations > 0) {
       ForwardDynamicsDerivatives(model_, data_, x_.q[j], x_.qd[j], x_.tau[j], x_.m_l, &f_[j]);
@@ -313,8 +423,8 @@ bool IlpSolver::Linearize(std::string* error) {
       interior_zmp_[j].resize(fractions.size());
       for (size_t c = 0; c < fractions.size(); ++c) {
         const Eigen::VectorXd& at = interior_[j][c].next;
-        ForwardDynamicsDerivatives(model_, data_, at.head(n), at.tail(n), x_.tau[j], x_.m_l,
-                                   &interior_f_[j][c]);
+        ForwardDynamicsDerivatives(model_, data_, at.head(n), at.tail(n),
+                                   TorqueAt(options_, x_, j, fractions[c]), x_.m_l, &interior_f_[j][c]);
         ComputeZmpDerivatives(model_, data_, at.head(n), at.tail(n), interior_f_[j][c].qdd,
                               &interior_zmp_[j][c]);
       }
@@ -454,7 +564,12 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
     const LinearTransition& t = transitions_[j];
     Eigen::VectorXd state(2 * n);
     state << x_.q[j], x_.qd[j];
-    const Eigen::VectorXd constant = t.next - t.A * state - t.B * x_.tau[j] - t.c * x_.m_l;
+    // Under the linear hold the transition also depends on the torque it ramps to, tau(end).
+    const int end = EndInterval(j, m);
+    const bool ramp = t.B_end.cols() > 0;
+    const Eigen::MatrixXd B = ramp && end == j ? Eigen::MatrixXd(t.B + t.B_end) : t.B;
+    Eigen::VectorXd constant = t.next - t.A * state - B * x_.tau[j] - t.c * x_.m_l;
+    if (ramp && end != j) constant -= t.B_end * x_.tau[end];
     for (int k = 0; k < 2 * n; ++k) {
       const double w = k < n ? 1.0 : 1.0 / scales_.speed[k - n];
       const int row = lp.AddRow(0.0, 0.0);
@@ -464,7 +579,8 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
         if (t.A(k, l) != 0.0) add_state(row, j, l, -w * t.A(k, l), &rhs);
       }
       for (int i = 0; i < n; ++i) {
-        if (t.B(k, i) != 0.0) lp.Add(row, layout_.Tau(j, i), -w * t.B(k, i));
+        if (B(k, i) != 0.0) lp.Add(row, layout_.Tau(j, i), -w * B(k, i));
+        if (ramp && end != j && t.B_end(k, i) != 0.0) lp.Add(row, layout_.Tau(end, i), -w * t.B_end(k, i));
       }
       if (t.c[k] != 0.0) lp.Add(row, layout_.Mass(), -w * t.c[k]);
       lp.row_lower[row] = lp.row_upper[row] = rhs;
@@ -496,20 +612,30 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
   auto add_linearized = [&](int row, int node, int interval, const LinearTransition* through,
                             const Linearized& value, double coef, double* rhs) {
     Eigen::RowVectorXd d_x = value.d_x, d_tau = value.d_tau;
+    Eigen::RowVectorXd d_tau_end =
+        value.d_tau_end.size() > 0 ? value.d_tau_end : Eigen::RowVectorXd::Zero(n);
     double d_m = value.d_m;
     if (through != nullptr) {
       d_x = value.d_x * through->A;
       d_tau += value.d_x * through->B;
+      if (through->B_end.cols() > 0) d_tau_end += value.d_x * through->B_end;
       d_m += value.d_x.dot(through->c);
+    }
+    const int end = EndInterval(interval, m);
+    if (end == interval) {
+      d_tau += d_tau_end;  // the last interval holds its torque
+      d_tau_end.setZero();
     }
     Eigen::VectorXd x_bar(2 * n);
     x_bar << x_.q[node], x_.qd[node];
-    *rhs -= coef * (value.value - d_x.dot(x_bar) - d_tau.dot(x_.tau[interval]) - d_m * x_.m_l);
+    *rhs -= coef * (value.value - d_x.dot(x_bar) - d_tau.dot(x_.tau[interval]) -
+                    d_tau_end.dot(x_.tau[end]) - d_m * x_.m_l);
     for (int k = 0; k < 2 * n; ++k) {
       if (d_x[k] != 0.0) add_state(row, node, k, coef * d_x[k], rhs);
     }
     for (int i = 0; i < n; ++i) {
       if (d_tau[i] != 0.0) lp.Add(row, layout_.Tau(interval, i), coef * d_tau[i]);
+      if (d_tau_end[i] != 0.0) lp.Add(row, layout_.Tau(end, i), coef * d_tau_end[i]);
     }
     if (d_m != 0.0) lp.Add(row, layout_.Mass(), coef * d_m);
   };
@@ -523,6 +649,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
     lp.row_upper[row] += rhs;
     add_slacks(row, scale);
   };
+  const bool linear = options_.transition.linear_hold;
   auto foot_length = [&] { return model_.support->toe_m + model_.support->heel_m; };
   // State entry k at a point, as a Linearized quantity.
   auto state_entry = [&](const Eigen::VectorXd& state_bar, int k) {
@@ -539,14 +666,16 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
   for (int j = 0; j < m; ++j) {
     for (size_t c = 0; c < interior_[j].size(); ++c) {
       const LinearTransition& t = interior_[j][c];
+      const double theta = interior_fractions_[j][c];
       for (int i = 0; i < n; ++i) {
         if (constraints_.torque_speed) {
           const Motor& motor = model_.motors[i];
           const double k1 = motor.stall_torque_Nm, k2 = motor.Slope();
           Linearized load = state_entry(t.next, n + i);  // tau + k2 q'
-          load.value = x_.tau[j][i] + k2 * t.next[n + i];
+          load.value = TorqueAt(options_, x_, j, theta)[i] + k2 * t.next[n + i];
           load.d_x *= k2;
           load.d_tau[i] = 1.0;
+          load.SplitTorque(linear, theta);
           add_bounded(j, j, &t, load, -k1, k1, k1);
         }
         if (constraints_.joint_limits) {
@@ -555,9 +684,33 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
       }
       if (!interior_zmp_.empty()) {
         for (int side = 0; side < 2; ++side) {
-          const Linearized g = ZmpSide(*model_.support, interior_zmp_[j][c], interior_f_[j][c], x_.m_l, side);
+          Linearized g = ZmpSide(*model_.support, interior_zmp_[j][c], interior_f_[j][c], x_.m_l, side);
+          g.SplitTorque(linear, theta);
           add_bounded(j, j, &t, g, -kInf, 0.0, foot_length());
         }
+      }
+    }
+  }
+
+  // The smooth q''' under the linear hold, |q'''| <= limit, at each node and check point: in the
+  // point's state, the torque there ((1 - theta) tau(j) + theta tau(j + 1)) and its slope
+  // tau' = (tau(j + 1) - tau(j)) / h.
+  for (int j = 0; j < static_cast<int>(smooth_jerk_.size()); ++j) {
+    for (size_t c = 0; c < smooth_jerk_[j].size(); ++c) {
+      const SmoothJerk& jerk = smooth_jerk_[j][c];
+      const double theta = c == 0 ? 0.0 : interior_fractions_[j][c - 1];
+      const LinearTransition* through = c == 0 ? nullptr : &interior_[j][c - 1];
+      for (int i = 0; i < n; ++i) {
+        Linearized v;
+        v.value = jerk.value[i];
+        v.d_x = jerk.d_x.row(i);
+        v.d_tau = jerk.d_tau.row(i);
+        v.d_m = jerk.d_m[i];
+        v.SplitTorque(true, theta);
+        v.d_tau -= jerk.d_tau_dot.row(i) / p;
+        v.d_tau_end += jerk.d_tau_dot.row(i) / p;
+        const double limit = (*constraints_.jerk_max_rad_s3)[i];
+        add_bounded(j, j, through, v, -limit, limit, limit);
       }
     }
   }
@@ -831,6 +984,10 @@ bool IlpOptions::IsValid(std::string* why) const {
       discrete_model != DiscreteModel::kContinuous) {
     return fail("interior_checks and extra_checks need the continuous discrete model");
   }
+  if (transition.linear_hold &&
+      (discrete_model != DiscreteModel::kContinuous || assembly != Assembly::kSparse)) {
+    return fail("the linear hold needs the continuous discrete model and the sparse assembly");
+  }
   for (const std::vector<double>& fractions : extra_checks) {
     for (double f : fractions) {
       if (!(f > 0.0 && f < 1.0)) return fail("extra_checks must be fractions in (0, 1)");
@@ -917,6 +1074,14 @@ IlpResult SolveIlp(const Model& model, const ConstraintSet& constraints, const I
   DLCC_DEMAND(start.intervals() >= 2);
   DLCC_DEMAND(static_cast<int>(start.q.size()) == start.intervals() + 1);
   DLCC_DEMAND(!constraints.zmp || model.support.has_value());
+  if (std::string why; !options.IsValid(&why)) {
+    IlpResult result;
+    result.status = IlpStatus::kLpFailure;
+    result.stopped_by = "invalid_options";
+    result.explanation = "Invalid ILP options: " + why + ".";
+    result.trajectory = start;
+    return result;
+  }
   IlpSolver solver(model, constraints, options, start);
   return solver.Run(stop, progress);
 }

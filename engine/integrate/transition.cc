@@ -31,10 +31,14 @@ struct Problem {
   int n = 0;
   DynamicsData data;
   ForwardDynamicsJacobians derivatives;
-  VectorXd tau, qdd;
+  // The torque at time t of the interval: tau_start, plus (linear hold) ramp * t.
+  VectorXd tau_start, ramp, tau, qdd;
+  bool linear = false;
+  double ramp_s = 1.0;  // the interval's length (linear hold)
   double m_l = 0.0;
-  // The state `derivatives` belongs to; valid only when derivatives_valid.
+  // The state and time `derivatives` belong to; valid only when derivatives_valid.
   VectorXd derivatives_at;
+  double derivatives_t = 0.0;
   bool derivatives_valid = false;
   std::string callback_error;  // from an exception in a callback
   std::string cvode_error;     // the last message CVODES reported
@@ -44,17 +48,26 @@ struct Problem {
         n(m.dof()),
         data(m),
         derivatives(m.dof()),
+        tau_start(m.dof()),
+        ramp(VectorXd::Zero(m.dof())),
         tau(m.dof()),
         qdd(m.dof()),
         derivatives_at(2 * m.dof()) {}
 
-  // ForwardDynamicsDerivatives at x (2n), reused when x is bit-for-bit the last state: the
+  // tau at time t.
+  void TorqueAt(double t) {
+    if (linear) tau = tau_start + ramp * t;
+  }
+
+  // ForwardDynamicsDerivatives at (t, x (2n)), reused when both are bit-for-bit the last: the
   // staggered sensitivity corrector calls the sensitivity RHS repeatedly at one corrected state.
   // Returns false when a derivative is not finite.
-  bool DerivativesAt(const double* x) {
-    if (!derivatives_valid ||
+  bool DerivativesAt(double t, const double* x) {
+    if (!derivatives_valid || (linear && t != derivatives_t) ||
         std::memcmp(derivatives_at.data(), x, sizeof(double) * 2 * n) != 0) {
       derivatives_valid = false;
+      TorqueAt(t);
+      derivatives_t = t;
       Eigen::Map<const VectorXd> state(x, 2 * n);
       ForwardDynamicsDerivatives(*model, data, state.head(n), state.tail(n), tau, m_l,
                                  &derivatives);
@@ -79,10 +92,11 @@ void NoteException(Problem* p, const char* where) {
 
 // X' = [q'; f(q, q', tau, m_l)]. Returns 1 (recoverable: CVODES retries with a smaller step) when
 // f is not finite, -1 after an exception.
-int Rhs(sunrealtype, N_Vector y, N_Vector ydot, void* user) {
+int Rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
   auto* p = static_cast<Problem*>(user);
   try {
     const int n = p->n;
+    p->TorqueAt(t);
     Eigen::Map<const VectorXd> x(N_VGetArrayPointer(y), 2 * n);
     Eigen::Map<VectorXd> dx(N_VGetArrayPointer(ydot), 2 * n);
     ForwardDynamics(*p->model, p->data, x.head(n), x.tail(n), p->tau, p->m_l, p->qdd);
@@ -97,12 +111,12 @@ int Rhs(sunrealtype, N_Vector y, N_Vector ydot, void* user) {
 }
 
 // J_x = dX'/dX = [[0, I], [df/dq, df/dq']], exact.
-int Jacobian(sunrealtype, N_Vector y, N_Vector, SUNMatrix jac, void* user, N_Vector, N_Vector,
+int Jacobian(sunrealtype t, N_Vector y, N_Vector, SUNMatrix jac, void* user, N_Vector, N_Vector,
              N_Vector) {
   auto* p = static_cast<Problem*>(user);
   try {
     const int n = p->n;
-    if (!p->DerivativesAt(N_VGetArrayPointer(y))) return 1;
+    if (!p->DerivativesAt(t, N_VGetArrayPointer(y))) return 1;
     Eigen::Map<MatrixXd> J(SUNDenseMatrix_Data(jac), 2 * n, 2 * n);  // column-major
     J.setZero();
     J.topRightCorner(n, n).setIdentity();
@@ -115,24 +129,28 @@ int Jacobian(sunrealtype, N_Vector y, N_Vector, SUNMatrix jac, void* user, N_Vec
   return -1;
 }
 
-// All 3n+1 sensitivity right-hand sides at once: s_i' = J_x s_i + J_p e_i, where the first 2n
-// sensitivities (initial state) have no parameter term, the next n have [0; df/dtau_k] and the
-// last [0; df/dm_l].
-int SensitivityRhs(int count, sunrealtype, N_Vector y, N_Vector, N_Vector* yS, N_Vector* ySdot,
+// All sensitivity right-hand sides at once: s_i' = J_x s_i + J_p e_i, where the first 2n
+// sensitivities (initial state) have no parameter term, the next n have [0; df/dtau_k], then
+// (linear hold only) n with [0; df/dtau_end_k], and the last [0; df/dm_l]. Under the linear hold
+// tau(t) = (1 - t/L) tau + (t/L) tau_end, so df/dtau_k is weighted by 1 - t/L and df/dtau_end_k by t/L.
+int SensitivityRhs(int count, sunrealtype t, N_Vector y, N_Vector, N_Vector* yS, N_Vector* ySdot,
                    void* user, N_Vector, N_Vector) {
   auto* p = static_cast<Problem*>(user);
   try {
     const int n = p->n;
-    if (!p->DerivativesAt(N_VGetArrayPointer(y))) return 1;
+    if (!p->DerivativesAt(t, N_VGetArrayPointer(y))) return 1;
     const ForwardDynamicsJacobians& d = p->derivatives;
+    const double late = p->linear ? t / p->ramp_s : 0.0, early = 1.0 - late;
+    const int tau_end_first = p->linear ? 3 * n : count;  // first tau_end sensitivity, if any
     for (int i = 0; i < count; ++i) {
       Eigen::Map<const VectorXd> s(N_VGetArrayPointer(yS[i]), 2 * n);
       Eigen::Map<VectorXd> ds(N_VGetArrayPointer(ySdot[i]), 2 * n);
       ds.head(n) = s.tail(n);
       ds.tail(n).noalias() = d.d_q * s.head(n);
       ds.tail(n).noalias() += d.d_qd * s.tail(n);
-      if (i >= 2 * n && i < 3 * n) ds.tail(n) += d.d_tau.col(i - 2 * n);
-      if (i == 3 * n) ds.tail(n) += d.d_m_l;
+      if (i >= 2 * n && i < 3 * n) ds.tail(n) += early * d.d_tau.col(i - 2 * n);
+      if (i >= tau_end_first && i < tau_end_first + n) ds.tail(n) += late * d.d_tau.col(i - tau_end_first);
+      if (i == count - 1) ds.tail(n) += d.d_m_l;
     }
     return 0;
   } catch (...) {
@@ -163,7 +181,7 @@ bool TransitionOptions::IsValid(std::string* why) const {
 struct ContinuousTransition::Impl {
   TransitionOptions options;
   Problem problem;
-  int sensitivity_count = 0;  // 3n + 1
+  int sensitivity_count = 0;  // 3n + 1, or 4n + 1 under the linear hold
   SUNContext context = nullptr;
   N_Vector y = nullptr;
   N_Vector* yS = nullptr;
@@ -175,7 +193,11 @@ struct ContinuousTransition::Impl {
   long last_steps = 0;
 
   Impl(const Model& model, TransitionOptions o)
-      : options(o), problem(model), sensitivity_count(3 * model.dof() + 1) {}
+      : options(o),
+        problem(model),
+        sensitivity_count((o.linear_hold ? 4 : 3) * model.dof() + 1) {
+    problem.linear = o.linear_hold;
+  }
   Impl(const Impl&) = delete;
   Impl& operator=(const Impl&) = delete;
   ~Impl() {
@@ -272,6 +294,13 @@ bool ContinuousTransition::Step(const VectorXd& x, const VectorXd& tau, double m
 bool ContinuousTransition::StepThrough(const VectorXd& x, const VectorXd& tau, double m_l,
                                        const std::vector<double>& h, bool jacobians,
                                        std::vector<Transition>* out, std::string* error) {
+  return StepThrough(x, tau, tau, h.empty() ? 1.0 : h.back(), m_l, h, jacobians, out, error);
+}
+
+bool ContinuousTransition::StepThrough(const VectorXd& x, const VectorXd& tau,
+                                       const VectorXd& tau_end, double interval_s, double m_l,
+                                       const std::vector<double>& h, bool jacobians,
+                                       std::vector<Transition>* out, std::string* error) {
   Impl& s = *impl_;
   Problem& p = s.problem;
   const int n = p.n;
@@ -288,6 +317,7 @@ bool ContinuousTransition::StepThrough(const VectorXd& x, const VectorXd& tau, d
     else if (tau.size() != n) text << "tau must have dof = " << n << " entries, got " << tau.size();
     else if (!x.allFinite()) text << "x is not finite";
     else if (!tau.allFinite()) text << "tau is not finite";
+    else if (tau_end.size() != n || !tau_end.allFinite()) text << "tau_end must be " << n << " finite entries";
     else if (!std::isfinite(m_l)) text << "m_l is not finite";
     else if (h.empty()) text << "no time h given";
     for (size_t k = 0; k < h.size() && text.str().empty(); ++k) {
@@ -295,12 +325,19 @@ bool ContinuousTransition::StepThrough(const VectorXd& x, const VectorXd& tau, d
         text << "h must be > 0 and ascending, got h[" << k << "] = " << h[k];
       }
     }
+    if (text.str().empty() && (!(interval_s > 0.0) || !std::isfinite(interval_s))) {
+      text << "interval_s must be > 0, got " << interval_s;
+    }
+    if (text.str().empty() && h.back() > interval_s * (1.0 + 1e-12)) text << "h.back() is past interval_s";
     if (!text.str().empty()) return fail(text.str());
   }
 
   p.callback_error.clear();
   p.cvode_error.clear();
   p.tau = tau;
+  p.tau_start = tau;
+  p.ramp = (tau_end - tau) / interval_s;
+  p.ramp_s = interval_s;
   p.m_l = m_l;
   p.derivatives_valid = false;  // tau and m_l changed
 
@@ -337,6 +374,7 @@ bool ContinuousTransition::StepThrough(const VectorXd& x, const VectorXd& tau, d
     if (flag != CV_SUCCESS) return fail(s.Describe("CVodeGetSens failed", flag));
     o.d_x.resize(2 * n, 2 * n);
     o.d_tau.resize(2 * n, n);
+    o.d_tau_end.resize(2 * n, p.linear ? n : 0);
     o.d_m_l.resize(2 * n);
     for (int i = 0; i < s.sensitivity_count; ++i) {
       Eigen::Map<const VectorXd> column(N_VGetArrayPointer(s.yS[i]), 2 * n);
@@ -344,6 +382,8 @@ bool ContinuousTransition::StepThrough(const VectorXd& x, const VectorXd& tau, d
         o.d_x.col(i) = column;
       } else if (i < 3 * n) {
         o.d_tau.col(i - 2 * n) = column;
+      } else if (i + 1 < s.sensitivity_count) {
+        o.d_tau_end.col(i - 3 * n) = column;
       } else {
         o.d_m_l = column;
       }

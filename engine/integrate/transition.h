@@ -32,6 +32,9 @@ struct TransitionOptions {
   double atol = 1e-12;
   // CVODES steps allowed in one Step (mxstep), >= 1.
   long max_steps = 100000;
+  // The torque over the interval: held constant (false), or ramping linearly from tau to tau_end
+  // over the interval's length (true: StepThrough with tau_end; Transition::d_tau_end is filled).
+  bool linear_hold = false;
   bool IsValid(std::string* why) const;
 };
 
@@ -39,7 +42,8 @@ struct TransitionOptions {
 struct Transition {
   Eigen::VectorXd next;   // X(t+h) = [q; q'], 2n (rad, rad/s)
   Eigen::MatrixXd d_x;    // dX(t+h)/dX(t), 2n x 2n
-  Eigen::MatrixXd d_tau;  // dX(t+h)/dtau, 2n x n (per N m)
+  Eigen::MatrixXd d_tau;  // dX(t+h)/dtau, 2n x n (per N m); under the linear hold tau is the start
+  Eigen::MatrixXd d_tau_end;  // linear hold only: dX(t+h)/dtau_end, 2n x n
   Eigen::VectorXd d_m_l;  // dX(t+h)/dm_l, 2n (per kg)
 };
 
@@ -64,6 +68,12 @@ class ContinuousTransition {
   // h.back() (the earlier ones from CVODES' interpolating dense output between its steps, as
   // accurate as the steps): out gets h.size() Transitions. The cost is that of the longest.
   bool StepThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, double m_l,
+                   const std::vector<double>& h, bool jacobians, std::vector<Transition>* out,
+                   std::string* error);
+  // Under the linear hold: the torque ramps from tau at 0 to tau_end at interval_s (>= h.back()).
+  // (The other calls then hold tau: tau_end = tau, interval_s = h.back().)
+  bool StepThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
+                   const Eigen::VectorXd& tau_end, double interval_s, double m_l,
                    const std::vector<double>& h, bool jacobians, std::vector<Transition>* out,
                    std::string* error);
 

@@ -152,6 +152,75 @@ TEST(Transition, JacobiansAgreeWithCentralDifferences) { CheckJacobians(Arm2Case
 
 TEST(Transition, JacobiansAgreeWithCentralDifferencesOnTheBiped) { CheckJacobians(Biped10Case()); }
 
+// Under the linear hold the torque ramps from tau to tau_end: the 4n+1 sensitivities (state,
+// both torques, m_l) against central differences, at an interior time and at the interval's end;
+// and the ramp from tau to tau itself is the held torque's transition.
+void CheckLinearHoldJacobians(const Case& c) {
+  const int n = c.model.dof();
+  TransitionOptions linear;
+  linear.linear_hold = true;
+  TransitionOptions tight = linear;
+  tight.rtol = 1e-12;
+  tight.atol = 1e-14;
+  ContinuousTransition transition(c.model, linear), fine(c.model, tight);
+  const VectorXd tau_end = c.tau + VectorXd::LinSpaced(n, 1.5, -2.0);
+  const std::vector<double> h = {0.4 * c.h, c.h};
+  std::vector<Transition> exact;
+  std::string error;
+  ASSERT_TRUE(transition.StepThrough(c.x, c.tau, tau_end, c.h, c.m_l, h, true, &exact, &error)) << error;
+  ASSERT_EQ(exact[1].d_tau_end.cols(), n);
+  auto next = [&](const VectorXd& x, const VectorXd& a, const VectorXd& b, double m_l, size_t k) {
+    std::vector<Transition> t;
+    std::string why;
+    EXPECT_TRUE(fine.StepThrough(x, a, b, c.h, m_l, h, false, &t, &why)) << why;
+    return t[k].next;
+  };
+  for (size_t k = 0; k < h.size(); ++k) {
+    MatrixXd d_x(2 * n, 2 * n), d_tau(2 * n, n), d_end(2 * n, n);
+    const double eps_x = 1e-5, eps_tau = 1e-4, eps_m = 1e-4;
+    for (int j = 0; j < 2 * n; ++j) {
+      VectorXd plus = c.x, minus = c.x;
+      plus[j] += eps_x;
+      minus[j] -= eps_x;
+      d_x.col(j) = (next(plus, c.tau, tau_end, c.m_l, k) - next(minus, c.tau, tau_end, c.m_l, k)) / (2 * eps_x);
+    }
+    for (int j = 0; j < n; ++j) {
+      VectorXd plus = c.tau, minus = c.tau;
+      plus[j] += eps_tau;
+      minus[j] -= eps_tau;
+      d_tau.col(j) = (next(c.x, plus, tau_end, c.m_l, k) - next(c.x, minus, tau_end, c.m_l, k)) / (2 * eps_tau);
+      plus = tau_end;
+      minus = tau_end;
+      plus[j] += eps_tau;
+      minus[j] -= eps_tau;
+      d_end.col(j) = (next(c.x, c.tau, plus, c.m_l, k) - next(c.x, c.tau, minus, c.m_l, k)) / (2 * eps_tau);
+    }
+    const VectorXd d_m = (next(c.x, c.tau, tau_end, c.m_l + eps_m, k) -
+                          next(c.x, c.tau, tau_end, c.m_l - eps_m, k)) / (2 * eps_m);
+    const double e_x = RelativeError(exact[k].d_x, d_x), e_tau = RelativeError(exact[k].d_tau, d_tau),
+                 e_end = RelativeError(exact[k].d_tau_end, d_end), e_m = RelativeError(exact[k].d_m_l, d_m);
+    std::printf("linear hold, t = %.3f s: d_x %.2e, d_tau %.2e, d_tau_end %.2e, d_m_l %.2e\n", h[k],
+                e_x, e_tau, e_end, e_m);
+    EXPECT_LT(e_x, 1e-7);
+    EXPECT_LT(e_tau, 1e-7);
+    EXPECT_LT(e_end, 1e-7);
+    EXPECT_LT(e_m, 1e-7);
+  }
+  // A ramp from tau to tau is the held torque: the same state, d_tau + d_tau_end is the held d_tau.
+  ContinuousTransition held(c.model);
+  Transition zoh;
+  ASSERT_TRUE(held.Step(c.x, c.tau, c.m_l, c.h, true, &zoh, &error)) << error;
+  std::vector<Transition> flat;
+  ASSERT_TRUE(transition.StepThrough(c.x, c.tau, c.tau, c.h, c.m_l, {c.h}, true, &flat, &error)) << error;
+  EXPECT_LT((flat[0].next - zoh.next).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT(RelativeError(flat[0].d_tau + flat[0].d_tau_end, zoh.d_tau), 1e-7);
+}
+
+TEST(Transition, LinearHoldJacobiansAgreeWithCentralDifferences) {
+  CheckLinearHoldJacobians(Arm2Case());
+  CheckLinearHoldJacobians(Biped10Case());
+}
+
 TEST(Transition, ShortIntervalApproachesEulerJacobians) {
   const Case c = Arm2Case();
   const int n = c.model.dof();

@@ -154,8 +154,11 @@ double Scale(const Model& model, const ConstraintSet& constraints, const Violati
 // Evaluates the constraints at one point of the continuous solution and keeps the worst per kind.
 class Checker {
  public:
-  Checker(const Model& model, const ConstraintSet& constraints, double m_l)
-      : model_(model),
+  // smooth_jerk: q''' is a function inside the intervals (the linear hold), so its pointwise
+  // violations there count among the interior violations too.
+  Checker(const Model& model, const ConstraintSet& constraints, double m_l, bool smooth_jerk)
+      : smooth_jerk_(smooth_jerk),
+        model_(model),
         constraints_(constraints),
         m_l_(m_l),
         data_(model),
@@ -270,7 +273,7 @@ class Checker {
       w.time_s = t;
       w.side = side;
     }
-    if (inside_ != nullptr && kind != kJerkKind) {
+    if (inside_ != nullptr && (kind != kJerkKind || smooth_jerk_)) {
       Violation v;
       v.value = value;
       v.constraint = kKindNames[kind];
@@ -285,6 +288,7 @@ class Checker {
     }
   }
 
+  bool smooth_jerk_;
   const Model& model_;
   const ConstraintSet& constraints_;
   double m_l_;
@@ -380,7 +384,7 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
   Problem problem(model);
   problem.profile = &profile;
   problem.m_l = trajectory.m_l;
-  Checker checker(model, constraints, trajectory.m_l);
+  Checker checker(model, constraints, trajectory.m_l, options.hold == TorqueHold::kLinear);
 
   Cvodes cv;
   auto fail = [&](const std::string& what) {

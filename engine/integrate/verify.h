@@ -76,7 +76,8 @@ struct Violation {
 };
 
 // The worst violation strictly inside one interval (at a check point between its nodes) among
-// the kinds that hold pointwise (torque_speed, joint_limits, zmp), compared by their scaled value.
+// the kinds that hold pointwise (torque_speed, joint_limits, zmp, and under the linear hold the
+// smooth jerk), compared by their scaled value.
 struct InteriorViolation {
   int interval = 0;
   double fraction = 0.0;  // (t - t_j) / p, in (0, 1)

@@ -208,13 +208,16 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     const DiscreteTrajectory* from = &study.starts[study.best].result.trajectory;
     const auto began = std::chrono::steady_clock::now();
     refine.extra_checks.assign(options.intervals, {});
+    // The refined optimum is verified under the hold it was refined with.
+    VerifyOptions refined_verify = options.verify_options;
+    refined_verify.hold = refine.transition.linear_hold ? TorqueHold::kLinear : TorqueHold::kZeroOrder;
     constexpr int kMaxRounds = 4;
     for (int round = 0; round < kMaxRounds && !stop.stop_requested(); ++round) {
       IlpResult result = SolveIlp(model, constraints, refine, *from, stop, forward);
       refined.result = std::move(result);
       refined.rounds = round + 1;
       refined.verification = VerifyTrajectory(model, constraints, refined.result.trajectory,
-                                              options.verify_options);
+                                              refined_verify);
       const VerifyResult& verified = *refined.verification;
       const bool end_state = verified.ok && verified.final_state_error <= options.refine_tolerance;
       int added = 0;
