@@ -308,6 +308,7 @@ json RefinedToJson(const Job& job, const engine::RefinedResult& refined,
   out["rounds"] = refined.rounds;
   out["reached_tolerance"] = refined.reached_tolerance;
   out["added_checks"] = refined.added_checks;
+  out["hold"] = job.optimal.refine_ilp.transition.linear_hold ? "linear" : "zoh";
   out["time_s"] = refined.time_s;
   out["explanation"] = r.explanation;
   out["max_violation"] = r.max_violation;
