@@ -853,7 +853,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     if (!Linearize(&error)) {
       result.status = IlpStatus::kLpFailure;
       result.stopped_by = "model_failure";
-      result.explanation = "the discrete model could not be evaluated: " + error;
+      result.explanation = "The discrete model could not be evaluated: " + error + ".";
       break;
     }
     const LinearProgram lp = Assemble(radius, penalty);
@@ -961,6 +961,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     default:
       text << "Stopped by " << result.stopped_by << " after " << result.iterations
            << " LPs at " << x_.m_l << " kg, scaled defect " << defect << ".";
+      if (!result.explanation.empty()) text << " " << result.explanation;
       break;
   }
   result.explanation = text.str();

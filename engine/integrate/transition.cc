@@ -100,7 +100,10 @@ int Rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
     Eigen::Map<const VectorXd> x(N_VGetArrayPointer(y), 2 * n);
     Eigen::Map<VectorXd> dx(N_VGetArrayPointer(ydot), 2 * n);
     ForwardDynamics(*p->model, p->data, x.head(n), x.tail(n), p->tau, p->m_l, p->qdd);
-    if (!p->qdd.allFinite()) return 1;
+    if (!p->qdd.allFinite()) {
+      p->callback_error = "the forward dynamics is not finite (a singular mass matrix?)";
+      return 1;
+    }
     dx.head(n) = x.tail(n);
     dx.tail(n) = p->qdd;
     return 0;

@@ -80,7 +80,10 @@ int Rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
     Eigen::Map<VectorXd> dx(N_VGetArrayPointer(ydot), 2 * n);
     p->profile->At(p->interval, t, &p->tau, &p->tau_dot);
     ForwardDynamics(*p->model, p->data, x.head(n), x.tail(n), p->tau, p->m_l, p->qdd);
-    if (!p->qdd.allFinite()) return 1;
+    if (!p->qdd.allFinite()) {
+      p->callback_error = "the forward dynamics is not finite (a singular mass matrix?)";
+      return 1;
+    }
     dx.head(n) = x.tail(n);
     dx.tail(n) = p->qdd;
     return 0;

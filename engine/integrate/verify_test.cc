@@ -14,6 +14,7 @@
 #include "engine/dynamics/dynamics.h"
 #include "engine/given_path/given_path.h"
 #include "engine/ilp/ilp.h"
+#include "engine/integrate/transition.h"
 #include "engine/integrate/verify.h"
 #include "engine/model/builders.h"
 #include "engine/study/optimal_study.h"
@@ -325,6 +326,40 @@ TEST(Verify, BadOptionsAndInputsAreReportedNotCrashedOn) {
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.message.find("CV_TOO_MUCH_WORK"), std::string::npos) << r.message;
   EXPECT_GT(r.steps, 0);
+}
+
+// A bad model whose mass matrix is singular (arm2 with a massless, inertia-free second link, no
+// tip mass and no payload: joint 2 has no inertia): the verification, a transition and the
+// refinement ILP on the continuous model each fail with a message, none crashes or hangs.
+TEST(Verify, SingularMassMatrixIsReportedNotCrashedOn) {
+  Model model = *BuildPreset("arm2");
+  for (Body& body : model.bodies) {
+    if (body.dof == 1) body.inertia = Inertia{};
+  }
+  model.tool.tip_mass_kg = 0.0;
+  DiscreteTrajectory t = Sampled(*BuildPreset("arm2"), Arm2Motion(), 10, true);
+  t.m_l = 0.0;
+  const VerifyResult r = VerifyTrajectory(model, {}, t);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("singular mass matrix"), std::string::npos) << r.message;
+  std::printf("verification: %s\n", r.message.c_str());
+
+  ContinuousTransition transition(model);
+  Transition out;
+  std::string error;
+  Eigen::VectorXd x(4);
+  x << t.q[0], t.qd[0];
+  EXPECT_FALSE(transition.Step(x, t.tau[0], 0.0, t.step_s(), true, &out, &error));
+  EXPECT_NE(error.find("singular mass matrix"), std::string::npos) << error;
+  std::printf("transition: %s\n", error.c_str());
+
+  IlpOptions options;
+  options.discrete_model = DiscreteModel::kContinuous;
+  options.max_iterations = 5;
+  const IlpResult ilp = SolveIlp(model, {}, options, t);
+  EXPECT_EQ(ilp.stopped_by, "model_failure");
+  EXPECT_NE(ilp.explanation.find("singular mass matrix"), std::string::npos) << ilp.explanation;
+  std::printf("refinement ILP: %s (%s)\n", ToString(ilp.status), ilp.explanation.c_str());
 }
 
 }  // namespace
