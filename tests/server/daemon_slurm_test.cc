@@ -161,8 +161,22 @@ TEST(SlurmExecutor, ATaskKilledWithScancelIsRetried) {
     ASSERT_GE(chosen, 0) << "no running task left to kill: " << states;
     const std::string ref = array + "_" + std::to_string(chosen);
     ASSERT_TRUE(jobs::RunCommand({"scancel", ref}).ok());
-    std::this_thread::sleep_for(std::chrono::seconds(1));
-    if (!std::filesystem::exists(spool / ("start-" + std::to_string(chosen) + ".json"))) victim = ref;
+    // Wait until Slurm has ended the task (a loaded machine can keep it COMPLETING for a while):
+    // CANCELLED without its outcome is the victim; COMPLETED, or an outcome written in the moment
+    // before the signal, means it finished first and another one is taken.
+    bool cancelled = false;
+    for (int wait = 0; wait < 300; ++wait) {
+      const std::string tasks = ArrayTasks(array);
+      if (tasks.find(ref + " COMPLETED") != std::string::npos) break;
+      if (tasks.find(ref + " CANCELLED") != std::string::npos) {
+        cancelled = true;
+        break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    if (cancelled && !std::filesystem::exists(spool / ("start-" + std::to_string(chosen) + ".json"))) {
+      victim = ref;
+    }
   }
   ASSERT_FALSE(victim.empty()) << "every task finished before its scancel";
   EXPECT_NE(ArrayTasks(array).find(victim + " CANCELLED"), std::string::npos) << ArrayTasks(array);
