@@ -5,7 +5,8 @@
 // are equality rows, linearised about the current iterate with exact Jet derivatives; the
 // torque-speed bounds are exactly linear in (tau, q'); joint limits and the final state are
 // variable bounds; ZMP rows are linearised (with q'' = f linearised too); jerk rows are finite
-// differences of q'. Maximise m_l.
+// differences of q' (on the continuous model: the change of q'' = f from node to node, what the
+// verification measures). Maximise m_l.
 //
 // What the paper leaves out, done here: every row (dynamics and constraints) has elastic slacks
 // penalised in the
@@ -67,10 +68,13 @@ struct IlpOptions {
   std::optional<double> static_bound_kg;  // m_l <= m_l+ (Eq. 34) when set
   double initial_trust_radius = 1.0;  // scaled units: rad, no-load speeds, stall torques, kg
   double elastic_penalty = 1e4;       // weight of the dynamics slacks against m_l
-  // kContinuous only: the torque-speed and joint-limit rows also at K = interior_checks points
-  // h/K, 2h/K, ..., h after every node (the last one is where the interval's torque meets the
-  // next node's speed), their states from CVODES with sensitivities like the nodes', so the
-  // continuous trajectory keeps those limits between the nodes too. 0: nodes only.
+  // kContinuous only: the torque-speed, joint-limit and ZMP rows (and under the linear hold the
+  // smooth q''' rows) also at K = interior_checks points h/K, 2h/K, ..., h after every node (the
+  // last one is where the interval's torque meets the next node's speed), their states from one
+  // CVODES integration with sensitivities through the interval, so the continuous trajectory
+  // keeps those limits between the nodes too. 0: nodes only. Under transition.linear_hold the
+  // torque ramps from tau(j) to tau(j + 1) over interval j (the last one holds): that needs the
+  // continuous model and the sparse assembly.
   int interior_checks = 0;
   // kContinuous only: more check points, per interval j (extra_checks[j], fractions of the
   // interval in (0, 1)), with the same rows; where a verification found a violation between the
