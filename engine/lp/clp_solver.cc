@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include <ClpDualRowDantzig.hpp>
 #include <ClpSimplex.hpp>
 #include <CoinPackedMatrix.hpp>
 
@@ -50,12 +51,19 @@ class ClpSolver : public LpSolver {
                       row_lower.data(), row_upper.data());
     model.setOptimizationDirection(lp.maximize ? -1.0 : 1.0);
     // Successive LPs of one ILP share their shape: start from the last optimal basis.
-    if (basis_.size() == static_cast<size_t>(rows + cols) && rows == last_rows_) {
-      model.copyinStatus(basis_.data());
-    }
+    const bool warm = basis_.size() == static_cast<size_t>(rows + cols) && rows == last_rows_;
+    if (warm) model.copyinStatus(basis_.data());
     model.scaling(3);
     model.setPrimalTolerance(1e-10);
     model.setDualTolerance(1e-10);
+    if (!warm) {
+      // A cold LP from the slack basis takes a number of pivots that grows with its size, and
+      // Dantzig's rule prices them more cheaply than steepest edge: the first LP of arm2's line at
+      // m = 1280 took about 25% less time (docs/PERFORMANCE.md). Warm LPs keep CLP's steepest
+      // edge, which needs few pivots from the last basis (Dantzig there: 20x slower on arm6).
+      ClpDualRowDantzig dantzig;
+      model.setDualRowPivotAlgorithm(dantzig);
+    }
     model.dual();
     LpSolution solution;
     solution.iterations = model.numberIterations();
