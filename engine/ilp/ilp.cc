@@ -82,6 +82,15 @@ std::vector<double> CheckFractions(const IlpOptions& options, int j) {
   return fractions;
 }
 
+// The times of those check points in an interval p long, ending with p itself (the interval's end
+// is always integrated to, a check point or not).
+std::vector<double> CheckTimes(const std::vector<double>& fractions, double p) {
+  std::vector<double> times;
+  for (double f : fractions) times.push_back(p * f);
+  if (fractions.empty() || fractions.back() != 1.0) times.push_back(p);
+  return times;
+}
+
 // The torque interval j ramps to under the linear hold (the next interval's; the last one holds).
 int EndInterval(int j, int m) { return std::min(j + 1, m - 1); }
 
@@ -120,13 +129,21 @@ struct SmoothJerk {
   Eigen::VectorXd d_m;                      // n
 };
 
+// q''' at state x (2n) under the torque tau with slope tau_dot; leaves f's Jacobians there in *f.
+Eigen::VectorXd SmoothJerkValue(const Model& model, DynamicsData& data, const Eigen::VectorXd& x,
+                                const Eigen::VectorXd& tau, const Eigen::VectorXd& tau_dot,
+                                double m_l, ForwardDynamicsJacobians* f) {
+  const int n = model.dof();
+  ForwardDynamicsDerivatives(model, data, x.head(n), x.tail(n), tau, m_l, f);
+  return f->d_q * x.tail(n) + f->d_qd * f->qdd + f->d_tau * tau_dot;
+}
+
 SmoothJerk LinearizeSmoothJerk(const Model& model, DynamicsData& data, const Eigen::VectorXd& x,
                                const Eigen::VectorXd& tau, const Eigen::VectorXd& tau_dot, double m_l) {
   const int n = model.dof();
   ForwardDynamicsJacobians f(n);
   auto jerk = [&](const Eigen::VectorXd& at, const Eigen::VectorXd& torque, double mass) {
-    ForwardDynamicsDerivatives(model, data, at.head(n), at.tail(n), torque, mass, &f);
-    return Eigen::VectorXd(f.d_q * at.tail(n) + f.d_qd * f.qdd + f.d_tau * tau_dot);
+    return SmoothJerkValue(model, data, at, torque, tau_dot, mass, &f);
   };
   SmoothJerk out;
   out.value = jerk(x, tau, m_l);
@@ -225,9 +242,7 @@ double Infeasibility(const Model& model, const ConstraintSet& constraints,
   // Scaled excess of the smooth q''' at state x under torque tau with slope tau_dot.
   auto smooth_jerk_excess = [&](const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
                                 const Eigen::VectorXd& tau_dot) {
-    ForwardDynamicsDerivatives(model, data, x.head(n), x.tail(n), tau, t.m_l, &derivatives);
-    const Eigen::VectorXd q3 = derivatives.d_q * x.tail(n) + derivatives.d_qd * derivatives.qdd +
-                               derivatives.d_tau * tau_dot;
+    const Eigen::VectorXd q3 = SmoothJerkValue(model, data, x, tau, tau_dot, t.m_l, &derivatives);
     double excess = -kInf;
     for (int i = 0; i < n; ++i) {
       const double limit = (*constraints.jerk_max_rad_s3)[i];
@@ -247,10 +262,8 @@ double Infeasibility(const Model& model, const ConstraintSet& constraints,
     if (fractions.empty()) {
       if (!dynamics.Next(state, t.tau[j], t.tau[EndInterval(j, m)], t.m_l, p, &next, &error)) return kInf;
     } else {
-      std::vector<double> times;
-      for (double f : fractions) times.push_back(p * f);
-      if (fractions.back() != 1.0) times.push_back(p);
-      if (!dynamics.NextThrough(state, t.tau[j], t.tau[EndInterval(j, m)], t.m_l, times, &checks, &error)) {
+      if (!dynamics.NextThrough(state, t.tau[j], t.tau[EndInterval(j, m)], t.m_l, CheckTimes(fractions, p),
+                                &checks, &error)) {
         return kInf;
       }
       next = checks.back();
@@ -392,11 +405,8 @@ bool IlpSolver::Linearize(std::string* error) {
       interior_[j].clear();
     } else {
       // One integration through the check points to the interval's end.
-      std::vector<double> times;
-      for (double f : fractions) times.push_back(p * f);
-      if (fractions.back() != 1.0) times.push_back(p);
-      if (!dynamics_->LinearizeThrough(state, x_.tau[j], x_.tau[EndInterval(j, m)], x_.m_l, times,
-                                       &interior_[j], error)) {
+      if (!dynamics_->LinearizeThrough(state, x_.tau[j], x_.tau[EndInterval(j, m)], x_.m_l,
+                                       CheckTimes(fractions, p), &interior_[j], error)) {
         return false;
       }
       transitions_[j] = interior_[j].back();
