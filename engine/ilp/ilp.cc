@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <optional>
 #include <sstream>
 
 #include "engine/dynamics/dynamics.h"
@@ -19,6 +21,12 @@ constexpr double kMaxTrustRadius = 10.0;
 constexpr double kMinTrustRadius = 1e-12;
 constexpr double kMaxPenalty = 1e10;
 constexpr double kMaxSpeedScale_rad_s = 10.0;
+// From this many intervals on, an LP without a basis to start from starts from a coarser grid's
+// (CoarseBasis); below, it is solved cold. The continuous model's coarse copy costs CVODES
+// integrations with sensitivities, more than the cold LP saves at m = 40 (the biped's
+// refinement: 2.5 s -> 3.3 s), so there it starts later.
+constexpr int kCoarseBasisMinIntervals = 40;
+constexpr int kCoarseBasisMinIntervalsContinuous = 160;
 
 // Column layout of the sparse LP.
 struct Layout {
@@ -314,6 +322,79 @@ double Infeasibility(const Model& model, const ConstraintSet& constraints,
   return worst;
 }
 
+// The grid point a block of the sparse LP's rows and columns belongs to, so that a basis found on
+// a coarser grid can be mapped onto this one (CoarseBasis). A block runs from its mark to the next
+// one; entries of a block are told apart by their order in it.
+enum class Block {
+  kMass,
+  kTorques,
+  kStates,
+  kCondensed,
+  kDynamics,
+  kTorqueSpeed,
+  kInterior,
+  kSmoothJerk,
+  kZmp,
+  kZmpAtRest,
+  kNodeJerk,
+  kDifferenceJerk,
+};
+
+struct BlockMark {
+  int first_row, first_col;
+  Block block;
+  int j;      // node or interval index
+  bool node;  // j is a node (0..m), else an interval (0..m-1)
+};
+using BlockMarks = std::vector<BlockMark>;
+
+// The optimal basis of an LP on m_coarse intervals, marked by `coarse_marks`, mapped onto the
+// same LP on m intervals with `rows` and `cols` marked by `marks`: each entry takes the status of
+// the same entry of the coarse grid point that stands for its own (below). Entries without a
+// counterpart get a basic logical, a column at its lower bound. `x` receives the coarse primal values mapped the same way, a guess of the fine
+// solution. The count of basics is only about right (BalanceBasis).
+LpBasis MapBasis(const BlockMarks& coarse_marks, const LpSolution& coarse_solution, int m_coarse,
+                 const BlockMarks& marks, int m, int rows, int cols, std::vector<double>* x) {
+  const LpBasis& coarse = coarse_solution.basis;
+  struct Extent {
+    int first_row, rows, first_col, cols;
+  };
+  std::map<std::pair<Block, int>, Extent> coarse_blocks;
+  const int coarse_rows = static_cast<int>(coarse.rows.size());
+  const int coarse_cols = static_cast<int>(coarse.columns.size());
+  for (size_t b = 0; b < coarse_marks.size(); ++b) {
+    const BlockMark& k = coarse_marks[b];
+    const int end_row = b + 1 < coarse_marks.size() ? coarse_marks[b + 1].first_row : coarse_rows;
+    const int end_col = b + 1 < coarse_marks.size() ? coarse_marks[b + 1].first_col : coarse_cols;
+    coarse_blocks[{k.block, k.j}] = {k.first_row, end_row - k.first_row, k.first_col, end_col - k.first_col};
+  }
+  LpBasis basis;
+  basis.rows.assign(rows, BasisStatus::kBasic);
+  basis.columns.assign(cols, BasisStatus::kAtLower);
+  x->assign(cols, 0.0);
+  for (size_t b = 0; b < marks.size(); ++b) {
+    const BlockMark& k = marks[b];
+    const int end_row = b + 1 < marks.size() ? marks[b + 1].first_row : rows;
+    const int end_col = b + 1 < marks.size() ? marks[b + 1].first_col : cols;
+    // Interval j and node j + 1 (which interval j's dynamics rows reach) go together: interval j
+    // to coarse interval j / 2, but the last to the last, whose end state is fixed, and the one
+    // before it to a regular one (so coarse interval m_c - 2 serves three fine ones).
+    auto interval = [&](int j) { return j == m - 1 ? m_coarse - 1 : std::min(j / 2, m_coarse - 2); };
+    const int j = k.node ? (k.j == 0 ? 0 : interval(k.j - 1) + 1) : interval(k.j);
+    const auto found = coarse_blocks.find({k.block, j});
+    if (found == coarse_blocks.end()) continue;
+    const Extent& c = found->second;
+    for (int r = k.first_row; r < end_row && r - k.first_row < c.rows; ++r) {
+      basis.rows[r] = coarse.rows[c.first_row + r - k.first_row];
+    }
+    for (int q = k.first_col; q < end_col && q - k.first_col < c.cols; ++q) {
+      basis.columns[q] = coarse.columns[c.first_col + q - k.first_col];
+      (*x)[q] = coarse_solution.x[c.first_col + q - k.first_col];
+    }
+  }
+  return basis;
+}
+
 // [lower, upper] of a variable: its natural bounds intersected with the trust box, never empty.
 std::pair<double, double> Box(double natural_lo, double natural_hi, double center, double radius) {
   double lo = std::max(natural_lo, center - radius), hi = std::min(natural_hi, center + radius);
@@ -345,7 +426,19 @@ class IlpSolver {
 
  private:
   bool Linearize(std::string* error);
-  LinearProgram Assemble(double radius, double penalty) const;
+  // The LP about the current iterate; `marks`, when given, receives its blocks (BlockMark).
+  LinearProgram Assemble(double radius, double penalty, BlockMarks* marks = nullptr) const;
+  // A starting basis for `lp` (this grid's LP, its blocks `marks`) from the optimal basis of the
+  // same LP on half as many intervals about a coarse copy of the iterate, itself started the same
+  // way: cold, the dual simplex needs a number of pivots that grows with m, each costing about
+  // m. Sparse assembly only.
+  std::optional<LpBasis> CoarseBasis(double radius, double penalty, const LinearProgram& lp,
+                                     const BlockMarks& marks) const;
+  bool CoarseStartApplies() const {
+    const bool euler = options_.discrete_model == DiscreteModel::kExplicitEuler;
+    return options_.coarse_start && lp_->UsesStartingBasis() && options_.assembly == Assembly::kSparse &&
+           layout_.m >= (euler ? kCoarseBasisMinIntervals : kCoarseBasisMinIntervalsContinuous);
+  }
   DiscreteTrajectory Extract(const std::vector<double>& x) const;
   double Step(const DiscreteTrajectory& a, const DiscreteTrajectory& b) const;
   bool Acceptable(double defect, double m_l, double current_defect, double current_m_l) const;
@@ -464,18 +557,23 @@ bool IlpSolver::Linearize(std::string* error) {
   return true;
 }
 
-LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
+LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* marks) const {
   const int m = layout_.m, n = layout_.n;
   const double p = x_.step_s();
   LinearProgram lp;
   lp.maximize = true;
+  auto mark = [&](Block block, int j, bool node) {
+    if (marks != nullptr) marks->push_back({lp.num_rows(), lp.num_cols(), block, j, node});
+  };
   // Columns.
+  mark(Block::kMass, 0, false);
   {
     const double upper = options_.static_bound_kg.value_or(kInf);
     const auto [lo, hi] = Box(0.0, upper, x_.m_l, radius * scales_.mass);
     lp.AddColumn(lo, hi, 1.0);
   }
   for (int j = 0; j < m; ++j) {
+    mark(Block::kTorques, j, false);
     for (int i = 0; i < n; ++i) {
       const auto [lo, hi] = Box(-kInf, kInf, x_.tau[j][i], radius * scales_.torque[i]);
       lp.AddColumn(lo, hi, 0.0);
@@ -483,6 +581,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
   }
   const bool condensed = options_.assembly == Assembly::kCondensed;
   for (int j = 1; j <= m && !condensed; ++j) {
+    mark(Block::kStates, j, true);
     for (int i = 0; i < n; ++i) {
       if (j == m) {
         lp.AddColumn(x_.q[m][i], x_.q[m][i], 0.0);  // the final state is fixed (Eq. 44)
@@ -534,6 +633,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
   };
 
   if (condensed) {
+    mark(Block::kCondensed, 0, false);
     for (int j = 1; j <= m; ++j) {
       for (int k = 0; k < 2 * n; ++k) {
         const int i = k % n;
@@ -571,6 +671,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
   //   X(j+1) - A X(j) - B tau(j) - c m_l = next - A X_bar - B tau_bar - c m_bar,
   // velocity rows divided by their speed scale.
   for (int j = 0; j < m && !condensed; ++j) {
+    mark(Block::kDynamics, j, false);
     const LinearTransition& t = transitions_[j];
     Eigen::VectorXd state(2 * n);
     state << x_.q[j], x_.qd[j];
@@ -601,6 +702,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
   // Torque-speed: -k1 <= tau + k2 q' <= k1, exactly linear (Eq. 36-40).
   if (constraints_.torque_speed) {
     for (int j = 0; j < m; ++j) {
+      mark(Block::kTorqueSpeed, j, false);
       for (int i = 0; i < n; ++i) {
         const Motor& motor = model_.motors[i];
         const double k1 = motor.stall_torque_Nm, k2 = motor.Slope();
@@ -674,6 +776,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
   // next node's speed), at the state of each check point theta = 1/K, 2/K, ..., 1; with ZMP rows,
   // the ZMP there too (q'' = f under tau(j)).
   for (int j = 0; j < m; ++j) {
+    mark(Block::kInterior, j, false);
     for (size_t c = 0; c < interior_[j].size(); ++c) {
       const LinearTransition& t = interior_[j][c];
       const double theta = interior_fractions_[j][c];
@@ -706,6 +809,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
   // point's state, the torque there ((1 - theta) tau(j) + theta tau(j + 1)) and its slope
   // tau' = (tau(j + 1) - tau(j)) / h.
   for (int j = 0; j < static_cast<int>(smooth_jerk_.size()); ++j) {
+    mark(Block::kSmoothJerk, j, false);
     for (size_t c = 0; c < smooth_jerk_[j].size(); ++c) {
       const SmoothJerk& jerk = smooth_jerk_[j][c];
       const double theta = c == 0 ? 0.0 : interior_fractions_[j][c - 1];
@@ -731,11 +835,13 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
     const double toe = model_.support->UpperX(), heel = model_.support->LowerX();
     const double foot = foot_length();
     for (int j = 0; j < m; ++j) {
+      mark(Block::kZmp, j, false);
       for (int side = 0; side < 2; ++side) {
         add_bounded(j, j, nullptr, ZmpSide(*model_.support, zmp_[j], f_[j], x_.m_l, side), -kInf, 0.0, foot);
       }
     }
     // The final node is at rest: the ZMP there is the COM, affine in m_l alone.
+    mark(Block::kZmpAtRest, 0, false);
     const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
     const ZmpTerms rest = ComputeZmp(model_, data_, x_.q[m], zero, zero);
     const int upper = lp.AddRow(-kInf, (toe * rest.denominator_0 - rest.numerator_0) / rest.denominator_0);
@@ -749,6 +855,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
   // Jerk (Eq. 33); which rows: NodeJerkInLp.
   if (NodeJerkInLp(constraints_, options_)) {
     for (int j = 0; j < m; ++j) {
+      mark(Block::kNodeJerk, j, false);
       const int next_interval = std::min(j + 1, m - 1);  // at the last node: q''(T -)
       for (int i = 0; i < n; ++i) {
         const double limit = (*constraints_.jerk_max_rad_s3)[i];
@@ -763,6 +870,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
     }
   } else if (JerkInLp(constraints_, options_)) {
     for (int j = 0; j + 2 <= m; ++j) {
+      mark(Block::kDifferenceJerk, j, false);
       for (int i = 0; i < n; ++i) {
         const double limit = (*constraints_.jerk_max_rad_s3)[i];
         const int row = lp.AddRow(-limit, limit);
@@ -778,6 +886,42 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty) const {
     }
   }
   return lp;
+}
+
+std::optional<LpBasis> IlpSolver::CoarseBasis(double radius, double penalty,
+                                              const LinearProgram& fine, const BlockMarks& marks) const {
+  const int m = layout_.m;
+  if (!CoarseStartApplies()) return std::nullopt;
+  // Every other node of the iterate, the mean torque of the fine intervals in each coarse one.
+  const int m_coarse = m / 2;
+  DiscreteTrajectory coarse;
+  coarse.duration_s = x_.duration_s;
+  coarse.m_l = x_.m_l;
+  for (int k = 0; k <= m_coarse; ++k) {
+    const int j = k == m_coarse ? m : 2 * k;
+    coarse.q.push_back(x_.q[j]);
+    coarse.qd.push_back(x_.qd[j]);
+    if (k == m_coarse) break;
+    const int end = k + 1 == m_coarse ? m : j + 2;
+    Eigen::VectorXd tau = Eigen::VectorXd::Zero(layout_.n);
+    for (int i = j; i < end; ++i) tau += x_.tau[i];
+    coarse.tau.push_back(tau / (end - j));
+  }
+  IlpOptions options = options_;
+  options.extra_checks.clear();  // they are per fine interval
+  IlpSolver solver(model_, constraints_, options, coarse);
+  solver.scales_ = scales_;
+  std::string error;
+  if (!solver.Linearize(&error)) return std::nullopt;
+  BlockMarks coarse_marks;
+  const LinearProgram lp = solver.Assemble(radius, penalty, &coarse_marks);
+  const std::optional<LpBasis> start = solver.CoarseBasis(radius, penalty, lp, coarse_marks);
+  const LpSolution solution = solver.lp_->Solve(lp, start ? &*start : nullptr);
+  if (solution.status != LpStatus::kOptimal || !solution.basis.Fits(lp)) return std::nullopt;
+  std::vector<double> x;
+  LpBasis basis = MapBasis(coarse_marks, solution, m_coarse, marks, m, fine.num_rows(), fine.num_cols(), &x);
+  BalanceBasis(fine, x, &basis);
+  return basis;
 }
 
 DiscreteTrajectory IlpSolver::Extract(const std::vector<double>& x) const {
@@ -842,6 +986,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
   double defect = Infeasibility(model_, constraints_, options_, data_, *dynamics_, x_, scales_);
   filter_.push_back({std::max(defect, 1.0) * 10.0, -kInf});  // cap on the defect
   int stationary = 0;
+  bool lp_has_basis = false;
   for (int iteration = 1;; ++iteration) {
     if (stop.stop_requested()) {
       result.status = IlpStatus::kCancelled;
@@ -866,11 +1011,21 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
       result.explanation = "The discrete model could not be evaluated: " + error + ".";
       break;
     }
-    const LinearProgram lp = Assemble(radius, penalty);
-    const LpSolution solution = lp_->Solve(lp);
+    // An LP starts from the last one's basis. The first (or the first after a failed one) has
+    // none and starts from a coarser grid's basis (CoarseBasis). The same for later LPs, whose
+    // iterate the last LP may have moved far, was tried: on the 6-joint arm it needed about as many
+    // pivots as the last basis, since a coarse copy of a (chattering) LP optimum is a different
+    // problem, not a smaller one.
+    const bool coarse_start = !lp_has_basis && CoarseStartApplies();
+    BlockMarks marks;
+    const LinearProgram lp = Assemble(radius, penalty, coarse_start ? &marks : nullptr);
+    const std::optional<LpBasis> start = coarse_start ? CoarseBasis(radius, penalty, lp, marks) : std::nullopt;
+    const LpSolution solution = lp_->Solve(lp, start ? &*start : nullptr);
+    lp_has_basis = solution.status == LpStatus::kOptimal;
     IlpIteration record;
     record.iteration = iteration;
     record.lp_status = solution.status;
+    record.lp_pivots = solution.iterations;
     record.trust_radius = radius;
     if (solution.status != LpStatus::kOptimal) {
       // The elastic LP is feasible by construction; anything else is numerical trouble.

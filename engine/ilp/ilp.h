@@ -80,6 +80,12 @@ struct IlpOptions {
   // interval in (0, 1)), with the same rows; where a verification found a violation between the
   // uniform ones (the refinement adds them). Intervals past its size have none.
   std::vector<std::vector<double>> extra_checks;
+  // Sparse assembly with CLP, m >= 40 (160 on the continuous model): an LP without a previous
+  // basis (the first) starts from the same LP's optimal basis on half the grid, found the same
+  // way, mapped onto this grid. Cold, CLP's dual simplex needs a number of pivots that grows
+  // with m, each costing about m: arm2's first LP at m = 1280 took 10574 pivots, from the
+  // coarse basis 44.
+  bool coarse_start = true;
   bool IsValid(std::string* why) const;
 };
 
@@ -94,6 +100,7 @@ struct IlpIteration {
                               // constraint violation on the nonlinear model
   double trust_radius = 0.0;
   LpStatus lp_status = LpStatus::kOptimal;
+  int lp_pivots = 0;          // simplex iterations of the LP (with a coarse start: of this grid's)
   bool accepted = false;
   double elapsed_s = 0.0;
 };

@@ -36,6 +36,15 @@ Task JointMove(double angle, double duration) {
   return task;
 }
 
+// arm2 from (0, 1) to (1, 0.5) rad in 1 s along the straight joint line.
+Task Arm2JointMove() {
+  Task task;
+  task.space = Task::Space::kJoint;
+  task.path = Curve::Spline({Eigen::Vector2d(0.0, 1.0), Eigen::Vector2d(1.0, 0.5)});
+  task.duration_s = 1.0;
+  return task;
+}
+
 TEST(Ilp, ReachesTheBangBangOptimumOfARotor) {
   // Rest to rest through theta in T with |tau| <= k1: the largest inertia is k1 T^2 / (4 theta),
   // and on an even Euler grid bang-bang reaches exactly the same (sum of weights = (m/2)^2).
@@ -72,13 +81,7 @@ TEST(Ilp, InfeasibleTaskEndsWithAnExplanation) {
 
 TEST(Ilp, StopTokenCancelsBeforeTheNextIteration) {
   const Model model = *BuildPreset("arm2");
-  const Task task = [] {
-    Task t;
-    t.space = Task::Space::kJoint;
-    t.path = Curve::Spline({Eigen::Vector2d(0.0, 1.0), Eigen::Vector2d(1.0, 0.5)});
-    t.duration_s = 1.0;
-    return t;
-  }();
+  const Task task = Arm2JointMove();
   DiscreteTrajectory start;
   ASSERT_FALSE(MakeStart(model, task, StartSpec{}, 20, 0.0, &start));
   std::stop_source source;
@@ -93,12 +96,30 @@ TEST(Ilp, StopTokenCancelsBeforeTheNextIteration) {
   EXPECT_EQ(result.iterations, 1);
 }
 
+TEST(Ilp, CoarseStartReachesTheColdOptimumInFarFewerPivots) {
+  // arm2, a joint move in 1 s on 320 intervals: the first LP from the basis of the same LP on
+  // 160 intervals (itself from 80, 40, 20 cold) against the same LP solved cold.
+  const Model model = *BuildPreset("arm2");
+  const Task task = Arm2JointMove();
+  DiscreteTrajectory start;
+  ASSERT_FALSE(MakeStart(model, task, StartSpec{}, 320, 0.0, &start));
+  IlpOptions coarse, cold;
+  cold.coarse_start = false;
+  const IlpResult a = SolveIlp(model, ConstraintSet{}, coarse, start);
+  const IlpResult b = SolveIlp(model, ConstraintSet{}, cold, start);
+  ASSERT_EQ(a.status, IlpStatus::kConverged) << a.explanation;
+  ASSERT_EQ(b.status, IlpStatus::kConverged) << b.explanation;
+  EXPECT_NEAR(a.trajectory.m_l, b.trajectory.m_l, 1e-8 * b.trajectory.m_l);
+  ASSERT_FALSE(a.history.empty());
+  ASSERT_FALSE(b.history.empty());
+  EXPECT_NEAR(a.history[0].m_l, b.history[0].m_l, 1e-8 * b.history[0].m_l);  // the same first LP
+  EXPECT_LT(5 * a.history[0].lp_pivots, b.history[0].lp_pivots)
+      << a.history[0].lp_pivots << " pivots from the coarse basis, " << b.history[0].lp_pivots << " cold";
+}
+
 TEST(Starts, ExplicitStartMustJoinTheTaskEnds) {
   const Model model = *BuildPreset("arm2");
-  Task task;
-  task.space = Task::Space::kJoint;
-  task.path = Curve::Spline({Eigen::Vector2d(0.0, 1.0), Eigen::Vector2d(1.0, 0.5)});
-  task.duration_s = 1.0;
+  const Task task = Arm2JointMove();
   StartSpec spec;
   spec.kind = StartKind::kExplicit;
   spec.samples_rad = {Eigen::Vector2d(0.0, 1.0), Eigen::Vector2d(0.7, 0.9), Eigen::Vector2d(1.0, 0.5)};

@@ -19,9 +19,39 @@ double ToClp(double value) {
   return value;
 }
 
+ClpSimplex::Status ToClp(BasisStatus status, double lower, double upper) {
+  switch (status) {
+    case BasisStatus::kBasic:
+      return ClpSimplex::basic;
+    case BasisStatus::kAtLower:
+      return lower > -COIN_DBL_MAX ? ClpSimplex::atLowerBound : ClpSimplex::isFree;
+    case BasisStatus::kAtUpper:
+      return upper < COIN_DBL_MAX ? ClpSimplex::atUpperBound : ClpSimplex::isFree;
+    case BasisStatus::kSuperbasic:
+      return lower > -COIN_DBL_MAX || upper < COIN_DBL_MAX ? ClpSimplex::superBasic : ClpSimplex::isFree;
+  }
+  return ClpSimplex::basic;
+}
+
+BasisStatus FromClp(ClpSimplex::Status status) {
+  switch (status) {
+    case ClpSimplex::basic:
+      return BasisStatus::kBasic;
+    case ClpSimplex::atUpperBound:
+      return BasisStatus::kAtUpper;
+    case ClpSimplex::atLowerBound:
+    case ClpSimplex::isFixed:
+      return BasisStatus::kAtLower;
+    default:
+      return BasisStatus::kSuperbasic;
+  }
+}
+
 class ClpSolver : public LpSolver {
  public:
-  LpSolution Solve(const LinearProgram& lp) override {
+  bool UsesStartingBasis() const override { return true; }
+
+  LpSolution Solve(const LinearProgram& lp, const LpBasis* start) override {
     const int rows = lp.num_rows(), cols = lp.num_cols();
     std::vector<int> row_index, col_index;
     std::vector<double> values;
@@ -50,9 +80,18 @@ class ClpSolver : public LpSolver {
     model.loadProblem(matrix, col_lower.data(), col_upper.data(), lp.objective.data(),
                       row_lower.data(), row_upper.data());
     model.setOptimizationDirection(lp.maximize ? -1.0 : 1.0);
-    // Successive LPs of one ILP share their shape: start from the last optimal basis.
-    const bool warm = basis_.size() == static_cast<size_t>(rows + cols) && rows == last_rows_;
-    if (warm) model.copyinStatus(basis_.data());
+    // Successive LPs of one ILP share their shape: start from the last optimal basis, unless
+    // the caller gives one.
+    const bool given = start != nullptr && start->Fits(lp);
+    const bool warm = given || (basis_.size() == static_cast<size_t>(rows + cols) && rows == last_rows_);
+    if (given) {
+      std::vector<unsigned char> status(cols + rows);  // CLP's order: columns, then rows
+      for (int j = 0; j < cols; ++j) status[j] = ToClp(start->columns[j], col_lower[j], col_upper[j]);
+      for (int i = 0; i < rows; ++i) status[cols + i] = ToClp(start->rows[i], row_lower[i], row_upper[i]);
+      model.copyinStatus(status.data());
+    } else if (warm) {
+      model.copyinStatus(basis_.data());
+    }
     model.scaling(3);
     model.setPrimalTolerance(1e-10);
     model.setDualTolerance(1e-10);
@@ -87,6 +126,10 @@ class ClpSolver : public LpSolver {
     if (solution.status == LpStatus::kOptimal) {
       basis_.assign(model.statusArray(), model.statusArray() + rows + cols);
       last_rows_ = rows;
+      solution.basis.columns.resize(cols);
+      solution.basis.rows.resize(rows);
+      for (int j = 0; j < cols; ++j) solution.basis.columns[j] = FromClp(model.getColumnStatus(j));
+      for (int i = 0; i < rows; ++i) solution.basis.rows[i] = FromClp(model.getRowStatus(i));
       const double* x = model.primalColumnSolution();
       solution.x.assign(x, x + cols);
       solution.objective = model.objectiveValue();

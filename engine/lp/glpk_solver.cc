@@ -24,7 +24,9 @@ double Finite(double value) { return std::isfinite(value) ? value : 0.0; }
 
 class GlpkSolver : public LpSolver {
  public:
-  LpSolution Solve(const LinearProgram& lp) override {
+  bool UsesStartingBasis() const override { return false; }
+
+  LpSolution Solve(const LinearProgram& lp, const LpBasis* /*start: not used*/) override {
     glp_prob* problem = glp_create_prob();
     glp_set_obj_dir(problem, lp.maximize ? GLP_MAX : GLP_MIN);
     const int rows = lp.num_rows(), cols = lp.num_cols();

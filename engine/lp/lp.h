@@ -35,11 +35,38 @@ struct LinearProgram {
 enum class LpStatus { kOptimal, kInfeasible, kUnbounded, kIterationLimit, kNumericalFailure };
 const char* ToString(LpStatus status);
 
+// A simplex basis: where each column and each row's logical variable is. An LP can start from
+// the basis of another one: the previous ILP iterate's (the same shape), or a coarser grid's
+// mapped onto this one (a guess that need not even have the right number of basics).
+enum class BasisStatus : unsigned char {
+  kBasic,
+  kAtLower,
+  kAtUpper,
+  kSuperbasic,  // nonbasic between its bounds, or free
+};
+
+struct LpBasis {
+  std::vector<BasisStatus> columns;  // one per column
+  std::vector<BasisStatus> rows;     // one per row: its logical (slack) variable
+  bool Fits(const LinearProgram& lp) const {
+    return static_cast<int>(columns.size()) == lp.num_cols() &&
+           static_cast<int>(rows.size()) == lp.num_rows();
+  }
+};
+
+// Makes the number of basics in `basis` equal the number of rows, as a basis needs, when it is a
+// guess mapped from another LP: demotes the basic logicals of the inequality rows nearest to one
+// of their bounds at the primal guess `x` (to that bound), or promotes the logicals of the rows
+// farthest from the bound they are put at. A simplex solver would repair the count itself, but
+// blindly, and on a large LP that can cost thousands of pivots where this costs a handful.
+void BalanceBasis(const LinearProgram& lp, const std::vector<double>& x, LpBasis* basis);
+
 struct LpSolution {
   LpStatus status = LpStatus::kNumericalFailure;
   std::vector<double> x;  // primal values, one per column (when optimal)
   double objective = 0.0;
   int iterations = 0;
+  LpBasis basis;  // the optimal basis, when optimal and the backend reports one (CLP)
 };
 
 enum class LpBackend { kClp, kGlpk };
@@ -50,7 +77,12 @@ const char* ToString(LpBackend backend);
 class LpSolver {
  public:
   virtual ~LpSolver() = default;
-  virtual LpSolution Solve(const LinearProgram& lp) = 0;
+  LpSolution Solve(const LinearProgram& lp) { return Solve(lp, nullptr); }
+  // Starts from `start` when it is given and fits the LP, instead of what the solver remembers.
+  virtual LpSolution Solve(const LinearProgram& lp, const LpBasis* start) = 0;
+  // Whether a start is used (CLP) or ignored (GLPK, which solves every LP cold). A start that
+  // is not a basis (a wrong count of basics, singular) is repaired by the solver.
+  virtual bool UsesStartingBasis() const = 0;
 };
 
 std::unique_ptr<LpSolver> MakeLpSolver(LpBackend backend);

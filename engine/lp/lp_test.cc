@@ -124,5 +124,93 @@ TEST(LpBackends, AgreeOnRandomFeasibleLps) {
   }
 }
 
+// A random LP like the ones above, larger: max c x, A x <= b, 0 <= x <= 10.
+LinearProgram RandomLp(std::mt19937& rng, int rows, int cols) {
+  std::uniform_real_distribution<double> u(0.1, 2.0);
+  LinearProgram lp;
+  for (int j = 0; j < cols; ++j) lp.AddColumn(0.0, 10.0, u(rng));
+  for (int i = 0; i < rows; ++i) {
+    lp.AddRow(-kInf, 5.0 * u(rng));
+    for (int j = 0; j < cols; ++j) lp.Add(i, j, u(rng));
+  }
+  return lp;
+}
+
+int Basics(const LpBasis& basis) {
+  int count = 0;
+  for (BasisStatus s : basis.columns) count += s == BasisStatus::kBasic;
+  for (BasisStatus s : basis.rows) count += s == BasisStatus::kBasic;
+  return count;
+}
+
+TEST(LpBasis, ClpStartsFromAGivenBasisAndRepairsOneThatIsNot) {
+  std::mt19937 rng(11);
+  const LinearProgram lp = RandomLp(rng, 30, 40);
+  auto clp = MakeLpSolver(LpBackend::kClp);
+  ASSERT_TRUE(clp->UsesStartingBasis());
+  const LpSolution cold = clp->Solve(lp);
+  ASSERT_EQ(cold.status, LpStatus::kOptimal);
+  ASSERT_TRUE(cold.basis.Fits(lp));
+  EXPECT_EQ(Basics(cold.basis), lp.num_rows());
+  EXPECT_GT(cold.iterations, 0);
+  // From its own optimal basis, in a fresh solver (nothing remembered): no pivot at all.
+  const LpSolution again = MakeLpSolver(LpBackend::kClp)->Solve(lp, &cold.basis);
+  ASSERT_EQ(again.status, LpStatus::kOptimal);
+  EXPECT_EQ(again.iterations, 0);
+  EXPECT_NEAR(again.objective, cold.objective, 1e-9 * std::abs(cold.objective));
+  // From a start that is not a basis (every column basic: too many basics): still the optimum.
+  LpBasis wrong = cold.basis;
+  for (BasisStatus& s : wrong.columns) s = BasisStatus::kBasic;
+  const LpSolution repaired = MakeLpSolver(LpBackend::kClp)->Solve(lp, &wrong);
+  ASSERT_EQ(repaired.status, LpStatus::kOptimal);
+  EXPECT_NEAR(repaired.objective, cold.objective, 1e-9 * std::abs(cold.objective));
+  // GLPK ignores a start and solves cold.
+  auto glpk = MakeLpSolver(LpBackend::kGlpk);
+  EXPECT_FALSE(glpk->UsesStartingBasis());
+  const LpSolution g = glpk->Solve(lp, &wrong);
+  ASSERT_EQ(g.status, LpStatus::kOptimal);
+  EXPECT_NEAR(g.objective, cold.objective, 1e-9 * std::abs(cold.objective));
+}
+
+TEST(LpBasis, BalanceBasisFixesTheCountWhereTheGuessSaysSo) {
+  std::mt19937 rng(12);
+  const LinearProgram lp = RandomLp(rng, 30, 40);
+  const LpSolution optimum = MakeLpSolver(LpBackend::kClp)->Solve(lp);
+  ASSERT_EQ(optimum.status, LpStatus::kOptimal);
+  // One active row's logical made basic: one basic too many. At the optimum that row is at its
+  // bound (distance 0), so it is the one demoted, and the optimal basis comes back.
+  int active = -1;
+  for (int i = 0; i < lp.num_rows() && active < 0; ++i) {
+    if (optimum.basis.rows[i] != BasisStatus::kBasic) active = i;
+  }
+  ASSERT_GE(active, 0);
+  LpBasis extra = optimum.basis;
+  extra.rows[active] = BasisStatus::kBasic;
+  BalanceBasis(lp, optimum.x, &extra);
+  EXPECT_EQ(Basics(extra), lp.num_rows());
+  EXPECT_EQ(extra.rows, optimum.basis.rows);
+  EXPECT_EQ(extra.columns, optimum.basis.columns);
+  // Two basic columns made nonbasic: two basics short; two logicals are promoted, and CLP goes on
+  // from there to the same optimum.
+  LpBasis short_two = optimum.basis;
+  int demoted = 0;
+  for (size_t j = 0; j < short_two.columns.size() && demoted < 2; ++j) {
+    if (short_two.columns[j] == BasisStatus::kBasic) {
+      short_two.columns[j] = BasisStatus::kAtLower;
+      ++demoted;
+    }
+  }
+  ASSERT_EQ(demoted, 2);
+  BalanceBasis(lp, optimum.x, &short_two);
+  EXPECT_EQ(Basics(short_two), lp.num_rows());
+  const LpSolution from = MakeLpSolver(LpBackend::kClp)->Solve(lp, &short_two);
+  ASSERT_EQ(from.status, LpStatus::kOptimal);
+  EXPECT_NEAR(from.objective, optimum.objective, 1e-9 * std::abs(optimum.objective));
+  // A basis with the right count is left alone.
+  LpBasis right = optimum.basis;
+  BalanceBasis(lp, optimum.x, &right);
+  EXPECT_EQ(right.rows, optimum.basis.rows);
+}
+
 }  // namespace
 }  // namespace dlcc::engine
