@@ -45,3 +45,12 @@ target_link_libraries(dlcc_engine
   PUBLIC Threads::Threads
   PRIVATE dlcc_warnings Ceres::ceres urdfdom::urdfdom_model PkgConfig::CLP PkgConfig::IPOPT dlcc_glpk
           SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
+
+# The Jet arithmetic of dynamics.cc (ceres::Jet<double, 8>: a value and an 8-vector) is many
+# tiny Eigen assignments; within GCC's default inlining limits they stayed out-of-line calls,
+# 45% of the biped's ILP time (perf). Raised for this file only: the Jacobians 2.1x (arm2) to
+# 2.3x (biped10) faster, the same results to the last bit (no FMA contraction without -march).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_property(SOURCE dynamics/dynamics.cc APPEND PROPERTY COMPILE_OPTIONS
+    "--param=max-inline-insns-single=2000" "--param=inline-unit-growth=400" "--param=large-function-growth=1000")
+endif()
