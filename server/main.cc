@@ -15,6 +15,7 @@
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "engine/util/allocator.h"
 #include "jobs/artifacts.h"
 #include "jobs/job_service.h"
 #include "jobs/store/open_store.h"
@@ -48,6 +49,7 @@ std::shared_ptr<spdlog::logger> MakeLogger(const dlcc::server::DaemonConfig& con
 
 int main(int argc, char** argv) {
   using namespace dlcc;
+  engine::RetainFreedMemory();  // before any thread starts
   std::string message;
   bool exit_ok = false;
   const std::optional<server::DaemonConfig> parsed = server::ParseDaemonConfig(argc, argv, &message, &exit_ok);

@@ -8,9 +8,11 @@
 
 #include "clients/cli/remote.h"
 #include "clients/cli/solve_command.h"
+#include "engine/util/allocator.h"
 #include "jobs/executor/worker.h"
 
 int main(int argc, char** argv) {
+  dlcc::engine::RetainFreedMemory();  // before any thread starts (dlcc solve runs the engine)
   CLI::App app{"dlcc: dynamic load carrying capacity of robots.\n"
                "Exit codes: 0 done; 1 internal error or server unreachable; 2 invalid input;\n"
                "3 not found; 4 conflict or not finished; 5 not allowed (401, 403);\n"

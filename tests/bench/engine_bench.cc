@@ -68,4 +68,3 @@ BENCHMARK_CAPTURE(GivenPathBench, biped10_line_2001, "biped10-line.json")->Unit(
 
 }  // namespace
 
-BENCHMARK_MAIN();

@@ -126,4 +126,3 @@ BENCHMARK(EightStarts)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iteration
 
 }  // namespace
 
-BENCHMARK_MAIN();
