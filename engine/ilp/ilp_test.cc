@@ -2,6 +2,7 @@
 // constant-torque motor, whose largest payload for a rest-to-rest turn is bang-bang in closed
 // form, on the Euler grid exactly as in continuous time; an infeasible task; cancellation.
 #include <cmath>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -96,25 +97,52 @@ TEST(Ilp, StopTokenCancelsBeforeTheNextIteration) {
   EXPECT_EQ(result.iterations, 1);
 }
 
-TEST(Ilp, CoarseStartReachesTheColdOptimumInFarFewerPivots) {
-  // arm2, a joint move in 1 s on 320 intervals: the first LP from the basis of the same LP on
-  // 160 intervals (itself from 80, 40, 20 cold) against the same LP solved cold.
-  const Model model = *BuildPreset("arm2");
-  const Task task = Arm2JointMove();
-  DiscreteTrajectory start;
-  ASSERT_FALSE(MakeStart(model, task, StartSpec{}, 320, 0.0, &start));
-  IlpOptions coarse, cold;
+// The ILP from `start` with and without the coarse start (IlpOptions::coarse_start): the same
+// first LP and the same optimum, the first LP in at least `factor` times fewer pivots.
+void ExpectCoarseStartMatchesCold(const Model& model, const ConstraintSet& constraints,
+                                  const IlpOptions& options, const DiscreteTrajectory& start,
+                                  int factor) {
+  IlpOptions cold = options;
   cold.coarse_start = false;
-  const IlpResult a = SolveIlp(model, ConstraintSet{}, coarse, start);
-  const IlpResult b = SolveIlp(model, ConstraintSet{}, cold, start);
+  const IlpResult a = SolveIlp(model, constraints, options, start);
+  const IlpResult b = SolveIlp(model, constraints, cold, start);
   ASSERT_EQ(a.status, IlpStatus::kConverged) << a.explanation;
   ASSERT_EQ(b.status, IlpStatus::kConverged) << b.explanation;
   EXPECT_NEAR(a.trajectory.m_l, b.trajectory.m_l, 1e-8 * b.trajectory.m_l);
   ASSERT_FALSE(a.history.empty());
   ASSERT_FALSE(b.history.empty());
   EXPECT_NEAR(a.history[0].m_l, b.history[0].m_l, 1e-8 * b.history[0].m_l);  // the same first LP
-  EXPECT_LT(5 * a.history[0].lp_pivots, b.history[0].lp_pivots)
-      << a.history[0].lp_pivots << " pivots from the coarse basis, " << b.history[0].lp_pivots << " cold";
+  EXPECT_LT(factor * a.history[0].lp_pivots, b.history[0].lp_pivots);
+  std::printf("first LP: %d pivots from the coarse basis, %d cold; %d and %d LPs\n",
+              a.history[0].lp_pivots, b.history[0].lp_pivots, a.iterations, b.iterations);
+}
+
+TEST(Ilp, CoarseStartReachesTheColdOptimumInFarFewerPivots) {
+  // arm2, a joint move in 1 s on 320 intervals: the first LP from the basis of the same LP on
+  // 160 intervals (itself from 80, 40, 20 cold) against the same LP solved cold (356 pivots
+  // against 2927); then with the jerk rows too.
+  const Model model = *BuildPreset("arm2");
+  DiscreteTrajectory start;
+  ASSERT_FALSE(MakeStart(model, Arm2JointMove(), StartSpec{}, 320, 0.0, &start));
+  ExpectCoarseStartMatchesCold(model, ConstraintSet{}, IlpOptions{}, start, 5);
+  ConstraintSet jerk;
+  jerk.jerk_max_rad_s3 = Eigen::VectorXd::Constant(2, 100.0);
+  // With jerk rows the first LP's optimum zig-zags between the two jerk bounds from one row to
+  // the next (231 of the mapped jerk rows sit at the wrong bound), which no coarse grid predicts:
+  // about 3x fewer pivots here (1925 against 5577).
+  ExpectCoarseStartMatchesCold(model, jerk, IlpOptions{}, start, 2);
+}
+
+TEST(Ilp, CoarseStartOnTheContinuousModel) {
+  // The refinement's model (CVODES transitions, 3 interior check points) on 160 intervals, the
+  // smallest grid where it starts from a coarse basis.
+  const Model model = *BuildPreset("arm2");
+  DiscreteTrajectory start;
+  ASSERT_FALSE(MakeStart(model, Arm2JointMove(), StartSpec{}, 160, 0.0, &start));
+  IlpOptions options;
+  options.discrete_model = DiscreteModel::kContinuous;
+  options.interior_checks = 3;
+  ExpectCoarseStartMatchesCold(model, ConstraintSet{}, options, start, 5);  // 311 against 2591
 }
 
 TEST(Starts, ExplicitStartMustJoinTheTaskEnds) {
