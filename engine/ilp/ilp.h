@@ -9,11 +9,12 @@
 // verification measures). Maximise m_l.
 //
 // What the paper leaves out, done here: every row (dynamics and constraints) has elastic slacks
-// penalised in the
-// objective (an SL1 LP), so each LP is feasible; a box trust region on the scaled change of every
-// variable; a filter on (nonlinear defect, m_l) accepts or rejects each step; convergence needs
-// a small defect and either a small step or a stationary m_l (degenerate LPs); iteration and
-// time limits; a stop token checked every iteration; a progress callback.
+// penalised in the objective (an SL1 LP), so each LP is feasible; a box trust region on the
+// scaled change of every variable; a filter on (nonlinear defect, m_l) accepts or rejects each
+// step; convergence needs a small defect and either a small step or a stationary m_l
+// (degenerate LPs); iteration and time limits; a stop token checked every iteration; a progress
+// callback. Each LP starts from the last one's basis, the first from a coarser grid's
+// (IlpOptions::coarse_start), so that the cost grows about linearly with m.
 // Thread-safe: a call owns its state; the Model may be shared between concurrent calls.
 #pragma once
 
