@@ -130,9 +130,14 @@ ModelOrErrors BuildFromUrdf(const UrdfSpec& spec) {
   };
   std::vector<Pending> stack;
   stack.push_back({root, -1, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), nullptr});
+  std::set<std::string> reached_links, reached_joints;
   while (!stack.empty()) {
     Pending item = stack.back();
     stack.pop_back();
+    // A link reached twice would be a loop; urdfdom rejects a link with two parents, so this
+    // is only a guard against walking forever.
+    if (!reached_links.insert(item.link->name).second) continue;
+    if (item.joint) reached_joints.insert(item.joint->name);
     Body body;
     body.name = item.link->name;
     body.parent = item.parent_body;
@@ -188,6 +193,23 @@ ModelOrErrors BuildFromUrdf(const UrdfSpec& spec) {
       auto child = urdf->getLink(child_joint->child_link_name);
       const auto& origin = child_joint->parent_to_joint_origin_transform;
       stack.push_back({child, index, ToEigen(origin.rotation), ToEigen(origin.position), child_joint});
+    }
+  }
+  // Parts of the URDF that no joint connects to the root (a joint that is its own link's
+  // parent, say) are not in the model: the tool and the named joints must not be there.
+  const std::string unconnected = "' is not connected to the root link '" + root->name + "'";
+  if (model.tool.body < 0) {
+    errors.push_back({ModelErrorKind::kUnknownLink, "tool/link", "link '" + spec.tool_link + unconnected});
+  }
+  for (size_t i = 0; i < spec.active_joints.size(); ++i) {
+    if (reached_joints.count(spec.active_joints[i]) == 0) {
+      errors.push_back({ModelErrorKind::kUnknownJoint, "active_joints/" + std::to_string(i),
+                        "joint '" + spec.active_joints[i] + unconnected});
+    }
+  }
+  for (const auto& [name, angle] : spec.posture_rad) {
+    if (reached_joints.count(name) == 0) {
+      errors.push_back({ModelErrorKind::kUnknownJoint, "posture_rad/" + name, "joint '" + name + unconnected});
     }
   }
   if (!errors.empty()) return errors;
