@@ -378,7 +378,8 @@ LpBasis MapBasis(const BlockMarks& coarse_marks, const LpSolution& coarse_soluti
     const int end_col = b + 1 < marks.size() ? marks[b + 1].first_col : cols;
     // Interval j and node j + 1 (which interval j's dynamics rows reach) go together: interval j
     // to coarse interval j / 2, but the last to the last, whose end state is fixed, and the one
-    // before it to a regular one (so coarse interval m_c - 2 serves three fine ones).
+    // before it to a regular one (so coarse interval m_c - 2 serves three fine ones, four for
+    // odd m).
     auto interval = [&](int j) { return j == m - 1 ? m_coarse - 1 : std::min(j / 2, m_coarse - 2); };
     const int j = k.node ? (k.j == 0 ? 0 : interval(k.j - 1) + 1) : interval(k.j);
     const auto found = coarse_blocks.find({k.block, j});
@@ -433,7 +434,7 @@ class IlpSolver {
   // way: cold, the dual simplex needs a number of pivots that grows with m, each costing about
   // m. Sparse assembly only.
   std::optional<LpBasis> CoarseBasis(double radius, double penalty, const LinearProgram& lp,
-                                     const BlockMarks& marks) const;
+                                     const BlockMarks& marks, std::stop_token stop) const;
   bool CoarseStartApplies() const {
     const bool euler = options_.discrete_model == DiscreteModel::kExplicitEuler;
     return options_.coarse_start && lp_->UsesStartingBasis() && options_.assembly == Assembly::kSparse &&
@@ -889,9 +890,10 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* mar
 }
 
 std::optional<LpBasis> IlpSolver::CoarseBasis(double radius, double penalty,
-                                              const LinearProgram& fine, const BlockMarks& marks) const {
+                                              const LinearProgram& fine, const BlockMarks& marks,
+                                              std::stop_token stop) const {
   const int m = layout_.m;
-  if (!CoarseStartApplies()) return std::nullopt;
+  if (!CoarseStartApplies() || stop.stop_requested()) return std::nullopt;
   // Every other node of the iterate, the mean torque of the fine intervals in each coarse one.
   const int m_coarse = m / 2;
   DiscreteTrajectory coarse;
@@ -915,7 +917,7 @@ std::optional<LpBasis> IlpSolver::CoarseBasis(double radius, double penalty,
   if (!solver.Linearize(&error)) return std::nullopt;
   BlockMarks coarse_marks;
   const LinearProgram lp = solver.Assemble(radius, penalty, &coarse_marks);
-  const std::optional<LpBasis> start = solver.CoarseBasis(radius, penalty, lp, coarse_marks);
+  const std::optional<LpBasis> start = solver.CoarseBasis(radius, penalty, lp, coarse_marks, stop);
   const LpSolution solution = solver.lp_->Solve(lp, start ? &*start : nullptr);
   if (solution.status != LpStatus::kOptimal || !solution.basis.Fits(lp)) return std::nullopt;
   std::vector<double> x;
@@ -1019,8 +1021,12 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     const bool coarse_start = !lp_has_basis && CoarseStartApplies();
     BlockMarks marks;
     const LinearProgram lp = Assemble(radius, penalty, coarse_start ? &marks : nullptr);
-    const std::optional<LpBasis> start = coarse_start ? CoarseBasis(radius, penalty, lp, marks) : std::nullopt;
-    const LpSolution solution = lp_->Solve(lp, start ? &*start : nullptr);
+    const std::optional<LpBasis> start =
+        coarse_start ? CoarseBasis(radius, penalty, lp, marks, stop) : std::nullopt;
+    LpSolution solution = lp_->Solve(lp, start ? &*start : nullptr);
+    // A mapped basis is only a guess: should CLP fail from it (numerically, say), the LP is
+    // solved again cold before the ILP counts it as failed.
+    if (start && solution.status != LpStatus::kOptimal) solution = lp_->Solve(lp, nullptr);
     lp_has_basis = solution.status == LpStatus::kOptimal;
     IlpIteration record;
     record.iteration = iteration;
