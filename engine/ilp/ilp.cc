@@ -348,6 +348,16 @@ struct BlockMark {
 };
 using BlockMarks = std::vector<BlockMark>;
 
+// Where block b of an LP with `rows` and `cols` lies: from its mark to the next one's (or the end).
+struct BlockExtent {
+  int first_row, rows, first_col, cols;
+};
+BlockExtent ExtentOf(const BlockMarks& marks, size_t b, int rows, int cols) {
+  const int end_row = b + 1 < marks.size() ? marks[b + 1].first_row : rows;
+  const int end_col = b + 1 < marks.size() ? marks[b + 1].first_col : cols;
+  return {marks[b].first_row, end_row - marks[b].first_row, marks[b].first_col, end_col - marks[b].first_col};
+}
+
 // The optimal basis of an LP on m_coarse intervals, marked by `coarse_marks`, mapped onto the
 // same LP on m intervals with `rows` and `cols` marked by `marks`: each entry takes the status of
 // the same entry of the coarse grid point that stands for its own (below). Entries without a
@@ -356,17 +366,10 @@ using BlockMarks = std::vector<BlockMark>;
 LpBasis MapBasis(const BlockMarks& coarse_marks, const LpSolution& coarse_solution, int m_coarse,
                  const BlockMarks& marks, int m, int rows, int cols, std::vector<double>* x) {
   const LpBasis& coarse = coarse_solution.basis;
-  struct Extent {
-    int first_row, rows, first_col, cols;
-  };
-  std::map<std::pair<Block, int>, Extent> coarse_blocks;
-  const int coarse_rows = static_cast<int>(coarse.rows.size());
-  const int coarse_cols = static_cast<int>(coarse.columns.size());
+  std::map<std::pair<Block, int>, BlockExtent> coarse_blocks;
   for (size_t b = 0; b < coarse_marks.size(); ++b) {
-    const BlockMark& k = coarse_marks[b];
-    const int end_row = b + 1 < coarse_marks.size() ? coarse_marks[b + 1].first_row : coarse_rows;
-    const int end_col = b + 1 < coarse_marks.size() ? coarse_marks[b + 1].first_col : coarse_cols;
-    coarse_blocks[{k.block, k.j}] = {k.first_row, end_row - k.first_row, k.first_col, end_col - k.first_col};
+    coarse_blocks[{coarse_marks[b].block, coarse_marks[b].j}] =
+        ExtentOf(coarse_marks, b, static_cast<int>(coarse.rows.size()), static_cast<int>(coarse.columns.size()));
   }
   LpBasis basis;
   basis.rows.assign(rows, BasisStatus::kBasic);
@@ -374,8 +377,7 @@ LpBasis MapBasis(const BlockMarks& coarse_marks, const LpSolution& coarse_soluti
   x->assign(cols, 0.0);
   for (size_t b = 0; b < marks.size(); ++b) {
     const BlockMark& k = marks[b];
-    const int end_row = b + 1 < marks.size() ? marks[b + 1].first_row : rows;
-    const int end_col = b + 1 < marks.size() ? marks[b + 1].first_col : cols;
+    const BlockExtent f = ExtentOf(marks, b, rows, cols);
     // Interval j and node j + 1 (which interval j's dynamics rows reach) go together: interval j
     // to coarse interval j / 2, but the last to the last, whose end state is fixed, and the one
     // before it to a regular one (so coarse interval m_c - 2 serves three fine ones, four for
@@ -384,13 +386,11 @@ LpBasis MapBasis(const BlockMarks& coarse_marks, const LpSolution& coarse_soluti
     const int j = k.node ? (k.j == 0 ? 0 : interval(k.j - 1) + 1) : interval(k.j);
     const auto found = coarse_blocks.find({k.block, j});
     if (found == coarse_blocks.end()) continue;
-    const Extent& c = found->second;
-    for (int r = k.first_row; r < end_row && r - k.first_row < c.rows; ++r) {
-      basis.rows[r] = coarse.rows[c.first_row + r - k.first_row];
-    }
-    for (int q = k.first_col; q < end_col && q - k.first_col < c.cols; ++q) {
-      basis.columns[q] = coarse.columns[c.first_col + q - k.first_col];
-      (*x)[q] = coarse_solution.x[c.first_col + q - k.first_col];
+    const BlockExtent& c = found->second;
+    for (int r = 0; r < std::min(f.rows, c.rows); ++r) basis.rows[f.first_row + r] = coarse.rows[c.first_row + r];
+    for (int q = 0; q < std::min(f.cols, c.cols); ++q) {
+      basis.columns[f.first_col + q] = coarse.columns[c.first_col + q];
+      (*x)[f.first_col + q] = coarse_solution.x[c.first_col + q];
     }
   }
   return basis;
