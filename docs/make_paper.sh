@@ -194,7 +194,7 @@ const md = `# dlcc beside the paper
 
 The paper is AL-Maliki & Korayem, "Trajectory optimization of biped robots with maximum load carrying
 capacities: iterative linear programming approach", IJIEPR 34(3), 2023 (Table 1 and Section 5,
-summarised in \`../shared/docs/METHOD.md\` section 8). The paper's columns are its reported numbers;
+summarised in [\`METHOD.md\`](METHOD.md) section 10). The paper's columns are its reported numbers;
 the dlcc columns are computed here on **our** model of its robot, with every assumption stated in
 [\`engine/model/presets/ASSUMPTIONS.md\`](../engine/model/presets/ASSUMPTIONS.md). The paper's tasks
 are not reachable by its robot as described, so we do not expect the numbers to agree, and neither

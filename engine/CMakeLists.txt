@@ -35,6 +35,7 @@ add_library(dlcc_engine
   ilp/discrete_dynamics.cc
   ilp/starts.cc
   study/optimal_study.cc
+  study/study_summary.cc
   nlp/ipopt_crosscheck.cc
   integrate/verify.cc
   integrate/transition.cc

@@ -153,6 +153,10 @@ nlohmann::json JobService::SweepSummary(const SweepRecord& sweep) {
                     {"dlcc_optimal_kg", summary.value("dlcc_optimal_kg", nlohmann::json(nullptr))},
                     {"dlcc_refined_kg", summary.value("dlcc_refined_kg", nlohmann::json(nullptr))},
                     {"headline_dlcc_kg", summary.value("headline_dlcc_kg", nlohmann::json(nullptr))},
+                    // Which kind of number the headline is (given_path, refined, optimal_euler):
+                    // only verified values become headlines (engine/study/study_summary.h).
+                    {"headline_kind", summary.value("headline_kind", nlohmann::json(nullptr))},
+                    {"refined_verified", summary.value("refined_verified", nlohmann::json(nullptr))},
                     {"agreement", summary.value("agreement", nlohmann::json(nullptr))},
                     {"run_s", run_s},
                     {"error_code", error.is_object() ? error.value("code", nlohmann::json(nullptr)) : nlohmann::json(nullptr)}});
@@ -164,8 +168,8 @@ std::string JobService::SweepSummaryCsv(const nlohmann::json& summary) {
   std::ostringstream csv;
   csv << "job_index,job_id";
   for (const auto& pointer : summary["parameters"]) csv << "," << CsvField(pointer);
-  csv << ",status,dlcc_given_path_kg,dlcc_optimal_kg,dlcc_refined_kg,headline_dlcc_kg,agreement,"
-         "run_s,error_code\n";
+  csv << ",status,dlcc_given_path_kg,dlcc_optimal_kg,dlcc_refined_kg,headline_dlcc_kg,headline_kind,"
+         "refined_verified,agreement,run_s,error_code\n";
   csv.precision(17);
   for (const auto& row : summary["rows"]) {
     csv << row["job_index"] << "," << CsvField(row["job_id"]);
@@ -174,7 +178,8 @@ std::string JobService::SweepSummaryCsv(const nlohmann::json& summary) {
       csv << "," << (row["values"].contains(p) ? CsvField(row["values"][p]) : "");
     }
     for (const char* key : {"status", "dlcc_given_path_kg", "dlcc_optimal_kg", "dlcc_refined_kg",
-                            "headline_dlcc_kg", "agreement", "run_s", "error_code"}) {
+                            "headline_dlcc_kg", "headline_kind", "refined_verified", "agreement", "run_s",
+                            "error_code"}) {
       csv << "," << CsvField(row[key]);
     }
     csv << "\n";

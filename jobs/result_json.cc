@@ -91,29 +91,27 @@ json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
                   {"active_joints", job.model.active_joint_names},
                   {"dof", job.model.dof()}};
   out["given_path"] = GivenPathToJson(job, given_path);
-  // The headline is the best number the job computed that the robot bears out: refined, else
-  // the Euler optimum, else DLCC I on the given path.
-  json summary = {{"dlcc_given_path_kg", Number(given_path.dlcc_kg)},
-                  {"headline_dlcc_kg", Number(given_path.dlcc_kg)},
-                  {"headline", "given path"}};
+  // The summary (engine/study/study_summary.h): the user's path first, then the optimum with its
+  // continuous-time verdict; the headline is the largest verified value, labelled.
+  const engine::StudySummary s = engine::Summarize(job.model, given_path, optimal);
+  auto optional_bool = [](const std::optional<bool>& b) { return b ? json(*b) : json(nullptr); };
+  json summary = {{"text", s.text},
+                  {"dlcc_given_path_kg", Number(s.given_path_kg)},
+                  {"headline_dlcc_kg", Number(s.headline_kg)},
+                  {"headline", s.headline},
+                  {"headline_kind", engine::ToString(s.headline_kind)}};
   if (optimal != nullptr) {
     out["optimal"] = OptimalToJson(job, *optimal);
     if (optimal->ipopt) out["crosscheck"] = CrosscheckToJson(*optimal);
     if (optimal->refined) out["refined"] = RefinedToJson(job, *optimal->refined, optimal->mesh_study);
-    if (optimal->best >= 0) {
-      const double best = optimal->agreement.best_kg;
-      summary["dlcc_optimal_kg"] = best;
-      // The refined DLCC is the number the continuous robot bears out: the headline when it exists.
-      const bool refined = optimal->refined &&
-                           optimal->refined->result.status == engine::IlpStatus::kConverged;
-      summary["dlcc_refined_kg"] = refined ? json(optimal->refined->result.trajectory.m_l) : json(nullptr);
-      summary["headline_dlcc_kg"] = refined ? optimal->refined->result.trajectory.m_l : best;
-      summary["headline"] = refined ? "refined" : "optimal (explicit Euler)";
-      if (given_path.dlcc_kg > 0.0) {
-        summary["gain_percent"] = 100.0 * (best - given_path.dlcc_kg) / given_path.dlcc_kg;
-      }
-    } else {
-      summary["dlcc_optimal_kg"] = nullptr;
+    summary["dlcc_optimal_kg"] = Optional(s.optimal_kg);
+    summary["optimal_verified"] = optional_bool(s.optimal_verified);
+    summary["dlcc_refined_kg"] = Optional(s.refined_kg);
+    summary["refined_verified"] = optional_bool(s.refined_verified);
+    summary["max_path_deviation_m"] = Optional(s.max_path_deviation_m);
+    summary["optimum_failure"] = s.optimum_failure ? ViolationToJson(job, *s.optimum_failure) : json(nullptr);
+    if (s.optimal_kg && given_path.dlcc_kg > 0.0) {
+      summary["gain_percent"] = 100.0 * (*s.optimal_kg - given_path.dlcc_kg) / given_path.dlcc_kg;
     }
     summary["agreement"] = optimal->agreement.verdict;
   }
@@ -167,7 +165,7 @@ json History(const engine::IlpResult& r) {
 }
 
 // The series of a discrete trajectory: nodes 0..m for states, 0..m-1 for torques, q'' (= f),
-// ZMP, and m-1 finite-difference jerks.
+// ZMP, and the m interval jerks (engine::IntervalJerks) at the interval midpoints.
 json TrajectoryToJson(const Job& job, const engine::DiscreteTrajectory& t) {
   const engine::Model& model = job.model;
   const int m = t.intervals(), n = model.dof();
@@ -183,9 +181,12 @@ json TrajectoryToJson(const Job& job, const engine::DiscreteTrajectory& t) {
   out["q_rad"] = Rows(t.q);
   out["qd_rad_s"] = Rows(t.qd);
   out["qdd_rad_s2"] = Rows(qdd);
-  std::vector<Eigen::VectorXd> jerk, lower, upper;
-  for (int j = 0; j + 2 <= m; ++j) jerk.push_back((t.qd[j + 2] - 2.0 * t.qd[j + 1] + t.qd[j]) / (p * p));
-  out["qddd_rad_s3"] = Rows(jerk);
+  // The jerk a limit bounds, each interval's mean q''' (engine::IntervalJerks), at its midpoint.
+  std::vector<Eigen::VectorXd> lower, upper;
+  std::vector<double> midpoints;
+  for (int j = 0; j < m; ++j) midpoints.push_back((j + 0.5) * p);
+  out["qddd_rad_s3"] = Rows(engine::IntervalJerks(model, t));
+  out["qddd_t_s"] = midpoints;
   for (int j = 0; j < m; ++j) {
     Eigen::VectorXd lo(n), hi(n);
     for (int i = 0; i < n; ++i) {
@@ -216,22 +217,23 @@ json TrajectoryToJson(const Job& job, const engine::DiscreteTrajectory& t) {
   return out;
 }
 
-json VerificationToJson(const Job& job, const engine::VerifyResult& v) {
-  const std::vector<std::string>& joints = job.model.active_joint_names;
-  auto violation = [&](const engine::Violation& w) {
-    return json{{"constraint", w.constraint}, {"joint", w.joint >= 0 ? json(joints[w.joint]) : json(nullptr)},
-                {"time_s", w.time_s}, {"side", w.side}, {"value", w.value}};
-  };
+json VerificationToJson(const Job& job, const engine::VerifyResult& v, double tolerance) {
+  auto violation = [&](const engine::Violation& w) { return ViolationToJson(job, w); };
   json worst = json::array();
   for (const engine::Violation& w : v.worst) worst.push_back(violation(w));
-  json out = {{"ok", v.ok},
+  json failures = json::array();
+  for (const engine::Violation& w : v.failures) failures.push_back(violation(w));
+  json out = {{"verified", v.verified},
+              {"integrated", v.integrated},
+              {"tolerance", tolerance},
+              {"failures", failures},
               {"message", v.message},
               {"hold", job.optimal.verify_options.hold == engine::TorqueHold::kZeroOrder ? "zoh" : "linear"},
               {"final_state_error", v.final_state_error},
               {"final_q_error_rad", std::vector<double>(v.final_q_error_rad.data(), v.final_q_error_rad.data() + v.final_q_error_rad.size())},
               {"final_qd_error_rad_s", std::vector<double>(v.final_qd_error_rad_s.data(), v.final_qd_error_rad_s.data() + v.final_qd_error_rad_s.size())},
               {"max_violation", v.max_violation.value},
-              {"where", violation(v.max_violation)},
+              {"where", v.max_violation.constraint.empty() ? json(nullptr) : violation(v.max_violation)},
               {"worst", worst},
               {"integrator", {{"steps", v.steps}, {"rhs_evaluations", v.rhs_evaluations},
                               {"jacobian_evaluations", v.jacobian_evaluations},
@@ -240,6 +242,17 @@ json VerificationToJson(const Job& job, const engine::VerifyResult& v) {
 }
 
 }  // namespace
+
+json ViolationToJson(const Job& job, const engine::Violation& w) {
+  const std::vector<std::string>& joints = job.model.active_joint_names;
+  return json{{"constraint", w.constraint},
+              {"joint", w.joint >= 0 && w.joint < static_cast<int>(joints.size()) ? json(joints[w.joint]) : json(nullptr)},
+              {"time_s", w.time_s},
+              {"side", w.side},
+              {"value", Number(w.value)},
+              {"limit", w.constraint == "final_state" ? json(nullptr) : Number(w.limit)},
+              {"description", engine::DescribeViolation(job.model, w)}};
+}
 
 json OptimalToJson(const Job& job, const engine::OptimalStudyResult& study) {
   json out;
@@ -293,7 +306,9 @@ json OptimalToJson(const Job& job, const engine::OptimalStudyResult& study) {
     post_check("jerk", only);
   }
   if (!post.empty()) out["post_check"] = post;
-  if (study.verification) out["verification"] = VerificationToJson(job, *study.verification);
+  if (study.verification) {
+    out["verification"] = VerificationToJson(job, *study.verification, job.optimal.refine_tolerance);
+  }
   return out;
 }
 
@@ -301,7 +316,9 @@ json RefinedToJson(const Job& job, const engine::RefinedResult& refined,
                    const std::vector<engine::MeshPoint>& mesh_study) {
   const engine::IlpResult& r = refined.result;
   json out;
-  out["status"] = engine::ToString(r.status);
+  // Not "converged" unless the continuous optimum reached refine.tolerance (engine::RefinedStatus).
+  out["status"] = engine::RefinedStatus(refined);
+  out["ilp_status"] = engine::ToString(r.status);
   out["stopped_by"] = r.stopped_by;
   out["dlcc_kg"] = r.trajectory.m_l;
   out["iterations"] = r.iterations;
@@ -311,7 +328,15 @@ json RefinedToJson(const Job& job, const engine::RefinedResult& refined,
   out["hold"] = job.optimal.refine_ilp.transition.linear_hold ? "linear" : "zoh";
   out["time_s"] = refined.time_s;
   out["explanation"] = r.explanation;
-  out["max_violation"] = r.max_violation;
+  // The refined optimum's largest violation is the continuous verification's (the Euler check
+  // of IlpResult::max_violation measures another model), named.
+  if (refined.verification && !refined.verification->max_violation.constraint.empty()) {
+    out["max_violation"] = Number(refined.verification->max_violation.value);
+    out["worst_constraint"] = ViolationToJson(job, refined.verification->max_violation);
+  } else {
+    out["max_violation"] = nullptr;
+    out["worst_constraint"] = nullptr;
+  }
   out["history"] = History(r);
   if (!mesh_study.empty()) {
     json points = json::array();
@@ -332,7 +357,7 @@ json RefinedToJson(const Job& job, const engine::RefinedResult& refined,
   out["trajectory"] = TrajectoryToJson(job, r.trajectory);
   if (refined.verification) {
     out["final_state_error"] = refined.verification->final_state_error;
-    out["verification"] = VerificationToJson(job, *refined.verification);
+    out["verification"] = VerificationToJson(job, *refined.verification, job.optimal.refine_tolerance);
   }
   return out;
 }

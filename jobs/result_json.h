@@ -8,6 +8,7 @@
 
 #include "engine/given_path/given_path.h"
 #include "engine/study/optimal_study.h"
+#include "engine/study/study_summary.h"
 #include "jobs/job.h"
 
 namespace dlcc::jobs {
@@ -17,6 +18,8 @@ struct Timings {
   double optimal_s = 0.0;
 };
 
+// {constraint, joint (name or null), time_s, side, value, limit, description}.
+nlohmann::json ViolationToJson(const Job& job, const engine::Violation& violation);
 nlohmann::json GivenPathToJson(const Job& job, const engine::GivenPathResult& result);
 nlohmann::json OptimalToJson(const Job& job, const engine::OptimalStudyResult& study);
 // {"ipopt": {dlcc_kg, status, relative_difference, ..., "cold": {...}}} (warm at the top level).

@@ -113,16 +113,20 @@ std::string SweepReportHtml(const nlohmann::json& summary, const std::string& st
   html << "<h2>Jobs</h2><table><tr><th>#</th><th class=\"l\">job</th>";
   for (const auto& pointer : summary["parameters"]) html << "<th>" << Escape(pointer.get<std::string>()) << "</th>";
   html << "<th class=\"l\">status</th><th>DLCC I kg</th><th>DLCC II kg</th><th>refined kg</th>"
-          "<th>headline kg</th><th>run s</th><th class=\"l\">agreement</th></tr>";
+          "<th>headline kg</th><th class=\"l\">headline is</th><th>run s</th><th class=\"l\">agreement</th></tr>";
   for (const auto& row : rows) {
     html << "<tr><td>" << Text(row["job_index"]) << "</td><td class=\"l\">" << Escape(Text(row["job_id"])) << "</td>";
     for (const auto& pointer : summary["parameters"]) {
       html << "<td>" << Escape(Text(row["values"].value(pointer.get<std::string>(), nlohmann::json()))) << "</td>";
     }
     html << "<td class=\"l\">" << Escape(Text(row["status"])) << "</td>";
-    for (const char* key : {"dlcc_given_path_kg", "dlcc_optimal_kg", "dlcc_refined_kg", "headline_dlcc_kg", "run_s"}) {
+    for (const char* key : {"dlcc_given_path_kg", "dlcc_optimal_kg", "dlcc_refined_kg", "headline_dlcc_kg"}) {
       html << "<td>" << Text(row[key]) << "</td>";
     }
+    // Which kind of number the headline is, and a warning when the refined optimum did not verify.
+    html << "<td class=\"l\">" << Escape(Text(row.value("headline_kind", nlohmann::json())))
+         << (row.value("refined_verified", nlohmann::json()) == false ? " (refined not verified)" : "") << "</td>";
+    html << "<td>" << Text(row["run_s"]) << "</td>";
     html << "<td class=\"l\">" << Escape(Text(row["agreement"])) << "</td></tr>";
   }
   html << "</table><p>Each job's own archive under jobs/ has its report.html with every figure.</p>"

@@ -1270,7 +1270,7 @@ paths:
             text/csv:
               schema:
                 type: string
-                description: "Header `job_index,job_id,<pointer>...,status,dlcc_given_path_kg,dlcc_optimal_kg,dlcc_refined_kg,headline_dlcc_kg,agreement,run_s,error_code`, then one line per job."
+                description: "Header `job_index,job_id,<pointer>...,status,dlcc_given_path_kg,dlcc_optimal_kg,dlcc_refined_kg,headline_dlcc_kg,headline_kind,refined_verified,agreement,run_s,error_code`, then one line per job."
         "400":
           $ref: "#/components/responses/InvalidParameter"
         "401":
@@ -3246,6 +3246,8 @@ components:
         - dlcc_optimal_kg
         - dlcc_refined_kg
         - headline_dlcc_kg
+        - headline_kind
+        - refined_verified
         - agreement
         - run_s
         - error_code
@@ -3271,8 +3273,14 @@ components:
           description: DLCC of the refined (continuous-time) optimum, kg.
           type: [number, "null"]
         headline_dlcc_kg:
-          description: The result's headline DLCC, kg.
+          description: The result's headline DLCC, kg, always a verified value (see headline_kind).
           type: [number, "null"]
+        headline_kind:
+          description: "Which number the headline is: given_path (DLCC I on the job's own path), refined (the refined optimum, verified in continuous time) or optimal_euler (the Euler optimum, verified); null for a job without a result."
+          type: [string, "null"]
+        refined_verified:
+          description: Whether the refined optimum is verified in continuous time; null when there is none.
+          type: [boolean, "null"]
         agreement:
           description: The starts' agreement verdict.
           type: [string, "null"]

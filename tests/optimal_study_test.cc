@@ -108,7 +108,23 @@ TEST(Refinement, KeepsEveryConstraintOnTheDenseOutput) {
     dense.checks_per_interval = 4 * options.verify_options.checks_per_interval;
     const engine::VerifyResult again =
         engine::VerifyTrajectory(job.model, job.constraints, study.refined->result.trajectory, dense);
-    ASSERT_TRUE(again.ok) << name << ": " << again.message;
+    ASSERT_TRUE(again.integrated) << name << ": " << again.message;
+    // The jerk series a result reports (engine::IntervalJerks) is the quantity the verification
+    // holds against the limit: their worst values agree (the verification's q'' at the nodes
+    // comes from the integrated state, within 1e-8 of the nodes).
+    if (job.constraints.jerk_max_rad_s3) {
+      const Eigen::VectorXd& limit = *job.constraints.jerk_max_rad_s3;
+      const std::vector<Eigen::VectorXd> jerks = engine::IntervalJerks(job.model, study.refined->result.trajectory);
+      ASSERT_EQ(static_cast<int>(jerks.size()), options.intervals);
+      double worst = -1e300;
+      for (const Eigen::VectorXd& jerk : jerks) worst = std::max(worst, (jerk.cwiseAbs() - limit).maxCoeff());
+      const engine::Violation* verified = nullptr;
+      for (const engine::Violation& v : study.refined->verification->worst) {
+        if (v.constraint == "jerk") verified = &v;
+      }
+      ASSERT_NE(verified, nullptr) << name;
+      EXPECT_NEAR(worst, verified->value, 1e-6 * limit.maxCoeff()) << name;
+    }
     const size_t kinds = 2 + (job.constraints.zmp ? 1 : 0) + (job.constraints.jerk_max_rad_s3 ? 1 : 0);
     EXPECT_EQ(again.worst.size(), kinds) << name;
     for (const engine::Violation& v : again.worst) {
@@ -172,14 +188,14 @@ TEST(Refinement, LinearHoldRefinesToTheToleranceUnderItsOwnHold) {
   dense.checks_per_interval = 40;
   const engine::DiscreteTrajectory& refined = study.refined->result.trajectory;
   const engine::VerifyResult again = engine::VerifyTrajectory(job.model, job.constraints, refined, dense);
-  ASSERT_TRUE(again.ok) << again.message;
+  ASSERT_TRUE(again.integrated) << again.message;
   EXPECT_LT(again.final_state_error, 1e-6) << again.message;
   // Under this hold q''' is a function inside the intervals and its rows sit at the check points;
   // between them a second-order residual remains (6.6e-5 of the jerk limit seen at 4x the points).
   EXPECT_LE(again.max_scaled_violation, 2e-4) << again.message;
   dense.hold = engine::TorqueHold::kZeroOrder;
   const engine::VerifyResult held = engine::VerifyTrajectory(job.model, job.constraints, refined, dense);
-  ASSERT_TRUE(held.ok) << held.message;
+  ASSERT_TRUE(held.integrated) << held.message;
   EXPECT_GT(held.final_state_error, 1e-4) << "the linear-hold optimum should miss under the held torque";
   std::printf("linear hold: refined %.6f kg (Euler %.6f kg), %d rounds, %.2f s; final-state error "
               "%.2g under its hold, %.2g under the zero-order hold\n",
@@ -232,7 +248,7 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
   adams.atol = 1e-15;
   const engine::VerifyResult again = engine::VerifyTrajectory(
       job.model, job.constraints, run.study.refined->result.trajectory, adams);
-  ASSERT_TRUE(again.ok) << again.message;
+  ASSERT_TRUE(again.integrated) << again.message;
   EXPECT_LT(again.final_state_error, 1e-6) << again.message;
   std::printf("%s: Euler final-state error %.3g, refined %.3g kg with final-state error %.3g\n",
               GetParam().c_str(), run.study.verification->final_state_error,

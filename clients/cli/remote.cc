@@ -143,10 +143,12 @@ void PrintJob(const Json& job) {
   std::cout << "\n";
   if (job.contains("summary")) {
     const Json& s = job["summary"];
+    // The user's path first, then the optimum with its continuous-time verdict (summary.text).
+    if (s.contains("text") && s["text"].is_string()) std::cout << "  " << s["text"].get<std::string>() << "\n";
     std::cout << "  DLCC I " << Number(s.value("dlcc_given_path_kg", Json())) << " kg, DLCC II "
               << Number(s.value("dlcc_optimal_kg", Json())) << " kg, refined "
               << Number(s.value("dlcc_refined_kg", Json())) << " kg; headline "
-              << Number(s.value("headline_dlcc_kg", Json())) << " kg (" << s.value("headline", "") << ")\n";
+              << Number(s.value("headline_dlcc_kg", Json())) << " kg, " << s.value("headline", "") << "\n";
     if (s.contains("agreement")) std::cout << "  " << s.value("agreement", "") << "\n";
   }
   if (job.contains("error") && job["error"].is_object()) {

@@ -1199,6 +1199,18 @@ std::vector<Eigen::VectorXd> NodeAccelerations(const Model& model, const Discret
   return qdd;
 }
 
+std::vector<Eigen::VectorXd> IntervalJerks(const Model& model, const DiscreteTrajectory& t) {
+  const int m = t.intervals();
+  std::vector<Eigen::VectorXd> qdd = NodeAccelerations(model, t);
+  DynamicsData data(model);
+  Eigen::VectorXd end(model.dof());
+  ForwardDynamics(model, data, t.q[m], t.qd[m], t.tau[m - 1], t.m_l, end);
+  qdd.push_back(end);
+  std::vector<Eigen::VectorXd> jerk;
+  for (int j = 0; j < m; ++j) jerk.push_back((qdd[j + 1] - qdd[j]) / t.step_s());
+  return jerk;
+}
+
 DiscreteCheck CheckDiscrete(const Model& model, const ConstraintSet& constraints,
                             const DiscreteTrajectory& t) {
   DiscreteCheck check;

@@ -222,23 +222,25 @@ class Checker {
     }
     for (int i = 0; i < n; ++i) {
       if (applies_[kTorque]) {
-        Note(kTorque, tau[i] - model_.motors[i].UpperTorque(qd[i]), i, t, "upper");
-        Note(kTorque, model_.motors[i].LowerTorque(qd[i]) - tau[i], i, t, "lower");
+        const double upper = model_.motors[i].UpperTorque(qd[i]), lower = model_.motors[i].LowerTorque(qd[i]);
+        Note(kTorque, tau[i] - upper, i, t, "upper", upper);
+        Note(kTorque, lower - tau[i], i, t, "lower", lower);
       }
       if (applies_[kLimits]) {
         if (std::isfinite(model_.q_upper_rad[i])) {
-          Note(kLimits, q[i] - model_.q_upper_rad[i], i, t, "upper");
+          Note(kLimits, q[i] - model_.q_upper_rad[i], i, t, "upper", model_.q_upper_rad[i]);
         }
         if (std::isfinite(model_.q_lower_rad[i])) {
-          Note(kLimits, model_.q_lower_rad[i] - q[i], i, t, "lower");
+          Note(kLimits, model_.q_lower_rad[i] - q[i], i, t, "lower", model_.q_lower_rad[i]);
         }
       }
-      if (applies_[kJerkKind]) Jerk(jerk_[i], i, t);
+      // The pointwise q''' is a limit only where it is a function (the linear hold; verify.h).
+      if (applies_[kJerkKind] && smooth_jerk_) Jerk(jerk_[i], i, t);
     }
     if (applies_[kZmpKind]) {
       const double x = ComputeZmp(model_, data_, q, qd, qdd_).X(m_l_);
-      Note(kZmpKind, x - model_.support->UpperX(), -1, t, "upper");
-      Note(kZmpKind, model_.support->LowerX() - x, -1, t, "lower");
+      Note(kZmpKind, x - model_.support->UpperX(), -1, t, "upper", model_.support->UpperX());
+      Note(kZmpKind, model_.support->LowerX() - x, -1, t, "lower", model_.support->LowerX());
     }
   }
 
@@ -264,10 +266,11 @@ class Checker {
 
  private:
   void Jerk(double jerk, int i, double t) {
-    Note(kJerkKind, std::abs(jerk) - (*constraints_.jerk_max_rad_s3)[i], i, t,
-         jerk >= 0.0 ? "upper" : "lower");
+    const double limit = (*constraints_.jerk_max_rad_s3)[i];
+    Note(kJerkKind, std::abs(jerk) - limit, i, t, jerk >= 0.0 ? "upper" : "lower",
+         jerk >= 0.0 ? limit : -limit);
   }
-  void Note(Kind kind, double value, int joint, double t, const char* side) {
+  void Note(Kind kind, double value, int joint, double t, const char* side, double limit) {
     Violation& w = worst_[kind];
     if (value > w.value || std::isnan(value)) {
       if (std::isnan(w.value)) return;  // the first NaN stays: it is the one to report
@@ -275,6 +278,7 @@ class Checker {
       w.joint = joint;
       w.time_s = t;
       w.side = side;
+      w.limit = limit;
     }
     if (inside_ != nullptr && (kind != kJerkKind || smooth_jerk_)) {
       Violation v;
@@ -283,6 +287,7 @@ class Checker {
       v.joint = joint;
       v.time_s = t;
       v.side = side;
+      v.limit = limit;
       const double scaled = value / Scale(model_, constraints_, v);
       if (scaled > inside_->scaled) {
         inside_->scaled = scaled;
@@ -344,6 +349,26 @@ std::string CheckInputs(const Model& model, const ConstraintSet& constraints,
 
 }  // namespace
 
+std::string DescribeViolation(const Model& model, const Violation& v) {
+  std::ostringstream text;
+  text.precision(4);
+  const std::string joint = v.joint >= 0 && v.joint < model.dof() ? " " + model.active_joint_names[v.joint] : "";
+  if (v.constraint == "final_state") {
+    text << "the end state misses the target" << joint << " " << v.side << " by " << std::abs(v.value)
+         << (v.side == "velocity" ? " rad/s" : " rad");
+    return text.str();
+  }
+  const char* unit = v.constraint == "torque_speed" ? " N m"
+                     : v.constraint == "joint_limits" ? " rad"
+                     : v.constraint == "zmp"          ? " m"
+                                                      : " rad/s^3";
+  text << v.constraint << " " << v.side << joint << " at t = " << v.time_s << " s "
+       << (v.value > 0.0 ? "exceeds its limit by " : "is within its limit by ") << std::abs(v.value)
+       << unit;
+  if (v.limit != 0.0) text << " (bound " << v.limit << unit << ")";
+  return text.str();
+}
+
 bool VerifyOptions::IsValid(std::string* why) const {
   auto fail = [why](std::string message) {
     if (why != nullptr) *why = std::move(message);
@@ -363,6 +388,7 @@ bool VerifyOptions::IsValid(std::string* why) const {
     return fail(got("max_steps_per_interval must be >= 1",
                     static_cast<double>(max_steps_per_interval)));
   }
+  if (!(tolerance > 0.0) || !std::isfinite(tolerance)) return fail(got("tolerance must be > 0", tolerance));
   if (hold != TorqueHold::kZeroOrder && hold != TorqueHold::kLinear) return fail("unknown hold");
   if (method != IntegratorMethod::kBdf && method != IntegratorMethod::kAdams) {
     return fail("unknown method");
@@ -391,7 +417,7 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
 
   Cvodes cv;
   auto fail = [&](const std::string& what) {
-    result.ok = false;
+    result.integrated = false;
     result.message = what;
     result.worst = checker.Worst();
     result.time_s = elapsed();
@@ -487,7 +513,7 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
   }
   record(profile.Node(m));
 
-  result.ok = true;
+  result.integrated = true;
   result.final_q_error_rad = x.head(n) - trajectory.q[m];
   result.final_qd_error_rad_s = x.tail(n) - trajectory.qd[m];
   result.final_state_error = std::max(result.final_q_error_rad.cwiseAbs().maxCoeff(),
@@ -502,20 +528,46 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
       largest = scaled;
     }
   }
+  if (!result.max_violation.constraint.empty()) result.max_scaled_violation = largest;
+  // The verdict: every kind within the tolerance of its natural size, and the end state met.
+  std::vector<std::pair<double, Violation>> failing;
+  for (const Violation& v : result.worst) {
+    const double scaled = v.value / Scale(model, constraints, v);
+    if (!(scaled <= options.tolerance)) failing.push_back({scaled, v});
+  }
+  for (int i = 0; i < n; ++i) {
+    for (const bool speed : {false, true}) {
+      const double error = speed ? result.final_qd_error_rad_s[i] : result.final_q_error_rad[i];
+      if (std::abs(error) <= options.tolerance) continue;
+      Violation v;
+      v.constraint = "final_state";
+      v.joint = i;
+      v.time_s = trajectory.duration_s;
+      v.side = speed ? "velocity" : "position";
+      v.value = error;
+      v.limit = 0.0;
+      failing.push_back({std::abs(error), v});
+    }
+  }
+  std::stable_sort(failing.begin(), failing.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  for (auto& [scaled, v] : failing) result.failures.push_back(std::move(v));
+  result.verified = result.failures.empty();
   std::ostringstream text;
   text.precision(4);
-  text << "Integrated " << m << " intervals ("
+  text << (result.verified ? "Verified" : "Not verified") << ": integrated " << m << " intervals ("
        << (options.hold == TorqueHold::kZeroOrder ? "zero-order" : "linear") << " hold, "
        << (options.method == IntegratorMethod::kBdf ? "BDF" : "Adams") << ", " << result.steps
-       << " steps): the end state misses the last node by " << result.final_state_error << ".";
-  if (!result.max_violation.constraint.empty()) {
-    const Violation& v = result.max_violation;
-    text << (v.value > 0.0 ? " Worst violation: " : " No constraint violated; smallest margin: ")
-         << v.constraint << " " << v.side;
-    if (v.joint >= 0) text << " " << model.active_joint_names[v.joint];
-    text << " at t = " << v.time_s << " s (" << v.value << ").";
+       << " steps); the end state misses the last node by " << result.final_state_error;
+  if (result.verified) {
+    text << " and every constraint holds within " << options.tolerance << " of its natural size.";
+  } else {
+    text << ". " << DescribeViolation(model, result.failures.front()) << ".";
+    if (result.failures.size() > 1) text << " " << result.failures.size() - 1 << " more failing.";
   }
-  if (!result.max_violation.constraint.empty()) result.max_scaled_violation = largest;
+  if (result.verified && !result.max_violation.constraint.empty()) {
+    text << " Closest to its limit: " << DescribeViolation(model, result.max_violation) << ".";
+  }
   result.message = text.str();
   result.time_s = elapsed();
   return result;

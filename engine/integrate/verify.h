@@ -9,16 +9,18 @@
 //   torque_speed  tau(t) - (k1 - k2 q'(t)) and (-k1 - k2 q'(t)) - tau(t), N m, per joint;
 //   joint_limits  q(t) - q_max and q_min - q(t), rad, per joint with a finite limit;
 //   zmp           x_zmp - (ankle + toe) and (ankle - heel) - x_zmp, m, with q'' = f at that point;
-//   jerk          |q'''| - limit, rad/s^3, per joint, two ways: (a) at every check point the exact
-//                 q'''(t) = d/dt f = df/dq q' + df/dq' q'' + df/dtau tau'(t) of the smooth piece;
-//                 (b) per interval j the change of q'' from node to node, divided by p,
-//                 (q''(t_j+1 +) - q''(t_j +)) / p (at the last node q''(T-)), stamped at the
-//                 interval's midpoint. Under the zero-order hold q'' jumps at every node, so q'''
-//                 holds impulses that (a) cannot see; (b) spreads each jump over one interval, is
-//                 exactly the ILP's finite-difference jerk row (ilp.h) evaluated on the continuous
-//                 solution, and unlike a difference quotient over the check points does not grow
-//                 when checks_per_interval does. Under the linear hold q'' is continuous and (b) is
-//                 an average of (a).
+//   jerk          |q'''| - limit, rad/s^3, per joint. What a jerk limit bounds depends on the hold:
+//                 (b) always: per interval j the mean q''' over it, the change of q'' from node to
+//                 node divided by p, (q''(t_j+1 +) - q''(t_j +)) / p (at the last node q''(T-)),
+//                 stamped at the interval's midpoint. It is exactly the ILP's jerk row (ilp.h)
+//                 evaluated on the continuous solution, and unlike a difference quotient over the
+//                 check points does not grow when checks_per_interval does.
+//                 (a) under the linear hold only: at every check point the exact q'''(t) = d/dt f =
+//                 df/dq q' + df/dq' q'' + df/dtau tau'(t), a function there since q'' is
+//                 continuous (the refinement's LP bounds it too); (b) is then an average of (a).
+//                 Under the zero-order hold q'' jumps at every node, so the pointwise q''' holds
+//                 impulses that no finite limit bounds: the limit is on the interval mean (b),
+//                 the quantity the ILP constrains, and the pointwise value is not a limit there.
 // At a node the torque has two values under the zero-order hold; both sides are checked.
 //
 // The integration runs interval by interval: the torque (or its slope) is discontinuous at the
@@ -64,15 +66,22 @@ struct VerifyOptions {
   int checks_per_interval = 10;
   // CVODES steps allowed per interval before it gives up (mxstep), >= 1.
   long max_steps_per_interval = 100000;
+  // What "verified" allows, > 0: the continuous final-state error (rad and rad/s) and every
+  // violation over its constraint's natural size (see max_violation) at most this.
+  double tolerance = 1e-6;
   bool IsValid(std::string* why) const;
 };
 
 struct Violation {
   double value = 0.0;       // > 0 is a violation, <= 0 a margin, in the constraint's unit
-  std::string constraint;   // "torque_speed", "joint_limits", "zmp" or "jerk"
+  // "torque_speed", "joint_limits", "zmp", "jerk", or (VerifyResult::failures only)
+  // "final_state": the continuous end state misses the target (value in rad or rad/s).
+  std::string constraint;
   int joint = -1;           // dof index; -1 for the ZMP
   double time_s = 0.0;
-  std::string side;         // "upper" or "lower"
+  std::string side;         // "upper" or "lower"; for final_state "position" or "velocity"
+  double limit = 0.0;       // what the value is measured against (0 for a final-state error): the
+                            // bound itself (stall torque, joint limit, support edge, jerk limit)
 };
 
 // The worst violation strictly inside one interval (at a check point between its nodes) among
@@ -86,8 +95,16 @@ struct InteriorViolation {
 };
 
 struct VerifyResult {
-  bool ok = false;          // the integration reached T (the constraints may still be violated)
-  std::string message;      // a sentence for people: the outcome, or why it failed
+  bool integrated = false;  // the integration reached T (the constraints may still be violated)
+  // The trajectory is valid in continuous time: it integrated, its end state meets the target,
+  // and every constraint holds on the dense output, each within options.tolerance (see failures).
+  bool verified = false;
+  // Why not verified: every constraint kind whose worst value exceeds the tolerance (scaled by
+  // its natural size), and the final state when it misses, largest scaled first; empty when
+  // verified or when the integration failed (message says why).
+  std::vector<Violation> failures;
+  std::string message;      // a sentence for people: the verdict and the worst failure, or why
+                            // the integration failed
   // The continuous end state minus the trajectory's last node (the target), dof entries each.
   Eigen::VectorXd final_q_error_rad, final_qd_error_rad_s;
   double final_state_error = 0.0;  // max abs of both (rad and rad/s mixed, as METHOD reports)
@@ -109,10 +126,14 @@ struct VerifyResult {
   double time_s = 0.0;  // wall clock of the call
 };
 
+// "jerk upper joint3 at t = 1.2 s exceeds its limit by 365.9 rad/s^3 (limit 80 rad/s^3)": a
+// Violation (or a margin, value <= 0) in words, with its unit.
+std::string DescribeViolation(const Model& model, const Violation& violation);
+
 // Integrates `trajectory`'s torque profile (m >= 1 intervals, m + 1 nodes of model.dof() entries,
 // payload trajectory.m_l) over its duration and checks `constraints` in continuous time. Bad
-// options or an inconsistent trajectory give ok = false with the reason in message, as does an
-// integration failure (then the solution and statistics up to the failure are kept).
+// options or an inconsistent trajectory give integrated = false with the reason in message, as
+// does an integration failure (then the solution and statistics up to the failure are kept).
 VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constraints,
                               const DiscreteTrajectory& trajectory,
                               const VerifyOptions& options = {});

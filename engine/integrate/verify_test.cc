@@ -82,7 +82,7 @@ const Violation* Find(const VerifyResult& r, const std::string& kind) {
 void Print(const char* label, const VerifyResult& r) {
   std::printf("%s: ok %d, final-state error %.3e (q %.3e rad, qd %.3e rad/s), %ld steps, %ld rhs, "
               "%ld jac, %ld err-test fails, %.3f s\n",
-              label, r.ok, r.final_state_error,
+              label, r.integrated, r.final_state_error,
               r.final_q_error_rad.size() ? r.final_q_error_rad.cwiseAbs().maxCoeff() : 0.0,
               r.final_qd_error_rad_s.size() ? r.final_qd_error_rad_s.cwiseAbs().maxCoeff() : 0.0,
               r.steps, r.rhs_evaluations, r.jacobian_evaluations, r.error_test_failures, r.time_s);
@@ -103,7 +103,7 @@ TEST(Verify, EndStateErrorOfASampledSmoothMotionShrinksAtSecondOrder) {
     const DiscreteTrajectory t = Sampled(model, motion, m, true);
     VerifyOptions options;
     const VerifyResult r = VerifyTrajectory(model, constraints, t, options);
-    ASSERT_TRUE(r.ok) << r.message;
+    ASSERT_TRUE(r.integrated) << r.message;
     Print(("smooth zoh m=" + std::to_string(m)).c_str(), r);
     errors[k] = r.final_state_error;
     ASSERT_EQ(r.t_s.size(), static_cast<size_t>(m * (options.checks_per_interval + 1) + 1));
@@ -151,10 +151,10 @@ TEST(Verify, AdamsAgreesWithBdfAndLinearHoldConverges) {
   tight.atol = 1e-14;
   adams.method = IntegratorMethod::kAdams;
   const VerifyResult reference = VerifyTrajectory(model, {}, zoh, tight);
-  ASSERT_TRUE(reference.ok) << reference.message;
+  ASSERT_TRUE(reference.integrated) << reference.message;
   for (const VerifyOptions& options : {bdf, adams}) {
     const VerifyResult r = VerifyTrajectory(model, {}, zoh, options);
-    ASSERT_TRUE(r.ok) << r.message;
+    ASSERT_TRUE(r.integrated) << r.message;
     const double dq = (r.final_q_error_rad - reference.final_q_error_rad).cwiseAbs().maxCoeff();
     const double dqd =
         (r.final_qd_error_rad_s - reference.final_qd_error_rad_s).cwiseAbs().maxCoeff();
@@ -170,7 +170,7 @@ TEST(Verify, AdamsAgreesWithBdfAndLinearHoldConverges) {
   for (int k = 0; k < 2; ++k) {
     const VerifyResult r =
         VerifyTrajectory(model, {}, Sampled(model, motion, k == 0 ? 100 : 400, false), linear);
-    ASSERT_TRUE(r.ok) << r.message;
+    ASSERT_TRUE(r.integrated) << r.message;
     errors[k] = r.final_state_error;
   }
   std::printf("linear hold, torques at the nodes: error m=100 %.3e, m=400 %.3e\n", errors[0],
@@ -192,7 +192,7 @@ TEST(Verify, JerkIsTheMotionsOwnUnderBothHolds) {
     options.hold = hold;
     const DiscreteTrajectory t = Sampled(model, motion, 400, hold == TorqueHold::kZeroOrder);
     const VerifyResult r = VerifyTrajectory(model, constraints, t, options);
-    ASSERT_TRUE(r.ok) << r.message;
+    ASSERT_TRUE(r.integrated) << r.message;
     const Violation* jerk = Find(r, "jerk");
     ASSERT_NE(jerk, nullptr);
     std::printf("%s hold: continuous peak jerk %.4f rad/s^3 (motion %.4f) at t = %.4f s\n",
@@ -253,7 +253,7 @@ TEST(Verify, EulerOptimumMissesTheTargetInContinuousTime) {
                 best.trajectory.m_l, best.stopped_by.c_str(), best.iterations, best.max_violation);
     VerifyOptions verify;
     const VerifyResult r = VerifyTrajectory(job.model, job.constraints, best.trajectory, verify);
-    ASSERT_TRUE(r.ok) << r.message;
+    ASSERT_TRUE(r.integrated) << r.message;
     Print(("arm2-line Euler optimum m=" + std::to_string(grids[k]) + " zoh BDF").c_str(), r);
     std::printf("  q error [%+.4f %+.4f] rad, qd error [%+.4f %+.4f] rad/s\n",
                 r.final_q_error_rad[0], r.final_q_error_rad[1], r.final_qd_error_rad_s[0],
@@ -270,7 +270,7 @@ TEST(Verify, EulerOptimumMissesTheTargetInContinuousTime) {
     VerifyOptions adams;
     adams.method = IntegratorMethod::kAdams;
     const VerifyResult ra = VerifyTrajectory(job.model, job.constraints, best.trajectory, adams);
-    ASSERT_TRUE(ra.ok) << ra.message;
+    ASSERT_TRUE(ra.integrated) << ra.message;
     Print(("arm2-line Euler optimum m=" + std::to_string(grids[k]) + " zoh Adams").c_str(), ra);
     EXPECT_NEAR(ra.final_state_error, r.final_state_error, 1e-6 * (1.0 + r.final_state_error));
     // The miss is the dynamics', not the integrator's: fixed-step RK4 lands in the same place.
@@ -287,6 +287,56 @@ TEST(Verify, EulerOptimumMissesTheTargetInContinuousTime) {
   EXPECT_GT(errors[0], 1e-3);
 }
 
+// "Verified" means every stated constraint and the end state within the tolerance: a sampled
+// smooth motion misses its end by O(h^2), which a loose tolerance accepts and a tight one does
+// not (naming the final state); a jerk limit below the motion's own jerk fails as "jerk" with
+// its bound, one above it passes. Under the zero-order hold the limit is on each interval's
+// mean jerk, the change of q'' across it (verify.h), the same number the ILP's rows bound.
+TEST(Verify, VerifiedOnlyWhenEveryConstraintAndTheEndStateHold) {
+  const Model model = *BuildPreset("arm2");
+  const Quintic motion = Arm2Motion();
+  const DiscreteTrajectory t = Sampled(model, motion, 40, true);
+  ConstraintSet constraints;
+  constraints.torque_speed = false;  // the motion's own torques are not the question here
+  VerifyOptions loose;
+  loose.tolerance = 1e-2;
+  const VerifyResult ok = VerifyTrajectory(model, constraints, t, loose);
+  ASSERT_TRUE(ok.integrated) << ok.message;
+  EXPECT_GT(ok.final_state_error, 1e-6);
+  EXPECT_LT(ok.final_state_error, 1e-2);
+  EXPECT_TRUE(ok.verified) << ok.message;
+  EXPECT_TRUE(ok.failures.empty());
+  EXPECT_EQ(ok.message.rfind("Verified", 0), 0u) << ok.message;
+
+  const VerifyResult tight = VerifyTrajectory(model, constraints, t);  // tolerance 1e-6
+  ASSERT_TRUE(tight.integrated);
+  EXPECT_FALSE(tight.verified);
+  ASSERT_FALSE(tight.failures.empty());
+  EXPECT_EQ(tight.failures.front().constraint, "final_state");
+  EXPECT_NEAR(std::abs(tight.failures.front().value), tight.final_state_error, 1e-15);
+  EXPECT_EQ(tight.message.rfind("Not verified", 0), 0u) << tight.message;
+  EXPECT_NE(tight.message.find("the end state misses the target"), std::string::npos) << tight.message;
+
+  // The motion's largest mean jerk over an interval: close to max |q'''| = 60 |q1 - q0| / T^3.
+  const double largest = 60.0 * (motion.q1 - motion.q0).cwiseAbs().maxCoeff();
+  ConstraintSet jerk = constraints;
+  jerk.jerk_max_rad_s3 = VectorXd::Constant(2, 0.5 * largest);
+  const VerifyResult broken = VerifyTrajectory(model, jerk, t, loose);
+  ASSERT_TRUE(broken.integrated);
+  EXPECT_FALSE(broken.verified);
+  ASSERT_FALSE(broken.failures.empty());
+  const Violation& v = broken.failures.front();
+  EXPECT_EQ(v.constraint, "jerk");
+  EXPECT_DOUBLE_EQ(std::abs(v.limit), 0.5 * largest);
+  // The interval mean stays below the pointwise maximum and near it on 40 intervals (the torques
+  // are the midpoints', so the nodes' q'' lag half an interval: about 0.85 of it here).
+  EXPECT_GT(v.value + 0.5 * largest, 0.8 * largest);
+  EXPECT_LE(v.value + 0.5 * largest, largest * (1.0 + 1e-3));
+  EXPECT_NE(DescribeViolation(model, v).find("rad/s^3"), std::string::npos);
+  jerk.jerk_max_rad_s3 = VectorXd::Constant(2, 1.5 * largest);
+  EXPECT_TRUE(VerifyTrajectory(model, jerk, t, loose).verified);
+}
+
 TEST(Verify, BadOptionsAndInputsAreReportedNotCrashedOn) {
   const Model model = *BuildPreset("arm2");
   const DiscreteTrajectory t = Sampled(model, Arm2Motion(), 10, true);
@@ -296,34 +346,34 @@ TEST(Verify, BadOptionsAndInputsAreReportedNotCrashedOn) {
     std::string why;
     EXPECT_FALSE(options.IsValid(&why));
     const VerifyResult r = VerifyTrajectory(model, {}, t, options);
-    EXPECT_FALSE(r.ok);
+    EXPECT_FALSE(r.integrated);
     EXPECT_NE(r.message.find("rtol must be > 0"), std::string::npos) << r.message;
   }
   VerifyOptions options;
   options.atol = 0.0;
-  EXPECT_FALSE(VerifyTrajectory(model, {}, t, options).ok);
+  EXPECT_FALSE(VerifyTrajectory(model, {}, t, options).integrated);
   options = {};
   options.checks_per_interval = -1;
-  EXPECT_FALSE(VerifyTrajectory(model, {}, t, options).ok);
+  EXPECT_FALSE(VerifyTrajectory(model, {}, t, options).integrated);
   EXPECT_TRUE(VerifyOptions{}.IsValid(nullptr));
 
   DiscreteTrajectory short_nodes = t;
   short_nodes.q.pop_back();
   VerifyResult r = VerifyTrajectory(model, {}, short_nodes);
-  EXPECT_FALSE(r.ok);
+  EXPECT_FALSE(r.integrated);
   EXPECT_NE(r.message.find("nodes"), std::string::npos) << r.message;
 
   ConstraintSet zmp;
   zmp.zmp = true;  // arm2 has no support
   r = VerifyTrajectory(model, zmp, t);
-  EXPECT_FALSE(r.ok);
+  EXPECT_FALSE(r.integrated);
   EXPECT_NE(r.message.find("support"), std::string::npos) << r.message;
 
   // CVODES gives up (too much work): reported with its flag, statistics kept.
   options = {};
   options.max_steps_per_interval = 1;
   r = VerifyTrajectory(model, {}, t, options);
-  EXPECT_FALSE(r.ok);
+  EXPECT_FALSE(r.integrated);
   EXPECT_NE(r.message.find("CV_TOO_MUCH_WORK"), std::string::npos) << r.message;
   EXPECT_GT(r.steps, 0);
 }
@@ -340,7 +390,7 @@ TEST(Verify, SingularMassMatrixIsReportedNotCrashedOn) {
   DiscreteTrajectory t = Sampled(*BuildPreset("arm2"), Arm2Motion(), 10, true);
   t.m_l = 0.0;
   const VerifyResult r = VerifyTrajectory(model, {}, t);
-  EXPECT_FALSE(r.ok);
+  EXPECT_FALSE(r.integrated);
   EXPECT_NE(r.message.find("singular mass matrix"), std::string::npos) << r.message;
   std::printf("verification: %s\n", r.message.c_str());
 

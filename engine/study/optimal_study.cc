@@ -189,9 +189,12 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
   study.agreement = Compare(study.starts, study.best, options.agreement_tolerance);
   if (options.verify && study.best >= 0 && !stop.stop_requested()) {
     enter(StudyPhase::kVerification);
+    // "Verified" means within the refinement's tolerance, for the Euler optimum as for the
+    // refined one.
+    VerifyOptions verify = options.verify_options;
+    verify.tolerance = options.refine_tolerance;
     study.verification = VerifyTrajectory(model, constraints,
-                                          study.starts[study.best].result.trajectory,
-                                          options.verify_options);
+                                          study.starts[study.best].result.trajectory, verify);
   }
   if (options.refine && study.best >= 0 && !stop.stop_requested()) {
     enter(StudyPhase::kRefinement);
@@ -211,6 +214,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     // The refined optimum is verified under the hold it was refined with.
     VerifyOptions refined_verify = options.verify_options;
     refined_verify.hold = refine.transition.linear_hold ? TorqueHold::kLinear : TorqueHold::kZeroOrder;
+    refined_verify.tolerance = options.refine_tolerance;
     constexpr int kMaxRounds = 4;
     for (int round = 0; round < kMaxRounds && !stop.stop_requested(); ++round) {
       IlpResult result = SolveIlp(model, constraints, refine, *from, stop, forward);
@@ -219,7 +223,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
       refined.verification = VerifyTrajectory(model, constraints, refined.result.trajectory,
                                               refined_verify);
       const VerifyResult& verified = *refined.verification;
-      const bool end_state = verified.ok && verified.final_state_error <= options.refine_tolerance;
+      const bool end_state = verified.integrated && verified.final_state_error <= options.refine_tolerance;
       int added = 0;
       for (const InteriorViolation& v : verified.interior_violations) {
         if (!options.refine_add_checks || v.scaled <= options.refine_tolerance) continue;
@@ -227,8 +231,8 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
         ++added;
       }
       refined.added_checks += added;
-      refined.reached_tolerance = end_state && verified.max_scaled_violation <= options.refine_tolerance;
-      if (refined.reached_tolerance || !verified.ok) break;
+      refined.reached_tolerance = verified.verified;
+      if (refined.reached_tolerance || !verified.integrated) break;
       if (refined.result.status != IlpStatus::kConverged) break;
       // What is left over is at a node or of the jerk, which the rows already hold to the ILP's
       // tolerance: another round of the same cannot help.

@@ -38,7 +38,8 @@ contains "submit --wait shows the outcome" "$work/out" "succeeded"
 contains "submit --wait shows the refined DLCC" "$work/out" "refined 4.7007 kg"
 id=$(head -1 "$work/out")
 check "status" 0 "$dlcc" status "$id"
-contains "status headline" "$work/out" "headline 4.7007 kg (refined)"
+contains "status headline" "$work/out" "headline 4.7007 kg, refined optimal trajectory (verified in continuous time)"
+contains "status puts the path first" "$work/out" "On your path: 3.1442 kg (limited by torque_speed lower joint2"
 check "status --json" 0 "$dlcc" status "$id" --json
 contains "status --json" "$work/out" "\"status\": \"succeeded\""
 check "watch a finished job" 0 "$dlcc" watch "$id"

@@ -110,6 +110,56 @@ TEST(DaemonJobs, EveryShippedExampleFromSubmissionToArchiveMatchesDlccSolve) {
   }
 }
 
+// Honest answers (docs/METHOD.md section 7): an optimum whose continuous integration breaks a
+// stated limit is never called verified or converged and never becomes the headline; the
+// summary puts the user's path first and names the failing constraint. The job
+// (tests/jobs/arm3-jerk80-unverified.json) breaks its jerk limit by orders of magnitude.
+TEST(DaemonJobs, AnOptimumThatIsNotVerifiedIsNeverTheHeadline) {
+  DaemonProcess daemon({"--workers", "1"});
+  ASSERT_TRUE(daemon.Start());
+  auto client = daemon.Client();
+  const std::string text =
+      ReadText(std::filesystem::path(DLCC_EXAMPLES_DIR) / ".." / ".." / "tests" / "jobs" / "arm3-jerk80-unverified.json");
+  const std::string id = Submit(*client, text);
+  const nlohmann::json job = WaitFinished(*client, id);
+  ASSERT_EQ(job["status"], "succeeded") << job.dump(2) << daemon.Log();
+  httplib::Result got = client->Get("/v1/jobs/" + id + "/result");
+  ASSERT_TRUE(got);
+  ASSERT_EQ(got->status, 200);
+  const nlohmann::json result = nlohmann::json::parse(got->body);
+  const nlohmann::json& s = result["summary"];
+  EXPECT_EQ(s["headline_kind"], "given_path") << s.dump(2);
+  EXPECT_EQ(s["headline_dlcc_kg"], result["given_path"]["dlcc_kg"]);
+  EXPECT_EQ(s["optimal_verified"], false);
+  EXPECT_NE(s["refined_verified"], true);
+  ASSERT_TRUE(s["optimum_failure"].is_object()) << s.dump(2);
+  EXPECT_EQ(s["optimum_failure"]["constraint"], "jerk");
+  EXPECT_GT(s["optimum_failure"]["value"].get<double>(), 80.0);
+  const std::string sentence = s["text"];
+  EXPECT_EQ(sentence.rfind("On your path: ", 0), 0u) << sentence;
+  EXPECT_NE(sentence.find("NOT verified: jerk"), std::string::npos) << sentence;
+  EXPECT_NE(sentence.find("The headline is therefore given path"), std::string::npos) << sentence;
+  // Both verifications fail, each listing its failures; the refinement is not "converged".
+  for (const nlohmann::json* v : {&result["optimal"]["verification"], &result["refined"]["verification"]}) {
+    EXPECT_EQ((*v)["verified"], false) << v->dump(2);
+    EXPECT_EQ((*v)["integrated"], true);
+    ASSERT_FALSE((*v)["failures"].empty());
+    EXPECT_EQ((*v)["message"].get<std::string>().rfind("Not verified", 0), 0u);
+    bool jerk = false, end = false;
+    for (const nlohmann::json& f : (*v)["failures"]) {
+      jerk = jerk || f["constraint"] == "jerk";
+      end = end || f["constraint"] == "final_state";
+      EXPECT_FALSE(f["description"].get<std::string>().empty());
+    }
+    EXPECT_TRUE(jerk && end) << (*v)["failures"].dump(2);
+  }
+  EXPECT_NE(result["refined"]["status"], "converged");
+  ASSERT_TRUE(result["refined"]["worst_constraint"].is_object());
+  EXPECT_EQ(result["refined"]["worst_constraint"]["constraint"], "jerk");
+  // The jobs list carries the same verdict.
+  EXPECT_EQ(job["summary"]["headline_kind"], "given_path");
+}
+
 TEST(DaemonJobs, EventStreamShowsLiveProgressUntilTheEnd) {
   DaemonProcess daemon({"--workers", "1"});
   ASSERT_TRUE(daemon.Start());

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A throwaway PostgreSQL 15 cluster for tests (docs: ../shared/docs/SERVICES.md).
+# A throwaway PostgreSQL 15 cluster for tests.
 #
 #   tests/services/postgres.sh start DIR   initdb + start a cluster under DIR, create dlcc_test,
 #                                          write DIR/env (KEY=VALUE lines, see below)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A throwaway single-node Slurm 22.05 cluster for tests (docs: ../shared/docs/SERVICES.md).
+# A throwaway single-node Slurm 22.05 cluster for tests.
 #
 #   tests/services/slurm.sh start DIR   munged (only if none runs), slurmctld and slurmd with their
 #                                       config, state, logs and pid files under DIR; waits until the

@@ -13,9 +13,13 @@ export const SOURCE = {
 };
 
 const yes = (ok) => (ok === true ? h('span.ok', '✓ ok') : ok === false ? h('span.bad', '✗ violated') : '—');
+// A continuous-time verification's verdict: a ✓ only when it is verified (every constraint and
+// the end state within the tolerance), a warning otherwise.
+const verdict = (v) => (v?.verified === true ? h('span.ok', '✓ verified') : v ? h('span.bad', '⚠ not verified') : '—');
 
 function where(w) {
   if (!w) return '—';
+  if (w.description) return w.description;
   const parts = [w.constraint, w.joint ? `joint ${w.joint}` : null, w.side ? `${w.side} side` : null, isNumber(w.time_s) ? `t = ${withUnit(w.time_s, 's')}` : null];
   return parts.filter(Boolean).join(', ');
 }
@@ -68,7 +72,8 @@ export function summaryTable(result) {
     row('dlcc_ii', 'DLCC II — optimal trajectory (Euler)', kg(o.dlcc_kg), [o.status, o.best_start ? `best start ${o.best_start}` : null, isNumber(o.iterations) ? `${o.iterations} LPs` : null, isNumber(o.set_points) ? `${o.set_points} intervals` : null].filter(Boolean).join(' · '));
     if (isNumber(s.gain_percent)) row('gain', 'Gain of DLCC II over DLCC I', percent(s.gain_percent), '100 (II − I) / I');
   }
-  if (r) row('refined', 'Refined DLCC II — continuous model', kg(r.dlcc_kg), [r.status, isNumber(r.iterations) ? `${r.iterations} LPs` : null, r.verification ? `verification ${r.verification.ok ? 'ok' : 'failed'}` : null].filter(Boolean).join(' · '));
+  if (r) row('refined', 'Refined DLCC II — continuous model', kg(r.dlcc_kg), h('span', [r.status, isNumber(r.iterations) ? `${r.iterations} LPs` : null].filter(Boolean).join(' · '), r.verification ? [' · ', verdict(r.verification)] : null, r.verification && !r.verification.verified && r.verification.failures?.length ? ` — ${r.verification.failures[0].description}` : null));
+  if (isNumber(s.max_path_deviation_m)) row('deviation', 'Largest distance of the optimum from your path', withUnit(100 * s.max_path_deviation_m, 'cm'), 'tool position of the optimal trajectory shown above against the given path');
   if (ip) {
     row('ipopt', 'Ipopt cross-check (warm start)', kg(ip.dlcc_kg), `${ip.status}${ip.converged ? '' : ' (not converged)'} · relative difference ${relDiff(ip.relative_difference)} · ${ip.iterations} iterations`);
     if (ip.cold) row('ipopt_cold', 'Ipopt cross-check (cold start)', kg(ip.cold.dlcc_kg), `${ip.cold.status}${ip.cold.converged ? '' : ' (not converged)'} · relative difference ${relDiff(ip.cold.relative_difference)} · ${ip.cold.iterations} iterations`);
@@ -79,6 +84,7 @@ export function summaryTable(result) {
     'section.card',
     { dataset: { section: 'summary' } },
     h('h2', 'Summary'),
+    s.text ? h('p.summary-text', s.text) : null,
     h('table.grid.summary', h('thead', h('tr', h('th', 'Quantity'), h('th.num', 'Value'), h('th', 'Details'))), h('tbody', rows)),
     result.timings ? h('p.muted', `Timings: given path ${duration(result.timings.given_path_s)}`, isNumber(result.timings.optimal_s) ? `, optimal trajectory ${duration(result.timings.optimal_s)}` : '', r && isNumber(r.time_s) ? `, refinement ${duration(r.time_s)}` : '', '.') : null,
   );
@@ -117,8 +123,9 @@ export function verificationCard(result) {
   const items = [];
   const add = (name, v) => {
     if (!v) return;
-    items.push(h('div.verif', h('h3', name, ' ', yes(v.ok)), h('p', v.message || ''), facts([
+    items.push(h('div.verif', h('h3', name, ' ', verdict(v)), h('p', v.message || ''), facts([
       ['Largest violation', `${num(v.max_violation, 4)} at ${where(v.where)}`],
+      v.failures?.length ? ['Failing', h('ul', v.failures.map((f) => h('li', f.description)))] : null,
       ['End-state error', num(v.final_state_error, 3)],
       ['Integrator', v.integrator ? `${v.integrator.steps} steps, ${duration(v.integrator.time_s)}` : '—'],
     ])));
@@ -148,8 +155,10 @@ function heldOver(traj, values) {
   return { x, y };
 }
 
-// Jerks of a trajectory: (qd(j+2) - 2 qd(j+1) + qd(j)) / p², placed at the middle node t_j+1.
+// Jerks of a trajectory: each interval's mean jerk at its midpoint (qddd_t_s; older results: the
+// finite differences of the node speeds at the middle node t_j+1).
 function jerkTimes(traj) {
+  if (traj.qddd_t_s) return traj.qddd_t_s;  // each interval's mean jerk, at its midpoint
   return traj.qddd_rad_s3.map((_, j) => traj.t_s[j + 1]);
 }
 

@@ -278,6 +278,12 @@ async function testDashboard(daemon, server) {
     const row = summaryRows.find(([k]) => k === key);
     check(row && row[1] !== '—', `summary table has ${key}`, row);
   }
+  // The answer on the user's path comes first; the refined optimum is verified (✓), the Euler
+  // optimum, which misses its target on the continuous robot, is not (a warning, never a ✓).
+  const summaryText = await page.textContent('section[data-section="summary"] .summary-text');
+  check(/^On your path: \d+\.\d+ kg \(limited by .*\)\. On the best trajectory between the same end poses: \d+\.\d+ kg \(refined, verified in continuous time\), which leaves your path by up to \d+\.\d cm\.$/.test(summaryText), 'the summary states the path first, then the verified optimum and its distance from the path', summaryText);
+  const verdicts = await page.$$eval('section[data-section="verification"] .verif h3', (hs) => hs.map((x) => x.textContent));
+  check(verdicts.length === 2 && verdicts[0].includes('⚠ not verified') && !verdicts[0].includes('✓') && verdicts[1].includes('✓ verified'), 'verification: the Euler optimum warns, the refined one is verified', verdicts);
   const explanation = await page.textContent('.certificate .explanation');
   check(/limited to .* kg/.test(explanation), 'the certificate explains what limits the payload', explanation);
   const starts = await page.$$('section[data-section="starts"] tbody tr');
@@ -586,6 +592,48 @@ async function testArchiveReport(daemon, server, jobId) {
   await openReport(file, expected, 'archive report', '10-archive-report.png');
 }
 
+// A job whose optimum breaks its jerk limit on the continuous robot (tests/jobs/README.md): no ✓
+// anywhere on its page or in its offline report, a warning at each verification, the summary
+// names the failing constraint and the headline is the given path's DLCC I, labelled so.
+async function testUnverified(daemon, server) {
+  const text = readFileSync(join(repo, 'tests', 'jobs', 'arm3-jerk80-unverified.json'), 'utf8');
+  const res = await fetch(`${daemon}/v1/jobs`, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: text });
+  const job = await res.json();
+  if (!check(res.status === 201, 'the unverified job is accepted', job)) return;
+  const context = await browserContext();
+  const page = await context.newPage();
+  const { errors } = watch(page, 'unverified job');
+  await page.goto(`${server.base}/#/jobs/${job.id}`);
+  await page.waitForSelector('#job-status[data-status="succeeded"]', { timeout: 180000 });
+  await page.waitForSelector('#result[data-ready="true"]', { timeout: 30000 });
+  const noTick = async (where) => {
+    const body = await page.innerText('body');  // what is shown, not the page's script
+    check(!body.includes('✓ verified') && !body.includes('verification ok'), `${where}: no ✓ verified anywhere`, body.match(/.{0,60}✓ verified.{0,60}/)?.[0]);
+    const verdicts = await page.$$eval('section[data-section="verification"] .verif h3', (hs) => hs.map((x) => x.textContent));
+    check(verdicts.length === 2 && verdicts.every((v) => v.includes('⚠ not verified')), `${where}: both verifications warn`, verdicts);
+    const summary = await page.textContent('section[data-section="summary"] .summary-text');
+    check(/^On your path: .* NOT verified: jerk .* exceeds its limit by .* The headline is therefore given path/.test(summary), `${where}: the summary names the failing jerk limit and labels the headline`, summary);
+    const headline = await page.textContent('table.summary tr[data-row="headline"]');
+    check(headline.includes('given path'), `${where}: the headline row says it is the given path's`, headline);
+  };
+  await noTick('job page');
+  await shot(page, '11-job-unverified.png');
+  check(errors.length === 0, 'unverified job page: no console or page error', errors);
+  await context.close();
+  // The offline report of the same job, from its archive.
+  if (!server.inSync && !process.env.DLCC_CHECK_ARCHIVE_REPORT) return;
+  const archive = await fetch(`${daemon}/v1/jobs/${job.id}/archive`);
+  const members = untar(Buffer.from(await archive.arrayBuffer()));
+  const name = Object.keys(members).find((n) => n.endsWith('/report.html'));
+  if (!check(!!name, 'the unverified job archive holds report.html', Object.keys(members))) return;
+  const dir = mkdtempSync(join(tmpdir(), 'dlcc-unverified-'));
+  cleanups.push(() => rmSync(dir, { recursive: true, force: true }));
+  writeFileSync(join(dir, 'report.html'), members[name]);
+  const report = await openReport(join(dir, 'report.html'), ['ee-path', 'jerk:0'], 'unverified report', '12-report-unverified.png');
+  const body = await report.innerText('body');
+  check(!body.includes('✓ verified') && body.includes('⚠ not verified'), 'unverified report: a warning, no ✓ verified', body.match(/.{0,60}verified.{0,60}/)?.[0]);
+}
+
 async function main() {
   const binary = process.argv[2];
   if (!binary || !existsSync(binary)) {
@@ -610,6 +658,7 @@ async function main() {
   await testArchiveReport(daemon.base, server, jobId);
   await testReport(daemon.base);
   await testReportEnvelope(daemon.base, jobId);
+  await testUnverified(daemon.base, server);
   await testAuth(resolve(binary));
 }
 
