@@ -32,6 +32,7 @@ add_library(dlcc_engine
   lp/clp_solver.cc
   lp/glpk_solver.cc
   ilp/ilp.cc
+  ilp/second_order.cc
   ilp/discrete_dynamics.cc
   ilp/starts.cc
   study/optimal_study.cc

@@ -145,6 +145,10 @@ json IlpResultSummary(const engine::StartOutcome& s) {
   out["defect"] = r.defect;
   out["max_violation"] = r.max_violation;
   out["worst_constraint"] = r.worst_constraint;
+  out["kkt_residual"] = Number(r.kkt_residual);
+  int second_order = 0;
+  for (const engine::IlpIteration& it : r.history) second_order += it.second_order ? 1 : 0;
+  out["second_order_steps"] = second_order;
   out["explanation"] = r.explanation;
   return out;
 }
@@ -159,6 +163,8 @@ json History(const engine::IlpResult& r) {
                    {"trust_radius", it.trust_radius},
                    {"accepted", it.accepted},
                    {"lp_status", engine::ToString(it.lp_status)},
+                   {"kkt_residual", Number(it.kkt_residual)},
+                   {"second_order", it.second_order},
                    {"elapsed_s", it.elapsed_s}});
   }
   return out;
@@ -257,6 +263,7 @@ json ViolationToJson(const Job& job, const engine::Violation& w) {
 json OptimalToJson(const Job& job, const engine::OptimalStudyResult& study) {
   json out;
   out["set_points"] = job.optimal.intervals;
+  out["method"] = engine::ToString(job.optimal.ilp.method);
   out["lp"] = engine::ToString(job.optimal.ilp.lp);
   out["assembly"] = engine::ToString(job.optimal.ilp.assembly);
   out["static_bound_kg"] = Optional(study.static_bound_kg);
@@ -267,7 +274,8 @@ json OptimalToJson(const Job& job, const engine::OptimalStudyResult& study) {
   out["agreement"] = {{"agreeing", a.agreeing},      {"converged", a.converged},
                       {"total", a.total},            {"best_kg", a.best_kg},
                       {"spread_kg", a.spread_kg},    {"max_distance_rad", a.max_distance_rad},
-                      {"agrees", a.agrees},          {"tolerance", job.optimal.agreement_tolerance},
+                      {"agrees", a.agrees},          {"outcomes", a.outcomes},
+                      {"tolerance", job.optimal.agreement_tolerance},
                       {"verdict", a.verdict}};
   if (study.best < 0) {
     out["status"] = study.starts.empty() || study.starts.front().error

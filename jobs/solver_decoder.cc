@@ -61,6 +61,9 @@ void ReadSolver(const Json& value, Job* job, Problems* problems) {
   if (auto v = s.Enum("lp", false, {"clp", "glpk"})) {
     ilp.lp = *v == "clp" ? engine::LpBackend::kClp : engine::LpBackend::kGlpk;
   }
+  if (auto v = s.Enum("method", false, {"slqp", "ilp"})) {
+    ilp.method = *v == "slqp" ? engine::IlpMethod::kSlqp : engine::IlpMethod::kSlp;
+  }
   if (auto v = s.Enum("assembly", false, {"sparse", "condensed"})) {
     ilp.assembly = *v == "sparse" ? engine::Assembly::kSparse : engine::Assembly::kCondensed;
   }

@@ -34,6 +34,13 @@ if(DLCC_BUILD_TESTS)
   target_compile_definitions(optimal_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
   gtest_discover_tests(optimal_tests PROPERTIES LABELS "golden" DISCOVERY_TIMEOUT 60)
 
+  # The robustness corpus of the ILP: statuses and agreement over robots, constraints, meshes,
+  # durations and both LP backends (tests/corpus).
+  add_executable(corpus_tests corpus/robustness_test.cc)
+  target_link_libraries(corpus_tests PRIVATE dlcc_jobs GTest::gtest_main)
+  target_compile_definitions(corpus_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
+  gtest_discover_tests(corpus_tests PROPERTIES LABELS "property" TIMEOUT 1200 DISCOVERY_TIMEOUT 60)
+
   add_executable(nlp_tests ${PROJECT_SOURCE_DIR}/engine/nlp/ipopt_crosscheck_test.cc)
   target_link_libraries(nlp_tests PRIVATE dlcc_jobs GTest::gtest_main)
   target_compile_definitions(nlp_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
@@ -110,6 +117,10 @@ if(DLCC_BUILD_BENCHMARKS)
   add_executable(engine_bench bench/engine_bench.cc bench/bench_main.cc)
   target_link_libraries(engine_bench PRIVATE dlcc_jobs benchmark::benchmark)
   target_compile_definitions(engine_bench PRIVATE DLCC_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/schemas/examples")
+  # The robustness corpus as a table (docs/PERFORMANCE.md): build/tests/robustness_corpus [STRIDE].
+  add_executable(robustness_corpus bench/robustness_corpus.cc)
+  target_link_libraries(robustness_corpus PRIVATE dlcc_jobs)
+  target_compile_definitions(robustness_corpus PRIVATE DLCC_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/schemas/examples")
   add_executable(ilp_bench bench/ilp_bench.cc bench/bench_main.cc)
   target_link_libraries(ilp_bench PRIVATE dlcc_jobs benchmark::benchmark)
   target_compile_definitions(ilp_bench PRIVATE DLCC_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/schemas/examples")

@@ -43,6 +43,47 @@ Solved Solve(const jobs::Job& job, engine::LpBackend backend,
 // The mesh study on arm2's line task: the mesh equal to the study's own reproduces its numbers
 // exactly, every mesh's refinement reaches the tolerance, and both the Euler overstatement and
 // the change of the refined DLCC shrink as the mesh is refined.
+// Where the optimum is not a vertex of the linearised constraints (biped10's line task at 20 set
+// points: the ZMP rows active on few intervals), the paper's pure ILP crawls at the pace of its
+// trust radius (28 to 50 LPs, one start at the iteration limit, measured 2026-12-19) and stops on
+// a stationary payload 4e-7 short of the optimum; SLQP's Newton steps on the LP's working set
+// converge in a few LPs, every start to the same payload within 1e-12, with a first-order
+// certificate (the trust box's multipliers vanish), and no lower than any pure-ILP start.
+TEST(Slqp, ConvergesInFewLpsWhereThePaperIlpCrawls) {
+  jobs::Job job = Load("biped10-line.json");
+  engine::OptimalStudyOptions options = job.optimal;
+  options.intervals = 20;
+  options.verify = options.refine = options.ipopt_crosscheck = false;
+  const engine::GivenPathResult given = engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
+  options.ilp.method = engine::IlpMethod::kSlp;
+  const engine::OptimalStudyResult slp = engine::RunOptimalStudy(
+      job.model, job.task, job.constraints, options, given.dlcc_kg, engine::ThreadExecutor(2));
+  options.ilp.method = engine::IlpMethod::kSlqp;
+  const engine::OptimalStudyResult slqp = engine::RunOptimalStudy(
+      job.model, job.task, job.constraints, options, given.dlcc_kg, engine::ThreadExecutor(2));
+  ASSERT_GE(slqp.best, 0);
+  const double best = slqp.agreement.best_kg;
+  int slp_most = 0, slqp_most = 0;
+  for (const engine::StartOutcome& s : slp.starts) {
+    slp_most = std::max(slp_most, s.result.iterations);
+    if (s.result.status == engine::IlpStatus::kConverged) EXPECT_LE(s.result.trajectory.m_l, best * (1.0 + 1e-9));
+  }
+  for (const engine::StartOutcome& s : slqp.starts) {
+    SCOPED_TRACE(s.spec.label);
+    ASSERT_EQ(s.result.status, engine::IlpStatus::kConverged) << s.result.explanation;
+    EXPECT_LE(s.result.iterations, 15);
+    EXPECT_NEAR(s.result.trajectory.m_l, best, 1e-12 * best);
+    EXPECT_LE(s.result.kkt_residual, 1e-8);
+    int second_order = 0;
+    for (const engine::IlpIteration& it : s.result.history) second_order += it.second_order ? 1 : 0;
+    EXPECT_GE(second_order, 3);
+    slqp_most = std::max(slqp_most, s.result.iterations);
+  }
+  EXPECT_EQ(slqp.agreement.agreeing, 4);
+  EXPECT_LT(2 * slqp_most, slp_most) << "SLQP " << slqp_most << " LPs at most, the pure ILP " << slp_most;
+  std::printf("biped10 line, m = 20: SLQP %d LPs at most, the pure ILP %d; %.12f kg\n", slqp_most, slp_most, best);
+}
+
 TEST(MeshStudy, ConvergesWithTheMeshAndReproducesTheStudy) {
   const jobs::Job job = Load("arm2-line.json");
   engine::OptimalStudyOptions options = job.optimal;

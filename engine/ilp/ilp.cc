@@ -10,6 +10,7 @@
 
 #include "engine/dynamics/dynamics.h"
 #include "engine/ilp/discrete_dynamics.h"
+#include "engine/ilp/second_order.h"
 #include "engine/util/demand.h"
 
 namespace dlcc::engine {
@@ -21,6 +22,9 @@ constexpr double kMaxTrustRadius = 10.0;
 constexpr double kMinTrustRadius = 1e-12;
 constexpr double kMaxPenalty = 1e10;
 constexpr double kMaxSpeedScale_rad_s = 10.0;
+// A payload no robot carries: an ILP without the static bound whose accepted iterate passes it has
+// nothing bounding m_l (IlpStatus::kUnbounded).
+constexpr double kUnboundedPayloadKg = 1e6;
 // From this many intervals on, an LP without a basis to start from starts from a coarser grid's
 // (CoarseBasis); below, it is solved cold. The continuous model's coarse copy costs CVODES
 // integrations with sensitivities, more than the cold LP saves at m = 40 (the biped's
@@ -406,6 +410,14 @@ std::pair<double, double> Box(double natural_lo, double natural_hi, double cente
   return {lo, hi};
 }
 
+// What SLQP needs to know of an assembled LP (sparse assembly): the primary columns' own bounds
+// (without the trust box) and the rows whose functions are curved, by node or interval j.
+struct CurvedRows {
+  std::vector<double> natural_lower, natural_upper;  // per primary column
+  std::vector<int> dynamics;  // [j * n + i]: the velocity row of joint i, interval j
+  std::vector<int> zmp;       // [j * 2 + side]: the ZMP row at node j (empty without ZMP rows)
+};
+
 class IlpSolver {
  public:
   IlpSolver(const Model& model, const ConstraintSet& constraints, const IlpOptions& options,
@@ -427,8 +439,20 @@ class IlpSolver {
 
  private:
   bool Linearize(std::string* error);
-  // The LP about the current iterate; `marks`, when given, receives its blocks (BlockMark).
-  LinearProgram Assemble(double radius, double penalty, BlockMarks* marks = nullptr) const;
+  // The LP about the current iterate; `marks`, when given, receives its blocks (BlockMark);
+  // `rows`, when given, the variables' own bounds and where the curved rows are (SLQP).
+  LinearProgram Assemble(double radius, double penalty, BlockMarks* marks = nullptr,
+                         CurvedRows* rows = nullptr) const;
+  // W = sum_r y_r Hess g_r over the curved rows (the Euler dynamics' velocity rows and the ZMP
+  // rows), by central differences of their exact gradients, on the primary columns.
+  Eigen::SparseMatrix<double> Curvature(const LpSolution& solution, const CurvedRows& rows) const;
+  // The iterate as the LP's primary columns, and their scales.
+  std::vector<double> PrimaryValues() const;
+  std::vector<double> PrimaryScales() const;
+  bool SecondOrderApplies() const {
+    return options_.method == IlpMethod::kSlqp && options_.discrete_model == DiscreteModel::kExplicitEuler &&
+           options_.assembly == Assembly::kSparse;
+  }
   // A starting basis for `lp` (this grid's LP, its blocks `marks`) from the optimal basis of the
   // same LP on half as many intervals about a coarse copy of the iterate, itself started the same
   // way: cold, the dual simplex needs a number of pivots that grows with m, each costing about
@@ -558,7 +582,8 @@ bool IlpSolver::Linearize(std::string* error) {
   return true;
 }
 
-LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* marks) const {
+LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* marks,
+                                  CurvedRows* curved) const {
   const int m = layout_.m, n = layout_.n;
   const double p = x_.step_s();
   LinearProgram lp;
@@ -566,40 +591,40 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* mar
   auto mark = [&](Block block, int j, bool node) {
     if (marks != nullptr) marks->push_back({lp.num_rows(), lp.num_cols(), block, j, node});
   };
+  // A primary column: its own bounds [lo, hi] intersected with the trust box about `center`.
+  auto add_variable = [&](double lo, double hi, double center, double half_width, double cost) {
+    if (curved != nullptr) {
+      curved->natural_lower.push_back(lo);
+      curved->natural_upper.push_back(hi);
+    }
+    const auto [a, b] = Box(lo, hi, center, half_width);
+    lp.AddColumn(a, b, cost);
+  };
   // Columns.
   mark(Block::kMass, 0, false);
-  {
-    const double upper = options_.static_bound_kg.value_or(kInf);
-    const auto [lo, hi] = Box(0.0, upper, x_.m_l, radius * scales_.mass);
-    lp.AddColumn(lo, hi, 1.0);
-  }
+  add_variable(0.0, options_.static_bound_kg.value_or(kInf), x_.m_l, radius * scales_.mass, 1.0);
   for (int j = 0; j < m; ++j) {
     mark(Block::kTorques, j, false);
-    for (int i = 0; i < n; ++i) {
-      const auto [lo, hi] = Box(-kInf, kInf, x_.tau[j][i], radius * scales_.torque[i]);
-      lp.AddColumn(lo, hi, 0.0);
-    }
+    for (int i = 0; i < n; ++i) add_variable(-kInf, kInf, x_.tau[j][i], radius * scales_.torque[i], 0.0);
   }
   const bool condensed = options_.assembly == Assembly::kCondensed;
   for (int j = 1; j <= m && !condensed; ++j) {
     mark(Block::kStates, j, true);
     for (int i = 0; i < n; ++i) {
       if (j == m) {
-        lp.AddColumn(x_.q[m][i], x_.q[m][i], 0.0);  // the final state is fixed (Eq. 44)
+        add_variable(x_.q[m][i], x_.q[m][i], x_.q[m][i], 0.0, 0.0);  // the final state is fixed (Eq. 44)
         continue;
       }
       const double lo = constraints_.joint_limits ? model_.q_lower_rad[i] : -kInf;
       const double hi = constraints_.joint_limits ? model_.q_upper_rad[i] : kInf;
-      const auto [a, b] = Box(lo, hi, x_.q[j][i], radius);
-      lp.AddColumn(a, b, 0.0);
+      add_variable(lo, hi, x_.q[j][i], radius, 0.0);
     }
     for (int i = 0; i < n; ++i) {
       if (j == m) {
-        lp.AddColumn(x_.qd[m][i], x_.qd[m][i], 0.0);
+        add_variable(x_.qd[m][i], x_.qd[m][i], x_.qd[m][i], 0.0, 0.0);
         continue;
       }
-      const auto [a, b] = Box(-kInf, kInf, x_.qd[j][i], radius * scales_.speed[i]);
-      lp.AddColumn(a, b, 0.0);
+      add_variable(-kInf, kInf, x_.qd[j][i], radius * scales_.speed[i], 0.0);
     }
   }
   DLCC_DEMAND(lp.num_cols() == (condensed ? 1 + m * n : layout_.primary()));
@@ -697,6 +722,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* mar
       if (t.c[k] != 0.0) lp.Add(row, layout_.Mass(), -w * t.c[k]);
       lp.row_lower[row] = lp.row_upper[row] = rhs;
       add_slacks(row, 1.0);
+      if (curved != nullptr && k >= n) curved->dynamics.push_back(row);
     }
   }
 
@@ -838,6 +864,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* mar
     for (int j = 0; j < m; ++j) {
       mark(Block::kZmp, j, false);
       for (int side = 0; side < 2; ++side) {
+        if (curved != nullptr) curved->zmp.push_back(lp.num_rows());
         add_bounded(j, j, nullptr, ZmpSide(*model_.support, zmp_[j], f_[j], x_.m_l, side), -kInf, 0.0, foot);
       }
     }
@@ -924,6 +951,107 @@ std::optional<LpBasis> IlpSolver::CoarseBasis(double radius, double penalty,
   LpBasis basis = MapBasis(coarse_marks, solution, m_coarse, marks, m, fine.num_rows(), fine.num_cols(), &x);
   BalanceBasis(fine, x, &basis);
   return basis;
+}
+
+std::vector<double> IlpSolver::PrimaryValues() const {
+  const int m = layout_.m, n = layout_.n;
+  std::vector<double> x(layout_.primary());
+  x[layout_.Mass()] = x_.m_l;
+  for (int j = 0; j < m; ++j) {
+    for (int i = 0; i < n; ++i) x[layout_.Tau(j, i)] = x_.tau[j][i];
+  }
+  for (int j = 1; j <= m; ++j) {
+    for (int i = 0; i < n; ++i) {
+      x[layout_.Q(j, i)] = x_.q[j][i];
+      x[layout_.Qd(j, i)] = x_.qd[j][i];
+    }
+  }
+  return x;
+}
+
+std::vector<double> IlpSolver::PrimaryScales() const {
+  const int m = layout_.m, n = layout_.n;
+  std::vector<double> scale(layout_.primary(), 1.0);
+  scale[layout_.Mass()] = scales_.mass;
+  for (int j = 0; j < m; ++j) {
+    for (int i = 0; i < n; ++i) scale[layout_.Tau(j, i)] = scales_.torque[i];
+  }
+  for (int j = 1; j <= m; ++j) {
+    for (int i = 0; i < n; ++i) scale[layout_.Qd(j, i)] = scales_.speed[i];
+  }
+  return scale;
+}
+
+Eigen::SparseMatrix<double> IlpSolver::Curvature(const LpSolution& solution, const CurvedRows& rows) const {
+  const int m = layout_.m, n = layout_.n, dim = 3 * n + 1;
+  const double p = x_.step_s();
+  const bool zmp = !rows.zmp.empty();
+  ForwardDynamicsJacobians f(n);
+  ZmpDerivatives z;
+  std::vector<Eigen::Triplet<double>> entries;
+  for (int j = 0; j < m; ++j) {
+    // Velocity row i of interval j is w_i (q'_i(j+1) - q'_i(j) - p f_i(z)), w_i = 1 / speed scale:
+    // its curvature is -y w_i p Hess f_i. A ZMP row is g(z) / D_bar, D_bar the ZMP's denominator at
+    // the iterate (ZmpSide), so its curvature is y Hess g / D_bar.
+    Eigen::VectorXd weight(n);
+    for (int i = 0; i < n; ++i) weight[i] = solution.row_duals[rows.dynamics[j * n + i]] * p / scales_.speed[i];
+    const double zmp_dual[2] = {zmp ? solution.row_duals[rows.zmp[2 * j]] : 0.0,
+                                zmp ? solution.row_duals[rows.zmp[2 * j + 1]] : 0.0};
+    const bool zmp_curved = zmp_dual[0] != 0.0 || zmp_dual[1] != 0.0;
+    if (weight.isZero(0.0) && !zmp_curved) continue;
+    const double d_bar = zmp ? zmp_[j].value.denominator_0 + x_.m_l * zmp_[j].value.denominator_p : 1.0;
+    // The gradient of sum_r y_r g_r in z = (q(j), q'(j), tau(j), m_l).
+    auto gradient = [&](const Eigen::VectorXd& at) {
+      const Eigen::VectorXd q = at.head(n), qd = at.segment(n, n), tau = at.segment(2 * n, n);
+      const double mass = at[3 * n];
+      ForwardDynamicsDerivatives(model_, data_, q, qd, tau, mass, &f);
+      Eigen::VectorXd g(dim);
+      g.head(n) = -(f.d_q.transpose() * weight);
+      g.segment(n, n) = -(f.d_qd.transpose() * weight);
+      g.segment(2 * n, n) = -(f.d_tau.transpose() * weight);
+      g[3 * n] = -f.d_m_l.dot(weight);
+      if (zmp_curved) {
+        ComputeZmpDerivatives(model_, data_, q, qd, f.qdd, &z);
+        const double d = z.value.denominator_0 + mass * z.value.denominator_p;
+        for (int side = 0; side < 2; ++side) {
+          const Linearized row = ZmpSide(*model_.support, z, f, mass, side);  // grad g / D here
+          const double y = zmp_dual[side] * d / d_bar;
+          g.head(2 * n) += y * row.d_x.transpose();
+          g.segment(2 * n, n) += y * row.d_tau.transpose();
+          g[3 * n] += y * row.d_m;
+        }
+      }
+      return g;
+    };
+    Eigen::VectorXd at(dim);
+    at << x_.q[j], x_.qd[j], x_.tau[j], x_.m_l;
+    Eigen::MatrixXd hessian(dim, dim);
+    for (int k = 0; k < dim; ++k) {
+      const double h = 1e-5 * std::max(1.0, std::abs(at[k]));
+      Eigen::VectorXd plus = at, minus = at;
+      plus[k] += h;
+      minus[k] -= h;
+      hessian.col(k) = (gradient(plus) - gradient(minus)) / (2.0 * h);
+    }
+    hessian = (0.5 * (hessian + hessian.transpose())).eval();
+    // The LP column of entry k of z; node 0's state is fixed (-1).
+    auto column = [&](int k) {
+      if (k < n) return j == 0 ? -1 : layout_.Q(j, k);
+      if (k < 2 * n) return j == 0 ? -1 : layout_.Qd(j, k - n);
+      if (k < 3 * n) return layout_.Tau(j, k - 2 * n);
+      return layout_.Mass();
+    };
+    for (int a = 0; a < dim; ++a) {
+      for (int b = 0; b < dim; ++b) {
+        if (hessian(a, b) != 0.0 && column(a) >= 0 && column(b) >= 0) {
+          entries.emplace_back(column(a), column(b), hessian(a, b));
+        }
+      }
+    }
+  }
+  Eigen::SparseMatrix<double> w(layout_.primary(), layout_.primary());
+  w.setFromTriplets(entries.begin(), entries.end());
+  return w;
 }
 
 DiscreteTrajectory IlpSolver::Extract(const std::vector<double>& x) const {
@@ -1020,7 +1148,8 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     // problem, not a smaller one.
     const bool coarse_start = !lp_has_basis && CoarseStartApplies();
     BlockMarks marks;
-    const LinearProgram lp = Assemble(radius, penalty, coarse_start ? &marks : nullptr);
+    CurvedRows curved;
+    const LinearProgram lp = Assemble(radius, penalty, coarse_start ? &marks : nullptr, &curved);
     const std::optional<LpBasis> start =
         coarse_start ? CoarseBasis(radius, penalty, lp, marks, stop) : std::nullopt;
     LpSolution solution = lp_->Solve(lp, start ? &*start : nullptr);
@@ -1048,8 +1177,46 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
       }
       continue;
     }
+    // What the LP's optimum certifies: the multipliers of the trust box's bounds (zero when the
+    // box binds nowhere), relative to the objective's size.
+    const int primary = options_.assembly == Assembly::kSparse ? layout_.primary() : 1 + layout_.m * layout_.n;
+    std::vector<double> scale = PrimaryScales();
+    scale.resize(primary);  // condensed: the m_l and torque columns come first, as in the sparse LP
+    record.kkt_residual = TrustBoxMultiplier(lp, solution, primary, curved.natural_lower, curved.natural_upper, scale);
+    result.kkt_residual = record.kkt_residual;
     DiscreteTrajectory trial = Extract(solution.x);
-    const double trial_defect = Infeasibility(model_, constraints_, options_, data_, *dynamics_, trial, scales_);
+    double trial_defect = kInf;
+    if (SecondOrderApplies()) {
+      // SLQP: the Newton step on the LP's working set, taken when the filter accepts it.
+      QpStepInput qp;
+      qp.lp = &lp;
+      qp.solution = &solution;
+      qp.primary = primary;
+      qp.natural_lower = curved.natural_lower;
+      qp.natural_upper = curved.natural_upper;
+      qp.x0 = PrimaryValues();
+      qp.scale = scale;
+      qp.curvature = Curvature(solution, curved);
+      const QpStep step = SolveQpStep(qp);
+      record.qp_status = step.ok ? "solved" : step.why;
+      if (step.ok && step.scaled_norm <= kMaxTrustRadius) {
+        std::vector<double> x = solution.x;
+        std::copy(step.x.begin(), step.x.end(), x.begin());
+        DiscreteTrajectory candidate = Extract(x);
+        const double candidate_defect =
+            Infeasibility(model_, constraints_, options_, data_, *dynamics_, candidate, scales_);
+        if (Acceptable(candidate_defect, candidate.m_l, defect, x_.m_l)) {
+          trial = std::move(candidate);
+          trial_defect = candidate_defect;
+          record.second_order = true;
+        } else {
+          record.qp_status = "rejected by the filter";
+        }
+      }
+    }
+    if (!record.second_order) {
+      trial_defect = Infeasibility(model_, constraints_, options_, data_, *dynamics_, trial, scales_);
+    }
     const double step = Step(trial, x_);
     record.m_l = trial.m_l;
     record.step = step;
@@ -1079,6 +1246,13 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
       radius = std::max(std::min(radius, 0.5 * step), 10.0 * kMinTrustRadius);
     } else if (step >= 0.9 * radius) {
       radius = std::min(2.0 * radius, kMaxTrustRadius);
+    }
+    // m_l has passed a payload no robot carries with nothing stopping it (SolveIlp handles the
+    // problems where no row depends on m_l at all).
+    if (!options_.static_bound_kg && x_.m_l > kUnboundedPayloadKg) {
+      result.status = IlpStatus::kUnbounded;
+      result.stopped_by = "unbounded";
+      break;
     }
     const bool small_defect = defect <= options_.tolerance;
     const bool small_step = step <= options_.tolerance;
@@ -1128,6 +1302,16 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
       text << "No trajectory satisfies the constraints in " << x_.duration_s
            << " s on this grid: the dynamics cannot be closed (scaled defect " << defect
            << " after " << result.iterations << " LPs).";
+      if (!result.worst_constraint.empty()) {
+        text << " The least violation reached leaves " << result.worst_constraint << " violated by "
+             << result.max_violation << ".";
+      }
+      break;
+    case IlpStatus::kUnbounded:
+      text << "Unbounded: the payload grew past " << kUnboundedPayloadKg << " kg in " << result.iterations
+           << " LPs with the trajectory feasible (scaled defect " << defect
+           << "). Nothing in this problem limits it: the static bound (Eq. 34) is off, and no "
+              "torque-speed, ZMP or other row binds the payload.";
       break;
     default:
       text << "Stopped by " << result.stopped_by << " after " << result.iterations
@@ -1168,6 +1352,8 @@ bool IlpOptions::IsValid(std::string* why) const {
   return true;
 }
 
+const char* ToString(IlpMethod method) { return method == IlpMethod::kSlp ? "ilp" : "slqp"; }
+
 const char* ToString(Assembly assembly) {
   return assembly == Assembly::kSparse ? "sparse" : "condensed";
 }
@@ -1186,6 +1372,8 @@ const char* ToString(IlpStatus status) {
       return "cancelled";
     case IlpStatus::kLpFailure:
       return "lp_failure";
+    case IlpStatus::kUnbounded:
+      return "unbounded";
   }
   return "?";
 }
@@ -1264,6 +1452,23 @@ IlpResult SolveIlp(const Model& model, const ConstraintSet& constraints, const I
     result.stopped_by = "invalid_options";
     result.explanation = "Invalid ILP options: " + why + ".";
     result.trajectory = start;
+    return result;
+  }
+  if (!options.static_bound_kg && !constraints.torque_speed && !constraints.zmp) {
+    // No row depends on m_l and the torques are free: every payload moves along any trajectory
+    // that is feasible at all. Find one with the payload held at the start's, then say so.
+    IlpOptions held = options;
+    held.static_bound_kg = std::max(0.0, start.m_l);
+    IlpSolver solver(model, constraints, held, start);
+    IlpResult result = solver.Run(stop, progress);
+    if (result.status != IlpStatus::kConverged) return result;
+    result.status = IlpStatus::kUnbounded;
+    result.stopped_by = "unbounded";
+    std::ostringstream text;
+    text << "Unbounded: a feasible trajectory exists (found after " << result.iterations
+         << " LPs), and no constraint depends on the payload. Nothing in this problem limits it: the "
+            "static bound (Eq. 34) is off, and without torque-speed or ZMP rows the torques are free.";
+    result.explanation = text.str();
     return result;
   }
   IlpSolver solver(model, constraints, options, start);

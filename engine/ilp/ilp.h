@@ -56,7 +56,16 @@ enum class Assembly { kSparse, kCondensed };
 enum class DiscreteModel { kExplicitEuler, kContinuous };
 const char* ToString(Assembly assembly);
 
+// How each iteration steps. kSlp: the paper's pure iterative linear programming, the LP's optimum
+// (inside the trust box) is the step. kSlqp: the LP picks the working set and a Newton step on it,
+// an equality-constrained QP with the Hessian of the Lagrangian (second_order.h), is taken when
+// the filter accepts it, the LP's step otherwise; on the explicit Euler model with the sparse
+// assembly (elsewhere it steps as kSlp).
+enum class IlpMethod { kSlp, kSlqp };
+const char* ToString(IlpMethod method);  // "ilp", "slqp"
+
 struct IlpOptions {
+  IlpMethod method = IlpMethod::kSlqp;
   int max_iterations = 50;       // LP solves at most
   double tolerance = 1e-8;       // on the scaled defect and step
   double time_limit_s = 300.0;   // wall clock per start
@@ -90,7 +99,10 @@ struct IlpOptions {
   bool IsValid(std::string* why) const;
 };
 
-enum class IlpStatus { kConverged, kIterationLimit, kTimeLimit, kInfeasible, kCancelled, kLpFailure };
+// kUnbounded: without the static bound, nothing bounds m_l: no torque-speed or ZMP rows (the
+// torques are free) and a feasible trajectory was found, or m_l passed a payload no robot carries
+// (1e6 kg) with the trajectory feasible.
+enum class IlpStatus { kConverged, kIterationLimit, kTimeLimit, kInfeasible, kCancelled, kLpFailure, kUnbounded };
 const char* ToString(IlpStatus status);
 
 struct IlpIteration {
@@ -103,6 +115,11 @@ struct IlpIteration {
   LpStatus lp_status = LpStatus::kOptimal;
   int lp_pivots = 0;          // simplex iterations of the LP (with a coarse start: of this grid's)
   bool accepted = false;
+  // The trust box's multipliers at this LP's optimum over the objective's size: the first-order
+  // optimality residual the LP certifies (second_order.h's TrustBoxMultiplier).
+  double kkt_residual = 0.0;
+  bool second_order = false;  // the step taken was the QP's (kSlqp)
+  std::string qp_status;      // kSlqp: "solved", why there was no QP step, or "rejected by the filter"
   double elapsed_s = 0.0;
 };
 
@@ -116,6 +133,7 @@ struct IlpResult {
   double defect = 0.0;          // final scaled infeasibility (Euler defect, row violations)
   double max_violation = 0.0;   // largest violation of any constraint on the discrete model
   std::string worst_constraint; // where that violation is
+  double kkt_residual = 0.0;    // of the last LP solved (IlpIteration::kkt_residual)
   double time_s = 0.0;
 };
 

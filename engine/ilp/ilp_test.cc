@@ -78,6 +78,33 @@ TEST(Ilp, InfeasibleTaskEndsWithAnExplanation) {
   const IlpResult result = SolveIlp(model, ConstraintSet{}, IlpOptions{}, start);
   EXPECT_EQ(result.status, IlpStatus::kInfeasible) << result.explanation;
   EXPECT_NE(result.explanation.find("No trajectory"), std::string::npos) << result.explanation;
+  // It says where the least violation it reached sits.
+  EXPECT_NE(result.explanation.find("The least violation reached leaves torque_speed"), std::string::npos)
+      << result.explanation;
+}
+
+// Without the static bound and without any row that depends on the payload (joint limits only),
+// nothing bounds m_l: the ILP says so (unbounded) within a few LPs, not at the iteration limit.
+TEST(Ilp, NothingBoundsThePayloadEndsUnbounded) {
+  const Model model = *BuildPreset("arm2");
+  DiscreteTrajectory start;
+  ASSERT_FALSE(MakeStart(model, Arm2JointMove(), StartSpec{}, 20, 0.0, &start));
+  ConstraintSet constraints;
+  constraints.torque_speed = false;
+  for (const IlpMethod method : {IlpMethod::kSlqp, IlpMethod::kSlp}) {
+    IlpOptions options;
+    options.method = method;
+    const IlpResult result = SolveIlp(model, constraints, options, start);
+    EXPECT_EQ(result.status, IlpStatus::kUnbounded) << ToString(method) << ": " << result.explanation;
+    EXPECT_EQ(result.stopped_by, "unbounded");
+    EXPECT_LE(result.iterations, 20);
+    EXPECT_NE(result.explanation.find("Nothing in this problem limits it"), std::string::npos) << result.explanation;
+    // With the static bound the same problem converges at the bound.
+    options.static_bound_kg = 3.0;
+    const IlpResult bounded = SolveIlp(model, constraints, options, start);
+    EXPECT_EQ(bounded.status, IlpStatus::kConverged) << bounded.explanation;
+    EXPECT_NEAR(bounded.trajectory.m_l, 3.0, 1e-9);
+  }
 }
 
 TEST(Ilp, StopTokenCancelsBeforeTheNextIteration) {

@@ -133,6 +133,11 @@ class ClpSolver : public LpSolver {
       const double* x = model.primalColumnSolution();
       solution.x.assign(x, x + cols);
       solution.objective = model.objectiveValue();
+      const double* y = model.dualRowSolution();
+      const double* z = model.dualColumnSolution();
+      solution.row_duals.assign(y, y + rows);
+      solution.reduced_costs.assign(z, z + cols);
+      NormalizeDuals(lp, &solution);
     }
     if (solution.status != LpStatus::kOptimal) basis_.clear();
     return solution;

@@ -75,6 +75,13 @@ class GlpkSolver : public LpSolver {
       solution.x.resize(cols);
       for (int j = 0; j < cols; ++j) solution.x[j] = glp_get_col_prim(problem, j + 1);
       solution.objective = glp_get_obj_val(problem);
+      solution.reduced_costs.resize(cols);
+      for (int j = 0; j < cols; ++j) solution.reduced_costs[j] = glp_get_col_dual(problem, j + 1);
+      solution.row_duals.resize(glp_get_num_rows(problem));
+      for (size_t i = 0; i < solution.row_duals.size(); ++i) {
+        solution.row_duals[i] = glp_get_row_dual(problem, static_cast<int>(i) + 1);
+      }
+      NormalizeDuals(lp, &solution);
     } else if (code == GLP_ENOPFS || status == GLP_NOFEAS || status == GLP_INFEAS) {
       solution.status = LpStatus::kInfeasible;
     } else if (code == GLP_ENODFS || status == GLP_UNBND) {

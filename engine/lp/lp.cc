@@ -18,6 +18,28 @@ int LinearProgram::AddRow(double lower, double upper) {
   return num_rows() - 1;
 }
 
+void NormalizeDuals(const LinearProgram& lp, LpSolution* solution) {
+  if (static_cast<int>(solution->row_duals.size()) != lp.num_rows() ||
+      static_cast<int>(solution->reduced_costs.size()) != lp.num_cols()) {
+    solution->row_duals.clear();
+    solution->reduced_costs.clear();
+    return;
+  }
+  // Residuals of objective = A^T y + z and of objective = -(A^T y + z): keep the smaller.
+  std::vector<double> aty(lp.num_cols(), 0.0);
+  for (const LinearProgram::Entry& e : lp.entries) aty[e.col] += e.value * solution->row_duals[e.row];
+  double same = 0.0, flipped = 0.0;
+  for (int j = 0; j < lp.num_cols(); ++j) {
+    const double sum = aty[j] + solution->reduced_costs[j];
+    same = std::max(same, std::abs(lp.objective[j] - sum));
+    flipped = std::max(flipped, std::abs(lp.objective[j] + sum));
+  }
+  if (flipped < same) {
+    for (double& y : solution->row_duals) y = -y;
+    for (double& z : solution->reduced_costs) z = -z;
+  }
+}
+
 void BalanceBasis(const LinearProgram& lp, const std::vector<double>& x, LpBasis* basis) {
   const int rows = lp.num_rows();
   int basics = 0;

@@ -67,7 +67,17 @@ struct LpSolution {
   double objective = 0.0;
   int iterations = 0;
   LpBasis basis;  // the optimal basis, when optimal and the backend reports one (CLP)
+  // The multipliers at the optimum, in one convention for every backend and both senses:
+  //   objective = A^T row_duals + reduced_costs   (exactly, up to the solver's tolerances),
+  // so a row's dual is the objective's rate of change per unit of its active bound, and a
+  // column's reduced cost that of its own bound (zero for a basic column).
+  std::vector<double> row_duals;      // one per row
+  std::vector<double> reduced_costs;  // one per column
 };
+
+// Brings a backend's row duals and reduced costs to LpSolution's convention (flips both signs
+// when the backend's own convention is the opposite one); used by the backends.
+void NormalizeDuals(const LinearProgram& lp, LpSolution* solution);
 
 enum class LpBackend { kClp, kGlpk };
 const char* ToString(LpBackend backend);

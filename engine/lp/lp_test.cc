@@ -143,6 +143,43 @@ int Basics(const LpBasis& basis) {
   return count;
 }
 
+// The multipliers (LpSolution::row_duals, reduced_costs) in one convention on both backends and
+// both senses: objective = A^T y + z, and each active row's dual is the optimal objective's rate
+// of change with its bound, checked by re-solving with the bound moved.
+TEST(LpBackends, DualsAreTheObjectivesRateOfChangeInOneConvention) {
+  for (LpBackend backend : {LpBackend::kClp, LpBackend::kGlpk}) {
+    for (const bool maximize : {true, false}) {
+      SCOPED_TRACE(std::string(ToString(backend)) + (maximize ? " max" : " min"));
+      // max x + y (or min -x - y), x + 2y <= 4, 3x + y <= 6, 0 <= x <= 1.5: x at its upper bound.
+      LinearProgram lp;
+      lp.maximize = maximize;
+      const double sign = maximize ? 1.0 : -1.0;
+      lp.AddColumn(0, 1.5, sign);
+      lp.AddColumn(0, kInf, sign);
+      lp.AddRow(-kInf, 4);
+      lp.Add(0, 0, 1);
+      lp.Add(0, 1, 2);
+      lp.AddRow(-kInf, 6);
+      lp.Add(1, 0, 3);
+      lp.Add(1, 1, 1);
+      const LpSolution s = MakeLpSolver(backend)->Solve(lp);
+      ASSERT_EQ(s.status, LpStatus::kOptimal);
+      ASSERT_EQ(s.row_duals.size(), 2u);
+      ASSERT_EQ(s.reduced_costs.size(), 2u);
+      // x = 1.5, y = 1.25: row 0 active (dual 0.5 sign), row 1 slack (0), x's bound 0.5 sign.
+      EXPECT_NEAR(s.row_duals[0], 0.5 * sign, 1e-9);
+      EXPECT_NEAR(s.row_duals[1], 0.0, 1e-9);
+      EXPECT_NEAR(s.reduced_costs[0], 0.5 * sign, 1e-9);
+      EXPECT_NEAR(s.reduced_costs[1], 0.0, 1e-9);
+      LinearProgram moved = lp;
+      moved.row_upper[0] += 1e-3;
+      const LpSolution t = MakeLpSolver(backend)->Solve(moved);
+      ASSERT_EQ(t.status, LpStatus::kOptimal);
+      EXPECT_NEAR((t.objective - s.objective) / 1e-3, s.row_duals[0], 1e-6);
+    }
+  }
+}
+
 TEST(LpBasis, ClpStartsFromAGivenBasisAndRepairsOneThatIsNot) {
   std::mt19937 rng(11);
   const LinearProgram lp = RandomLp(rng, 30, 40);

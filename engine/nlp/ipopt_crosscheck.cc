@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <limits>
 #include <mutex>
 #include <sstream>
@@ -106,6 +107,7 @@ class CrosscheckNlp : public Ipopt::TNLP {
       jac_rows_.push_back(row);
       jac_cols_.push_back(col);
     });
+    HessianStructure();
   }
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag,
@@ -113,7 +115,7 @@ class CrosscheckNlp : public Ipopt::TNLP {
     n = layout_.size();
     m = rows_;
     nnz_jac_g = static_cast<Index>(jac_rows_.size());
-    nnz_h_lag = 0;  // limited-memory Hessian
+    nnz_h_lag = static_cast<Index>(hess_rows_.size());  // the exact Hessian of the Lagrangian
     index_style = C_STYLE;
     return true;
   }
@@ -171,6 +173,86 @@ class CrosscheckNlp : public Ipopt::TNLP {
       WalkJacobian([&](int, int, double value) { values[k++] = value; });
       DLCC_DEMAND(k == nele_jac);
       return AllFinite(values, nele_jac);
+    } catch (...) {
+      return false;
+    }
+  }
+
+  // The Hessian of the Lagrangian, sum_r lambda_r Hess g_r (the objective -m_l is linear). Only the
+  // Euler velocity rows and the ZMP rows are curved, each in one node's (q, q', tau) and m_l, so
+  // the Hessian is a block per node coupled through m_l. Second derivatives by central differences
+  // of the exact gradient (the Jacobian's walk): one coordinate perturbed at every node at once
+  // (the blocks do not interact), then m_l; 2 (3n + 1) gradient evaluations in all.
+  bool eval_h(Index n, const Number* x, bool, Number, Index m, const Number* lambda, bool, Index nele_hess,
+              Index* iRow, Index* jCol, Number* values) override {
+    try {
+      if (values == nullptr) {
+        DLCC_DEMAND(nele_hess == static_cast<Index>(hess_rows_.size()));
+        std::copy(hess_rows_.begin(), hess_rows_.end(), iRow);
+        std::copy(hess_cols_.begin(), hess_cols_.end(), jCol);
+        return true;
+      }
+      DLCC_DEMAND(m == rows_ && n == layout_.size());
+      const std::vector<double> base(x, x + n);
+      std::vector<double> at = base;
+      // column_of[k][j]: the variable of node j's coordinate k (q, q', tau entries; -1 if fixed).
+      const int nodes = layout_.m, dof = layout_.n;
+      std::fill(values, values + nele_hess, 0.0);
+      auto gradient = [&](const std::vector<double>& point) {
+        Refresh(point.data(), /*derivatives=*/true);
+        std::vector<double> g(n, 0.0);
+        WalkJacobian([&](int row, int col, double value) { g[col] += lambda[row] * value; });
+        return g;
+      };
+      // H(a, b) accumulated into its lower-triangle slot (twice for off-diagonal pairs seen from
+      // both columns, halved at the end so the result is the symmetric part).
+      std::vector<int> seen(nele_hess, 0);
+      auto add = [&](int a, int b, double value) {
+        const auto found = hess_index_.find({std::max(a, b), std::min(a, b)});
+        if (found == hess_index_.end()) return;
+        values[found->second] += value;
+        ++seen[found->second];
+      };
+      for (int k = 0; k < 3 * dof; ++k) {
+        std::vector<double> h(nodes, 0.0);
+        std::vector<int> column(nodes, -1);
+        for (int j = 0; j < nodes; ++j) {
+          if (k < 2 * dof && j == 0) continue;  // the initial state is fixed
+          column[j] = k < dof ? layout_.Q(j, k) : k < 2 * dof ? layout_.Qd(j, k - dof) : layout_.Tau(j, k - 2 * dof);
+          h[j] = 1e-6 * std::max(1.0, std::abs(base[column[j]]));
+        }
+        at = base;
+        for (int j = 0; j < nodes; ++j) if (column[j] >= 0) at[column[j]] += h[j];
+        const std::vector<double> plus = gradient(at);
+        at = base;
+        for (int j = 0; j < nodes; ++j) if (column[j] >= 0) at[column[j]] -= h[j];
+        const std::vector<double> minus = gradient(at);
+        for (int j = 0; j < nodes; ++j) {
+          if (column[j] < 0) continue;
+          for (const int a : NodeVariables(j)) {
+            if (a == layout_.Mass()) continue;  // mixes every node: from m_l's own column
+            add(a, column[j], (plus[a] - minus[a]) / (2.0 * h[j]));
+          }
+        }
+      }
+      const int mass = layout_.Mass();
+      const double h = 1e-6 * std::max(1.0, std::abs(base[mass]));
+      at = base;
+      at[mass] += h;
+      const std::vector<double> plus = gradient(at);
+      at = base;
+      at[mass] -= h;
+      const std::vector<double> minus = gradient(at);
+      for (Index a = 0; a < n; ++a) {
+        const double value = (plus[a] - minus[a]) / (2.0 * h);
+        add(a, mass, value);
+        if (a != mass) add(mass, a, value);  // the pair is seen once from here: count it twice
+      }
+      for (Index e = 0; e < nele_hess; ++e) {
+        if (seen[e] > 1) values[e] /= seen[e];
+      }
+      Refresh(base.data(), /*derivatives=*/false);
+      return AllFinite(values, nele_hess);
     } catch (...) {
       return false;
     }
@@ -362,6 +444,33 @@ class CrosscheckNlp : public Ipopt::TNLP {
     DLCC_DEMAND(row == rows_);
   }
 
+  // The variables node j's curved rows depend on: its state (not node 0's, which is fixed), its
+  // torque and m_l.
+  std::vector<int> NodeVariables(int j) const {
+    std::vector<int> out;
+    for (int i = 0; i < layout_.n && j > 0; ++i) out.push_back(layout_.Q(j, i));
+    for (int i = 0; i < layout_.n && j > 0; ++i) out.push_back(layout_.Qd(j, i));
+    for (int i = 0; i < layout_.n; ++i) out.push_back(layout_.Tau(j, i));
+    out.push_back(layout_.Mass());
+    return out;
+  }
+
+  // The Hessian's lower triangle: every pair of one node's variables, once.
+  void HessianStructure() {
+    for (int j = 0; j < layout_.m; ++j) {
+      const std::vector<int> v = NodeVariables(j);
+      for (const int a : v) {
+        for (const int b : v) {
+          if (a < b) continue;
+          if (hess_index_.emplace(std::make_pair(a, b), static_cast<int>(hess_rows_.size())).second) {
+            hess_rows_.push_back(a);
+            hess_cols_.push_back(b);
+          }
+        }
+      }
+    }
+  }
+
   // Every Jacobian entry in a fixed order, emit(row, column, value); values come from the
   // derivative cache (Refresh with derivatives). Entries of the fixed initial node are left out.
   template <class Emit>
@@ -458,6 +567,8 @@ class CrosscheckNlp : public Ipopt::TNLP {
   ZmpTerms rest_;
   double zmp_scale_ = 1.0;
   std::vector<int> jac_rows_, jac_cols_;
+  std::vector<int> hess_rows_, hess_cols_;              // lower triangle
+  std::map<std::pair<int, int>, int> hess_index_;        // (row, col) -> entry
   // Cache of the point last evaluated.
   std::vector<double> x_;
   bool have_values_ = false, have_derivatives_ = false;
@@ -549,7 +660,8 @@ IpoptResult SolveWithIpopt(const Model& model, const ConstraintSet& constraints,
     app->Options()->SetIntegerValue("print_level", 0);
     app->Options()->SetStringValue("sb", "yes");
     app->Options()->SetStringValue("linear_solver", "mumps");
-    app->Options()->SetStringValue("hessian_approximation", "limited-memory");
+    // The exact Hessian (eval_h): with the limited-memory one Ipopt cold stopped at its iteration
+    // limit, 10-40% off the optimum, on problems whose optimum is not a vertex.
     app->Options()->SetStringValue("mu_strategy", "adaptive");
     app->Options()->SetNumericValue("tol", options.tolerance);
     app->Options()->SetIntegerValue("max_iter", options.max_iterations);

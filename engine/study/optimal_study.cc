@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <thread>
 
@@ -49,39 +50,66 @@ Agreement Compare(const std::vector<StartOutcome>& starts, int best, double tole
   Agreement a;
   a.total = static_cast<int>(starts.size());
   a.agrees.assign(starts.size(), false);
-  if (best < 0) {
-    a.verdict = "No start converged.";
-    return a;
-  }
-  const DiscreteTrajectory& reference = starts[best].result.trajectory;
-  a.best_kg = reference.m_l;
+  const DiscreteTrajectory* reference = best >= 0 ? &starts[best].result.trajectory : nullptr;
+  a.best_kg = reference != nullptr ? reference->m_l : 0.0;
   double lo = a.best_kg, hi = a.best_kg;
   std::ostringstream others;
+  a.outcomes.assign(starts.size(), "");
   for (size_t k = 0; k < starts.size(); ++k) {
     const StartOutcome& s = starts[k];
-    if (s.error || s.result.status != IlpStatus::kConverged) {
-      others << " Start " << k + 1 << " (" << s.spec.label << ") "
-             << (s.error ? "could not be built" : std::string("ended ") + ToString(s.result.status))
-             << ".";
+    if (s.error) {
+      a.outcomes[k] = "start_failed";
+      others << " Start " << k + 1 << " (" << s.spec.label << ") could not be built: " << *s.error << ".";
+      continue;
+    }
+    const IlpResult& r = s.result;
+    if (r.status != IlpStatus::kConverged) {
+      a.outcomes[k] = "not_converged";
+      std::ostringstream text;
+      text.precision(3);
+      text << " Start " << k + 1 << " (" << s.spec.label << ") did not converge: " << ToString(r.status)
+           << " after " << r.iterations << " LPs at " << Kg(r.trajectory.m_l) << " (scaled defect "
+           << r.defect << ").";
+      others << text.str();
       continue;
     }
     ++a.converged;
-    const double m = s.result.trajectory.m_l;
+    const double m = r.trajectory.m_l;
     lo = std::min(lo, m);
     hi = std::max(hi, m);
     if (std::abs(m - a.best_kg) <= tolerance * std::max(1e-12, std::abs(a.best_kg))) {
       a.agrees[k] = true;
+      a.outcomes[k] = "agrees";
       ++a.agreeing;
-      a.max_distance_rad = std::max(a.max_distance_rad, Distance(s.result.trajectory, reference));
+      a.max_distance_rad = std::max(a.max_distance_rad, Distance(r.trajectory, *reference));
     } else {
-      others << " Start " << k + 1 << " (" << s.spec.label << ") stopped at a local optimum of "
-             << Kg(m) << ".";
+      // Converged (a small defect and a stationary payload or step): a local optimum, with the
+      // first-order residual its last LP certifies.
+      a.outcomes[k] = "local_optimum";
+      std::ostringstream text;
+      text.precision(3);
+      text << " Start " << k + 1 << " (" << s.spec.label << ") converged to a lower local optimum of "
+           << Kg(m) << " (" << 100.0 * (a.best_kg - m) / std::max(1e-12, std::abs(a.best_kg))
+           << "% below the best; KKT residual " << r.kkt_residual << ").";
+      others << text.str();
     }
   }
   a.spread_kg = hi - lo;
+  if (reference == nullptr) {
+    a.verdict = "No start converged." + others.str();
+    return a;
+  }
   std::ostringstream verdict;
   verdict << a.agreeing << " of " << a.total << " starts agree on " << Kg(a.best_kg)
-          << " (within " << tolerance * 100.0 << "%)." << others.str();
+          << " (within " << tolerance * 100.0 << "%)";
+  if (a.agreeing > 1 && a.max_distance_rad > 1e-3) {
+    std::ostringstream rad;
+    rad.precision(3);
+    rad << a.max_distance_rad;
+    verdict << ", with trajectories up to " << rad.str()
+            << " rad apart (the same load on different motions: the optimum is not unique)";
+  }
+  verdict << "." << others.str();
   a.verdict = verdict.str();
   return a;
 }
@@ -179,12 +207,17 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     }
     executor(tasks);
   }
-  for (size_t k = 0; k < study.starts.size(); ++k) {
+  // The best start: the first converged one within 1e-9 of the largest payload, so that starts
+  // agreeing to rounding are not ranked by their last bits (at a degenerate optimum, such as the
+  // static bound, their trajectories differ, and the refinement starts from the one picked).
+  double largest = -std::numeric_limits<double>::infinity();
+  for (const StartOutcome& s : study.starts) {
+    if (!s.error && s.result.status == IlpStatus::kConverged) largest = std::max(largest, s.result.trajectory.m_l);
+  }
+  for (size_t k = 0; k < study.starts.size() && study.best < 0; ++k) {
     const StartOutcome& s = study.starts[k];
     if (s.error || s.result.status != IlpStatus::kConverged) continue;
-    if (study.best < 0 || s.result.trajectory.m_l > study.starts[study.best].result.trajectory.m_l) {
-      study.best = static_cast<int>(k);
-    }
+    if (s.result.trajectory.m_l >= largest - 1e-9 * std::max(1.0, std::abs(largest))) study.best = static_cast<int>(k);
   }
   study.agreement = Compare(study.starts, study.best, options.agreement_tolerance);
   if (options.verify && study.best >= 0 && !stop.stop_requested()) {

@@ -106,6 +106,9 @@ struct Agreement {
   double spread_kg = 0.0;         // max - min m_l over converged starts
   double max_distance_rad = 0.0;  // largest joint-angle distance between agreeing trajectories
   std::vector<bool> agrees;       // per start
+  // Per start: "agrees"; "local_optimum" (converged, to a value outside the tolerance of the
+  // best); "not_converged" (its status says why); "start_failed" (it could not be built).
+  std::vector<std::string> outcomes;
   std::string verdict;
 };
 

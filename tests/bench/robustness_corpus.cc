@@ -1,0 +1,86 @@
+// The robustness corpus (tests/corpus/robustness_corpus.h) for the record in docs/PERFORMANCE.md:
+// every case solved with the paper's pure ILP (method ilp) and with SLQP (the default), and per
+// method how the starts ended, LPs and time per start (median, max), and how many cases had all
+// their starts agree or end at a certified local optimum.
+//
+//   build/tests/robustness_corpus [STRIDE] [THREADS]   # every STRIDE-th case (default 1: all)
+//
+// Prints one line per case that did not pass (the property test's rule), then the table.
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "tests/corpus/robustness_corpus.h"
+
+namespace {
+
+using namespace dlcc;
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+struct Tally {
+  std::map<std::string, int> statuses;
+  std::vector<double> lps, times;  // converged starts
+  int cases = 0, agreeing_cases = 0, starts = 0;
+  double wall_s = 0.0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int stride = argc > 1 ? std::max(1, std::atoi(argv[1])) : 1;
+  const int threads = argc > 2 ? std::max(1, std::atoi(argv[2])) : 2;
+  const std::vector<testing_support::CorpusCase> corpus = testing_support::RobustnessCorpus(stride);
+  std::printf("%zu cases (every %d-th), %d threads\n", corpus.size(), stride, threads);
+  std::map<std::string, Tally> tallies;
+  for (const engine::IlpMethod method : {engine::IlpMethod::kSlp, engine::IlpMethod::kSlqp}) {
+    Tally& t = tallies[engine::ToString(method)];
+    for (const testing_support::CorpusCase& c : corpus) {
+      const testing_support::CaseResult r = testing_support::RunCorpusCase(c, method, threads);
+      t.wall_s += r.time_s;
+      ++t.cases;
+      bool pass = true;
+      for (size_t k = 0; k < r.study.starts.size(); ++k) {
+        const engine::StartOutcome& s = r.study.starts[k];
+        ++t.starts;
+        const std::string status = s.error ? "start_failed" : engine::ToString(s.result.status);
+        ++t.statuses[status];
+        if (status == "converged") {
+          t.lps.push_back(s.result.iterations);
+          t.times.push_back(s.result.time_s);
+          if (s.result.iterations > 30) pass = false;
+          const std::string& outcome = r.study.agreement.outcomes[k];
+          if (outcome != "agrees" && !(outcome == "local_optimum" && s.result.kkt_residual <= 1e-6)) pass = false;
+        } else if (status != "infeasible" && status != "unbounded" && status != "start_failed") {
+          pass = false;
+        }
+      }
+      if (pass) ++t.agreeing_cases;
+      if (!pass) {
+        std::printf("%-5s %-60s %s\n", engine::ToString(method), c.name.c_str(), r.study.agreement.verdict.c_str());
+      }
+    }
+  }
+  std::printf("\n| method | cases passing | starts | converged | infeasible | unbounded | iteration_limit | other | LPs per converged start, median / max | time per converged start, median / max | wall |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  for (const auto& [name, t] : tallies) {
+    int other = t.starts;
+    for (const char* s : {"converged", "infeasible", "unbounded", "iteration_limit"}) {
+      other -= t.statuses.count(s) ? t.statuses.at(s) : 0;
+    }
+    auto count = [&](const char* s) { return t.statuses.count(s) ? t.statuses.at(s) : 0; };
+    std::printf("| %s | %d of %d | %d | %d | %d | %d | %d | %d | %.0f / %.0f | %.1f / %.1f ms | %.0f s |\n", name.c_str(),
+                t.agreeing_cases, t.cases, t.starts, count("converged"), count("infeasible"), count("unbounded"),
+                count("iteration_limit"), other, Median(t.lps),
+                t.lps.empty() ? 0.0 : *std::max_element(t.lps.begin(), t.lps.end()), 1e3 * Median(t.times),
+                t.times.empty() ? 0.0 : 1e3 * *std::max_element(t.times.begin(), t.times.end()), t.wall_s);
+  }
+  return 0;
+}
