@@ -2941,11 +2941,11 @@ components:
               items:
                 enum: [bdf, adams]
         store:
-          description: The job store (`sqlite`).
-          type: string
+          description: "The job store this daemon was configured with: `sqlite` or `postgresql`."
+          enum: [sqlite, postgresql]
         executor:
-          description: "Where jobs run: `local` (the workers of this process)."
-          type: string
+          description: "Where the starts of a job run: `local` (the workers of this process) or `slurm` (a Slurm cluster)."
+          enum: [local, slurm]
         workers:
           description: Worker threads.
           type: integer

@@ -428,8 +428,10 @@ void HttpApi::Capabilities(Context& c) {
                {"discrete_models", {"euler", "continuous"}},
                {"nlp_crosscheck", {{"ipopt", true}, {"linear_solver", "mumps"}, {"serialised", true}}},
                {"integrator", {{"sundials", "cvodes"}, {"methods", {"bdf", "adams"}}}},
-               {"store", "sqlite"},
-               {"executor", "local"},
+               // What this daemon runs on, from its configuration (an empty or sqlite: URL is
+               // SQLite; postgresql:// and postgres:// are PostgreSQL; jobs/store/open_store.h).
+               {"store", config_.store.rfind("postgres", 0) == 0 ? "postgresql" : "sqlite"},
+               {"executor", config_.executor},
                {"workers", service_.workers()},
                {"auth", config_.auth_enabled()},
                {"limits",

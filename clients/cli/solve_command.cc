@@ -17,10 +17,13 @@ constexpr int kExitInternal = 1;
 constexpr int kExitInvalid = 2;
 
 void PrintProblems(const std::vector<jobs::Problem>& problems) {
-  nlohmann::json report = {{"type", "https://dlcc.example/problems/invalid-job"},
+  // The same problem type as dlccd's 4xx answers (server/views.cc).
+  nlohmann::json report = {{"type", "https://dlcc.dev/problems/invalid-job"},
                            {"title", "the job description is invalid"},
                            {"problems", jobs::ProblemsToJson(problems)}};
-  std::cerr << report.dump(2) << "\n";
+  // A message may quote the job's own bytes (a parse error at invalid UTF-8): replaced by U+FFFD,
+  // as dlccd does, rather than failing to print the problem.
+  std::cerr << report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
 }
 
 bool WriteFile(const std::filesystem::path& path, const std::string& text) {

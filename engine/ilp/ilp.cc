@@ -1186,7 +1186,10 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     result.kkt_residual = record.kkt_residual;
     DiscreteTrajectory trial = Extract(solution.x);
     double trial_defect = kInf;
-    if (SecondOrderApplies()) {
+    bool qp_at_boundary = false;  // the QP step taken was cut short by its radius
+    // The QP only where it can help: the trust box binds (record.kkt_residual > 0; otherwise the
+    // LP's optimum is a vertex of the linearisation and its step already converges fast).
+    if (SecondOrderApplies() && record.kkt_residual > 0.0) {
       // SLQP: the Newton step on the LP's working set, taken when the filter accepts it.
       QpStepInput qp;
       qp.lp = &lp;
@@ -1197,9 +1200,13 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
       qp.x0 = PrimaryValues();
       qp.scale = scale;
       qp.curvature = Curvature(solution, curved);
+      qp.radius = kMaxTrustRadius;  // a sanity bound: only Newton's step is taken (below)
       const QpStep step = SolveQpStep(qp);
       record.qp_status = step.ok ? "solved" : step.why;
-      if (step.ok && step.scaled_norm <= kMaxTrustRadius) {
+      // Only Newton's step: where the radius or negative curvature shape the QP's step, the
+      // working set is not yet the optimum's (another row will bind), which the LP's step finds.
+      if (step.ok && !step.newton) record.qp_status = "not a Newton step";
+      if (step.ok && step.newton) {
         std::vector<double> x = solution.x;
         std::copy(step.x.begin(), step.x.end(), x.begin());
         DiscreteTrajectory candidate = Extract(x);
@@ -1209,6 +1216,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
           trial = std::move(candidate);
           trial_defect = candidate_defect;
           record.second_order = true;
+          qp_at_boundary = step.at_boundary;
         } else {
           record.qp_status = "rejected by the filter";
         }
@@ -1244,7 +1252,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
       // Accepted for its m_l but it made the defect worse: the linearisation is being trusted too
       // far (a degenerate LP lets the trajectory wander). Tighten the box; this stops 2-cycles.
       radius = std::max(std::min(radius, 0.5 * step), 10.0 * kMinTrustRadius);
-    } else if (step >= 0.9 * radius) {
+    } else if (step >= 0.9 * radius || qp_at_boundary) {
       radius = std::min(2.0 * radius, kMaxTrustRadius);
     }
     // m_l has passed a payload no robot carries with nothing stopping it (SolveIlp handles the

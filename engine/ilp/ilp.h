@@ -13,7 +13,10 @@
 // scaled change of every variable; a filter on (nonlinear defect, m_l) accepts or rejects each
 // step; convergence needs a small defect and either a small step or a stationary m_l
 // (degenerate LPs); iteration and time limits; a stop token checked every iteration; a progress
-// callback. Each LP starts from the last one's basis, the first from a coarser grid's
+// callback. By default (IlpMethod::kSlqp) each LP also picks a working set on which Newton's step,
+// an equality-constrained QP with the Lagrangian's Hessian (second_order.h), is taken when it
+// exists and the filter accepts it: where the optimum is not a vertex the LP steps alone crawl at
+// the pace of the trust radius. Each LP's trust-box multipliers give the start's KKT residual. Each LP starts from the last one's basis, the first from a coarser grid's
 // (IlpOptions::coarse_start), so that the cost grows about linearly with m.
 // Thread-safe: a call owns its state; the Model may be shared between concurrent calls.
 #pragma once

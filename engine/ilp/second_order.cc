@@ -89,6 +89,13 @@ QpStep SolveQpStep(const QpStepInput& in) {
   }
   const int nw = static_cast<int>(rhs_rows.size());
   out.active_rows = nw;
+  // The null space is handled densely: past this many dimensions its cost (a dense basis, an
+  // eigendecomposition) outgrows the LP's, and such working sets are far from an optimum's.
+  constexpr int kMaxNullSpace = 64;
+  if (nf - nw > kMaxNullSpace) {
+    out.why = "the working set leaves more than 64 free directions";
+    return out;
+  }
   // Right-hand side of the stationarity rows: S c - S W d_fixed.
   Eigen::VectorXd rhs(nf + nw);
   for (int f = 0; f < nf; ++f) rhs[f] = in.scale[free_columns[f]] * lp.objective[free_columns[f]];
@@ -163,12 +170,40 @@ QpStep SolveQpStep(const QpStepInput& in) {
       out.why = "the reduced Hessian's eigenvalues failed";
       return out;
     }
-    const double smallest = eigen.eigenvalues().minCoeff();
-    const double size = std::max(1.0, eigen.eigenvalues().cwiseAbs().maxCoeff());
-    constexpr double kMinCurvature = 1e-8;
-    if (smallest < kMinCurvature * size) out.regularization = kMinCurvature * size - smallest;
-    reduced.diagonal().array() += out.regularization;
-    e += z * reduced.llt().solve(gradient);
+    // The trust-region subproblem on the null space (More and Sorensen): u(mu) = (H + mu I)^-1 g,
+    // mu = 0 (Newton's step) when H is positive definite and u(0) fits the radius left after e_p
+    // (e_p is orthogonal to the null space), else the mu > max(0, -lambda_min) that puts u on it,
+    // found by bisection on the secular equation |u(mu)| = radius, decreasing in mu.
+    const Eigen::VectorXd lambda = eigen.eigenvalues();
+    const Eigen::VectorXd g = eigen.eigenvectors().transpose() * gradient;
+    const double size = std::max(1.0, lambda.cwiseAbs().maxCoeff());
+    const double floor = 1e-10 * size;  // curvature below this counts as none
+    const double room2 = in.radius * in.radius - e_p.squaredNorm();
+    if (!(room2 > 0.0)) {
+      out.why = "the step onto the active rows alone leaves the trust region";
+      return out;
+    }
+    auto norm2 = [&](double mu) {
+      double sum = 0.0;
+      for (int k = 0; k < lambda.size(); ++k) sum += g[k] * g[k] / ((lambda[k] + mu) * (lambda[k] + mu));
+      return sum;
+    };
+    double mu = 0.0;
+    if (lambda.minCoeff() <= floor || norm2(0.0) > room2) {
+      double lo = std::max(0.0, floor - lambda.minCoeff()), hi = std::max(2.0 * lo, size);
+      while (norm2(hi) > room2 && hi < 1e30) hi *= 4.0;
+      for (int k = 0; k < 200 && hi - lo > 1e-14 * hi; ++k) {
+        const double mid = 0.5 * (lo + hi);
+        (norm2(mid) > room2 ? lo : hi) = mid;
+      }
+      mu = hi;
+      out.regularization = mu;
+    }
+    Eigen::VectorXd u(lambda.size());
+    for (int k = 0; k < lambda.size(); ++k) u[k] = g[k] / (lambda[k] + mu);
+    e += z * (eigen.eigenvectors() * u);
+    out.newton = mu == 0.0;
+    out.at_boundary = !out.newton && (e_p.squaredNorm() + u.squaredNorm()) >= 0.98 * in.radius * in.radius;
     out.null_space = static_cast<int>(z.cols());
   }
   if (!e.allFinite()) {

@@ -11,10 +11,12 @@
 //   maximise  c^T d - 1/2 d^T W d   subject to  A_W d = r_W  (active rows),  d_c fixed (active bounds)
 // with W = sum_r y_r Hess g_r, the rows' curvature weighted by their duals (LpSolution's
 // convention), so that at a strict local maximum W is positive definite on the null space of
-// A_W. It is solved by the null-space method: a sparse QR of the active rows gives the least-norm
-// step onto them and a basis Z of their null space; the reduced Hessian Z^T S W S Z is checked by
-// its eigenvalues and shifted by delta on that null space only, and only as far as needed to make
-// it positive definite (convexifying more, or the whole Hessian, would lose the Newton property).
+// A_W, within a trust region |d / S|_2 <= radius. It is solved by the null-space method: a sparse
+// QR of the active rows gives the least-norm step onto them and an orthonormal basis Z of their
+// null space; on it the reduced Hessian Z^T S W S Z (by its eigenvalues) gives Newton's step when
+// it is positive definite and the step fits, else the trust-region step (H + mu I) u = g with the
+// smallest mu that makes it fit and positive definite: shifted on the null space only, and only as
+// far as needed (convexifying more, or the whole Hessian, would lose the Newton property).
 // Pure function of its inputs; no state.
 #pragma once
 
@@ -35,6 +37,7 @@ struct QpStepInput {
   std::vector<double> natural_lower, natural_upper, x0;
   std::vector<double> scale;             // S, > 0 per variable
   Eigen::SparseMatrix<double> curvature;  // W, primary x primary, symmetric (both triangles)
+  double radius = 1.0;  // the QP's trust region: |e|_2 <= radius for the scaled step e = d / S
 };
 
 struct QpStep {
@@ -44,7 +47,9 @@ struct QpStep {
   double scaled_norm = 0.0;    // max |d / S|
   int active_rows = 0, fixed_variables = 0;
   int null_space = 0;           // dimension of the null space the QP steps in
-  double regularization = 0.0;  // the delta the reduced Hessian needed (0: none)
+  double regularization = 0.0;  // the shift mu of the reduced Hessian (0: none)
+  bool newton = false;          // the step is Newton's (mu = 0): curvature positive, inside the radius
+  bool at_boundary = false;     // the radius cut it short (so a larger one may be worth trying)
 };
 
 QpStep SolveQpStep(const QpStepInput& input);

@@ -36,6 +36,12 @@ set +e; "$dlcc" solve "$work/does-not-exist.json" > /dev/null 2>&1; code=$?; set
 echo "{" > "$work/broken.json"
 set +e; "$dlcc" solve "$work/broken.json" > /dev/null 2> "$work/broken.stderr"; code=$?; set -e
 [ "$code" -eq 2 ] && grep -q not_json "$work/broken.stderr" && ok || bad "broken JSON: exit $code"
+# Invalid UTF-8 in a string: a problem (exit 2), its message with U+FFFD where the byte was, not an
+# internal error; the problem type is dlccd's.
+sed 's/arm2 line task/arm2 \xff line/' "$root/schemas/examples/valid/arm2-line.json" > "$work/utf8.json"
+set +e; "$dlcc" solve "$work/utf8.json" > /dev/null 2> "$work/utf8.stderr"; code=$?; set -e
+[ "$code" -eq 2 ] && grep -q not_json "$work/utf8.stderr" && grep -q "https://dlcc.dev/problems/invalid-job" "$work/utf8.stderr" \
+  && ! grep -q "internal error" "$work/utf8.stderr" && ok || { cat "$work/utf8.stderr"; bad "invalid UTF-8: exit $code"; }
 
 echo "$passed passed, $failed failed"
 [ "$failed" -eq 0 ]

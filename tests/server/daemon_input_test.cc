@@ -300,6 +300,9 @@ TEST(DaemonInput, CapabilitiesPresetsAndExamplesDescribeTheServer) {
   const nlohmann::json capabilities = ParseBody(client->Get("/v1/capabilities"));
   EXPECT_EQ(capabilities["lp_backends"], nlohmann::json({"clp", "glpk"}));
   EXPECT_EQ(capabilities["limits"]["max_set_points"], 2000);
+  // What this daemon really runs on (this suite runs on SQLite, PostgreSQL and Slurm).
+  EXPECT_EQ(capabilities["store"], DaemonProcess::OnPostgres() ? "postgresql" : "sqlite") << capabilities.dump();
+  EXPECT_EQ(capabilities["executor"], DaemonProcess::OnSlurm() ? "slurm" : "local") << capabilities.dump();
   const nlohmann::json presets = ParseBody(client->Get("/v1/presets"));
   std::set<std::string> names;
   for (const auto& p : presets["presets"]) names.insert(p["name"]);
