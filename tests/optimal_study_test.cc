@@ -9,6 +9,7 @@
 
 #include "engine/given_path/given_path.h"
 #include "engine/study/optimal_study.h"
+#include "engine/study/study_summary.h"
 #include "jobs/job.h"
 #include "tests/support/example_jobs.h"
 
@@ -82,6 +83,56 @@ TEST(Slqp, ConvergesInFewLpsWhereThePaperIlpCrawls) {
   EXPECT_EQ(slqp.agreement.agreeing, 4);
   EXPECT_LT(2 * slqp_most, slp_most) << "SLQP " << slqp_most << " LPs at most, the pure ILP " << slp_most;
   std::printf("biped10 line, m = 20: SLQP %d LPs at most, the pure ILP %d; %.12f kg\n", slqp_most, slp_most, best);
+}
+
+// The summary's rules on one real study (arm2's line task) and the same study with its refined
+// optimum's verification failed by hand: a refinement whose ILP converged but whose continuous
+// optimum misses the tolerance is "tolerance_not_reached", never "converged"; an unverified
+// optimum is never the headline (the given path's DLCC I is, labelled so), and the text names
+// the failing constraint after the user's path.
+TEST(StudySummary, AnUnverifiedRefinedOptimumIsNeverTheHeadline) {
+  const jobs::Job job = Load("arm2-line.json");
+  engine::OptimalStudyOptions options = job.optimal;
+  options.ipopt_crosscheck = false;
+  const engine::GivenPathResult given = engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
+  engine::OptimalStudyResult study = engine::RunOptimalStudy(job.model, job.task, job.constraints, options,
+                                                             given.dlcc_kg, engine::ThreadExecutor(2));
+  ASSERT_TRUE(study.refined && study.refined->verification);
+  ASSERT_TRUE(study.refined->verification->verified) << study.refined->verification->message;
+  EXPECT_STREQ(engine::RefinedStatus(*study.refined), "converged");
+  const engine::StudySummary verified = engine::Summarize(job.model, given, &study);
+  EXPECT_EQ(verified.headline_kind, engine::HeadlineKind::kRefined);
+  EXPECT_DOUBLE_EQ(verified.headline_kg, study.refined->result.trajectory.m_l);
+  EXPECT_EQ(verified.text.rfind("On your path: 3.1442 kg (limited by torque_speed lower joint2", 0), 0u) << verified.text;
+  ASSERT_TRUE(verified.max_path_deviation_m);
+  EXPECT_GT(*verified.max_path_deviation_m, 1e-3);  // the optimum leaves the line
+  EXPECT_LT(*verified.max_path_deviation_m, 0.2);
+
+  // The same, as if the refined optimum broke its jerk limit on the dense output.
+  engine::VerifyResult& v = *study.refined->verification;
+  engine::Violation jerk;
+  jerk.constraint = "jerk";
+  jerk.joint = 1;
+  jerk.side = "upper";
+  jerk.time_s = 0.5;
+  jerk.value = 42.0;
+  jerk.limit = 100.0;
+  v.verified = false;
+  v.failures = {jerk};
+  study.refined->reached_tolerance = false;
+  EXPECT_STREQ(engine::RefinedStatus(*study.refined), "tolerance_not_reached");
+  const engine::StudySummary unverified = engine::Summarize(job.model, given, &study);
+  EXPECT_EQ(unverified.headline_kind, engine::HeadlineKind::kGivenPath);
+  EXPECT_DOUBLE_EQ(unverified.headline_kg, given.dlcc_kg);
+  EXPECT_EQ(unverified.refined_verified, false);
+  ASSERT_TRUE(unverified.optimum_failure);
+  EXPECT_EQ(unverified.optimum_failure->constraint, "jerk");
+  EXPECT_NE(unverified.text.find("NOT verified: jerk upper joint2 at t = 0.5 s exceeds its limit by 42"), std::string::npos)
+      << unverified.text;
+  EXPECT_NE(unverified.text.find("The headline is therefore given path"), std::string::npos) << unverified.text;
+  // An ILP that did not converge keeps its own status.
+  study.refined->result.status = engine::IlpStatus::kIterationLimit;
+  EXPECT_STREQ(engine::RefinedStatus(*study.refined), "iteration_limit");
 }
 
 TEST(MeshStudy, ConvergesWithTheMeshAndReproducesTheStudy) {
