@@ -52,7 +52,8 @@ std::vector<Eigen::VectorXd> ReadVectors(const nlohmann::json& value) {
 }
 
 // An iteration record as [iteration, m_l, step, defect, trust radius, LP status, accepted,
-// elapsed]. Throws on a malformed one.
+// elapsed, KKT residual, second order, QP status] (the last three since SLQP; a record without
+// them reads as before). Throws on a malformed one.
 engine::IlpIteration ReadIteration(const nlohmann::json& it) {
   engine::IlpIteration i;
   i.iteration = it.at(0).get<int>();
@@ -63,14 +64,20 @@ engine::IlpIteration ReadIteration(const nlohmann::json& it) {
   i.lp_status = static_cast<engine::LpStatus>(it.at(5).get<int>());
   i.accepted = it.at(6).get<bool>();
   i.elapsed_s = ReadNum(it.at(7));
+  if (it.size() > 8) {
+    i.kkt_residual = ReadNum(it.at(8));
+    i.second_order = it.at(9).get<bool>();
+    i.qp_status = it.at(10).get<std::string>();
+  }
   return i;
 }
 
 }  // namespace
 
 nlohmann::json IterationToJson(const engine::IlpIteration& it) {
-  return {it.iteration, Num(it.m_l), Num(it.step), Num(it.defect), Num(it.trust_radius),
-          static_cast<int>(it.lp_status), it.accepted, Num(it.elapsed_s)};
+  return {it.iteration,   Num(it.m_l),          Num(it.step),     Num(it.defect),
+          Num(it.trust_radius), static_cast<int>(it.lp_status), it.accepted, Num(it.elapsed_s),
+          Num(it.kkt_residual), it.second_order,    it.qp_status};
 }
 
 std::optional<engine::IlpIteration> IterationFromJson(const nlohmann::json& value) {
@@ -120,6 +127,7 @@ nlohmann::json StartOutcomeToJson(const engine::StartOutcome& outcome) {
           {"defect", Num(r.defect)},
           {"max_violation", Num(r.max_violation)},
           {"worst_constraint", r.worst_constraint},
+          {"kkt_residual", Num(r.kkt_residual)},
           {"time_s", Num(r.time_s)}};
 }
 
@@ -147,6 +155,7 @@ std::optional<engine::StartOutcome> StartOutcomeFromJson(const nlohmann::json& v
     r.defect = ReadNum(value.at("defect"));
     r.max_violation = ReadNum(value.at("max_violation"));
     r.worst_constraint = value.at("worst_constraint").get<std::string>();
+    if (value.contains("kkt_residual")) r.kkt_residual = ReadNum(value.at("kkt_residual"));
     r.time_s = ReadNum(value.at("time_s"));
     return outcome;
   } catch (const std::exception& e) {
