@@ -195,7 +195,6 @@ class CrosscheckNlp : public Ipopt::TNLP {
       DLCC_DEMAND(m == rows_ && n == layout_.size());
       const std::vector<double> base(x, x + n);
       std::vector<double> at = base;
-      // column_of[k][j]: the variable of node j's coordinate k (q, q', tau entries; -1 if fixed).
       const int nodes = layout_.m, dof = layout_.n;
       std::fill(values, values + nele_hess, 0.0);
       auto gradient = [&](const std::vector<double>& point) {
@@ -204,8 +203,8 @@ class CrosscheckNlp : public Ipopt::TNLP {
         WalkJacobian([&](int row, int col, double value) { g[col] += lambda[row] * value; });
         return g;
       };
-      // H(a, b) accumulated into its lower-triangle slot (twice for off-diagonal pairs seen from
-      // both columns, halved at the end so the result is the symmetric part).
+      // H(a, b) accumulated into its lower-triangle slot; a pair of one node's (q, q', tau) entries
+      // is seen from both its columns and averaged at the end (the symmetric part).
       std::vector<int> seen(nele_hess, 0);
       auto add = [&](int a, int b, double value) {
         const auto found = hess_index_.find({std::max(a, b), std::min(a, b)});
@@ -245,8 +244,7 @@ class CrosscheckNlp : public Ipopt::TNLP {
       const std::vector<double> minus = gradient(at);
       for (Index a = 0; a < n; ++a) {
         const double value = (plus[a] - minus[a]) / (2.0 * h);
-        add(a, mass, value);
-        if (a != mass) add(mass, a, value);  // the pair is seen once from here: count it twice
+        add(a, mass, value);  // pairs with m_l are seen from this column only
       }
       for (Index e = 0; e < nele_hess; ++e) {
         if (seen[e] > 1) values[e] /= seen[e];
