@@ -165,6 +165,7 @@ json History(const engine::IlpResult& r) {
                    {"lp_status", engine::ToString(it.lp_status)},
                    {"kkt_residual", Number(it.kkt_residual)},
                    {"second_order", it.second_order},
+                   {"corrected", it.corrected},
                    {"qp_status", it.qp_status},
                    {"elapsed_s", it.elapsed_s}});
   }

@@ -57,6 +57,7 @@ void ReadSolver(const Json& value, Job* job, Problems* problems) {
   engine::IlpOptions& ilp = job->optimal.ilp;
   if (auto v = s.Integer("max_iterations", false, 1, 1000)) ilp.max_iterations = *v;
   if (auto v = s.Number("tolerance", false, Bound{0.0, true}, Bound{1e-2})) ilp.tolerance = *v;
+  if (auto v = s.Number("kkt_tolerance", false, Bound{0.0, true}, Bound{1.0})) ilp.kkt_tolerance = *v;
   if (auto v = s.Number("time_limit_s", false, Bound{0.0, true}, Bound{86400.0})) ilp.time_limit_s = *v;
   if (auto v = s.Enum("lp", false, {"clp", "glpk"})) {
     ilp.lp = *v == "clp" ? engine::LpBackend::kClp : engine::LpBackend::kGlpk;

@@ -6,7 +6,8 @@ if(DLCC_BUILD_TESTS)
   add_executable(engine_tests ${PROJECT_SOURCE_DIR}/engine/dynamics/dynamics_test.cc
                               ${PROJECT_SOURCE_DIR}/engine/path/path_test.cc
                               ${PROJECT_SOURCE_DIR}/engine/lp/lp_test.cc
-                              ${PROJECT_SOURCE_DIR}/engine/ilp/ilp_test.cc)
+                              ${PROJECT_SOURCE_DIR}/engine/ilp/ilp_test.cc
+                              ${PROJECT_SOURCE_DIR}/engine/ilp/second_order_test.cc)
   target_link_libraries(engine_tests PRIVATE dlcc_engine GTest::gtest_main
     SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
   target_compile_definitions(engine_tests PRIVATE

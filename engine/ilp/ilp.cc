@@ -20,6 +20,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kFilterGamma = 1e-5;
 constexpr double kMaxTrustRadius = 10.0;
 constexpr double kMinTrustRadius = 1e-12;
+// The QP step's own trust region (2-norm, scaled), as a multiple of the LP's box (max-norm): the
+// box's 2-norm already reaches sqrt(columns) times its radius, and the QP's model is second order.
+constexpr double kQpRadiusFactor = 10.0;
 constexpr double kMaxPenalty = 1e10;
 constexpr double kMaxSpeedScale_rad_s = 10.0;
 // A payload no robot carries: an ILP without the static bound whose accepted iterate passes it has
@@ -449,6 +452,14 @@ class IlpSolver {
   // The iterate as the LP's primary columns, and their scales.
   std::vector<double> PrimaryValues() const;
   std::vector<double> PrimaryScales() const;
+  // The second-order correction of the trial point x (the LP's full column vector) on `working`:
+  // the LP assembled about x gives the working rows' nonlinear residuals there. Leaves the
+  // linearisation at x (the next iteration's Linearize restores it). nullopt when the model
+  // cannot be evaluated there.
+  std::optional<std::vector<double>> SecondOrderCorrection(const WorkingSet& working, const std::vector<double>& x,
+                                                           double radius, double penalty);
+  // The LP's optimum certifies first-order optimality to kkt_tolerance (a NaN: it cannot say).
+  bool Certified(double kkt_residual) const { return kkt_residual <= options_.kkt_tolerance; }
   bool SecondOrderApplies() const {
     return options_.method == IlpMethod::kSlqp && options_.discrete_model == DiscreteModel::kExplicitEuler &&
            options_.assembly == Assembly::kSparse;
@@ -1054,6 +1065,22 @@ Eigen::SparseMatrix<double> IlpSolver::Curvature(const LpSolution& solution, con
   return w;
 }
 
+std::optional<std::vector<double>> IlpSolver::SecondOrderCorrection(const WorkingSet& working,
+                                                                     const std::vector<double>& x,
+                                                                     double radius, double penalty) {
+  DiscreteTrajectory trial = Extract(x);
+  std::swap(x_, trial);
+  std::string error;
+  const bool linearised = Linearize(&error);
+  std::optional<std::vector<double>> corrected;
+  if (linearised) {
+    const LinearProgram relinearised = Assemble(radius, penalty);
+    corrected = working.Correct(x, working.Residuals(relinearised, x));
+  }
+  std::swap(x_, trial);
+  return corrected;
+}
+
 DiscreteTrajectory IlpSolver::Extract(const std::vector<double>& x) const {
   DiscreteTrajectory t = x_;
   const int m = layout_.m, n = layout_.n;
@@ -1186,44 +1213,79 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     result.kkt_residual = record.kkt_residual;
     DiscreteTrajectory trial = Extract(solution.x);
     double trial_defect = kInf;
-    bool qp_at_boundary = false;  // the QP step taken was cut short by its radius
-    // The QP only where it can help: the trust box binds (record.kkt_residual > 0; otherwise the
-    // LP's optimum is a vertex of the linearisation and its step already converges fast).
+    bool qp_at_boundary = false;  // the QP step taken was cut short, by its radius or a constraint
+    // The LP's working set, factorised on first use (SLQP only): the QP's step and the second-order
+    // corrections stand on it.
+    QpStepInput qp;
+    std::optional<WorkingSet> working;
+    auto working_set = [&]() -> const WorkingSet* {
+      if (!SecondOrderApplies()) return nullptr;
+      if (!working) {
+        qp.lp = &lp;
+        qp.solution = &solution;
+        qp.primary = primary;
+        qp.natural_lower = curved.natural_lower;
+        qp.natural_upper = curved.natural_upper;
+        qp.x0 = PrimaryValues();
+        qp.scale = scale;
+        qp.radius = kQpRadiusFactor * radius;
+        working.emplace(qp);
+      }
+      return &*working;
+    };
+    // A trial point (the LP's full column vector) on the nonlinear model; it, or else its
+    // second-order correction, when the filter accepts it.
+    struct Candidate {
+      DiscreteTrajectory trajectory;
+      double defect = kInf;
+      bool corrected = false;
+    };
+    auto evaluate = [&](const std::vector<double>& x, bool corrected) {
+      Candidate c{Extract(x), kInf, corrected};
+      c.defect = Infeasibility(model_, constraints_, options_, data_, *dynamics_, c.trajectory, scales_);
+      return c;
+    };
+    auto accepted = [&](const Candidate& c) { return Acceptable(c.defect, c.trajectory.m_l, defect, x_.m_l); };
+    auto take_or_correct = [&](const std::vector<double>& x, Candidate first) -> std::optional<Candidate> {
+      if (accepted(first)) return first;
+      const WorkingSet* w = working_set();
+      if (w == nullptr) return std::nullopt;
+      const std::optional<std::vector<double>> corrected = SecondOrderCorrection(*w, x, radius, penalty);
+      if (!corrected) return std::nullopt;
+      Candidate soc = evaluate(*corrected, true);
+      if (accepted(soc)) return soc;
+      return std::nullopt;
+    };
+    // SLQP: the QP's step on the LP's working set (or its correction) when the filter accepts it,
+    // else the LP's step (or its correction). The QP only where it can help: where the trust box
+    // binds (record.kkt_residual > 0; otherwise the LP's optimum is a vertex of the linearisation
+    // and its step already converges fast).
     if (SecondOrderApplies() && record.kkt_residual > 0.0) {
-      // SLQP: the Newton step on the LP's working set, taken when the filter accepts it.
-      QpStepInput qp;
-      qp.lp = &lp;
-      qp.solution = &solution;
-      qp.primary = primary;
-      qp.natural_lower = curved.natural_lower;
-      qp.natural_upper = curved.natural_upper;
-      qp.x0 = PrimaryValues();
-      qp.scale = scale;
-      qp.curvature = Curvature(solution, curved);
-      qp.radius = kMaxTrustRadius;  // a sanity bound: only Newton's step is taken (below)
-      const QpStep step = SolveQpStep(qp);
+      const WorkingSet* w = working_set();
+      qp.curvature = Curvature(solution, curved);  // read by Step() only
+      const QpStep step = w->Step();
       record.qp_status = step.ok ? "solved" : step.why;
-      // Only Newton's step: where the radius or negative curvature shape the QP's step, the
-      // working set is not yet the optimum's (another row will bind), which the LP's step finds.
-      if (step.ok && !step.newton) record.qp_status = "not a Newton step";
-      if (step.ok && step.newton) {
+      if (step.ok) {
         std::vector<double> x = solution.x;
         std::copy(step.x.begin(), step.x.end(), x.begin());
-        DiscreteTrajectory candidate = Extract(x);
-        const double candidate_defect =
-            Infeasibility(model_, constraints_, options_, data_, *dynamics_, candidate, scales_);
-        if (Acceptable(candidate_defect, candidate.m_l, defect, x_.m_l)) {
-          trial = std::move(candidate);
-          trial_defect = candidate_defect;
+        if (std::optional<Candidate> taken = take_or_correct(x, evaluate(x, false))) {
+          trial = std::move(taken->trajectory);
+          trial_defect = taken->defect;
           record.second_order = true;
-          qp_at_boundary = step.at_boundary;
+          record.corrected = taken->corrected;
+          qp_at_boundary = step.at_boundary || step.alpha < 1.0;
         } else {
           record.qp_status = "rejected by the filter";
         }
       }
     }
     if (!record.second_order) {
-      trial_defect = Infeasibility(model_, constraints_, options_, data_, *dynamics_, trial, scales_);
+      Candidate lp_step = evaluate(solution.x, false);
+      std::optional<Candidate> taken = take_or_correct(solution.x, lp_step);
+      if (!taken) taken = std::move(lp_step);  // rejected below
+      trial = std::move(taken->trajectory);
+      trial_defect = taken->defect;
+      record.corrected = taken->corrected;
     }
     const double step = Step(trial, x_);
     record.m_l = trial.m_l;
@@ -1237,7 +1299,9 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     if (!accept) {
       radius = std::max(0.25 * std::min(radius, step), kMinTrustRadius);
       if (radius <= kMinTrustRadius) {
-        result.status = defect <= options_.tolerance ? IlpStatus::kConverged : IlpStatus::kInfeasible;
+        result.status = defect > options_.tolerance ? IlpStatus::kInfeasible
+                        : Certified(result.kkt_residual) ? IlpStatus::kConverged
+                                                         : IlpStatus::kStalled;
         result.stopped_by = "trust_region_collapsed";
         break;
       }
@@ -1265,7 +1329,10 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     const bool small_defect = defect <= options_.tolerance;
     const bool small_step = step <= options_.tolerance;
     stationary = std::abs(x_.m_l - previous_m) <= options_.tolerance * scales_.mass ? stationary + 1 : 0;
-    if (small_defect && small_step) {
+    // Converged only with a first-order certificate; without one the search goes on (a small step
+    // or a stationary m_l there is the trust box holding the iterate, not an optimum).
+    const bool certified = Certified(record.kkt_residual);
+    if (small_defect && small_step && certified) {
       result.status = IlpStatus::kConverged;
       result.stopped_by = "step";
       break;
@@ -1276,7 +1343,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
       // not below the defect itself, the size of the steps that can still close it.
       radius = std::max({std::min(radius, 0.25 * step), std::min(radius, defect), 10.0 * kMinTrustRadius});
     }
-    if (small_defect && stationary >= 2) {
+    if (small_defect && stationary >= 2 && certified) {
       result.status = IlpStatus::kConverged;
       result.stopped_by = "stationary_m_l";
       break;
@@ -1321,6 +1388,13 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
            << "). Nothing in this problem limits it: the static bound (Eq. 34) is off, and no "
               "torque-speed, ZMP or other row binds the payload.";
       break;
+    case IlpStatus::kStalled:
+      text << "Stalled at " << x_.m_l << " kg after " << result.iterations
+           << " LPs: the trajectory is feasible (scaled defect " << defect
+           << ") but not certified a local optimum: the LP still sees an ascent (KKT residual "
+           << result.kkt_residual << ", above " << options_.kkt_tolerance
+           << ") that no step it accepts takes, and the trust region collapsed.";
+      break;
     default:
       text << "Stopped by " << result.stopped_by << " after " << result.iterations
            << " LPs at " << x_.m_l << " kg, scaled defect " << defect << ".";
@@ -1340,6 +1414,7 @@ bool IlpOptions::IsValid(std::string* why) const {
   };
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
   if (!(tolerance > 0.0)) return fail("tolerance must be > 0");
+  if (!(kkt_tolerance > 0.0)) return fail("kkt_tolerance must be > 0");
   if (!(time_limit_s > 0.0)) return fail("time_limit_s must be > 0");
   if (!(initial_trust_radius > 0.0)) return fail("initial_trust_radius must be > 0");
   if (!(elastic_penalty > 0.0)) return fail("elastic_penalty must be > 0");
@@ -1382,6 +1457,8 @@ const char* ToString(IlpStatus status) {
       return "lp_failure";
     case IlpStatus::kUnbounded:
       return "unbounded";
+    case IlpStatus::kStalled:
+      return "stalled";
   }
   return "?";
 }

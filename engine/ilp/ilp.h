@@ -60,10 +60,12 @@ enum class DiscreteModel { kExplicitEuler, kContinuous };
 const char* ToString(Assembly assembly);
 
 // How each iteration steps. kSlp: the paper's pure iterative linear programming, the LP's optimum
-// (inside the trust box) is the step. kSlqp: the LP picks the working set and a Newton step on it,
-// an equality-constrained QP with the Hessian of the Lagrangian (second_order.h), is taken when
-// the filter accepts it, the LP's step otherwise; on the explicit Euler model with the sparse
-// assembly (elsewhere it steps as kSlp).
+// (inside the trust box) is the step. kSlqp: the LP picks the working set, and the step runs from
+// the LP's optimum towards the maximiser of an equality-constrained QP on it with the Hessian of
+// the Lagrangian (second_order.h), as far as the linearised constraints allow, when the filter
+// accepts it; else the LP's step. A rejected step gets a second-order correction (the least-norm
+// change that cancels the working rows' nonlinear residuals at the trial point) before it is
+// given up. On the explicit Euler model with the sparse assembly (elsewhere it steps as kSlp).
 enum class IlpMethod { kSlp, kSlqp };
 const char* ToString(IlpMethod method);  // "ilp", "slqp"
 
@@ -71,6 +73,9 @@ struct IlpOptions {
   IlpMethod method = IlpMethod::kSlqp;
   int max_iterations = 50;       // LP solves at most
   double tolerance = 1e-8;       // on the scaled defect and step
+  // on the KKT residual (IlpIteration::kkt_residual): converged needs it too, a first-order
+  // certificate of the optimum, not only a stop of m_l.
+  double kkt_tolerance = 1e-6;
   double time_limit_s = 300.0;   // wall clock per start
   LpBackend lp = LpBackend::kClp;
   Assembly assembly = Assembly::kSparse;
@@ -102,10 +107,13 @@ struct IlpOptions {
   bool IsValid(std::string* why) const;
 };
 
-// kUnbounded: without the static bound, nothing bounds m_l: no torque-speed or ZMP rows (the
-// torques are free) and a feasible trajectory was found, or m_l passed a payload no robot carries
-// (1e6 kg) with the trajectory feasible.
-enum class IlpStatus { kConverged, kIterationLimit, kTimeLimit, kInfeasible, kCancelled, kLpFailure, kUnbounded };
+// kConverged: the defect below tolerance, the steps (or m_l) stopped, and the KKT residual below
+// kkt_tolerance. kUnbounded: without the static bound, nothing bounds m_l: no torque-speed or ZMP
+// rows (the torques are free) and a feasible trajectory was found, or m_l passed a payload no robot
+// carries (1e6 kg) with the trajectory feasible. kStalled: the trust region collapsed at a feasible
+// point whose KKT residual is above kkt_tolerance: the LP still sees an ascent that no accepted step
+// takes, so it is not certified a local optimum.
+enum class IlpStatus { kConverged, kIterationLimit, kTimeLimit, kInfeasible, kCancelled, kLpFailure, kUnbounded, kStalled };
 const char* ToString(IlpStatus status);
 
 struct IlpIteration {
@@ -122,6 +130,7 @@ struct IlpIteration {
   // optimality residual the LP certifies (second_order.h's TrustBoxMultiplier).
   double kkt_residual = 0.0;
   bool second_order = false;  // the step taken was the QP's (kSlqp)
+  bool corrected = false;     // ... after its second-order correction (kSlqp)
   std::string qp_status;      // kSlqp: "solved", why there was no QP step, or "rejected by the filter"
   double elapsed_s = 0.0;
 };

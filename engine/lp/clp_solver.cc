@@ -95,6 +95,7 @@ class ClpSolver : public LpSolver {
     model.scaling(3);
     model.setPrimalTolerance(1e-10);
     model.setDualTolerance(1e-10);
+    model.setMaximumIterations(PivotLimit(lp));
     if (!warm) {
       // A cold LP from the slack basis takes a number of pivots that grows with its size, and
       // Dantzig's rule prices them more cheaply than steepest edge: the first LP of arm2's line at

@@ -65,6 +65,7 @@ class GlpkSolver : public LpSolver {
     parameters.meth = GLP_DUALP;
     parameters.tol_bnd = 1e-10;
     parameters.tol_dj = 1e-10;
+    parameters.it_lim = PivotLimit(lp);
     glp_term_out(GLP_OFF);
     glp_scale_prob(problem, GLP_SF_AUTO);
     const int code = glp_simplex(problem, &parameters);

@@ -104,4 +104,6 @@ std::unique_ptr<LpSolver> MakeLpSolver(LpBackend backend) {
   return backend == LpBackend::kClp ? MakeClpSolver() : MakeGlpkSolver();
 }
 
+int PivotLimit(const LinearProgram& lp) { return std::max(20000, 10 * (lp.num_rows() + lp.num_cols())); }
+
 }  // namespace dlcc::engine

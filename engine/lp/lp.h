@@ -95,6 +95,12 @@ class LpSolver {
   virtual bool UsesStartingBasis() const = 0;
 };
 
+// The simplex pivots an LP may take before it ends kIterationLimit: far above what any LP of the
+// ILP needs (cold, arm2 at m = 1280: 10574 pivots, about one per row and column), so that only a
+// cycling or stalling simplex reaches it (GLPK was seen to pivot for minutes on a degenerate LP of
+// the biped's circle at m = 80).
+int PivotLimit(const LinearProgram& lp);
+
 std::unique_ptr<LpSolver> MakeLpSolver(LpBackend backend);
 
 // Frees per-thread solver state (GLPK's environment); call before a worker thread exits.

@@ -52,8 +52,8 @@ std::vector<Eigen::VectorXd> ReadVectors(const nlohmann::json& value) {
 }
 
 // An iteration record as [iteration, m_l, step, defect, trust radius, LP status, accepted,
-// elapsed, KKT residual, second order, QP status] (the last three since SLQP; a record without
-// them reads as before). Throws on a malformed one.
+// elapsed, KKT residual, second order, QP status, corrected] (the last four since SLQP; a record
+// without them reads as before). Throws on a malformed one.
 engine::IlpIteration ReadIteration(const nlohmann::json& it) {
   engine::IlpIteration i;
   i.iteration = it.at(0).get<int>();
@@ -69,6 +69,7 @@ engine::IlpIteration ReadIteration(const nlohmann::json& it) {
     i.second_order = it.at(9).get<bool>();
     i.qp_status = it.at(10).get<std::string>();
   }
+  if (it.size() > 11) i.corrected = it.at(11).get<bool>();
   return i;
 }
 
@@ -77,7 +78,7 @@ engine::IlpIteration ReadIteration(const nlohmann::json& it) {
 nlohmann::json IterationToJson(const engine::IlpIteration& it) {
   return {it.iteration,   Num(it.m_l),          Num(it.step),     Num(it.defect),
           Num(it.trust_radius), static_cast<int>(it.lp_status), it.accepted, Num(it.elapsed_s),
-          Num(it.kkt_residual), it.second_order,    it.qp_status};
+          Num(it.kkt_residual), it.second_order,    it.qp_status, it.corrected};
 }
 
 std::optional<engine::IlpIteration> IterationFromJson(const nlohmann::json& value) {

@@ -1,14 +1,15 @@
 // The robustness corpus (robustness_corpus.h) as a property test, on statuses and agreement, never
 // on times, with the default method (SLQP). What every start must do:
-//   * end converged, infeasible (saying where its least violation sits), unbounded (only without
-//     the static bound, saying that nothing limits the payload) or at the iteration limit, never
-//     with an LP or model failure;
+//   * end converged (a small defect and a small KKT residual), infeasible (saying where its least
+//     violation sits), unbounded (only without the static bound, saying that nothing limits the
+//     payload), stalled (feasible, not certified) or at the iteration limit, never with an LP or
+//     model failure;
 //   * be classified honestly by the agreement: a converged start agrees with the best or is a
 //     local optimum below it (with its KKT residual), any other is "not_converged", and the
 //     verdict names every start that does not agree.
 // And, as a floor measured on this corpus (docs/PERFORMANCE.md; not yet the goal of every start
-// converging), at least 55% of the starts converge and at least 40% of the cases have every start
-// converged and agreeing. In CI every 33rd case runs (DLCC_CORPUS_STRIDE=1 runs all of them).
+// converging), at least 75% of the starts converge (80% measured 2026-12-20) and at least 60% of
+// the cases have every start converged and agreeing (66%). In CI every 33rd case runs (DLCC_CORPUS_STRIDE=1 runs all of them).
 #include <algorithm>
 #include <cstdlib>
 #include <string>
@@ -51,6 +52,9 @@ TEST(RobustnessCorpus, EveryStartEndsHonestlyAndTheConvergedOnesAreClassified) {
         case engine::IlpStatus::kConverged:
           ++converged;
           EXPECT_TRUE(outcome == "agrees" || outcome == "local_optimum") << outcome;
+          // Converged means certified: a small defect and a small KKT residual.
+          EXPECT_LE(ilp.defect, c.job.optimal.ilp.tolerance) << label;
+          EXPECT_LE(ilp.kkt_residual, c.job.optimal.ilp.kkt_tolerance) << label;
           if (outcome == "local_optimum") {
             EXPECT_LT(ilp.trajectory.m_l, a.best_kg * (1.0 - c.job.optimal.agreement_tolerance)) << label;
             EXPECT_NE(a.verdict.find("KKT residual"), std::string::npos) << a.verdict;
@@ -65,6 +69,12 @@ TEST(RobustnessCorpus, EveryStartEndsHonestlyAndTheConvergedOnesAreClassified) {
           EXPECT_FALSE(c.job.optimal.static_bound) << label;
           EXPECT_NE(ilp.explanation.find("Nothing in this problem limits it"), std::string::npos) << label;
           break;
+        case engine::IlpStatus::kStalled:
+          EXPECT_EQ(outcome, "not_converged");
+          EXPECT_LE(ilp.defect, c.job.optimal.ilp.tolerance) << label;
+          EXPECT_FALSE(ilp.kkt_residual <= c.job.optimal.ilp.kkt_tolerance) << label;
+          EXPECT_NE(a.verdict.find("did not converge: stalled"), std::string::npos) << a.verdict;
+          break;
         case engine::IlpStatus::kIterationLimit:
           EXPECT_EQ(outcome, "not_converged");
           EXPECT_NE(a.verdict.find("did not converge: iteration_limit"), std::string::npos) << a.verdict;
@@ -77,8 +87,8 @@ TEST(RobustnessCorpus, EveryStartEndsHonestlyAndTheConvergedOnesAreClassified) {
   }
   std::printf("%zu cases, %d starts, %d converged, %d cases with every start converged and agreeing\n",
               corpus.size(), starts, converged, clean_cases);
-  EXPECT_GE(converged, starts * 55 / 100);
-  EXPECT_GE(clean_cases, static_cast<int>(corpus.size()) * 40 / 100);
+  EXPECT_GE(converged, starts * 75 / 100);
+  EXPECT_GE(clean_cases, static_cast<int>(corpus.size()) * 60 / 100);
 }
 
 }  // namespace
