@@ -317,10 +317,10 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
               run.study.agreement.verdict.c_str());
   // Ipopt on the same discrete problem, warm from the ILP optimum, agrees (cold is reported).
   ASSERT_TRUE(run.study.ipopt);
-  // "acceptable" (Ipopt's looser test) happens at the degenerate optimum on the static bound.
-  EXPECT_TRUE(run.study.ipopt->warm.converged || run.study.ipopt->warm.status == "acceptable")
-      << run.study.ipopt->warm.message;
-  EXPECT_LE(run.study.ipopt->warm_relative_difference, 1e-3);
+  // Converged to Ipopt's own tolerance (not its looser "acceptable"), and within 1e-8 of the ILP:
+  // both stop at 1e-8 scaled tolerances; the README shows 1.9e-9 on biped10's line.
+  EXPECT_EQ(run.study.ipopt->warm.status, "converged") << run.study.ipopt->warm.message;
+  EXPECT_LE(run.study.ipopt->warm_relative_difference, 1e-8);
   std::printf("%s: Ipopt warm %.9f (%.1e), cold %.9f (%s, %.1e)\n", GetParam().c_str(),
               run.study.ipopt->warm.dlcc_kg, run.study.ipopt->warm_relative_difference,
               run.study.ipopt->cold.dlcc_kg, run.study.ipopt->cold.status.c_str(),

@@ -417,6 +417,9 @@ std::pair<double, double> Box(double natural_lo, double natural_hi, double cente
 // (without the trust box) and the rows whose functions are curved, by node or interval j.
 struct CurvedRows {
   std::vector<double> natural_lower, natural_upper;  // per primary column
+  // Condensed assembly: the trust box on the eliminated states is rows, each with its state's
+  // scale; their multipliers belong to the KKT residual as the box columns' do (TrustBoxMultiplier).
+  std::vector<TrustBoxRow> box_rows;
   std::vector<int> dynamics;  // [j * n + i]: the velocity row of joint i, interval j
   std::vector<int> zmp;       // [j * 2 + side]: the ZMP row at node j (empty without ZMP rows)
 };
@@ -692,6 +695,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* mar
         add_state(box, j, k, 1.0, &rhs);
         lp.row_lower[box] = center - radius * scale + rhs;
         lp.row_upper[box] = center + radius * scale + rhs;
+        if (curved != nullptr) curved->box_rows.push_back({box, scale});
         if (!speed && constraints_.joint_limits) {
           const int limit = lp.AddRow(0.0, 0.0);
           double r = 0.0;
@@ -1209,7 +1213,8 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     const int primary = options_.assembly == Assembly::kSparse ? layout_.primary() : 1 + layout_.m * layout_.n;
     std::vector<double> scale = PrimaryScales();
     scale.resize(primary);  // condensed: the m_l and torque columns come first, as in the sparse LP
-    record.kkt_residual = TrustBoxMultiplier(lp, solution, primary, curved.natural_lower, curved.natural_upper, scale);
+    record.kkt_residual = TrustBoxMultiplier(lp, solution, primary, curved.natural_lower, curved.natural_upper, scale,
+                                             curved.box_rows);
     result.kkt_residual = record.kkt_residual;
     DiscreteTrajectory trial = Extract(solution.x);
     double trial_defect = kInf;
@@ -1249,7 +1254,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     auto take_or_correct = [&](const std::vector<double>& x, Candidate first) -> std::optional<Candidate> {
       if (accepted(first)) return first;
       const WorkingSet* w = working_set();
-      if (w == nullptr) return std::nullopt;
+      if (w == nullptr || !w->ok()) return std::nullopt;
       const std::optional<std::vector<double>> corrected = SecondOrderCorrection(*w, x, radius, penalty);
       if (!corrected) return std::nullopt;
       Candidate soc = evaluate(*corrected, true);

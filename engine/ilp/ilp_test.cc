@@ -180,7 +180,12 @@ TEST(Starts, ExplicitStartMustJoinTheTaskEnds) {
   spec.samples_rad = {Eigen::Vector2d(0.0, 1.0), Eigen::Vector2d(0.7, 0.9), Eigen::Vector2d(1.0, 0.5)};
   DiscreteTrajectory start;
   ASSERT_FALSE(MakeStart(model, task, spec, 20, 0.0, &start));
-  EXPECT_NEAR(start.q[10][0], 0.7, 0.2);  // passes near the middle sample
+  // It passes the middle sample: the nearest node lies within 0.05 rad of it, where the straight
+  // joint line (the start a sample ignored would give) stays 0.224 rad away.
+  double nearest = 1e9;
+  for (const Eigen::VectorXd& q : start.q) nearest = std::min(nearest, (q - spec.samples_rad[1]).norm());
+  std::printf("explicit start: nearest node %.4f rad from the middle sample\n", nearest);
+  EXPECT_LT(nearest, 0.05);
   EXPECT_TRUE(start.qd.back().isZero());
   spec.samples_rad.back() = Eigen::Vector2d(1.0, 0.6);
   auto failure = MakeStart(model, task, spec, 20, 0.0, &start);

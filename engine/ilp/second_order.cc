@@ -144,10 +144,8 @@ NullSpaceStep ProjectedCgStep(const ActiveRowsQr& qr, bool has_rows, int rank,
     const double rg_next = r.dot(g);
     p = -g + (rg_next / rg) * p;
     rg = rg_next;
-    if (k + 1 == max_iterations) {
-      out.why = "projected conjugate gradients did not converge";
-      return out;
-    }
+    // At the cap the iterate is kept (Steihaug): it already improves the model, as a step that is
+    // not Newton's.
   }
   out.u = ProjectOntoNullSpace(qr, has_rows, rank, u);
   out.ok = out.u.allFinite();
@@ -239,7 +237,8 @@ WorkingSet::WorkingSet(const QpStepInput& in) : in_(in) {
     transposed.setFromTriplets(entries.begin(), entries.end());
     transposed.makeCompressed();
     factors_->qr.compute(transposed);
-    if (factors_->qr.info() != Eigen::Success) {
+    // (info() asserts on a failed factorisation; the status in SPQR's common block does not.)
+    if (factors_->qr.cholmodCommon()->status < CHOLMOD_OK) {
       why_ = "the QR factorisation of the active rows failed";
       return;
     }
@@ -355,6 +354,9 @@ QpStep WorkingSet::Step() const {
       from += a * s.x[c];
       to += a * qp_x[c];
     }
+    // A row the LP's optimum already leaves (within the LP's own tolerance, beyond AtBound's) is
+    // active there, not a constraint the step runs into.
+    if (from > lp.row_upper[r] || from < lp.row_lower[r]) continue;
     limit(from, to, lp.row_lower[r], lp.row_upper[r]);
   }
   out.alpha = alpha;
@@ -399,7 +401,8 @@ std::optional<std::vector<double>> WorkingSet::Correct(const std::vector<double>
 
 double TrustBoxMultiplier(const LinearProgram& lp, const LpSolution& solution, int primary,
                           const std::vector<double>& natural_lower,
-                          const std::vector<double>& natural_upper, const std::vector<double>& scale) {
+                          const std::vector<double>& natural_upper, const std::vector<double>& scale,
+                          const std::vector<TrustBoxRow>& box_rows) {
   if (solution.reduced_costs.size() != static_cast<size_t>(lp.num_cols())) {
     return std::numeric_limits<double>::quiet_NaN();
   }
@@ -410,6 +413,18 @@ double TrustBoxMultiplier(const LinearProgram& lp, const LpSolution& solution, i
     const bool box_lower = lp.col_lower[c] != natural_lower[c] && AtBound(x, lp.col_lower[c]);
     const bool box_upper = lp.col_upper[c] != natural_upper[c] && AtBound(x, lp.col_upper[c]);
     if (box_lower || box_upper) largest = std::max(largest, std::abs(solution.reduced_costs[c]) * scale[c]);
+  }
+  if (!box_rows.empty()) {
+    if (solution.row_duals.size() != static_cast<size_t>(lp.num_rows())) {
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+    std::vector<double> activity(lp.num_rows(), 0.0);
+    for (const LinearProgram::Entry& e : lp.entries) activity[e.row] += e.value * solution.x[e.col];
+    for (const TrustBoxRow& box : box_rows) {
+      if (AtBound(activity[box.row], lp.row_lower[box.row]) || AtBound(activity[box.row], lp.row_upper[box.row])) {
+        largest = std::max(largest, std::abs(solution.row_duals[box.row]) * box.scale);
+      }
+    }
   }
   return size > 0.0 ? largest / size : largest;
 }

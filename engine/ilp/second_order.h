@@ -72,6 +72,7 @@ struct QpStep {
 class WorkingSet {
  public:
   explicit WorkingSet(const QpStepInput& input);  // keeps a reference to input: it must outlive this
+  bool ok() const { return ok_; }  // a working set could be formed and factorised (else Step() says why)
 
   // The QP step: the LP's optimum moved towards the QP's maximiser on the working set, as far as
   // the linearised constraints outside it allow (QpStep::alpha). !ok with why when there is none.
@@ -109,8 +110,15 @@ class WorkingSet {
 // have), |z_c| S_c, over the objective's own scaled size max |c_c| S_c. Zero when the box binds
 // nowhere: then the LP's duals satisfy the KKT conditions of the linearisation at its optimum,
 // which are the problem's own at a fixed point.
+// A row that is only a trust-box bound on a quantity with the given scale (the condensed LP's box
+// on the eliminated states): its multiplier counts as a box column's would.
+struct TrustBoxRow {
+  int row = 0;
+  double scale = 1.0;
+};
 double TrustBoxMultiplier(const LinearProgram& lp, const LpSolution& solution, int primary,
                           const std::vector<double>& natural_lower,
-                          const std::vector<double>& natural_upper, const std::vector<double>& scale);
+                          const std::vector<double>& natural_upper, const std::vector<double>& scale,
+                          const std::vector<TrustBoxRow>& box_rows = {});
 
 }  // namespace dlcc::engine

@@ -136,7 +136,9 @@ TEST(Verify, EndStateErrorOfASampledSmoothMotionShrinksAtSecondOrder) {
   }
   std::printf("error ratio m=100 / m=400: %.2f\n", errors[0] / errors[1]);
   EXPECT_LT(errors[1], 1e-4);
-  EXPECT_GT(errors[0] / errors[1], 4.0);
+  // Four times the intervals: second order divides the error by 16 (15.9 measured), first order
+  // by 4; 12 tells them apart.
+  EXPECT_GT(errors[0] / errors[1], 12.0);
 }
 
 TEST(Verify, AdamsAgreesWithBdfAndLinearHoldConverges) {
@@ -175,7 +177,7 @@ TEST(Verify, AdamsAgreesWithBdfAndLinearHoldConverges) {
   }
   std::printf("linear hold, torques at the nodes: error m=100 %.3e, m=400 %.3e\n", errors[0],
               errors[1]);
-  EXPECT_GT(errors[0] / errors[1], 4.0);
+  EXPECT_GT(errors[0] / errors[1], 12.0);  // second order: 16 (15.8 measured); first order: 4
 }
 
 TEST(Verify, JerkIsTheMotionsOwnUnderBothHolds) {

@@ -25,7 +25,11 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr int kIntervals = 40;
-constexpr double kAgreement = 1e-3;  // relative difference of m_l
+// Relative difference of m_l between Ipopt and the ILP: both stop at 1e-8 scaled tolerances
+// (solver.tolerance; Ipopt's tol), and the README shows 1.9e-9 on biped10's line (measured: arm2
+// 1.6e-10, biped10 1.9e-9, cold and warm). 1e-8 accepts that and nothing a different optimum
+// gives (the next local optimum of these problems is 1e-3 or more away).
+constexpr double kAgreement = 1e-8;
 
 jobs::Job Load(const std::string& name) { return testing_support::LoadExample(name); }
 
@@ -86,7 +90,8 @@ TEST_P(IpoptCrosscheck, ColdAndWarmAgreeWithTheIlp) {
     std::printf("%s Ipopt %s:  %.12f kg, rel. diff %.3g, %d iterations, %.3f s, %s\n",
                 GetParam().c_str(), label, run->dlcc_kg, Relative(run->dlcc_kg, reference),
                 run->iterations, run->time_s, run->message.c_str());
-    EXPECT_TRUE(run->converged) << label << ": " << run->message;
+    EXPECT_TRUE(run->converged) << label << ": " << run->message;  // Ipopt's own tol, not "acceptable"
+    EXPECT_EQ(run->status, "converged") << label;
     EXPECT_LE(Relative(run->dlcc_kg, reference), kAgreement) << label << ": " << run->message;
     const engine::DiscreteCheck check =
         engine::CheckDiscrete(job.model, job.constraints, run->trajectory);

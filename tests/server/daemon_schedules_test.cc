@@ -2,7 +2,10 @@
 // test clock (--clock-file): every-minute slots fire exactly once across a kill -9, `forbid`
 // skips while a run is unfinished, missed slots after downtime follow the missed-run policy,
 // and the CRUD, trigger, runs and trend routes.
+#include <algorithm>
 #include <set>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -221,8 +224,21 @@ TEST(DaemonSchedules, TriggerPatchTrendAndDelete) {
   const nlohmann::json trend = ParseBody(client->Get("/v1/schedules/" + id + "/trend"));
   ASSERT_EQ(trend["runs"].size(), 1u) << trend.dump();
   EXPECT_EQ(trend["runs"][0]["rows"].size(), 2u);
-  EXPECT_TRUE(trend["runs"][0]["headline"]["min_kg"].is_number()) << trend.dump();
-  EXPECT_LE(trend["runs"][0]["headline"]["min_kg"].get<double>(), trend["runs"][0]["headline"]["max_kg"].get<double>());
+  // The trend's headline statistics against each job's own result, fetched one by one.
+  const nlohmann::json summary = ParseBody(client->Get("/v1/sweeps/" + sweep_id + "/summary"));
+  ASSERT_EQ(summary["rows"].size(), 2u) << summary.dump();
+  std::vector<double> headlines;
+  for (const nlohmann::json& row : summary["rows"]) {
+    const nlohmann::json result = ParseBody(client->Get("/v1/jobs/" + row["job_id"].get<std::string>() + "/result"));
+    ASSERT_TRUE(result["summary"]["headline_dlcc_kg"].is_number()) << result["summary"].dump();
+    headlines.push_back(result["summary"]["headline_dlcc_kg"].get<double>());
+  }
+  ASSERT_NE(headlines[0], headlines[1]);  // two durations, two capacities: min and max differ
+  const nlohmann::json& headline = trend["runs"][0]["headline"];
+  ASSERT_TRUE(headline["min_kg"].is_number()) << trend.dump();
+  EXPECT_DOUBLE_EQ(headline["min_kg"].get<double>(), std::min(headlines[0], headlines[1]));
+  EXPECT_DOUBLE_EQ(headline["max_kg"].get<double>(), std::max(headlines[0], headlines[1]));
+  EXPECT_DOUBLE_EQ(headline["mean_kg"].get<double>(), 0.5 * (headlines[0] + headlines[1]));
   // Pause, a bad change, resume, delete.
   httplib::Result paused = client->Patch("/v1/schedules/" + id, R"({"paused": true})", "application/merge-patch+json");
   ASSERT_EQ(paused->status, 200) << paused->body;
