@@ -9,7 +9,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config git ca-certificates
-  libeigen3-dev libsuitesparse-dev libceres-dev libsundials-dev liburdfdom-dev
+  libeigen3-dev libceres-dev libsundials-dev liburdfdom-dev
   coinor-libclp-dev libglpk-dev coinor-libipopt-dev
   nlohmann-json3-dev libcli11-dev
   libcpp-httplib-dev libsqlite3-dev libarchive-dev libspdlog-dev libfmt-dev libtomlplusplus-dev

@@ -43,18 +43,11 @@ add_library(dlcc_engine
   util/allocator.cc
 )
 target_include_directories(dlcc_engine PUBLIC ${PROJECT_SOURCE_DIR})
-# SuiteSparseQR for the second-order step's factorisation of the active rows (ilp/second_order.cc).
-find_path(SPQR_INCLUDE_DIR SuiteSparseQR.hpp PATH_SUFFIXES suitesparse REQUIRED)
-find_library(SPQR_LIBRARY spqr REQUIRED)
-find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
-find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
-set_property(SOURCE ilp/second_order.cc APPEND PROPERTY INCLUDE_DIRECTORIES ${SPQR_INCLUDE_DIR})
 target_link_libraries(dlcc_engine
   PUBLIC Eigen3::Eigen
   PUBLIC Threads::Threads
   PRIVATE dlcc_warnings Ceres::ceres urdfdom::urdfdom_model PkgConfig::CLP PkgConfig::IPOPT dlcc_glpk
-          SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
-          ${SPQR_LIBRARY} ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
+          SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
 
 # The Jet arithmetic of dynamics.cc (ceres::Jet<double, 8>: a value and an 8-vector) is many
 # tiny Eigen assignments; within GCC's default inlining limits they stayed out-of-line calls,

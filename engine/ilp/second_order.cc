@@ -6,7 +6,8 @@
 #include <memory>
 
 #include <Eigen/Dense>
-#include <Eigen/SPQRSupport>
+#include <Eigen/OrderingMethods>
+#include <Eigen/SparseQR>
 
 namespace dlcc::engine {
 namespace {
@@ -28,9 +29,11 @@ struct NullSpaceStep {
   double regularization = 0.0;
 };
 
-// SuiteSparseQR (multifrontal, rank-revealing): Eigen's own SparseQR was 58% of a 6-joint arm's
-// run time at m = 160 (perf), its factorisation of the active rows filling in far more.
-using ActiveRowsQr = Eigen::SPQR<Eigen::SparseMatrix<double>>;
+// Eigen's SparseQR (rank-revealing, COLAMD): bit-reproducible. SuiteSparseQR factorised the 6-joint
+// arm's active rows at m = 160 several times faster (Eigen's was 58% of that run's time, perf),
+// but the same job gave results differing in the last bits (2e-15) from run to run under load,
+// which breaks "a sweep's job equals the same single job" (docs/PERFORMANCE.md).
+using ActiveRowsQr = Eigen::SparseQR<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>>;
 
 // Projection of v onto the null space N of the active rows: Q [0; (Q^T v)_tail].
 Eigen::VectorXd ProjectOntoNullSpace(const ActiveRowsQr& qr, bool has_rows, int rank, const Eigen::VectorXd& v) {
@@ -237,8 +240,7 @@ WorkingSet::WorkingSet(const QpStepInput& in) : in_(in) {
     transposed.setFromTriplets(entries.begin(), entries.end());
     transposed.makeCompressed();
     factors_->qr.compute(transposed);
-    // (info() asserts on a failed factorisation; the status in SPQR's common block does not.)
-    if (factors_->qr.cholmodCommon()->status < CHOLMOD_OK) {
+    if (factors_->qr.info() != Eigen::Success) {
       why_ = "the QR factorisation of the active rows failed";
       return;
     }

@@ -14,7 +14,7 @@
 // with W = sum_r y_r Hess g_r, the rows' curvature weighted by their duals (LpSolution's
 // convention), so that at a strict local maximum W is positive definite on the null space of
 // A_W, within a trust region |d / S|_2 <= radius. It is solved by the null-space method on a
-// sparse rank-revealing QR of the active rows (SuiteSparseQR): the least-norm step onto them,
+// sparse rank-revealing QR of the active rows (Eigen's SparseQR): the least-norm step onto them,
 // then on their null space either (small) the reduced Hessian by its eigenvalues, Newton's step
 // when it is positive definite and fits, else the More-Sorensen trust-region step (H + mu I) u = g
 // with the smallest mu that makes it fit and positive definite, or (large) Steihaug-Toint

@@ -8,7 +8,7 @@
 //     local optimum below it (with its KKT residual), any other is "not_converged", and the
 //     verdict names every start that does not agree.
 // And, as a floor measured on this corpus (docs/PERFORMANCE.md; not yet the goal of every start
-// converging), at least 75% of the starts converge (80% measured 2026-12-20) and at least 60% of
+// converging), at least 75% of the starts converge (79% measured 2026-12-20) and at least 60% of
 // the cases have every start converged and agreeing (66%). In CI every 33rd case runs (DLCC_CORPUS_STRIDE=1 runs all of them).
 #include <algorithm>
 #include <cstdlib>
