@@ -651,7 +651,11 @@ function smallJob(name) {
 function slowJob() {
   const job = JSON.parse(readFileSync(join(root, "schemas", "examples", "valid", "arm2-line.json"), "utf8"));
   job.name = "openapi check: slow job to cancel";
-  job.discretization = { set_points: 400 };
+  // It must still run when the script cancels it, well after the queued sweep's checks: at 400
+  // set points it took 5 s and once finished first on a loaded CI machine (the queued sweep then
+  // ran and could not be cancelled); at 1000 it takes about a minute, and the cancel ends it
+  // within an LP.
+  job.discretization = { set_points: 1000 };
   return job;
 }
 
