@@ -151,12 +151,21 @@ TEST(SlurmExecutor, ATaskKilledWithScancelIsRetried) {
   };
   std::string victim;
   for (int round = 0; round < 4 && victim.empty(); ++round) {
-    const std::string states = jobs::RunCommand({"squeue", "-h", "-r", "-o", "%i %T", "-j", array}).out;
+    // A task that runs without its outcome yet; the array's tasks may still be pending when the
+    // array first shows as running, so this waits for one (by polling Slurm, up to 60 s).
+    std::string states;
     int chosen = -1;
-    for (int k = 0; k < 4; ++k) {
-      if (states.find(array + "_" + std::to_string(k) + " RUNNING") == std::string::npos) continue;
-      if (std::filesystem::exists(spool / ("start-" + std::to_string(k) + ".json"))) continue;
-      if (chosen < 0 || iterations_of(k) < iterations_of(chosen)) chosen = k;
+    for (int poll = 0; poll < 600 && chosen < 0; ++poll) {
+      if (poll > 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      states = jobs::RunCommand({"squeue", "-h", "-r", "-o", "%i %T", "-j", array}).out;
+      bool any_left = false;
+      for (int k = 0; k < 4; ++k) {
+        if (std::filesystem::exists(spool / ("start-" + std::to_string(k) + ".json"))) continue;
+        any_left = true;
+        if (states.find(array + "_" + std::to_string(k) + " RUNNING") == std::string::npos) continue;
+        if (chosen < 0 || iterations_of(k) < iterations_of(chosen)) chosen = k;
+      }
+      if (!any_left) break;  // every task has its outcome: none is left to kill
     }
     ASSERT_GE(chosen, 0) << "no running task left to kill: " << states;
     const std::string ref = array + "_" + std::to_string(chosen);
