@@ -27,5 +27,21 @@ set -a
 . "$services/slurm/env"
 set +a
 
+# A test whose service is missing fails here instead of skipping (tests/support/required_service.h,
+# the Python tests): a run that lost PostgreSQL, Slurm or the tmpfs mount cannot pass quietly.
+export DLCC_TEST_REQUIRE_SERVICES=1
+
 cd "${DLCC_BUILD_DIR:-$root/build}"
-ctest --output-on-failure -j "${DLCC_JOBS:-2}" "$@"
+log=$(mktemp /tmp/dlcc-ctest.XXXXXX)
+status=0
+ctest --output-on-failure -j "${DLCC_JOBS:-2}" "$@" 2>&1 | tee "$log" || status=$?
+# Every registered test applies to its variant, so none may be skipped (DLCC_EXPECTED_SKIPS to
+# allow some on purpose).
+skipped=$(grep -c '(Skipped)$' "$log" || true)
+rm -f "$log"
+echo "skipped tests: $skipped (expected at most ${DLCC_EXPECTED_SKIPS:-0})"
+if [ "$skipped" -gt "${DLCC_EXPECTED_SKIPS:-0}" ]; then
+  echo "deploy/test.sh: $skipped tests skipped, more than ${DLCC_EXPECTED_SKIPS:-0}" >&2
+  [ "$status" -ne 0 ] || status=9
+fi
+exit "$status"

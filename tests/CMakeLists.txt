@@ -23,7 +23,12 @@ if(DLCC_BUILD_TESTS)
   # The store contract against SQLite and, when DLCC_TEST_POSTGRES_ADMIN_URL is set, PostgreSQL.
   add_executable(store_tests ${PROJECT_SOURCE_DIR}/jobs/store/job_store_test.cc)
   target_link_libraries(store_tests PRIVATE dlcc_jobs PkgConfig::PQXX GTest::gtest_main Threads::Threads)
-  gtest_discover_tests(store_tests PROPERTIES LABELS "postgresql")
+  # The store contract on SQLite is a unit test; on PostgreSQL (and the PostgreSQL-only tests)
+  # it needs a server and carries the postgresql label.
+  gtest_discover_tests(store_tests TEST_FILTER "-PostgresStore.*:*/postgresql"
+                       PROPERTIES LABELS "unit")
+  gtest_discover_tests(store_tests TEST_FILTER "PostgresStore.*:*/postgresql"
+                       PROPERTIES LABELS "postgresql")
 
   add_executable(given_path_tests given_path_bisection_test.cc)
   target_link_libraries(given_path_tests PRIVATE dlcc_jobs GTest::gtest_main)
@@ -65,51 +70,50 @@ if(DLCC_BUILD_TESTS)
     DLCCD_PATH="$<TARGET_FILE:dlccd>" DLCC_CLI_PATH="$<TARGET_FILE:dlcc>"
     DLCC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(daemon_tests dlccd dlcc)
-  gtest_discover_tests(daemon_tests PROPERTIES LABELS "integration" TIMEOUT 600)
+  # Each variant registers only the tests that apply to it, so that none is "skipped" by
+  # design: SharedQueue needs a shared PostgreSQL store; SlurmExecutor chooses Slurm itself and
+  # runs in the local-executor variants.
+  gtest_discover_tests(daemon_tests TEST_FILTER "-SharedQueue.*"
+                       PROPERTIES LABELS "integration" TIMEOUT 600)
   # (One label each: gtest_discover_tests flattens a "a;b" value into the property list.)
   gtest_discover_tests(daemon_tests TEST_PREFIX "postgresql."
                        PROPERTIES ENVIRONMENT "DLCC_TEST_STORE=postgresql" LABELS "postgresql"
                        TIMEOUT 600)
   # And a third time with the Slurm executor (needs SLURM_CONF: tests/services/slurm.sh).
-  gtest_discover_tests(daemon_tests TEST_PREFIX "slurm."
+  gtest_discover_tests(daemon_tests TEST_PREFIX "slurm." TEST_FILTER "-SharedQueue.*:SlurmExecutor.*"
                        PROPERTIES ENVIRONMENT "DLCC_TEST_EXECUTOR=slurm" LABELS "slurm"
                        TIMEOUT 600)
 
+  # Node (the top-level CMakeLists requires it) and Python 3 are required: a test suite that
+  # quietly left out its Node and Python tests would still report 100% passed.
+  find_package(Python3 COMPONENTS Interpreter REQUIRED)
+
   # The JSON Schema side of the contract: ajv on the same examples, and on real results.
-  if(NODE)
-    add_test(NAME schema_examples_ajv
-             COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/tests/schema/validate_examples.mjs)
-    set_tests_properties(schema_examples_ajv PROPERTIES LABELS "unit")
-    add_test(NAME cli_solve_end_to_end
-             COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/solve_test.sh $<TARGET_FILE:dlcc> ${NODE}
-                     ${PROJECT_SOURCE_DIR})
-    set_tests_properties(cli_solve_end_to_end PROPERTIES LABELS "integration")
-    add_test(NAME cli_remote_end_to_end
-             COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/remote_test.sh $<TARGET_FILE:dlcc> $<TARGET_FILE:dlccd>
-                     ${PROJECT_SOURCE_DIR})
-    set_tests_properties(cli_remote_end_to_end PROPERTIES LABELS "integration" TIMEOUT 300)
-    # The dashboard in Chromium against a real dlccd, from the pages this build compiled in.
-    add_test(NAME dashboard_browser
-             COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/clients/dashboard/test/dashboard.test.mjs $<TARGET_FILE:dlccd>)
-    set_tests_properties(dashboard_browser PROPERTIES LABELS "browser;integration" TIMEOUT 300
-                         ENVIRONMENT "DLCC_DASHBOARD_DIST=${DLCC_DASHBOARD_DIST}")
-    # schemas/openapi.yaml against the live routes of a real dlccd (every operation exercised).
-    add_test(NAME openapi_live_routes
-             COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/tests/schema/check_openapi.mjs $<TARGET_FILE:dlccd>)
-    set_tests_properties(openapi_live_routes PROPERTIES LABELS "integration" TIMEOUT 300)
-  else()
-    message(WARNING "node not found: the ajv schema tests are not registered")
-  endif()
+  add_test(NAME schema_examples_ajv
+           COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/tests/schema/validate_examples.mjs)
+  set_tests_properties(schema_examples_ajv PROPERTIES LABELS "unit")
+  add_test(NAME cli_solve_end_to_end
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/solve_test.sh $<TARGET_FILE:dlcc> ${NODE}
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli_solve_end_to_end PROPERTIES LABELS "integration")
+  add_test(NAME cli_remote_end_to_end
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/remote_test.sh $<TARGET_FILE:dlcc> $<TARGET_FILE:dlccd>
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli_remote_end_to_end PROPERTIES LABELS "integration" TIMEOUT 300)
+  # The dashboard in Chromium against a real dlccd, from the pages this build compiled in.
+  add_test(NAME dashboard_browser
+           COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/clients/dashboard/test/dashboard.test.mjs $<TARGET_FILE:dlccd>)
+  set_tests_properties(dashboard_browser PROPERTIES LABELS "browser;integration" TIMEOUT 300
+                       ENVIRONMENT "DLCC_DASHBOARD_DIST=${DLCC_DASHBOARD_DIST}")
+  # schemas/openapi.yaml against the live routes of a real dlccd (every operation exercised).
+  add_test(NAME openapi_live_routes
+           COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/tests/schema/check_openapi.mjs $<TARGET_FILE:dlccd>)
+  set_tests_properties(openapi_live_routes PROPERTIES LABELS "integration" TIMEOUT 300)
   # The Python client (standard library only) against real daemons.
-  find_package(Python3 COMPONENTS Interpreter)
-  if(Python3_FOUND)
-    add_test(NAME python_client
-             COMMAND ${Python3_EXECUTABLE} -m unittest discover -s ${PROJECT_SOURCE_DIR}/clients/python/tests)
-    set_tests_properties(python_client PROPERTIES LABELS "integration" TIMEOUT 300
-                         ENVIRONMENT "DLCCD=$<TARGET_FILE:dlccd>")
-  else()
-    message(WARNING "python3 not found: the Python client tests are not registered")
-  endif()
+  add_test(NAME python_client
+           COMMAND ${Python3_EXECUTABLE} -m unittest discover -s ${PROJECT_SOURCE_DIR}/clients/python/tests)
+  set_tests_properties(python_client PROPERTIES LABELS "integration" TIMEOUT 300
+                       ENVIRONMENT "DLCCD=$<TARGET_FILE:dlccd>")
   # Fault injection, load and security checks against real daemons (tests/reliability).
   add_subdirectory(reliability)
 endif()

@@ -17,6 +17,7 @@
 #include "jobs/store/postgres_job_store.h"
 #include "jobs/store/sqlite_job_store.h"
 #include "tests/support/postgres_database.h"
+#include "tests/support/required_service.h"
 
 namespace dlcc::jobs {
 namespace {
@@ -76,8 +77,8 @@ class JobStoreContract : public ::testing::TestWithParam<std::string> {
   void SetUp() override {
     backend_ = std::make_unique<Backend>(GetParam());
     if (!backend_->available()) {
-      GTEST_SKIP() << "DLCC_TEST_POSTGRES_ADMIN_URL is not set: no PostgreSQL server to test on "
-                      "(tests/services/postgres.sh start DIR starts one)";
+      DLCC_SKIP_OR_FAIL("DLCC_TEST_POSTGRES_ADMIN_URL is not set: no PostgreSQL server to test on "
+                        "(tests/services/postgres.sh start DIR starts one)");
     }
     store_ = backend_->Open();
   }
@@ -386,7 +387,7 @@ INSTANTIATE_TEST_SUITE_P(Backends, JobStoreContract, ::testing::Values("sqlite",
                          [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
 
 TEST(PostgresStore, AFreshDatabaseMigratesConcurrently) {
-  if (Backend::AdminUrl() == nullptr) GTEST_SKIP() << "DLCC_TEST_POSTGRES_ADMIN_URL is not set";
+  if (Backend::AdminUrl() == nullptr) DLCC_SKIP_OR_FAIL("DLCC_TEST_POSTGRES_ADMIN_URL is not set");
   Backend backend("postgresql");
   const std::string url = backend.Url();
   std::vector<std::thread> threads;

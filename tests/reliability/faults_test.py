@@ -325,7 +325,7 @@ class DisconnectTest(DaemonCase):
 # -------------------------------------------------------------------- (c) SQLite busy / locked
 
 HOLDER = r"""
-import sqlite3, sys, time, random
+import random, select, sqlite3, sys, time
 db, seconds, mode, seed = sys.argv[1], float(sys.argv[2]), sys.argv[3], int(sys.argv[4])
 rng = random.Random(seed)
 conn = sqlite3.connect(db, timeout=30, isolation_level=None)
@@ -335,7 +335,8 @@ if mode == "hold":
     conn.execute("BEGIN EXCLUSIVE")
     conn.execute("INSERT INTO reliability_probe VALUES (1)")
     print("locked", flush=True)
-    time.sleep(seconds)
+    # Held for `seconds`, or until the test closes this process's stdin (select sees EOF).
+    select.select([sys.stdin], [], [], seconds)
     conn.execute("COMMIT")
 else:  # contend: many short write transactions
     print("locked", flush=True)
@@ -368,14 +369,25 @@ class SqliteLockedTest(DaemonCase):
     def hold(self, seconds: float, mode: str = "hold", seed: int = 0) -> subprocess.Popen:
         proc = subprocess.Popen(
             [sys.executable, "-c", HOLDER, str(self.daemon.data_dir / "dlcc.sqlite3"),
-             str(seconds), mode, str(seed)], stdout=subprocess.PIPE, text=True)
+             str(seconds), mode, str(seed)],
+            stdin=subprocess.PIPE if mode == "hold" else subprocess.DEVNULL,
+            stdout=subprocess.PIPE, text=True)
         line = proc.stdout.readline()
         proc.stdout.close()
         assert line.strip() == "locked", line
         return proc
 
-    def submit_during(self, seconds: float, threads: int = 6) -> tuple:
-        """Clients submit (each with an Idempotency-Key) until `seconds` have passed."""
+    @staticmethod
+    def release(holder: subprocess.Popen) -> None:
+        """Lets a "hold" holder commit now (it sees its stdin close) and waits for it."""
+        holder.stdin.close()
+        holder.wait(timeout=60)
+
+    def submit_during(self, seconds: float, threads: int = 6,
+                      stop: Optional[threading.Event] = None,
+                      on_answer=None) -> tuple:
+        """Clients submit (each with an Idempotency-Key) until `seconds` have passed or `stop`
+        is set; `on_answer(answer)` sees every answer as it comes."""
         acked: Dict[str, str] = {}
         answers: List[Answer] = []
         lock = threading.Lock()
@@ -383,7 +395,7 @@ class SqliteLockedTest(DaemonCase):
 
         def client(c: int) -> None:
             n = 0
-            while time.monotonic() < end:
+            while time.monotonic() < end and not (stop is not None and stop.is_set()):
                 key = f"lock-{uuid.uuid4().hex}"
                 job = harness.quick("arm2-line", 11, label=key)
                 try:
@@ -394,6 +406,8 @@ class SqliteLockedTest(DaemonCase):
                     answers.append(answer)
                     if answer.status == 201:
                         acked[key] = answer.json()["id"]
+                if on_answer is not None:
+                    on_answer(answer)
                 n += 1
                 time.sleep(0.05)
 
@@ -426,7 +440,7 @@ class SqliteLockedTest(DaemonCase):
     def test_write_lock_held_briefly(self) -> None:
         holder = self.hold(3.0)
         acked, answers = self.submit_during(3.5)
-        holder.wait(timeout=30)
+        self.release(holder)  # it has committed already, after its 3 s
         self.check(acked, answers)
         self.assertNo5xx()
 
@@ -443,13 +457,36 @@ class SqliteLockedTest(DaemonCase):
     # longer than the store's busy timeout (10 s, jobs/store/sqlite_job_store.h), POST /v1/jobs
     # answered 500 `internal` ("database is locked"). Now SQLITE_BUSY/SQLITE_LOCKED are
     # StoreBusy and every route answers 503 `store-busy` with Retry-After. Reproduce:
-    # `sqlite3 DATA/dlcc.sqlite3 'BEGIN EXCLUSIVE; SELECT 1;' ` kept open (or this test's HOLDER
-    # with 13 s) while `curl -XPOST -H 'Content-Type: application/json' --data @job.json
+    # `sqlite3 DATA/dlcc.sqlite3 'BEGIN EXCLUSIVE; SELECT 1;' ` kept open (or this test's HOLDER)
+    # while `curl -XPOST -H 'Content-Type: application/json' --data @job.json
     # 127.0.0.1:PORT/v1/jobs`.
+    # Events, not clocks: the lock is held until a submission has been refused (SQLite counts its
+    # busy timeout in requested sleeps, which a loaded machine stretches, so a lock held for a
+    # fixed 13 s was once released before any submission had waited 10 s), then released; the
+    # clients go on until a submission succeeds after the release.
     def test_write_lock_held_past_busy_timeout(self) -> None:
-        holder = self.hold(13.0)
-        acked, answers = self.submit_during(12.0, threads=3)
-        holder.wait(timeout=60)
+        holder = self.hold(300.0)
+        refused, released, stop = threading.Event(), threading.Event(), threading.Event()
+
+        def on_answer(answer: Answer) -> None:
+            if answer.status == 503:
+                refused.set()
+            elif answer.status == 201 and released.is_set():
+                stop.set()
+
+        outcome: List[tuple] = []
+        clients = threading.Thread(target=lambda: outcome.append(
+            self.submit_during(240.0, threads=3, stop=stop, on_answer=on_answer)))
+        clients.start()
+        # Deadlines that only end a failing test: the busy timeout is 10 s.
+        was_refused = refused.wait(timeout=120)
+        self.release(holder)
+        released.set()
+        clients.join(timeout=180)
+        stop.set()
+        self.assertTrue(was_refused, "no submission was refused while the write lock was held")
+        self.assertFalse(clients.is_alive(), "the clients did not finish after the release")
+        acked, answers = outcome[0]
         try:
             self.check(acked, answers)
             busy = [a for a in answers if a.status == 503]
@@ -485,14 +522,19 @@ def can_mount_tmpfs() -> Optional[str]:
 
 
 MOUNT_PROBLEM = can_mount_tmpfs()
+# deploy/test.sh and CI set DLCC_TEST_REQUIRE_SERVICES: there a missing tmpfs fails the test.
+SERVICES_REQUIRED = os.environ.get("DLCC_TEST_REQUIRE_SERVICES", "") not in ("", "0")
 
 
-@unittest.skipIf(MOUNT_PROBLEM is not None, MOUNT_PROBLEM or "")
+@unittest.skipIf(MOUNT_PROBLEM is not None and not SERVICES_REQUIRED, MOUNT_PROBLEM or "")
 class DiskFullTest(unittest.TestCase):
     """data_dir/results is a 1 MiB tmpfs: a result that does not fit must fail the job."""
 
     @classmethod
     def setUpClass(cls) -> None:
+        if MOUNT_PROBLEM is not None:
+            raise AssertionError("DLCC_TEST_REQUIRE_SERVICES is set, and a tmpfs cannot be "
+                                 f"mounted for the full-disk test: {MOUNT_PROBLEM}")
         cls.daemon = Daemon(workers=1)
         cls.results = cls.daemon.data_dir / "results"
         cls.results.mkdir(parents=True)

@@ -22,6 +22,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -106,6 +107,11 @@ class DaemonProcess {
   // Starts dlccd and waits until it listens (at most 30 s). Returns false with the log printed
   // when it does not come up.
   bool Start() {
+    if ((OnSlurm() || slurm_) && std::getenv("SLURM_CONF") == nullptr) {
+      std::cerr << "SLURM_CONF is not set: no Slurm cluster for a Slurm-executor daemon "
+                   "(tests/services/slurm.sh start DIR starts one)\n";
+      return false;
+    }
     const std::filesystem::path port_file = root_.path() / "port";
     std::filesystem::remove(port_file);
     log_ = root_.path() / ("dlccd-" + std::to_string(++starts_) + ".log");

@@ -7,6 +7,7 @@
 
 #include "jobs/executor/command.h"
 #include "tests/server/daemon_process.h"
+#include "tests/support/required_service.h"
 
 namespace dlcc {
 namespace {
@@ -21,8 +22,8 @@ using testing_support::WithoutWallClock;
 
 #define REQUIRE_SLURM()                                                                       \
   if (std::getenv("SLURM_CONF") == nullptr) {                                                 \
-    GTEST_SKIP() << "SLURM_CONF is not set: no Slurm cluster (tests/services/slurm.sh start " \
-                    "DIR starts one)";                                                        \
+    DLCC_SKIP_OR_FAIL("SLURM_CONF is not set: no Slurm cluster (tests/services/slurm.sh start " \
+                      "DIR starts one)");                                                      \
   }                                                                                           \
   if (DaemonProcess::OnSlurm()) {                                                             \
     GTEST_SKIP() << "runs in the local-executor suites (it chooses Slurm itself)";            \

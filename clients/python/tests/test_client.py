@@ -61,6 +61,9 @@ SKIP_REASON = (
     "DLCCD is not set: set it to the path of a built daemon to run the tests against a real "
     "dlccd, e.g. DLCCD=build/server/dlccd python3 -m unittest discover -s clients/python/tests"
 )
+# deploy/test.sh and CI set DLCC_TEST_REQUIRE_SERVICES: there a missing DLCCD fails the run.
+if os.environ.get("DLCC_TEST_REQUIRE_SERVICES", "") not in ("", "0") and not DLCCD:
+    raise RuntimeError("DLCC_TEST_REQUIRE_SERVICES is set, and DLCCD is not: " + SKIP_REASON)
 SWEEP_EXAMPLE = REPO / "schemas" / "examples" / "sweeps" / "planar-chain-grid.json"
 PAPER_TASKS = CLIENT_ROOT / "examples" / "paper_tasks.py"
 
