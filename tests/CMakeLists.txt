@@ -35,6 +35,12 @@ if(DLCC_BUILD_TESTS)
   target_compile_definitions(given_path_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
   gtest_discover_tests(given_path_tests PROPERTIES LABELS "golden" DISCOVERY_TIMEOUT 60)
 
+  # The headline numbers against hand computations and a single-shooting reference of their own.
+  add_executable(reference_tests independent_reference_test.cc)
+  target_link_libraries(reference_tests PRIVATE dlcc_jobs PkgConfig::IPOPT GTest::gtest_main)
+  target_compile_definitions(reference_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
+  gtest_discover_tests(reference_tests PROPERTIES LABELS "golden" DISCOVERY_TIMEOUT 60)
+
   add_executable(optimal_tests optimal_study_test.cc)
   target_link_libraries(optimal_tests PRIVATE dlcc_jobs GTest::gtest_main)
   target_compile_definitions(optimal_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
