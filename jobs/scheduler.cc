@@ -95,6 +95,7 @@ void Scheduler::Tick() {
       Fire(schedule, *spec, slot_ms, "missed", false);
     }
   }
+  ++ticks_;
 }
 
 bool Scheduler::Unfinished(const ScheduleRun& run) {

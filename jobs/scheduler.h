@@ -12,6 +12,7 @@
 // Thread-safe: the HTTP routes call it while its tick thread runs.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
@@ -48,6 +49,9 @@ class Scheduler {
   // Handles every schedule's due slot now (the tick thread calls this).
   void Tick();
   int64_t Now() const;
+  // Ticks completed (every schedule looked at) since the start: a test that moves the clock
+  // waits for two more to know the scheduler has seen the new time.
+  int64_t ticks() const { return ticks_.load(); }
 
   struct Change {
     SubmitResult::Kind kind = SubmitResult::Kind::kInvalid;  // kCreated also for a good PATCH
@@ -89,6 +93,7 @@ class Scheduler {
   std::mutex mutex_;
   std::condition_variable wake_;
   bool stop_ = false;
+  std::atomic<int64_t> ticks_{0};
   std::thread thread_;
 };
 

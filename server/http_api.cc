@@ -414,6 +414,7 @@ void HttpApi::MetricsText(Context& c) {
   g.result_bytes = service_.store().ResultBytes();
   g.data_dir_bytes = DirectoryBytes(service_.options().data_dir);
   g.sse_streams = sse_streams_.load();
+  g.scheduler_ticks = scheduler_.ticks();
   g.uptime_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
   c.response.status = 200;
   c.response.set_content(metrics_.Render(g), "text/plain; version=0.0.4");

@@ -93,6 +93,8 @@ std::string Metrics::Render(const Gauges& g) const {
   gauge("dlcc_data_dir_bytes", "gauge", "Bytes used by the data directory (database and results).",
         g.data_dir_bytes);
   gauge("dlcc_sse_streams", "gauge", "Open event streams.", g.sse_streams);
+  gauge("dlcc_scheduler_ticks_total", "counter",
+        "Scheduler ticks completed (each looks at every schedule's due slots).", g.scheduler_ticks);
   gauge("dlcc_uptime_seconds", "gauge", "Seconds since the daemon started.", g.uptime_s);
   std::string histograms;
   out << "# HELP dlcc_job_seconds Wall time of job attempts.\n# TYPE dlcc_job_seconds histogram\n";

@@ -44,6 +44,7 @@ class Metrics {
     int64_t ilp_iterations = 0;
     int64_t result_bytes = 0, data_dir_bytes = 0;
     int sse_streams = 0;
+    int64_t scheduler_ticks = 0;
     double uptime_s = 0;
   };
   std::string Render(const Gauges& gauges) const;

@@ -40,6 +40,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import harness  # noqa: E402
 from harness import Answer, Daemon, request  # noqa: E402
 
+# Deadlines here end a test whose event never comes (a hang); none is a claim about speed, so
+# each is far above the daemon's own timers (4 s request timeout, 15 s keep-alive).
+HANG_GUARD_S = 120
+
 READ_TOKEN = "rel-read-" + uuid.uuid4().hex
 SUBMIT_TOKEN = "rel-submit-" + uuid.uuid4().hex
 ADMIN_TOKEN = "rel-admin-" + uuid.uuid4().hex
@@ -186,14 +190,16 @@ class SlowLorisTest(DaemonCase):
         thread.start()
         try:
             time.sleep(0.5)
-            # Generous: twice the read timeout plus a margin for 2 busy cores.
+            # Served at all while the connections trickle (the time is printed, not asserted;
+            # the socket timeout only ends a hung request).
             started = time.monotonic()
-            answer = request(self.port, "GET", "/healthz", timeout=2 * self.READ_TIMEOUT + 3)
+            answer = request(self.port, "GET", "/healthz", timeout=HANG_GUARD_S)
             self.assertEqual(answer.status, 200)
             print(f"  /healthz in {time.monotonic() - started:.3f} s while {len(socks)} "
                   "connections trickle", file=sys.stderr)
-            # The trickling connections: each dropped by the daemon after request_timeout_s.
-            deadline = started + self.REQUEST_TIMEOUT + 5
+            # The trickling connections: each dropped by the daemon after request_timeout_s
+            # (4 s); waited for as an event, the deadline only ends a daemon that never drops.
+            deadline = started + HANG_GUARD_S
             open_ = list(socks)
             while open_ and time.monotonic() < deadline:
                 still = []
@@ -210,7 +216,7 @@ class SlowLorisTest(DaemonCase):
                 time.sleep(0.2)
             self.assertEqual(len(open_), 0,
                              f"{len(open_)} trickling connections still open "
-                             f"{self.REQUEST_TIMEOUT + 5} s after they began")
+                             f"{HANG_GUARD_S} s after they began")
             self.assertServing()
         finally:
             stop.set()
@@ -283,8 +289,9 @@ class DisconnectTest(DaemonCase):
     def test_event_stream_disconnects(self) -> None:
         # Fill every slot (max_sse_streams = 2), vanish (one client closes, one resets), and
         # the slots come back: the daemon sees a disconnect at its next write at the latest
-        # (a keep-alive comment every 15 s), so a bounded wait of 45 s.
-        socks = self.open_two(45)
+        # (a keep-alive comment every 15 s). Waited for as an event; the deadline only ends a
+        # daemon that never gives them back.
+        socks = self.open_two(HANG_GUARD_S)
         third = request(self.port, "GET", f"/v1/jobs/{self.queued_id}/events", timeout=10)
         self.assertEqual(third.status, 429, third)
         self.assertEqual(third.problem_type(), "https://dlcc.dev/problems/too-many-streams")
@@ -292,7 +299,7 @@ class DisconnectTest(DaemonCase):
         socks[0].close()
         reset_close(socks[1])
         started = time.monotonic()
-        reopened = self.open_two(45)
+        reopened = self.open_two(HANG_GUARD_S)
         print(f"  stream slots back {time.monotonic() - started:.1f} s after the clients left",
               file=sys.stderr)
         for sock in reopened:

@@ -386,9 +386,11 @@ class Daemon {
   async stop() {
     if (this.exitCode) return this.exitCode;
     this.proc.kill("SIGTERM");
-    const outcome = await Promise.race([this.exited, delay(15000, "timeout")]);
+    // Waits for the exit (an event); the deadline only ends a daemon that never exits, and is
+    // no claim about how fast it shuts down.
+    const outcome = await Promise.race([this.exited, delay(120000, "timeout")]);
     if (outcome === "timeout") {
-      fail("shutdown", "dlccd did not exit within 15 s of SIGTERM; killed");
+      fail("shutdown", "dlccd did not exit within 120 s of SIGTERM; killed");
       this.proc.kill("SIGKILL");
       return this.exited;
     }

@@ -1,7 +1,7 @@
 // Integration tests of schedules over real HTTP against a real dlccd whose scheduler runs on a
 // test clock (--clock-file): every-minute slots fire exactly once across a kill -9, `forbid`
-// skips while a run is unfinished, missed slots after downtime follow the missed-run policy,
-// and the CRUD, trigger, runs and trend routes.
+// skips while a run is unfinished, `replace` cancels it and starts another, missed slots after
+// downtime follow the missed-run policy, and the CRUD, trigger, runs and trend routes.
 #include <algorithm>
 #include <set>
 #include <string>
@@ -69,6 +69,29 @@ nlohmann::json WaitRuns(httplib::Client& client, const std::string& id, size_t c
   return runs;
 }
 
+// The scheduler's completed ticks (dlcc_scheduler_ticks_total in /metrics).
+int64_t Ticks(httplib::Client& client) {
+  httplib::Result r = client.Get("/metrics");
+  if (!r) return -1;
+  const std::string key = "\ndlcc_scheduler_ticks_total ";
+  const size_t at = r->body.find(key);
+  return at == std::string::npos ? -1 : std::stoll(r->body.substr(at + key.size()));
+}
+
+// Events, not clocks: returns once the scheduler has completed two more ticks. A tick under way
+// now may have read the test clock before the test last moved it; the one after it starts later
+// and sees the new time, so after two every due slot has been handled and "no extra run" is
+// a fact, not a guess about how long a tick takes. (The deadline only ends a stuck scheduler.)
+void WaitTwoTicks(httplib::Client& client) {
+  const int64_t start = Ticks(client);
+  ASSERT_GE(start, 0) << "no dlcc_scheduler_ticks_total in /metrics";
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (Ticks(client) < start + 2) {
+    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "the scheduler stopped ticking";
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
 std::vector<std::string> Flags(const TestClock& clock, const std::string& workers = "2") {
   return {"--clock-file", clock.file().string(), "--workers", workers};
 }
@@ -104,7 +127,7 @@ TEST(DaemonSchedules, EveryMinuteFiresExactlyOncePerSlotAcrossAKillNine) {
     id = Create(*client, Schedule("* * * * *", QuickJob(), "allow"));
     const nlohmann::json schedule = ParseBody(client->Get("/v1/schedules/" + id));
     EXPECT_EQ(schedule["next_fire_at"], "2030-01-01T00:01:00.000Z") << schedule.dump();
-    std::this_thread::sleep_for(std::chrono::milliseconds(400));
+    WaitTwoTicks(*client);
     EXPECT_TRUE(Runs(*client, id).empty()) << "fired before its slot";
     clock.Set(kT0 + 65);
     WaitRuns(*client, id, 1);
@@ -115,11 +138,11 @@ TEST(DaemonSchedules, EveryMinuteFiresExactlyOncePerSlotAcrossAKillNine) {
   ASSERT_TRUE(daemon.Start());
   auto client = daemon.Client();
   // The same time after the restart: the slots already handled stay handled.
-  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  WaitTwoTicks(*client);
   EXPECT_EQ(Runs(*client, id).size(), 2u);
   clock.Set(kT0 + 185);
   const nlohmann::json runs = WaitRuns(*client, id, 3);
-  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  WaitTwoTicks(*client);
   ASSERT_EQ(Runs(*client, id).size(), 3u) << Runs(*client, id).dump();
   std::set<std::string> slots;
   for (const auto& run : runs) {
@@ -160,6 +183,34 @@ TEST(DaemonSchedules, ForbidSkipsASlotWhileThePreviousRunIsUnfinished) {
   client->Post("/v1/jobs/" + third[0]["job_id"].get<std::string>() + "/cancel");
 }
 
+TEST(DaemonSchedules, ReplaceCancelsTheUnfinishedPreviousRunAndStartsAnother) {
+  TempDir dir;
+  TestClock clock(dir.path() / "clock");
+  clock.Set(kT0 + 30);
+  DaemonProcess daemon(Flags(clock, "1"));
+  ASSERT_TRUE(daemon.Start());
+  auto client = daemon.Client();
+  nlohmann::json slow = nlohmann::json::parse(ExampleText("biped10-line"));
+  slow["discretization"] = {{"set_points", 400}};
+  const std::string id = Create(*client, Schedule("* * * * *", slow, "replace"));
+  clock.Set(kT0 + 65);
+  const nlohmann::json first = WaitRuns(*client, id, 1);
+  ASSERT_EQ(first[0]["outcome"], "started") << first.dump();
+  const std::string replaced = first[0]["job_id"];
+  WaitRunning(*client, replaced);
+  clock.Set(kT0 + 125);
+  const nlohmann::json second = WaitRuns(*client, id, 2);
+  EXPECT_EQ(second[0]["outcome"], "started") << second.dump();
+  EXPECT_NE(second[0]["detail"].get<std::string>().find("replaced"), std::string::npos) << second.dump();
+  EXPECT_NE(second[0]["detail"].get<std::string>().find(replaced), std::string::npos) << second.dump();
+  EXPECT_EQ(WaitFinished(*client, replaced)["status"], "cancelled");
+  const std::string next = second[0]["job_id"];
+  EXPECT_NE(next, replaced);
+  WaitRunning(*client, next);  // the worker took the new run
+  client->Post("/v1/jobs/" + next + "/cancel");
+  EXPECT_EQ(WaitFinished(*client, next)["status"], "cancelled");
+}
+
 TEST(DaemonSchedules, MissedSlotsAfterDowntimeFollowTheMissedRunPolicy) {
   TempDir dir;
   TestClock clock(dir.path() / "clock");
@@ -179,7 +230,7 @@ TEST(DaemonSchedules, MissedSlotsAfterDowntimeFollowTheMissedRunPolicy) {
   auto client = daemon.Client();
   const nlohmann::json skipped = WaitRuns(*client, skip, 1);
   const nlohmann::json ran = WaitRuns(*client, once, 1);
-  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  WaitTwoTicks(*client);
   ASSERT_EQ(Runs(*client, skip).size(), 1u);
   ASSERT_EQ(Runs(*client, once).size(), 1u);
   EXPECT_EQ(skipped[0]["outcome"], "missed");

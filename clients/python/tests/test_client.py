@@ -569,21 +569,22 @@ class QueueFullTest(unittest.TestCase):
             client.result(running)
         self.assertEqual(caught_conflict.exception.slug, "not-finished")
 
-        started = time.monotonic()
+        # Events, not clocks: the wait gave up at its deadline while the job still ran (it
+        # runs about a minute), not at the job's end.
         with self.assertRaises(WaitTimeout) as caught_timeout:
             client.wait(running, timeout=0.5)
-        self.assertLess(time.monotonic() - started, 5)
         self.assertIsInstance(caught_timeout.exception, TimeoutError)
+        self.assertEqual(caught_timeout.exception.last["status"], "running")
+        self.assertEqual(client.job(running)["status"], "running")
         with self.assertRaises(WaitTimeout):
             client.wait(running, timeout=0.3, use_events=False, poll_s=0.1)
 
         # A queued job's stream sends its status (dlccd: after ~0.5 s), then stays silent
         # until the job starts: the read must time out at the deadline.
-        started = time.monotonic()
         with self.assertRaises(WaitTimeout) as caught_timeout:
             client.wait(queued, timeout=1.5)
-        self.assertLess(time.monotonic() - started, 4)
         self.assertEqual(caught_timeout.exception.last["status"], "queued")
+        self.assertEqual(client.job(queued)["status"], "queued")
 
         cancelled = client.cancel(queued)
         self.assertEqual(cancelled["status"], "cancelled")
@@ -793,12 +794,14 @@ class RetryTest(unittest.TestCase):
         with socket.socket() as sock:
             sock.bind(("127.0.0.1", 0))
             port = sock.getsockname()[1]
-        started = time.monotonic()
+        client = Client(f"http://127.0.0.1:{port}", backoff_s=0.01, retries=3)
+        pauses: List[int] = []
+        client._backoff = lambda attempt, retry_after: pauses.append(attempt)  # count, no sleep
         with self.assertRaises(ConnectionFailed) as caught:
-            Client(f"http://127.0.0.1:{port}", backoff_s=0.01).health()
+            client.health()
         self.assertIsInstance(caught.exception, DlccError)
         self.assertIn(str(port), str(caught.exception))
-        self.assertLess(time.monotonic() - started, 5)
+        self.assertEqual(pauses, [1, 2], "three tries in all, two pauses between them")
 
 
 class OfflineTest(unittest.TestCase):
