@@ -155,16 +155,30 @@ TEST(DaemonSchedules, EveryMinuteFiresExactlyOncePerSlotAcrossAKillNine) {
                                           "2030-01-01T00:03:00.000Z"}));
 }
 
-TEST(DaemonSchedules, ForbidSkipsASlotWhileThePreviousRunIsUnfinished) {
+// One worker on a test clock at 00:00:30, and an every-minute schedule of a job that runs about a
+// minute (biped10's line task at 400 set points), under the given concurrency policy.
+struct SlowEveryMinute {
   TempDir dir;
-  TestClock clock(dir.path() / "clock");
-  clock.Set(kT0 + 30);
-  DaemonProcess daemon(Flags(clock, "1"));
-  ASSERT_TRUE(daemon.Start());
-  auto client = daemon.Client();
-  nlohmann::json slow = nlohmann::json::parse(ExampleText("biped10-line"));
-  slow["discretization"] = {{"set_points", 400}};
-  const std::string id = Create(*client, Schedule("* * * * *", slow, "forbid"));
+  TestClock clock{dir.path() / "clock"};
+  DaemonProcess daemon{(clock.Set(kT0 + 30), Flags(clock, "1"))};
+  std::unique_ptr<httplib::Client> client;
+  std::string id;
+  bool Start(const std::string& concurrency) {
+    if (!daemon.Start()) return false;
+    client = daemon.Client();
+    nlohmann::json slow = nlohmann::json::parse(ExampleText("biped10-line"));
+    slow["discretization"] = {{"set_points", 400}};
+    id = Create(*client, Schedule("* * * * *", slow, concurrency));
+    return !id.empty();
+  }
+};
+
+TEST(DaemonSchedules, ForbidSkipsASlotWhileThePreviousRunIsUnfinished) {
+  SlowEveryMinute s;
+  ASSERT_TRUE(s.Start("forbid"));
+  auto& client = s.client;
+  auto& clock = s.clock;
+  const std::string& id = s.id;
   clock.Set(kT0 + 65);
   const nlohmann::json first = WaitRuns(*client, id, 1);
   ASSERT_EQ(first[0]["outcome"], "started");
@@ -184,15 +198,11 @@ TEST(DaemonSchedules, ForbidSkipsASlotWhileThePreviousRunIsUnfinished) {
 }
 
 TEST(DaemonSchedules, ReplaceCancelsTheUnfinishedPreviousRunAndStartsAnother) {
-  TempDir dir;
-  TestClock clock(dir.path() / "clock");
-  clock.Set(kT0 + 30);
-  DaemonProcess daemon(Flags(clock, "1"));
-  ASSERT_TRUE(daemon.Start());
-  auto client = daemon.Client();
-  nlohmann::json slow = nlohmann::json::parse(ExampleText("biped10-line"));
-  slow["discretization"] = {{"set_points", 400}};
-  const std::string id = Create(*client, Schedule("* * * * *", slow, "replace"));
+  SlowEveryMinute s;
+  ASSERT_TRUE(s.Start("replace"));
+  auto& client = s.client;
+  auto& clock = s.clock;
+  const std::string& id = s.id;
   clock.Set(kT0 + 65);
   const nlohmann::json first = WaitRuns(*client, id, 1);
   ASSERT_EQ(first[0]["outcome"], "started") << first.dump();
