@@ -70,7 +70,8 @@ if(DLCC_BUILD_TESTS)
   # starts a server; `ctest -LE postgresql` leaves these out).
   add_executable(daemon_tests server/daemon_jobs_test.cc server/daemon_input_test.cc
                               server/daemon_sweeps_test.cc server/daemon_schedules_test.cc
-                              server/daemon_shared_queue_test.cc server/daemon_slurm_test.cc)
+                              server/daemon_shared_queue_test.cc server/daemon_slurm_test.cc
+                              server/daemon_operations_test.cc)
   target_link_libraries(daemon_tests PRIVATE dlcc_server PkgConfig::PQXX GTest::gtest_main Threads::Threads)
   target_compile_definitions(daemon_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}"
     DLCCD_PATH="$<TARGET_FILE:dlccd>" DLCC_CLI_PATH="$<TARGET_FILE:dlcc>"
@@ -78,15 +79,16 @@ if(DLCC_BUILD_TESTS)
   add_dependencies(daemon_tests dlccd dlcc)
   # Each variant registers only the tests that apply to it, so that none is "skipped" by
   # design: SharedQueue needs a shared PostgreSQL store; SlurmExecutor chooses Slurm itself and
-  # runs in the local-executor variants.
+  # runs in the local-executor variants; DaemonSqliteOperations works on the SQLite file (backup,
+  # schema versions); DaemonOperations (kill -9 attempts, SIGTERM) is about the local executor.
   gtest_discover_tests(daemon_tests TEST_FILTER "-SharedQueue.*"
                        PROPERTIES LABELS "integration" TIMEOUT 600)
   # (One label each: gtest_discover_tests flattens a "a;b" value into the property list.)
-  gtest_discover_tests(daemon_tests TEST_PREFIX "postgresql."
+  gtest_discover_tests(daemon_tests TEST_PREFIX "postgresql." TEST_FILTER "-DaemonSqliteOperations.*"
                        PROPERTIES ENVIRONMENT "DLCC_TEST_STORE=postgresql" LABELS "postgresql"
                        TIMEOUT 600)
   # And a third time with the Slurm executor (needs SLURM_CONF: tests/services/slurm.sh).
-  gtest_discover_tests(daemon_tests TEST_PREFIX "slurm." TEST_FILTER "-SharedQueue.*:SlurmExecutor.*"
+  gtest_discover_tests(daemon_tests TEST_PREFIX "slurm." TEST_FILTER "-SharedQueue.*:SlurmExecutor.*:DaemonOperations.*:DaemonSqliteOperations.*"
                        PROPERTIES ENVIRONMENT "DLCC_TEST_EXECUTOR=slurm" LABELS "slurm"
                        TIMEOUT 600)
 

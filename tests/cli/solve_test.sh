@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # End to end: `dlcc solve` on every valid example (exit 0, result valid against
 # result.schema.json with ajv, CSV written), on invalid examples (exit 2, problem list on
-# stderr naming the declared pointer), and on a missing file (exit 2).
+# stderr naming the declared pointer), on a missing file (exit 2) and on an output folder that
+# cannot be written (exit 1).
 set -euo pipefail
 dlcc=$1; node=$2; root=$3
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
@@ -42,6 +43,14 @@ sed 's/arm2 line task/arm2 \xff line/' "$root/schemas/examples/valid/arm2-line.j
 set +e; "$dlcc" solve "$work/utf8.json" > /dev/null 2> "$work/utf8.stderr"; code=$?; set -e
 [ "$code" -eq 2 ] && grep -q not_json "$work/utf8.stderr" && grep -q "https://dlcc.dev/problems/invalid-job" "$work/utf8.stderr" \
   && ! grep -q "internal error" "$work/utf8.stderr" && ok || { cat "$work/utf8.stderr"; bad "invalid UTF-8: exit $code"; }
+
+# An internal error (here the output folder cannot be written: a file is in its way): exit 1,
+# saying where, and nothing on stdout.
+: > "$work/in-the-way"
+set +e; "$dlcc" solve "$root/schemas/examples/valid/arm2-line.json" --out "$work/in-the-way/result" \
+  > "$work/blocked.stdout" 2> "$work/blocked.stderr"; code=$?; set -e
+[ "$code" -eq 1 ] && grep -q "cannot write into" "$work/blocked.stderr" && [ ! -s "$work/blocked.stdout" ] \
+  && ok || { cat "$work/blocked.stderr"; bad "unwritable output: exit $code, expected 1"; }
 
 echo "$passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -107,31 +107,8 @@ class DaemonProcess {
   // Starts dlccd and waits until it listens (at most 30 s). Returns false with the log printed
   // when it does not come up.
   bool Start() {
-    if ((OnSlurm() || slurm_) && std::getenv("SLURM_CONF") == nullptr) {
-      std::cerr << "SLURM_CONF is not set: no Slurm cluster for a Slurm-executor daemon "
-                   "(tests/services/slurm.sh start DIR starts one)\n";
-      return false;
-    }
     const std::filesystem::path port_file = root_.path() / "port";
-    std::filesystem::remove(port_file);
-    log_ = root_.path() / ("dlccd-" + std::to_string(++starts_) + ".log");
-    std::vector<std::string> args = {DLCCD_PATH, "--data-dir", data_dir().string(), "--listen",
-                                     "127.0.0.1:0", "--port-file", port_file.string(),
-                                     "--log-file", log_.string()};
-    if (!StoreUrl().empty()) {
-      args.insert(args.end(), {"--store", StoreUrl(), "--lease-s", "3", "--heartbeat-s", "0.5"});
-    }
-#ifdef DLCC_CLI_PATH
-    if (OnSlurm() || slurm_) {
-      args.insert(args.end(), {"--executor", "slurm", "--slurm-shared-dir", spool_dir().string(),
-                               "--slurm-worker", DLCC_CLI_PATH, "--slurm-poll-s", "0.3"});
-    }
-#endif
-    args.insert(args.end(), extra_.begin(), extra_.end());
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    if (posix_spawn(&pid_, DLCCD_PATH, nullptr, nullptr, argv.data(), environ) != 0) return false;
+    if (!Spawn(port_file)) return false;
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
     while (std::chrono::steady_clock::now() < deadline) {
       if (std::filesystem::exists(port_file)) {
@@ -147,6 +124,23 @@ class DaemonProcess {
     }
     ADD_FAILURE() << "dlccd did not start; its log:\n" << Log();
     return false;
+  }
+
+  // Starts dlccd where it is expected to refuse to run, and waits for it to exit (at most 60 s,
+  // then it is killed). Returns its exit status, or -1 when it was still running.
+  int RunUntilExit() {
+    if (!Spawn(root_.path() / "port")) return -1;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (std::chrono::steady_clock::now() < deadline) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    Kill(SIGKILL);
+    return -1;
   }
 
   // Sends `signal` and waits for the process to end; returns its exit status (or -signal).
@@ -172,6 +166,33 @@ class DaemonProcess {
   }
 
  private:
+  bool Spawn(const std::filesystem::path& port_file) {
+    if ((OnSlurm() || slurm_) && std::getenv("SLURM_CONF") == nullptr) {
+      std::cerr << "SLURM_CONF is not set: no Slurm cluster for a Slurm-executor daemon "
+                   "(tests/services/slurm.sh start DIR starts one)\n";
+      return false;
+    }
+    std::filesystem::remove(port_file);
+    log_ = root_.path() / ("dlccd-" + std::to_string(++starts_) + ".log");
+    std::vector<std::string> args = {DLCCD_PATH, "--data-dir", data_dir().string(), "--listen",
+                                     "127.0.0.1:0", "--port-file", port_file.string(),
+                                     "--log-file", log_.string()};
+    if (!StoreUrl().empty()) {
+      args.insert(args.end(), {"--store", StoreUrl(), "--lease-s", "3", "--heartbeat-s", "0.5"});
+    }
+#ifdef DLCC_CLI_PATH
+    if (OnSlurm() || slurm_) {
+      args.insert(args.end(), {"--executor", "slurm", "--slurm-shared-dir", spool_dir().string(),
+                               "--slurm-worker", DLCC_CLI_PATH, "--slurm-poll-s", "0.3"});
+    }
+#endif
+    args.insert(args.end(), extra_.begin(), extra_.end());
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    return posix_spawn(&pid_, DLCCD_PATH, nullptr, nullptr, argv.data(), environ) == 0;
+  }
+
   std::vector<std::string> extra_;
   TempDir root_;
   testing_support::TemporaryPostgresDatabase database_;  // dropped after the daemon is killed
