@@ -1,14 +1,18 @@
 // The store contract (job_store.h), one suite run unchanged against every backend: SQLite in a
 // temporary folder, and PostgreSQL in a fresh database per test when
 // DLCC_TEST_POSTGRES_ADMIN_URL names a server (tests/services/postgres.sh starts one; .ci/run
-// does). Without it the PostgreSQL cases are skipped, and say so.
+// does). Without it the PostgreSQL cases are skipped, and say so (failed instead when
+// DLCC_TEST_REQUIRE_SERVICES is set, as deploy/test.sh does).
 #include <gtest/gtest.h>
 #include <pqxx/pqxx>
 
+#include <sqlite3.h>
 #include <unistd.h>
+
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
+#include <latch>
 #include <random>
 #include <set>
 #include <thread>
@@ -371,16 +375,41 @@ TEST_P(JobStoreContract, SchedulesFireEachSlotOnceEvenFromTwoInstances) {
 }
 
 TEST_P(JobStoreContract, InstancesStartingTogetherMigrateOnce) {
-  // store_ already migrated; four more instances open the same database at the same moment.
-  std::vector<std::thread> threads;
+  // Four instances open one fresh, empty store location at the same moment: every one opens
+  // (none trips over another's half-applied migration) at the same schema version, and on
+  // SQLite each migration is recorded exactly once.
+  Backend fresh(GetParam());
+  const std::string url = fresh.Url();  // made before the threads race to open it
+  std::latch go(4);
   std::atomic<int> opened{0};
+  std::vector<int> versions(4, -1);
+  std::vector<std::thread> threads;
   for (int i = 0; i < 4; ++i) {
-    threads.emplace_back([&] {
-      if (backend_->Open()->schema_version() == store_->schema_version()) ++opened;
+    threads.emplace_back([&, i] {
+      go.arrive_and_wait();
+      try {
+        versions[i] = fresh.Open()->schema_version();
+        ++opened;
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << "instance " << i << ": " << e.what();
+      }
     });
   }
   for (std::thread& t : threads) t.join();
   EXPECT_EQ(opened.load(), 4);
+  for (int v : versions) EXPECT_EQ(v, store_->schema_version());
+  if (GetParam() == "sqlite") {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(url.substr(std::string("sqlite:").size()).c_str(), &db), SQLITE_OK);
+    sqlite3_stmt* count = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(db, "SELECT COUNT(*), COUNT(DISTINCT version), MAX(version) FROM schema_migrations",
+                                 -1, &count, nullptr), SQLITE_OK);
+    ASSERT_EQ(sqlite3_step(count), SQLITE_ROW);
+    EXPECT_EQ(sqlite3_column_int(count, 0), sqlite3_column_int(count, 1)) << "a migration recorded twice";
+    EXPECT_EQ(sqlite3_column_int(count, 2), store_->schema_version());
+    sqlite3_finalize(count);
+    sqlite3_close(db);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, JobStoreContract, ::testing::Values("sqlite", "postgresql"),
