@@ -48,9 +48,10 @@ Solved Solve(const jobs::Job& job, engine::LpBackend backend,
 // points: the ZMP rows active on few intervals), the paper's pure ILP crawls at the pace of its
 // trust radius (28 to 50 LPs, one start at the iteration limit, measured 2026-12-19) and stops on
 // a stationary payload 4e-7 short of the optimum; SLQP's QP steps on the LP's working set (with
-// their second-order corrections) converge in at most 20 LPs (15 to 20 measured 2026-12-20),
-// quadratically at the end, every start to the same payload within 1e-12, with a first-order
-// certificate (the trust box's multipliers vanish), and no lower than any pure-ILP start.
+// their second-order corrections) converge within the 30 LPs that issue 16 asks for (measured
+// 2026-12-20 with the undivided ZMP rows: 18, 18, 19 and 24), quadratically at the end, every
+// start to the same payload within 1e-12, with a first-order certificate (the trust box's
+// multipliers vanish), and no lower than any pure-ILP start.
 TEST(Slqp, ConvergesInFewLpsWhereThePaperIlpCrawls) {
   jobs::Job job = Load("biped10-line.json");
   engine::OptimalStudyOptions options = job.optimal;
@@ -73,13 +74,14 @@ TEST(Slqp, ConvergesInFewLpsWhereThePaperIlpCrawls) {
   for (const engine::StartOutcome& s : slqp.starts) {
     SCOPED_TRACE(s.spec.label);
     ASSERT_EQ(s.result.status, engine::IlpStatus::kConverged) << s.result.explanation;
-    EXPECT_LE(s.result.iterations, 20);
+    EXPECT_LE(s.result.iterations, 30);
     EXPECT_NEAR(s.result.trajectory.m_l, best, 1e-12 * best);
     EXPECT_LE(s.result.kkt_residual, 1e-8);
     int second_order = 0;
     for (const engine::IlpIteration& it : s.result.history) second_order += it.second_order ? 1 : 0;
     EXPECT_GE(second_order, 3);
     slqp_most = std::max(slqp_most, s.result.iterations);
+    std::printf("SLQP start %s: %d LPs\n", s.spec.label.c_str(), s.result.iterations);
   }
   EXPECT_EQ(slqp.agreement.agreeing, 4);
   EXPECT_LT(2 * slqp_most, slp_most) << "SLQP " << slqp_most << " LPs at most, the pure ILP " << slp_most;

@@ -2,6 +2,8 @@
 // This is one of the two heavy translation units of the engine; keep Jet code here.
 #include "engine/dynamics/dynamics.h"
 
+#include <algorithm>
+
 #include <Eigen/Cholesky>
 #include <ceres/jet.h>
 
@@ -233,6 +235,24 @@ ZmpTerms ComputeZmp(const Model& model, DynamicsData& data, const Ref<const Vect
   double terms[4];
   internal::Zmp(model, r, terms);
   return ZmpTerms{terms[0], terms[1], terms[2], terms[3]};
+}
+
+double ZmpUndividedExcess(const ZmpTerms& z, double m_l, double lower, double upper, double weight) {
+  const double N = z.N(m_l), D = z.D(m_l);
+  return std::max(N - upper * D, lower * D - N) / weight;
+}
+
+std::array<double, 2> ZmpExcessBySide(const ZmpTerms& z, double m_l, double lower, double upper, double weight) {
+  const double N = z.N(m_l), D = z.D(m_l);
+  if (D > 0.0) return {N / D - upper, lower - N / D};
+  return {(N - upper * D) / weight, (lower * D - N) / weight};
+}
+
+double RestWeight(const Model& model, DynamicsData& data) {
+  const VectorXd zero = VectorXd::Zero(model.dof());
+  const double weight = ComputeZmp(model, data, zero, zero, zero).denominator_0;
+  DLCC_DEMAND(weight > 0.0);
+  return weight;
 }
 
 void ComputeZmpDerivatives(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,

@@ -11,6 +11,7 @@
 // DynamicsData was constructed, except the returned Eigen objects of the convenience overloads.
 #pragma once
 
+#include <array>
 #include <memory>
 
 #include <Eigen/Core>
@@ -93,13 +94,27 @@ void ComputeToolJacobian(const Model& model, DynamicsData& data, const Ref<const
 // Whole-robot ZMP in the sagittal plane (METHOD section 3), split by the payload:
 //   x_zmp(m_l) = (numerator_0 + m_l numerator_p) / (denominator_0 + m_l denominator_p).
 // Numerators in N m, denominators in N. Counts every body, the tip mass, the static masses.
+// The denominator D is the ground's vertical force: positive while the ground pushes; the ZMP
+// exists only then. The bounds lower <= x_zmp <= upper, multiplied through by D (Eq. 32 undivided:
+// N - upper D <= 0 and lower D - N <= 0), need no division and also say D >= 0 (their sum is
+// (lower - upper) D <= 0): the form every constraint row and check uses.
 struct ZmpTerms {
   double numerator_0 = 0.0, numerator_p = 0.0;
   double denominator_0 = 0.0, denominator_p = 0.0;
-  double X(double m_l) const {
-    return (numerator_0 + m_l * numerator_p) / (denominator_0 + m_l * denominator_p);
-  }
+  double N(double m_l) const { return numerator_0 + m_l * numerator_p; }
+  double D(double m_l) const { return denominator_0 + m_l * denominator_p; }
+  double X(double m_l) const { return N(m_l) / D(m_l); }
 };
+// The undivided bounds over `weight` (N, > 0; the robot's weight at rest keeps them in metres
+// where D is near it): max(N - upper D, lower D - N) / weight, > 0 where violated.
+double ZmpUndividedExcess(const ZmpTerms& z, double m_l, double lower, double upper, double weight);
+// How far the ZMP lies beyond each bound, {x - upper, lower - x} in metres, where the ground
+// pushes (D > 0). Where it would have to pull (D <= 0) there is no ZMP and the foot lifts: then
+// the undivided excesses over `weight`, {(N - upper D), (lower D - N)} / weight, of which at
+// least one is >= 0, so a check flags it whatever N is.
+std::array<double, 2> ZmpExcessBySide(const ZmpTerms& z, double m_l, double lower, double upper, double weight);
+// The robot's weight at rest without the payload (N): the scale of the undivided ZMP bounds.
+double RestWeight(const Model& model, DynamicsData& data);
 ZmpTerms ComputeZmp(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
                     const Ref<const VectorXd>& qd, const Ref<const VectorXd>& qdd);
 

@@ -328,6 +328,49 @@ TEST(Dynamics, ZmpSignOfAngularAcceleration) {
   EXPECT_NEAR(zmp.X(0.0), 0.3 * 4.0 / (2.0 * 9.81), 1e-12);
 }
 
+// The undivided ZMP bounds (dynamics.h): while the ground pushes (D > 0) the checks measure the
+// ZMP's offset beyond the foot in metres; where the motion would need the ground to pull (D < 0,
+// the foot lifts) the ratio N / D can still fall inside the foot, but every check flags it.
+TEST(Dynamics, ZmpBoundsFlagAGroundThatWouldHaveToPull) {
+  PlanarChainSpec spec;
+  spec.base_m = {0.0, 0.5};
+  PlanarLinkSpec link;
+  link.length_m = 0.2;
+  link.mass_kg = 2.0;
+  link.com_m = 0.1;
+  link.inertia_kgm2 = 0.01;
+  link.motor = {10.0, 1.0};
+  spec.links.push_back(link);
+  SupportSpec support;
+  support.heel_m = support.toe_m = 0.1;
+  spec.support = support;
+  const Model model = BuildPlanarChain(spec);
+  DynamicsData data(model);
+  const double weight = RestWeight(model, data);
+  EXPECT_NEAR(weight, 2.0 * 9.81, 1e-12);
+  Eigen::VectorXd q(1), qd(1), qdd(1);
+  q << 1.5707963267948966;  // the link points up: its COM 0.1 m above the joint
+  qdd << 0.0;
+  // Slow: the COM's centripetal acceleration 0.1 * 4 = 0.4 m/s^2 < g, so the ground pushes.
+  qd << 2.0;
+  ZmpTerms z = ComputeZmp(model, data, q, qd, qdd);
+  ASSERT_GT(z.D(0.0), 0.0);
+  std::array<double, 2> excess = ZmpExcessBySide(z, 0.0, -0.1, 0.1, weight);
+  EXPECT_NEAR(excess[0], z.X(0.0) - 0.1, 1e-15);
+  EXPECT_NEAR(excess[1], -0.1 - z.X(0.0), 1e-15);
+  EXPECT_LT(std::max(excess[0], excess[1]), 0.0);  // inside the foot
+  EXPECT_LT(ZmpUndividedExcess(z, 0.0, -0.1, 0.1, weight), 0.0);
+  // Fast: 0.1 * 400 = 40 m/s^2 downwards at the COM, more than g: the ground would have to pull.
+  qd << 20.0;
+  z = ComputeZmp(model, data, q, qd, qdd);
+  ASSERT_LT(z.D(0.0), 0.0);
+  EXPECT_GE(z.X(0.0), -0.1);  // the ratio alone would pass: N / D lies inside the foot
+  EXPECT_LE(z.X(0.0), 0.1);
+  excess = ZmpExcessBySide(z, 0.0, -0.1, 0.1, weight);
+  EXPECT_GT(std::max(excess[0], excess[1]), 0.0);
+  EXPECT_GT(ZmpUndividedExcess(z, 0.0, -0.1, 0.1, weight), 0.0);
+}
+
 // Zero-torque dynamics integrated with CVODES (BDF, dense): energy must be conserved.
 struct EnergyProblem {
   const Model* model;

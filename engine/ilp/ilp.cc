@@ -1,6 +1,7 @@
 #include "engine/ilp/ilp.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -203,15 +204,17 @@ Linearized Acceleration(const ForwardDynamicsJacobians& f, int i) {
   return a;
 }
 
-// One side of the ZMP bound (Eq. 32) at a point with q'' = f, divided by the ZMP's denominator:
-// (N - toe D) / D <= 0 (upper, side 0) or (heel D - N) / D <= 0 (lower, side 1).
+// One side of the ZMP bound (Eq. 32) undivided (dynamics.h ZmpTerms) at a point with q'' = f,
+// over the robot's weight at rest (a constant, so the row has no pole where the ground force D
+// nears zero, and it keeps D >= 0): (N - toe D) / W <= 0 (upper, side 0) or (heel D - N) / W <= 0
+// (lower, side 1).
 Linearized ZmpSide(const Support& support, const ZmpDerivatives& z,
-                   const ForwardDynamicsJacobians& f, double m_l, int side) {
+                   const ForwardDynamicsJacobians& f, double m_l, int side, double weight) {
   const int n = static_cast<int>(f.qdd.size());
   const double sign = side == 0 ? 1.0 : -1.0;
   const double bound = side == 0 ? support.UpperX() : support.LowerX();
-  const double D = z.value.denominator_0 + m_l * z.value.denominator_p;
-  const double g = sign * (z.value.numerator_0 + m_l * z.value.numerator_p - bound * D);
+  const double D = weight;
+  const double g = sign * (z.value.N(m_l) - bound * z.value.D(m_l));
   const Eigen::RowVectorXd grad =
       sign * (z.numerator_0 + m_l * z.numerator_p - bound * (z.denominator_0 + m_l * z.denominator_p));
   const Eigen::RowVectorXd g_qdd = grad.segment(2 * n, n);
@@ -225,15 +228,13 @@ Linearized ZmpSide(const Support& support, const ZmpDerivatives& z,
   return out;
 }
 
-double ZmpOf(const Model& model, DynamicsData& data, const Eigen::VectorXd& q,
-             const Eigen::VectorXd& qd, const Eigen::VectorXd& qdd, double m_l) {
-  return ComputeZmp(model, data, q, qd, qdd).X(m_l);
-}
-
-// Scaled violation of the ZMP bounds at x, over the foot's length.
-double ZmpExcess(const Support& support, double x) {
-  const double foot = support.toe_m + support.heel_m;
-  return std::max(x - support.UpperX(), support.LowerX() - x) / foot;
+// Scaled violation of the undivided ZMP bounds at a state with q'' = qdd, over the robot's
+// weight and the foot's length (the LP's rows, ZmpSide).
+double ZmpExcess(const Model& model, DynamicsData& data, const Eigen::VectorXd& q,
+                 const Eigen::VectorXd& qd, const Eigen::VectorXd& qdd, double m_l, double weight) {
+  const Support& support = *model.support;
+  return ZmpUndividedExcess(ComputeZmp(model, data, q, qd, qdd), m_l, support.LowerX(), support.UpperX(), weight) /
+         (support.toe_m + support.heel_m);
 }
 
 // Largest scaled infeasibility of a trajectory on the nonlinear Euler model: the dynamics
@@ -250,6 +251,7 @@ double Infeasibility(const Model& model, const ConstraintSet& constraints,
   std::string error;
   double worst = 0.0;
   const bool zmp = ZmpInLp(constraints, options);
+  const double weight = zmp ? RestWeight(model, data) : 1.0;
   const bool jerk = JerkInLp(constraints, options);
   const bool node_jerk = NodeJerkInLp(constraints, options);
   const bool smooth_jerk = SmoothJerkInLp(constraints, options);
@@ -319,11 +321,11 @@ double Infeasibility(const Model& model, const ConstraintSet& constraints,
       if (zmp) {
         const Eigen::VectorXd q = at.head(n), qd = at.tail(n);
         ForwardDynamics(model, data, q, qd, tau, t.m_l, interior_qdd);
-        worst = std::max(worst, ZmpExcess(*model.support, ZmpOf(model, data, q, qd, interior_qdd, t.m_l)));
+        worst = std::max(worst, ZmpExcess(model, data, q, qd, interior_qdd, t.m_l, weight));
       }
     }
     if (zmp) {
-      worst = std::max(worst, ZmpExcess(*model.support, ZmpOf(model, data, t.q[j], t.qd[j], qdd[j], t.m_l)));
+      worst = std::max(worst, ZmpExcess(model, data, t.q[j], t.qd[j], qdd[j], t.m_l, weight));
     }
   }
   return worst;
@@ -439,6 +441,7 @@ class IlpSolver {
         x_(start) {
     layout_.n = model.dof();
     layout_.m = start.intervals();
+    if (model.support) zmp_weight_ = RestWeight(model, data_);
   }
 
   IlpResult Run(std::stop_token stop, const IlpProgress& progress);
@@ -501,6 +504,7 @@ class IlpSolver {
   // of the continuous model also f at the last node under the last torque (j = m).
   std::vector<ForwardDynamicsJacobians> f_;
   std::vector<ZmpDerivatives> zmp_;
+  double zmp_weight_ = 1.0;  // the robot's weight at rest, the ZMP rows' scale (ZmpSide)
   // The same at the interior check points (continuous model with ZMP rows): [j][c] like interior_.
   std::vector<std::vector<ForwardDynamicsJacobians>> interior_f_;
   std::vector<std::vector<ZmpDerivatives>> interior_zmp_;
@@ -839,7 +843,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* mar
       }
       if (!interior_zmp_.empty()) {
         for (int side = 0; side < 2; ++side) {
-          Linearized g = ZmpSide(*model_.support, interior_zmp_[j][c], interior_f_[j][c], x_.m_l, side);
+          Linearized g = ZmpSide(*model_.support, interior_zmp_[j][c], interior_f_[j][c], x_.m_l, side, zmp_weight_);
           g.SplitTorque(linear, theta);
           add_bounded(j, j, &t, g, -kInf, 0.0, foot_length());
         }
@@ -871,8 +875,8 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* mar
     }
   }
 
-  // ZMP (Eq. 32) at the nodes, linearised with q'' = f linearised too; rows divided by the
-  // denominator.
+  // ZMP (Eq. 32) at the nodes, undivided over the weight at rest (ZmpSide), linearised with
+  // q'' = f linearised too.
   if (ZmpInLp(constraints_, options_)) {
     const double toe = model_.support->UpperX(), heel = model_.support->LowerX();
     const double foot = foot_length();
@@ -880,7 +884,8 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* mar
       mark(Block::kZmp, j, false);
       for (int side = 0; side < 2; ++side) {
         if (curved != nullptr) curved->zmp.push_back(lp.num_rows());
-        add_bounded(j, j, nullptr, ZmpSide(*model_.support, zmp_[j], f_[j], x_.m_l, side), -kInf, 0.0, foot);
+        add_bounded(j, j, nullptr, ZmpSide(*model_.support, zmp_[j], f_[j], x_.m_l, side, zmp_weight_), -kInf, 0.0,
+                    foot);
       }
     }
     // The final node is at rest: the ZMP there is the COM, affine in m_l alone.
@@ -1006,15 +1011,14 @@ Eigen::SparseMatrix<double> IlpSolver::Curvature(const LpSolution& solution, con
   std::vector<Eigen::Triplet<double>> entries;
   for (int j = 0; j < m; ++j) {
     // Velocity row i of interval j is w_i (q'_i(j+1) - q'_i(j) - p f_i(z)), w_i = 1 / speed scale:
-    // its curvature is -y w_i p Hess f_i. A ZMP row is g(z) / D_bar, D_bar the ZMP's denominator at
-    // the iterate (ZmpSide), so its curvature is y Hess g / D_bar.
+    // its curvature is -y w_i p Hess f_i. A ZMP row is g(z) / W, W the weight at rest (ZmpSide),
+    // so its curvature is y Hess g / W.
     Eigen::VectorXd weight(n);
     for (int i = 0; i < n; ++i) weight[i] = solution.row_duals[rows.dynamics[j * n + i]] * p / scales_.speed[i];
     const double zmp_dual[2] = {zmp ? solution.row_duals[rows.zmp[2 * j]] : 0.0,
                                 zmp ? solution.row_duals[rows.zmp[2 * j + 1]] : 0.0};
     const bool zmp_curved = zmp_dual[0] != 0.0 || zmp_dual[1] != 0.0;
     if (weight.isZero(0.0) && !zmp_curved) continue;
-    const double d_bar = zmp ? zmp_[j].value.denominator_0 + x_.m_l * zmp_[j].value.denominator_p : 1.0;
     // The gradient of sum_r y_r g_r in z = (q(j), q'(j), tau(j), m_l).
     auto gradient = [&](const Eigen::VectorXd& at) {
       const Eigen::VectorXd q = at.head(n), qd = at.segment(n, n), tau = at.segment(2 * n, n);
@@ -1027,10 +1031,9 @@ Eigen::SparseMatrix<double> IlpSolver::Curvature(const LpSolution& solution, con
       g[3 * n] = -f.d_m_l.dot(weight);
       if (zmp_curved) {
         ComputeZmpDerivatives(model_, data_, q, qd, f.qdd, &z);
-        const double d = z.value.denominator_0 + mass * z.value.denominator_p;
         for (int side = 0; side < 2; ++side) {
-          const Linearized row = ZmpSide(*model_.support, z, f, mass, side);  // grad g / D here
-          const double y = zmp_dual[side] * d / d_bar;
+          const Linearized row = ZmpSide(*model_.support, z, f, mass, side, zmp_weight_);  // grad g / W
+          const double y = zmp_dual[side];
           g.head(2 * n) += y * row.d_x.transpose();
           g.segment(2 * n, n) += y * row.d_tau.transpose();
           g[3 * n] += y * row.d_m;
@@ -1522,9 +1525,11 @@ DiscreteCheck CheckDiscrete(const Model& model, const ConstraintSet& constraints
       }
     }
     if (constraints.zmp) {
-      const double x = ComputeZmp(model, data, t.q[j], t.qd[j], qdd[j]).X(t.m_l);
-      note(x - model.support->UpperX(), "zmp upper" + at);
-      note(model.support->LowerX() - x, "zmp lower" + at);
+      const std::array<double, 2> excess =
+          ZmpExcessBySide(ComputeZmp(model, data, t.q[j], t.qd[j], qdd[j]), t.m_l, model.support->LowerX(),
+                          model.support->UpperX(), RestWeight(model, data));
+      note(excess[0], "zmp upper" + at);
+      note(excess[1], "zmp lower" + at);
     }
   }
   return check;

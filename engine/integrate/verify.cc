@@ -176,6 +176,7 @@ class Checker {
       }
     }
     applies_[kZmpKind] = constraints.zmp;
+    if (constraints.zmp) zmp_weight_ = RestWeight(model, data_);
     applies_[kJerkKind] = constraints.jerk_max_rad_s3.has_value();
     for (int k = 0; k < kKinds; ++k) {
       worst_[k].value = -std::numeric_limits<double>::infinity();
@@ -238,9 +239,13 @@ class Checker {
       if (applies_[kJerkKind] && smooth_jerk_) Jerk(jerk_[i], i, t);
     }
     if (applies_[kZmpKind]) {
-      const double x = ComputeZmp(model_, data_, q, qd, qdd_).X(m_l_);
-      Note(kZmpKind, x - model_.support->UpperX(), -1, t, "upper", model_.support->UpperX());
-      Note(kZmpKind, model_.support->LowerX() - x, -1, t, "lower", model_.support->LowerX());
+      // In metres beyond the foot while the ground pushes; where it would have to pull (the foot
+      // lifts, there is no ZMP), a violation all the same (ZmpExcessBySide).
+      const std::array<double, 2> excess = ZmpExcessBySide(ComputeZmp(model_, data_, q, qd, qdd_), m_l_,
+                                                           model_.support->LowerX(), model_.support->UpperX(),
+                                                           zmp_weight_);
+      Note(kZmpKind, excess[0], -1, t, "upper", model_.support->UpperX());
+      Note(kZmpKind, excess[1], -1, t, "lower", model_.support->LowerX());
     }
   }
 
@@ -301,6 +306,7 @@ class Checker {
   const ConstraintSet& constraints_;
   double m_l_;
   DynamicsData data_;
+  double zmp_weight_ = 1.0;  // the robot's weight at rest (ZmpExcessBySide)
   ForwardDynamicsJacobians jacobians_;
   VectorXd qdd_, jerk_;
   std::array<bool, kKinds> applies_{};
