@@ -305,20 +305,25 @@ TEST(Dynamics, ZmpAtRestIsTheProjectedCenterOfMass) {
 
 // METHOD section 3: spinning a body from +x towards +z about its fixed COM needs the ground to
 // push at x > 0: x_zmp = I alpha / (m g).
-TEST(Dynamics, ZmpSignOfAngularAcceleration) {
+// One 2 kg link of 0.2 m, its joint 0.5 m above a foot reaching 0.1 m either way.
+Model OneLinkOnAFoot(double com_m, double inertia_kgm2) {
   PlanarChainSpec spec;
   spec.base_m = {0.0, 0.5};
   PlanarLinkSpec link;
   link.length_m = 0.2;
   link.mass_kg = 2.0;
-  link.com_m = 0.0;  // COM on the joint axis: it does not move
-  link.inertia_kgm2 = 0.3;
+  link.com_m = com_m;
+  link.inertia_kgm2 = inertia_kgm2;
   link.motor = {10.0, 1.0};
   spec.links.push_back(link);
   SupportSpec support;
   support.heel_m = support.toe_m = 0.1;
   spec.support = support;
-  const Model model = BuildPlanarChain(spec);
+  return BuildPlanarChain(spec);
+}
+
+TEST(Dynamics, ZmpSignOfAngularAcceleration) {
+  const Model model = OneLinkOnAFoot(0.0, 0.3);  // COM on the joint axis: it does not move
   DynamicsData data(model);
   Eigen::VectorXd q(1), qd(1), qdd(1);
   q << 0.3;
@@ -332,19 +337,7 @@ TEST(Dynamics, ZmpSignOfAngularAcceleration) {
 // ZMP's offset beyond the foot in metres; where the motion would need the ground to pull (D < 0,
 // the foot lifts) the ratio N / D can still fall inside the foot, but every check flags it.
 TEST(Dynamics, ZmpBoundsFlagAGroundThatWouldHaveToPull) {
-  PlanarChainSpec spec;
-  spec.base_m = {0.0, 0.5};
-  PlanarLinkSpec link;
-  link.length_m = 0.2;
-  link.mass_kg = 2.0;
-  link.com_m = 0.1;
-  link.inertia_kgm2 = 0.01;
-  link.motor = {10.0, 1.0};
-  spec.links.push_back(link);
-  SupportSpec support;
-  support.heel_m = support.toe_m = 0.1;
-  spec.support = support;
-  const Model model = BuildPlanarChain(spec);
+  const Model model = OneLinkOnAFoot(0.1, 0.01);
   DynamicsData data(model);
   const double weight = RestWeight(model, data);
   EXPECT_NEAR(weight, 2.0 * 9.81, 1e-12);
