@@ -49,9 +49,9 @@ Solved Solve(const jobs::Job& job, engine::LpBackend backend,
 // trust radius (28 to 50 LPs, one start at the iteration limit, measured 2026-12-19) and stops on
 // a stationary payload 4e-7 short of the optimum; SLQP's QP steps on the LP's working set (with
 // their second-order corrections) converge within the 30 LPs that issue 16 asks for (measured
-// 2026-12-20 with the undivided ZMP rows: 18, 18, 19 and 24), quadratically at the end, every
-// start to the same payload within 1e-12, with a first-order certificate (the trust box's
-// multipliers vanish), and no lower than any pure-ILP start.
+// 2026-12-20 with the undivided ZMP rows: 18, 17, 18 and 21), quadratically at the end, every
+// start to the same payload within 1e-9, with a first-order certificate (the trust box's
+// multipliers below solver.kkt_tolerance), and no lower than any pure-ILP start.
 TEST(Slqp, ConvergesInFewLpsWhereThePaperIlpCrawls) {
   jobs::Job job = Load("biped10-line.json");
   engine::OptimalStudyOptions options = job.optimal;
@@ -75,8 +75,10 @@ TEST(Slqp, ConvergesInFewLpsWhereThePaperIlpCrawls) {
     SCOPED_TRACE(s.spec.label);
     ASSERT_EQ(s.result.status, engine::IlpStatus::kConverged) << s.result.explanation;
     EXPECT_LE(s.result.iterations, 30);
-    EXPECT_NEAR(s.result.trajectory.m_l, best, 1e-12 * best);
-    EXPECT_LE(s.result.kkt_residual, 1e-8);
+    // The solver's own gates (solver.tolerance 1e-8 on the defect, solver.kkt_tolerance 1e-6):
+    // starts that stop at them agree to about the defect's size (6.5e-11 relative measured).
+    EXPECT_NEAR(s.result.trajectory.m_l, best, 1e-9 * best);
+    EXPECT_LE(s.result.kkt_residual, options.ilp.kkt_tolerance);
     int second_order = 0;
     for (const engine::IlpIteration& it : s.result.history) second_order += it.second_order ? 1 : 0;
     EXPECT_GE(second_order, 3);

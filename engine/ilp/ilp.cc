@@ -1151,6 +1151,10 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
   filter_.push_back({std::max(defect, 1.0) * 10.0, -kInf});  // cap on the defect
   int stationary = 0;
   bool lp_has_basis = false;
+  // The radius of the last rejected trial: the box does not grow back past half of it at once
+  // (it did, and the next trial failed again: the radius cycled r, 2r, 4r, r/2 on the 6-joint
+  // arm, a rejected LP every third or fourth); each capped growth doubles it, so it ages out.
+  double failed_radius = kInf;
   for (int iteration = 1;; ++iteration) {
     if (stop.stop_requested()) {
       result.status = IlpStatus::kCancelled;
@@ -1305,6 +1309,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     result.history.push_back(record);
     if (progress) progress(record);
     if (!accept) {
+      failed_radius = radius;
       radius = std::max(0.25 * std::min(radius, step), kMinTrustRadius);
       if (radius <= kMinTrustRadius) {
         result.status = defect > options_.tolerance ? IlpStatus::kInfeasible
@@ -1325,7 +1330,13 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
       // far (a degenerate LP lets the trajectory wander). Tighten the box; this stops 2-cycles.
       radius = std::max(std::min(radius, 0.5 * step), 10.0 * kMinTrustRadius);
     } else if (step >= 0.9 * radius || qp_at_boundary) {
-      radius = std::min(2.0 * radius, kMaxTrustRadius);
+      const double grown = std::min(2.0 * radius, kMaxTrustRadius);
+      if (grown >= failed_radius) {
+        radius = std::max(radius, 0.5 * failed_radius);
+        failed_radius *= 2.0;
+      } else {
+        radius = grown;
+      }
     }
     // m_l has passed a payload no robot carries with nothing stopping it (SolveIlp handles the
     // problems where no row depends on m_l at all).
@@ -1351,7 +1362,11 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
       // not below the defect itself, the size of the steps that can still close it.
       radius = std::max({std::min(radius, 0.25 * step), std::min(radius, defect), 10.0 * kMinTrustRadius});
     }
-    if (small_defect && stationary >= 2 && certified) {
+    // One accepted step that left m_l where it was is enough with a first-order certificate and a
+    // closed defect (the pure ILP's two stationary steps predate the certificate): on the 6-joint
+    // arm at m = 160, where the optimum is not unique, the iterate otherwise wanders along the
+    // optimal face until the iteration limit, its m_l fixed and certified for the last 9 LPs.
+    if (small_defect && stationary >= 1 && certified) {
       result.status = IlpStatus::kConverged;
       result.stopped_by = "stationary_m_l";
       break;
