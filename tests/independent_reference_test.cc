@@ -195,7 +195,7 @@ TEST(HandReference, TorqueOnlyDlccOfArm2LineByHand) {
   EXPECT_NEAR(*given.torque_only_dlcc_kg, most.kg, 1e-9 * most.kg);
   // arm2-line's other rows (joint limits, jerk) pass, so its DLCC is the torque-only one.
   EXPECT_NEAR(given.dlcc_kg, most.kg, 1e-9 * most.kg);
-  EXPECT_NEAR(given.limited_by.time_s, at, 1e-4);
+  EXPECT_NEAR(given.limited_by.time_s, at, 1e-5);  // twice the 5e-6 s sample spacing
   std::printf("torque-only DLCC by hand: %.12f kg at t = %.5f s (dlcc %.12f kg at %.5f s)\n", most.kg,
               at, *given.torque_only_dlcc_kg, given.limited_by.time_s);
 }
@@ -473,14 +473,15 @@ TEST(HandReference, RefinedDlccOfArm2LineMatchesSingleShooting) {
   }
   // The refinement holds every row to 1e-6 of its natural size on the dense output, the
   // reference at its 9 RK4 nodes per interval (RK4 error about 1e-10): the two optima differ by
-  // those residuals times the rows' multipliers, 1e-6 relative at most.
-  EXPECT_NEAR(refined.m_l, reference, 1e-6 * reference);
+  // those residuals times the rows' multipliers. Measured 3.7e-8 relative (the README's figure);
+  // 1e-7 holds that with a factor 2.7.
+  EXPECT_NEAR(refined.m_l, reference, 1e-7 * reference);
   // The same torques, interval by interval (the optimum is unique on its active set).
   double worst = 0.0;
   for (int j = 0; j < m; ++j) {
     for (int i = 0; i < 2; ++i) worst = std::max(worst, std::abs(refined.tau[j][i] - shooting->solution[2 * j + i]));
   }
-  EXPECT_LE(worst, 1e-4 * hand.k1);
+  EXPECT_LE(worst, 1e-5 * hand.k1);  // 8.1e-5 N m measured, 4.8e-6 of the stall torque
   std::printf("arm2-line: refined %.10f kg, single shooting (RK4, %d steps per interval, %d Ipopt "
               "iterations) %.10f kg, relative difference %.2g, largest torque difference %.2g N m\n",
               refined.m_l, kSubsteps, app->Statistics()->IterationCount(), reference,

@@ -319,12 +319,15 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
   EXPECT_GE(best, run.given.dlcc_kg * (1.0 - 1e-6));
   std::printf("%s: DLCC I %.6f, DLCC II %.6f, %s\n", GetParam().c_str(), run.given.dlcc_kg, best,
               run.study.agreement.verdict.c_str());
-  // Ipopt on the same discrete problem, warm from the ILP optimum, agrees (cold is reported).
+  // Ipopt on the same discrete problem, warm from the ILP optimum and cold from the first start,
+  // agrees. Converged to Ipopt's own tolerance (not its looser "acceptable"), and within 5e-9 of
+  // the ILP: the ILP stops at a scaled defect of 1e-8, Ipopt at tol 1e-9; docs/PAPER.md shows
+  // 1.96e-9 and 1.44e-9 on biped10's tasks, warm and cold (ipopt_crosscheck_test.cc, kAgreement).
   ASSERT_TRUE(run.study.ipopt);
-  // Converged to Ipopt's own tolerance (not its looser "acceptable"), and within 1e-8 of the ILP:
-  // both stop at 1e-8 scaled tolerances; the README shows 1.9e-9 on biped10's line.
   EXPECT_EQ(run.study.ipopt->warm.status, "converged") << run.study.ipopt->warm.message;
-  EXPECT_LE(run.study.ipopt->warm_relative_difference, 1e-8);
+  EXPECT_LE(run.study.ipopt->warm_relative_difference, 5e-9);
+  EXPECT_EQ(run.study.ipopt->cold.status, "converged") << run.study.ipopt->cold.message;
+  EXPECT_LE(run.study.ipopt->cold_relative_difference, 5e-9);
   std::printf("%s: Ipopt warm %.9f (%.1e), cold %.9f (%s, %.1e)\n", GetParam().c_str(),
               run.study.ipopt->warm.dlcc_kg, run.study.ipopt->warm_relative_difference,
               run.study.ipopt->cold.dlcc_kg, run.study.ipopt->cold.status.c_str(),
@@ -332,12 +335,15 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
   // METHOD section 7: the Euler optimum misses its target on the continuous robot; the refined
   // one (the same ILP on CVODES transitions) does not.
   ASSERT_TRUE(run.study.verification);
-  EXPECT_GT(run.study.verification->final_state_error, 1e-3);
+  // The README: "1.5 to 4.3 rad and rad/s on the shipped examples" (measured 4.31, 1.50, 3.49,
+  // 4.01): the discretisation error the refinement exists for, not a rounding residue.
+  EXPECT_GT(run.study.verification->final_state_error, 1.0);
   ASSERT_TRUE(run.study.refined);
   EXPECT_EQ(run.study.refined->result.status, engine::IlpStatus::kConverged)
       << run.study.refined->result.explanation;
   ASSERT_TRUE(run.study.refined->verification);
-  EXPECT_LT(run.study.refined->verification->final_state_error, 1e-6);
+  // The README: the refined optimum "misses by less than 1e-7" (docs/PAPER.md: 2.5e-9, 8.8e-10).
+  EXPECT_LT(run.study.refined->verification->final_state_error, 1e-7);
   // An independent re-integration of the refined profile, tighter and with the other method.
   engine::VerifyOptions adams;
   adams.method = engine::IntegratorMethod::kAdams;
@@ -346,7 +352,7 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
   const engine::VerifyResult again = engine::VerifyTrajectory(
       job.model, job.constraints, run.study.refined->result.trajectory, adams);
   ASSERT_TRUE(again.integrated) << again.message;
-  EXPECT_LT(again.final_state_error, 1e-6) << again.message;
+  EXPECT_LT(again.final_state_error, 1e-7) << again.message;
   std::printf("%s: Euler final-state error %.3g, refined %.3g kg with final-state error %.3g\n",
               GetParam().c_str(), run.study.verification->final_state_error,
               run.study.refined->result.trajectory.m_l,

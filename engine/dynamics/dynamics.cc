@@ -237,15 +237,14 @@ ZmpTerms ComputeZmp(const Model& model, DynamicsData& data, const Ref<const Vect
   return ZmpTerms{terms[0], terms[1], terms[2], terms[3]};
 }
 
-double ZmpUndividedExcess(const ZmpTerms& z, double m_l, double lower, double upper, double weight) {
-  const double N = z.N(m_l), D = z.D(m_l);
-  return std::max(N - upper * D, lower * D - N) / weight;
-}
-
 std::array<double, 2> ZmpExcessBySide(const ZmpTerms& z, double m_l, double lower, double upper, double weight) {
   const double N = z.N(m_l), D = z.D(m_l);
-  if (D > 0.0) return {N / D - upper, lower - N / D};
   return {(N - upper * D) / weight, (lower * D - N) / weight};
+}
+
+double ZmpUndividedExcess(const ZmpTerms& z, double m_l, double lower, double upper, double weight) {
+  const std::array<double, 2> excess = ZmpExcessBySide(z, m_l, lower, upper, weight);
+  return std::max(excess[0], excess[1]);
 }
 
 double RestWeight(const Model& model, DynamicsData& data) {

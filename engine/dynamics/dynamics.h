@@ -105,14 +105,14 @@ struct ZmpTerms {
   double D(double m_l) const { return denominator_0 + m_l * denominator_p; }
   double X(double m_l) const { return N(m_l) / D(m_l); }
 };
-// The undivided bounds over `weight` (N, > 0; the robot's weight at rest keeps them in metres
-// where D is near it): max(N - upper D, lower D - N) / weight, > 0 where violated.
-double ZmpUndividedExcess(const ZmpTerms& z, double m_l, double lower, double upper, double weight);
-// How far the ZMP lies beyond each bound, {x - upper, lower - x} in metres, where the ground
-// pushes (D > 0). Where it would have to pull (D <= 0) there is no ZMP and the foot lifts: then
-// the undivided excesses over `weight`, {(N - upper D), (lower D - N)} / weight, of which at
-// least one is >= 0, so a check flags it whatever N is.
+// The undivided bounds over `weight` (N, > 0; the robot's weight at rest), each side:
+// {(N - upper D), (lower D - N)} / weight, in metres: the ZMP's offset beyond the bound times
+// D / weight, so the offset itself where the ground carries the robot's weight. Defined where the
+// ratio is not (D near or below zero), > 0 where violated, and >= 0 on one side at least where
+// D <= 0 (the foot lifts). The rows, the ILP's defect and every check use this measure.
 std::array<double, 2> ZmpExcessBySide(const ZmpTerms& z, double m_l, double lower, double upper, double weight);
+// The larger of the two.
+double ZmpUndividedExcess(const ZmpTerms& z, double m_l, double lower, double upper, double weight);
 // The robot's weight at rest without the payload (N): the scale of the undivided ZMP bounds.
 double RestWeight(const Model& model, DynamicsData& data);
 ZmpTerms ComputeZmp(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,

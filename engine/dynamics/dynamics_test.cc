@@ -334,8 +334,8 @@ TEST(Dynamics, ZmpSignOfAngularAcceleration) {
 }
 
 // The undivided ZMP bounds (dynamics.h): while the ground pushes (D > 0) the checks measure the
-// ZMP's offset beyond the foot in metres; where the motion would need the ground to pull (D < 0,
-// the foot lifts) the ratio N / D can still fall inside the foot, but every check flags it.
+// ZMP's offset beyond the foot times D / weight; where the motion would need the ground to pull
+// (D < 0, the foot lifts) the ratio N / D can still fall inside the foot, but every check flags it.
 TEST(Dynamics, ZmpBoundsFlagAGroundThatWouldHaveToPull) {
   const Model model = OneLinkOnAFoot(0.1, 0.01);
   DynamicsData data(model);
@@ -349,8 +349,8 @@ TEST(Dynamics, ZmpBoundsFlagAGroundThatWouldHaveToPull) {
   ZmpTerms z = ComputeZmp(model, data, q, qd, qdd);
   ASSERT_GT(z.D(0.0), 0.0);
   std::array<double, 2> excess = ZmpExcessBySide(z, 0.0, -0.1, 0.1, weight);
-  EXPECT_NEAR(excess[0], z.X(0.0) - 0.1, 1e-15);
-  EXPECT_NEAR(excess[1], -0.1 - z.X(0.0), 1e-15);
+  EXPECT_NEAR(excess[0], (z.X(0.0) - 0.1) * z.D(0.0) / weight, 1e-15);
+  EXPECT_NEAR(excess[1], (-0.1 - z.X(0.0)) * z.D(0.0) / weight, 1e-15);
   EXPECT_LT(std::max(excess[0], excess[1]), 0.0);  // inside the foot
   EXPECT_LT(ZmpUndividedExcess(z, 0.0, -0.1, 0.1, weight), 0.0);
   // Fast: 0.1 * 400 = 40 m/s^2 downwards at the COM, more than g: the ground would have to pull.

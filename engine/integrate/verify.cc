@@ -239,8 +239,8 @@ class Checker {
       if (applies_[kJerkKind] && smooth_jerk_) Jerk(jerk_[i], i, t);
     }
     if (applies_[kZmpKind]) {
-      // In metres beyond the foot while the ground pushes; where it would have to pull (the foot
-      // lifts, there is no ZMP), a violation all the same (ZmpExcessBySide).
+      // Undivided, over the weight at rest (ZmpExcessBySide): metres beyond the foot where the
+      // ground carries the robot's weight, and a violation where it would have to pull.
       const std::array<double, 2> excess = ZmpExcessBySide(ComputeZmp(model_, data_, q, qd, qdd_), m_l_,
                                                            model_.support->LowerX(), model_.support->UpperX(),
                                                            zmp_weight_);

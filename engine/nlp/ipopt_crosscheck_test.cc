@@ -25,11 +25,12 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr int kIntervals = 40;
-// Relative difference of m_l between Ipopt and the ILP: both stop at 1e-8 scaled tolerances
-// (solver.tolerance; Ipopt's tol), and the README shows 1.9e-9 on biped10's line (measured: arm2
-// 1.6e-10, biped10 1.9e-9, cold and warm). 1e-8 accepts that and nothing a different optimum
-// gives (the next local optimum of these problems is 1e-3 or more away).
-constexpr double kAgreement = 1e-8;
+// Relative difference of m_l between Ipopt and the ILP. The ILP stops at a scaled defect of 1e-8
+// (solver.tolerance), Ipopt at its tol 1e-9 (ipopt_crosscheck.h); the README shows 1.96e-9 on
+// biped10's line (measured 2026-12-20: arm2 1.6e-10, biped10 1.96e-9, cold and warm). 5e-9 is
+// the README's figure with a factor 2.5 for the ILP's defect tolerance, and far below anything
+// a different optimum gives (the next local optimum of these problems is 1e-3 or more away).
+constexpr double kAgreement = 5e-9;
 
 jobs::Job Load(const std::string& name) { return testing_support::LoadExample(name); }
 
@@ -93,10 +94,14 @@ TEST_P(IpoptCrosscheck, ColdAndWarmAgreeWithTheIlp) {
     EXPECT_TRUE(run->converged) << label << ": " << run->message;  // Ipopt's own tol, not "acceptable"
     EXPECT_EQ(run->status, "converged") << label;
     EXPECT_LE(Relative(run->dlcc_kg, reference), kAgreement) << label << ": " << run->message;
+    // Ipopt's trajectory on the discrete model, checked by CheckDiscrete (unscaled): Ipopt stops
+    // at tol 1e-9 on its scaled rows; measured values are printed.
     const engine::DiscreteCheck check =
         engine::CheckDiscrete(job.model, job.constraints, run->trajectory);
-    EXPECT_LE(check.max_violation, 1e-6) << label << ": " << check.where;
-    EXPECT_LE(check.defect, 1e-6) << label;
+    std::printf("%s Ipopt %s: discrete defect %.2g, largest violation %.2g (%s)\n", GetParam().c_str(), label,
+                check.defect, check.max_violation, check.where.c_str());
+    EXPECT_LE(check.max_violation, 1e-7) << label << ": " << check.where;
+    EXPECT_LE(check.defect, 1e-7) << label;
   }
 }
 
