@@ -276,14 +276,23 @@ TEST(Verify, EulerOptimumMissesTheTargetInContinuousTime) {
     Print(("arm2-line Euler optimum m=" + std::to_string(grids[k]) + " zoh Adams").c_str(), ra);
     EXPECT_NEAR(ra.final_state_error, r.final_state_error, 1e-6 * (1.0 + r.final_state_error));
     // The miss is the dynamics', not the integrator's: fixed-step RK4 lands in the same place.
+    // At the tolerances a job verifies with by default (rtol 1e-12, atol 1e-14, JOB_FORMAT.md)
+    // CVODES agrees with RK4 (400 steps per interval, its own error near 1e-15) to 8.0e-9
+    // (measured; 6.8e-7 at this library's looser default rtol 1e-10): 3e-8 holds that with a
+    // factor 3.7 and still backs the README's "misses by less than 1e-7" for the refined optimum.
     if (k == 0) {
+      VerifyOptions shipped;
+      shipped.rtol = 1e-12;
+      shipped.atol = 1e-14;
+      const VerifyResult tight = VerifyTrajectory(job.model, job.constraints, best.trajectory, shipped);
+      ASSERT_TRUE(tight.integrated) << tight.message;
       VectorXd end(4);
-      end << best.trajectory.q.back() + r.final_q_error_rad,
-          best.trajectory.qd.back() + r.final_qd_error_rad_s;
+      end << best.trajectory.q.back() + tight.final_q_error_rad,
+          best.trajectory.qd.back() + tight.final_qd_error_rad_s;
       const double difference =
           (Rk4EndState(job.model, best.trajectory, 400) - end).cwiseAbs().maxCoeff();
-      std::printf("  RK4 (400 steps per interval) vs CVODES end state: %.2e\n", difference);
-      EXPECT_LT(difference, 1e-5);
+      std::printf("  RK4 (400 steps per interval) vs CVODES (rtol 1e-12) end state: %.2e\n", difference);
+      EXPECT_LT(difference, 3e-8);
     }
   }
   EXPECT_GT(errors[0], 1e-3);
