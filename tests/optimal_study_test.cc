@@ -157,7 +157,7 @@ TEST(MeshStudy, ConvergesWithTheMeshAndReproducesTheStudy) {
     ASSERT_EQ(p.euler_status, engine::IlpStatus::kConverged) << p.intervals;
     ASSERT_TRUE(p.refined_kg && p.refined_final_state_error) << p.intervals;
     EXPECT_TRUE(p.reached_tolerance) << p.intervals;
-    EXPECT_LT(*p.refined_final_state_error, 1e-6) << p.intervals;
+    EXPECT_LT(*p.refined_final_state_error, 1e-6) << p.intervals;  // refine.tolerance, the guarantee
     EXPECT_GT(*p.euler_final_state_error, 1e-2) << "the Euler optimum should miss in continuous time";
     const double gap = std::abs(p.euler_kg - *p.refined_kg);
     EXPECT_LT(gap, last_gap) << "the Euler error should shrink with the mesh, m = " << p.intervals;
@@ -342,7 +342,8 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
   EXPECT_EQ(run.study.refined->result.status, engine::IlpStatus::kConverged)
       << run.study.refined->result.explanation;
   ASSERT_TRUE(run.study.refined->verification);
-  // The README: the refined optimum "misses by less than 1e-7" (docs/PAPER.md: 2.5e-9, 8.8e-10).
+  // The README: at most refine.tolerance (1e-6) in general, "9e-10 to 2e-8 on the shipped
+  // examples" (measured 1.9e-8, 1.5e-8, 2.5e-9, 8.8e-10): 1e-7 on these.
   EXPECT_LT(run.study.refined->verification->final_state_error, 1e-7);
   // An independent re-integration of the refined profile, tighter and with the other method.
   engine::VerifyOptions adams;

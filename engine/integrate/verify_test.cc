@@ -279,7 +279,7 @@ TEST(Verify, EulerOptimumMissesTheTargetInContinuousTime) {
     // At the tolerances a job verifies with by default (rtol 1e-12, atol 1e-14, JOB_FORMAT.md)
     // CVODES agrees with RK4 (400 steps per interval, its own error near 1e-15) to 8.0e-9
     // (measured; 6.8e-7 at this library's looser default rtol 1e-10): 3e-8 holds that with a
-    // factor 3.7 and still backs the README's "misses by less than 1e-7" for the refined optimum.
+    // factor 3.7 and backs the README's 2e-8 at most for the refined optima of the examples.
     if (k == 0) {
       VerifyOptions shipped;
       shipped.rtol = 1e-12;
