@@ -62,6 +62,7 @@ TEST(Ilp, ReachesTheBangBangOptimumOfARotor) {
   const double expected = (k1 * T * T / (4.0 * theta) - J0) / (L * L);
   // The motor line's slope k1/w0 = 2e-6 N m s/rad shifts the answer by about 1e-6 relative.
   EXPECT_NEAR(result.trajectory.m_l, expected, 1e-5 * expected);
+  // The rows hold to the ILP's scaled tolerance (1e-8 of the 2 N m stall torque): 1e-6 absolute.
   EXPECT_LE(result.max_violation, 1e-6) << result.worst_constraint;
 }
 
@@ -103,7 +104,7 @@ TEST(Ilp, NothingBoundsThePayloadEndsUnbounded) {
     options.static_bound_kg = 3.0;
     const IlpResult bounded = SolveIlp(model, constraints, options, start);
     EXPECT_EQ(bounded.status, IlpStatus::kConverged) << bounded.explanation;
-    EXPECT_NEAR(bounded.trajectory.m_l, 3.0, 1e-9);
+    EXPECT_NEAR(bounded.trajectory.m_l, 3.0, 1e-9);  // the bound is m_l's column bound: exact to round-off
   }
 }
 
@@ -135,6 +136,7 @@ void ExpectCoarseStartMatchesCold(const Model& model, const ConstraintSet& const
   const IlpResult b = SolveIlp(model, constraints, cold, start);
   ASSERT_EQ(a.status, IlpStatus::kConverged) << a.explanation;
   ASSERT_EQ(b.status, IlpStatus::kConverged) << b.explanation;
+  // Two bases of one LP sequence: the same optimum to the ILP's tolerance (solver.tolerance 1e-8).
   EXPECT_NEAR(a.trajectory.m_l, b.trajectory.m_l, 1e-8 * b.trajectory.m_l);
   ASSERT_FALSE(a.history.empty());
   ASSERT_FALSE(b.history.empty());

@@ -103,6 +103,8 @@ TEST(WorkingSet, DenseAndProjectedCgGiveTheKktSystemsNewtonStep) {
     EXPECT_EQ(step.active_rows, kEqualities);
     EXPECT_TRUE(step.newton);
     EXPECT_DOUBLE_EQ(step.alpha, 1.0);  // no row outside the working set, bounds far away
+    // Two factorisations (sparse QR and null space, a dense KKT solve) of one well-conditioned
+    // system: round-off near 1e-13; 1e-9 leaves room for the conditioning and for CG's 1e-10 stop.
     EXPECT_LE((AsVector(step.x) - expected).cwiseAbs().maxCoeff(), 1e-9 * expected.cwiseAbs().maxCoeff());
   }
 }
@@ -123,7 +125,8 @@ TEST(WorkingSet, NegativeCurvatureStopsOnTheRadiusWithTheWorkingRowsHeld) {
     EXPECT_LE((p.a * x - p.b).cwiseAbs().maxCoeff(), 1e-9);
     double norm2 = 0.0;
     for (int i = 0; i < kColumns; ++i) norm2 += std::pow(x[i] / p.input.scale[i], 2);
-    EXPECT_NEAR(std::sqrt(norm2), p.input.radius, 1e-6);
+    // More-Sorensen bisects to 1e-14, CG's boundary step solves its quadratic exactly.
+    EXPECT_NEAR(std::sqrt(norm2), p.input.radius, 1e-9 * p.input.radius);
   }
 }
 
