@@ -77,6 +77,7 @@ TEST(Transition, NextAgreesWithFineRk4) {
   const double difference = (out.next - reference).cwiseAbs().maxCoeff();
   std::printf("next vs RK4 (1e-5 s steps): %.3e (%ld CVODES steps)\n", difference,
               transition.last_steps());
+  // This library's default rtol 1e-10: 1.4e-9 measured.
   EXPECT_LT(difference, 1e-8);
 
   // With the sensitivities in the error control the state is at least as accurate.
@@ -85,7 +86,19 @@ TEST(Transition, NextAgreesWithFineRk4) {
   const double with_difference = (with.next - reference).cwiseAbs().maxCoeff();
   std::printf("next (with sensitivities) vs RK4: %.3e (%ld CVODES steps)\n", with_difference,
               transition.last_steps());
-  EXPECT_LT(with_difference, 1e-8);
+  EXPECT_LT(with_difference, 1e-8);  // 1.5e-10 measured
+
+  // At the tolerances the refinement runs with (refine.rtol 1e-12, atol 1e-14, JOB_FORMAT.md),
+  // whose transitions the README's refined final-state errors rest on.
+  TransitionOptions shipped;
+  shipped.rtol = 1e-12;
+  shipped.atol = 1e-14;
+  ContinuousTransition refinement(c.model, shipped);
+  Transition tight;
+  ASSERT_TRUE(refinement.Step(c.x, c.tau, c.m_l, c.h, true, &tight, &error)) << error;
+  const double tight_difference = (tight.next - reference).cwiseAbs().maxCoeff();
+  std::printf("next at rtol 1e-12 vs RK4: %.3e (%ld CVODES steps)\n", tight_difference, refinement.last_steps());
+  EXPECT_LT(tight_difference, 1e-11);  // 5.8e-13 measured
 }
 
 Case Biped10Case() {

@@ -111,7 +111,9 @@ TEST(Verify, EndStateErrorOfASampledSmoothMotionShrinksAtSecondOrder) {
     EXPECT_GT(r.steps, 0);
     EXPECT_GT(r.rhs_evaluations, 0);
     EXPECT_GT(r.jacobian_evaluations, 0);
-    // The continuous solution follows the motion everywhere, not only at the end.
+    // The continuous solution follows the motion everywhere, not only at the end: the deviation
+    // grows towards the end, where it is the end-state error, so 10x that (and 1e-9 for the
+    // integrator's own error) bounds it everywhere.
     double deviation = 0.0;
     for (size_t i = 0; i < r.t_s.size(); ++i) {
       deviation = std::max(deviation, (r.q[i] - motion.At(r.t_s[i]).q).cwiseAbs().maxCoeff());
@@ -127,7 +129,7 @@ TEST(Verify, EndStateErrorOfASampledSmoothMotionShrinksAtSecondOrder) {
     }
     const Violation* limits = Find(r, "joint_limits");
     ASSERT_NE(limits, nullptr);
-    EXPECT_NEAR(limits->value, margin, 1e-3);
+    EXPECT_NEAR(limits->value, margin, 1e-3);  // the deviation above is 1e-4 rad at most
     // Relative to the stall torque (17 N m) the torque margin is the smaller one.
     EXPECT_EQ(r.max_violation.constraint, "torque_speed");
     EXPECT_LT(r.max_violation.value, 0.0);
@@ -274,6 +276,8 @@ TEST(Verify, EulerOptimumMissesTheTargetInContinuousTime) {
     const VerifyResult ra = VerifyTrajectory(job.model, job.constraints, best.trajectory, adams);
     ASSERT_TRUE(ra.integrated) << ra.message;
     Print(("arm2-line Euler optimum m=" + std::to_string(grids[k]) + " zoh Adams").c_str(), ra);
+    // Two integrators at rtol 1e-10 on the same profile: their end states agree to about
+    // rtol x the 40 intervals' growth; 1e-6 relative to a miss of order 1 holds that.
     EXPECT_NEAR(ra.final_state_error, r.final_state_error, 1e-6 * (1.0 + r.final_state_error));
     // The miss is the dynamics', not the integrator's: fixed-step RK4 lands in the same place.
     // At the tolerances a job verifies with by default (rtol 1e-12, atol 1e-14, JOB_FORMAT.md)
@@ -324,7 +328,7 @@ TEST(Verify, VerifiedOnlyWhenEveryConstraintAndTheEndStateHold) {
   EXPECT_FALSE(tight.verified);
   ASSERT_FALSE(tight.failures.empty());
   EXPECT_EQ(tight.failures.front().constraint, "final_state");
-  EXPECT_NEAR(std::abs(tight.failures.front().value), tight.final_state_error, 1e-15);
+  EXPECT_EQ(std::abs(tight.failures.front().value), tight.final_state_error);  // the same number
   EXPECT_EQ(tight.message.rfind("Not verified", 0), 0u) << tight.message;
   EXPECT_NE(tight.message.find("the end state misses the target"), std::string::npos) << tight.message;
 
