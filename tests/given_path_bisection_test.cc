@@ -76,7 +76,11 @@ TEST(GivenPath, MatchesBruteForceBisectionOnEveryExample) {
       const double mid = 0.5 * (lo + hi);
       (Check(job, data, states, mid) ? hi : lo) = mid;
     }
+    // The bisection sees the rows at 20x the samples only, the solver refines the binding one
+    // between samples by golden section: the two differ by the sampling of a smooth minimum,
+    // (dt/20)^2 times its curvature, below 1e-6 relative on every example.
     EXPECT_NEAR(result.dlcc_kg, lo, 1e-6 * lo) << entry.path().filename();
+    // 10x that tolerance above the bisection's payload some row must fail: the one certified.
     const auto binding = Check(job, data, states, lo * (1.0 + 1e-5));
     ASSERT_TRUE(binding);
     EXPECT_EQ(binding->constraint, result.limited_by.constraint) << entry.path().filename();

@@ -310,13 +310,15 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
     ASSERT_FALSE(s.error) << *s.error;
     EXPECT_EQ(s.result.status, engine::IlpStatus::kConverged) << s.spec.label << ": " << s.result.explanation;
     EXPECT_LE(s.result.iterations, 30) << s.spec.label;
+    // The rows hold to the ILP's scaled tolerance 1e-8 of their natural sizes (stall torque 17 N m,
+    // jerk limit 100 rad/s^3): 1e-6 absolute.
     EXPECT_LE(s.result.max_violation, 1e-6) << s.spec.label << " " << s.result.worst_constraint;
     std::printf("%s %-32s %.9f kg, %d LPs, %s, %.3f s\n", GetParam().c_str(), s.spec.label.c_str(),
                 s.result.trajectory.m_l, s.result.iterations, s.result.stopped_by.c_str(), s.result.time_s);
   }
   EXPECT_EQ(run.study.agreement.agreeing, run.study.agreement.total) << run.study.agreement.verdict;
   const double best = run.study.agreement.best_kg;
-  EXPECT_GE(best, run.given.dlcc_kg * (1.0 - 1e-6));
+  EXPECT_GE(best, run.given.dlcc_kg * (1.0 - 1e-6));  // DLCC II >= DLCC I, to the given path's 1e-6
   std::printf("%s: DLCC I %.6f, DLCC II %.6f, %s\n", GetParam().c_str(), run.given.dlcc_kg, best,
               run.study.agreement.verdict.c_str());
   // Ipopt on the same discrete problem, warm from the ILP optimum and cold from the first start,
@@ -361,6 +363,8 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
   // The other LP backend reaches the same optimum.
   const Solved glpk = Solve(job, engine::LpBackend::kGlpk);
   ASSERT_GE(glpk.study.best, 0);
+  // Another LP backend or assembly, the same optimum to the ILP's tolerance (solver.tolerance 1e-8;
+  // docs/PERFORMANCE.md reports it so).
   EXPECT_NEAR(glpk.study.agreement.best_kg, best, 1e-8 * best);
   // The paper's condensed assembly of the same LP reaches the same optimum.
   const Solved condensed = Solve(job, engine::LpBackend::kClp, engine::Assembly::kCondensed);
