@@ -171,8 +171,21 @@ SqliteJobStore::SqliteJobStore(SqliteStoreOptions options) : options_(std::move(
     std::filesystem::create_directories(folder, error);
     if (error) throw StoreError("job store: cannot create " + folder.string() + ": " + error.message());
   }
-  Migrate();
+  try {
+    Migrate();
+  } catch (...) {
+    // No destructor runs for a constructor that throws (a database from a newer dlccd, say): the
+    // connections Migrate opened would leak (LeakSanitizer saw them).
+    CloseIdle();
+    throw;
+  }
   if (options_.checkpoint_interval_ms > 0) checkpointer_ = std::thread([this] { CheckpointLoop(); });
+}
+
+void SqliteJobStore::CloseIdle() {
+  const std::lock_guard<std::mutex> lock(pool_mutex_);
+  for (sqlite3* db : idle_) sqlite3_close_v2(db);
+  idle_.clear();
 }
 
 SqliteJobStore::~SqliteJobStore() {
@@ -182,7 +195,7 @@ SqliteJobStore::~SqliteJobStore() {
   }
   checkpoint_wake_.notify_all();
   if (checkpointer_.joinable()) checkpointer_.join();
-  for (sqlite3* db : idle_) sqlite3_close_v2(db);
+  CloseIdle();
 }
 
 void SqliteJobStore::CheckpointLoop() {

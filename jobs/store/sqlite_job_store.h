@@ -87,6 +87,7 @@ class SqliteJobStore final : public JobStore {
   class Lease;
   sqlite3* Open();
   void Migrate();
+  void CloseIdle();  // closes the pooled connections (every lease returned)
   void CheckpointLoop();
 
   const SqliteStoreOptions options_;
