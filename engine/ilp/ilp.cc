@@ -213,18 +213,17 @@ Linearized ZmpSide(const Support& support, const ZmpDerivatives& z,
   const int n = static_cast<int>(f.qdd.size());
   const double sign = side == 0 ? 1.0 : -1.0;
   const double bound = side == 0 ? support.UpperX() : support.LowerX();
-  const double D = weight;
   const double g = sign * (z.value.N(m_l) - bound * z.value.D(m_l));
   const Eigen::RowVectorXd grad =
       sign * (z.numerator_0 + m_l * z.numerator_p - bound * (z.denominator_0 + m_l * z.denominator_p));
   const Eigen::RowVectorXd g_qdd = grad.segment(2 * n, n);
   Linearized out;
-  out.value = g / D;
+  out.value = g / weight;
   out.d_x.resize(2 * n);
   out.d_x << grad.segment(0, n) + g_qdd * f.d_q, grad.segment(n, n) + g_qdd * f.d_qd;
-  out.d_x /= D;
-  out.d_tau = g_qdd * f.d_tau / D;
-  out.d_m = (sign * (z.value.numerator_p - bound * z.value.denominator_p) + g_qdd.dot(f.d_m_l)) / D;
+  out.d_x /= weight;
+  out.d_tau = g_qdd * f.d_tau / weight;
+  out.d_m = (sign * (z.value.numerator_p - bound * z.value.denominator_p) + g_qdd.dot(f.d_m_l)) / weight;
   return out;
 }
 
@@ -1514,6 +1513,7 @@ DiscreteCheck CheckDiscrete(const Model& model, const ConstraintSet& constraints
   const int m = t.intervals(), n = model.dof();
   const double p = t.step_s();
   const std::vector<Eigen::VectorXd> qdd = NodeAccelerations(model, t);
+  const double zmp_weight = constraints.zmp ? RestWeight(model, data) : 1.0;
   auto note = [&](double violation, const std::string& where) {
     if (violation > check.max_violation) {
       check.max_violation = violation;
@@ -1542,7 +1542,7 @@ DiscreteCheck CheckDiscrete(const Model& model, const ConstraintSet& constraints
     if (constraints.zmp) {
       const std::array<double, 2> excess =
           ZmpExcessBySide(ComputeZmp(model, data, t.q[j], t.qd[j], qdd[j]), t.m_l, model.support->LowerX(),
-                          model.support->UpperX(), RestWeight(model, data));
+                          model.support->UpperX(), zmp_weight);
       note(excess[0], "zmp upper" + at);
       note(excess[1], "zmp lower" + at);
     }

@@ -35,12 +35,8 @@ std::string Submit(httplib::Client& client, const std::string& body) {
   return nlohmann::json::parse(r->body).value("id", "");
 }
 
-// A job that runs long enough to be seen running and cancelled: biped10 on a fine grid.
-std::string LongJob() {
-  nlohmann::json job = nlohmann::json::parse(ExampleText("biped10-line"));
-  job["discretization"] = {{"set_points", 400}};
-  return job.dump();
-}
+// A job that runs long enough to be seen running and cancelled (about a minute).
+std::string LongJob() { return SlowJob(400); }
 
 TEST(DaemonJobs, EveryShippedExampleFromSubmissionToArchiveMatchesDlccSolve) {
   DaemonProcess daemon({"--workers", "2"});

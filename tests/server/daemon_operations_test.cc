@@ -20,11 +20,7 @@
 namespace dlcc::testing_support {
 namespace {
 
-std::string LongJob() {
-  nlohmann::json job = nlohmann::json::parse(ExampleText("biped10-line"));
-  job["discretization"] = {{"set_points", 400}};
-  return job.dump();
-}
+std::string LongJob() { return SlowJob(400); }  // about a minute
 
 std::string QuickJob(int samples) {
   nlohmann::json job = nlohmann::json::parse(ExampleText("arm2-line"));

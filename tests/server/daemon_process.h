@@ -214,6 +214,14 @@ inline std::string ExampleText(const std::string& name) {
   return ReadText(std::filesystem::path(DLCC_EXAMPLES_DIR) / "valid" / (name + ".json"));
 }
 
+// biped10's line task on a finer grid, long enough to be seen running, killed or cancelled: at
+// 400 set points about a minute, at 120 a few seconds per start.
+inline std::string SlowJob(int set_points = 400) {
+  nlohmann::json job = nlohmann::json::parse(ExampleText("biped10-line"));
+  job["discretization"] = {{"set_points", set_points}};
+  return job.dump();
+}
+
 // POST /v1/jobs with `body`, expecting 201; the new job's id ("" on failure).
 inline std::string SubmitJob(httplib::Client& client, const std::string& body) {
   httplib::Result r = client.Post("/v1/jobs", body, "application/json");

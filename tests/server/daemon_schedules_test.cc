@@ -166,9 +166,7 @@ struct SlowEveryMinute {
   bool Start(const std::string& concurrency) {
     if (!daemon.Start()) return false;
     client = daemon.Client();
-    nlohmann::json slow = nlohmann::json::parse(ExampleText("biped10-line"));
-    slow["discretization"] = {{"set_points", 400}};
-    id = Create(*client, Schedule("* * * * *", slow, concurrency));
+    id = Create(*client, Schedule("* * * * *", nlohmann::json::parse(SlowJob(400)), concurrency));
     return !id.empty();
   }
 };

@@ -13,24 +13,17 @@ namespace {
 using testing_support::DaemonProcess;
 using testing_support::ExampleText;
 using testing_support::ParseBody;
+using testing_support::SlowJob;
 using testing_support::SubmitJob;
 using testing_support::WaitFinished;
 using testing_support::WaitRunning;
 using testing_support::WithoutWallClock;
-
 
 // The given-path part of arm2's line task alone: a tenth of a second.
 std::string QuickJob(int index) {
   nlohmann::json job = nlohmann::json::parse(ExampleText("arm2-line"));
   job["name"] = "quick " + std::to_string(index);
   job["solver"] = {{"enabled", false}};
-  return job.dump();
-}
-
-// biped10's line task on a finer grid: long enough to be seen running, killed or cancelled.
-std::string SlowJob(int set_points) {
-  nlohmann::json job = nlohmann::json::parse(ExampleText("biped10-line"));
-  job["discretization"] = {{"set_points", set_points}};
   return job.dump();
 }
 

@@ -15,6 +15,7 @@ namespace {
 using testing_support::DaemonProcess;
 using testing_support::ExampleText;
 using testing_support::ParseBody;
+using testing_support::SlowJob;
 using testing_support::SubmitJob;
 using testing_support::WaitFinished;
 using testing_support::WaitRunning;
@@ -64,13 +65,6 @@ std::string WaitForRunningArray(DaemonProcess& daemon, const std::string& job) {
 // "ARRAY_K STATE" lines of every task of `array` Slurm still has a record of.
 std::string ArrayTasks(const std::string& array) {
   return jobs::RunCommand({"squeue", "-h", "-r", "-t", "all", "-o", "%i %T", "-j", array}).out;
-}
-
-// biped10's line task on a finer grid: a few seconds per start, 4 starts.
-std::string SlowJob() {
-  nlohmann::json job = nlohmann::json::parse(ExampleText("biped10-line"));
-  job["discretization"] = {{"set_points", 120}};
-  return job.dump();
 }
 
 TEST(SlurmExecutor, FourStartsRunAsAFourTaskArrayAndEqualTheLocalExecutor) {
@@ -205,7 +199,7 @@ TEST(SlurmExecutor, ARestartReattachesToTheRunningArray) {
   SlurmDaemon daemon;
   ASSERT_TRUE(daemon.Start());
   auto client = daemon.Client();
-  const std::string id = SubmitJob(*client, SlowJob());
+  const std::string id = SubmitJob(*client, SlowJob(120));
   const std::string array = WaitForRunningArray(daemon, id);
   ASSERT_FALSE(array.empty());
   EXPECT_EQ(daemon.Kill(SIGKILL), -SIGKILL);
