@@ -31,6 +31,8 @@ add_library(dlcc_engine
   lp/lp.cc
   lp/clp_solver.cc
   lp/glpk_solver.cc
+  problem/constraints.cc
+  problem/rows.cc
   ilp/ilp.cc
   ilp/second_order.cc
   ilp/discrete_dynamics.cc

@@ -1,11 +1,13 @@
 #include "engine/given_path/given_path.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <map>
 #include <sstream>
 
+#include "engine/problem/rows.h"
 #include "engine/util/demand.h"
 
 namespace dlcc::engine {
@@ -19,7 +21,7 @@ constexpr double kCandidateBand = 0.05;
 
 double Ratio(const ConstraintRow& row) { return row.b > 0.0 ? (row.c - row.a) / row.b : kInf; }
 
-double Violation(const ConstraintRow& row) {
+double RowExcess(const ConstraintRow& row) {
   const double scale = std::max({1.0, std::abs(row.a), std::abs(row.c)});
   return (row.a - row.c) / scale;
 }
@@ -82,22 +84,6 @@ std::pair<double, double> GoldenMinimum(F&& f, double lo, double hi, double tole
 
 }  // namespace
 
-const char* ToString(ConstraintKind kind) {
-  switch (kind) {
-    case ConstraintKind::kTorqueSpeed:
-      return "torque_speed";
-    case ConstraintKind::kJointLimits:
-      return "joint_limits";
-    case ConstraintKind::kZmp:
-      return "zmp";
-    case ConstraintKind::kJerk:
-      return "jerk";
-  }
-  return "?";
-}
-
-const char* ToString(Side side) { return side == Side::kUpper ? "upper" : "lower"; }
-
 void EvaluateRows(const Model& model, DynamicsData& data, const ConstraintSet& constraints,
                   const JointState& state, std::vector<ConstraintRow>* rows) {
   const int n = model.dof();
@@ -106,23 +92,19 @@ void EvaluateRows(const Model& model, DynamicsData& data, const ConstraintSet& c
     Eigen::VectorXd tau_0(n), tau_p(n);
     InverseDynamicsSplit(model, data, state.q, state.qd, state.qdd, tau_0, tau_p);
     for (int j = 0; j < n; ++j) {
-      const Motor& motor = model.motors[j];
-      // Eq. (36-38): tau <= k1 - k2 q' and -tau <= k1 + k2 q'.
-      rows->push_back({ConstraintKind::kTorqueSpeed, j, Side::kUpper, tau_0[j], tau_p[j],
-                       motor.UpperTorque(state.qd[j])});
-      rows->push_back({ConstraintKind::kTorqueSpeed, j, Side::kLower, -tau_0[j], -tau_p[j],
-                       -motor.LowerTorque(state.qd[j])});
+      const auto sides = TorqueSpeedRows::AffineInPayload(model.motors[j], tau_0[j], tau_p[j], state.qd[j]);
+      rows->push_back({ConstraintKind::kTorqueSpeed, j, Side::kUpper, sides[0][0], sides[0][1], sides[0][2]});
+      rows->push_back({ConstraintKind::kTorqueSpeed, j, Side::kLower, sides[1][0], sides[1][1], sides[1][2]});
     }
   }
   if (constraints.zmp) {
     DLCC_DEMAND(model.support.has_value());
     const ZmpTerms z = ComputeZmp(model, data, state.q, state.qd, state.qdd);
-    // N <= x_toe D and x_heel D <= N, multiplied through by the positive denominator D.
-    const double toe = model.support->UpperX(), heel = model.support->LowerX();
-    rows->push_back({ConstraintKind::kZmp, -1, Side::kUpper, z.numerator_0 - toe * z.denominator_0,
-                     z.numerator_p - toe * z.denominator_p, 0.0});
-    rows->push_back({ConstraintKind::kZmp, -1, Side::kLower, heel * z.denominator_0 - z.numerator_0,
-                     heel * z.denominator_p - z.numerator_p, 0.0});
+    // N <= x_toe D and x_heel D <= N, multiplied through by the denominator D (rows.h ZmpRows).
+    for (int side = 0; side < 2; ++side) {
+      const std::array<double, 2> affine = ZmpRows::AffineInPayload(*model.support, z, side);
+      rows->push_back({ConstraintKind::kZmp, -1, side == 0 ? Side::kUpper : Side::kLower, affine[0], affine[1], 0.0});
+    }
   }
   if (constraints.joint_limits) {
     for (int j = 0; j < n; ++j) {
@@ -188,7 +170,7 @@ GivenPathResult SolveGivenPath(const Model& model, const Task& task,
   double worst = 0.0;
   for (size_t k = 0; k < states.size(); ++k) {
     for (const ConstraintRow& row : rows[k]) {
-      const double v = Violation(row);
+      const double v = RowExcess(row);
       if (v > kViolationTolerance && v > worst) {
         worst = v;
         worst_violation = {row.constraint, row.joint, states[k].t_s, row.side, v};
@@ -269,7 +251,7 @@ GivenPathResult SolveGivenPath(const Model& model, const Task& task,
   // Torque-only: infeasible torque rows make it zero too.
   for (size_t k = 0; k < states.size() && constraints.torque_speed; ++k) {
     for (const ConstraintRow& row : rows[k]) {
-      if (row.constraint == ConstraintKind::kTorqueSpeed && Violation(row) > kViolationTolerance) {
+      if (row.constraint == ConstraintKind::kTorqueSpeed && RowExcess(row) > kViolationTolerance) {
         result.torque_only_dlcc_kg = 0.0;
       }
     }

@@ -18,20 +18,9 @@
 #include "engine/model/model.h"
 #include "engine/path/joint_trajectory.h"
 #include "engine/path/path.h"
+#include "engine/problem/constraints.h"
 
 namespace dlcc::engine {
-
-enum class ConstraintKind { kTorqueSpeed, kJointLimits, kZmp, kJerk };
-enum class Side { kUpper, kLower };
-const char* ToString(ConstraintKind kind);
-const char* ToString(Side side);
-
-struct ConstraintSet {
-  bool torque_speed = true;  // -k1 - k2 q' <= tau <= k1 - k2 q' on every active joint
-  bool joint_limits = true;  // q_min <= q <= q_max where the model has limits
-  bool zmp = false;          // the ZMP stays on the support; requires model.support
-  std::optional<Eigen::VectorXd> jerk_max_rad_s3;  // |q'''| <= limit per joint, when set
-};
 
 struct GivenPathOptions {
   // Time samples on [0, T], >= 11. More samples find narrow minima more surely; the refinement

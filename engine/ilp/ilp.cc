@@ -12,6 +12,7 @@
 #include "engine/dynamics/dynamics.h"
 #include "engine/ilp/discrete_dynamics.h"
 #include "engine/ilp/second_order.h"
+#include "engine/problem/rows.h"
 #include "engine/util/demand.h"
 
 namespace dlcc::engine {
@@ -35,16 +36,6 @@ constexpr double kUnboundedPayloadKg = 1e6;
 // refinement: 2.5 s -> 3.3 s), so there it starts later.
 constexpr int kCoarseBasisMinIntervals = 40;
 constexpr int kCoarseBasisMinIntervalsContinuous = 160;
-
-// Column layout of the sparse LP.
-struct Layout {
-  int n = 0, m = 0;
-  int Mass() const { return 0; }
-  int Tau(int j, int i) const { return 1 + j * n + i; }                   // j in [0, m)
-  int Q(int j, int i) const { return 1 + m * n + (j - 1) * 2 * n + i; }   // j in [1, m]
-  int Qd(int j, int i) const { return Q(j, i) + n; }
-  int primary() const { return 1 + 3 * m * n; }
-};
 
 // Scales that make every variable and defect dimensionless: rad, no-load speed, stall torque, kg.
 struct Scales {
@@ -113,83 +104,14 @@ int EndInterval(int j, int m) { return std::min(j + 1, m - 1); }
 // The torque at fraction theta of interval j: held, or (linear hold) (1 - theta) tau(j) + theta
 // tau(j + 1).
 Eigen::VectorXd TorqueAt(const IlpOptions& options, const DiscreteTrajectory& t, int j, double theta) {
-  if (!options.transition.linear_hold) return t.tau[j];
+  if (!options.transition.linear()) return t.tau[j];
   return (1.0 - theta) * t.tau[j] + theta * t.tau[EndInterval(j, t.intervals())];
-}
-
-// A scalar quantity linearised at one point of an interval, in the variables there:
-//   value_bar + d_x (X - X_bar) + d_tau (tau - tau_bar) + d_tau_end (tau_end - tau_end_bar)
-//   + d_m (m_l - m_bar),
-// X = [q; q'] the point's state, tau the interval's torque, tau_end the torque it ramps to under
-// the linear hold (d_tau_end empty otherwise).
-struct Linearized {
-  double value = 0.0;
-  Eigen::RowVectorXd d_x, d_tau, d_tau_end;
-  double d_m = 0.0;
-  // Under the linear hold at fraction theta: what d_tau holds (the derivative by the torque at
-  // the point) splits into (1 - theta) for tau and theta for tau_end.
-  void SplitTorque(bool linear, double theta) {
-    if (!linear) return;
-    d_tau_end = theta * d_tau;
-    d_tau *= 1.0 - theta;
-  }
-};
-
-// The smooth q''' at a point of an interval under the linear hold,
-//   q''' = f_q q' + f_q' q'' + f_tau tau',   q'' = f,   tau' = (tau_end - tau) / p,
-// per joint, linearised: by central differences of the exact first derivatives (Jets) in the
-// state, the torque at the point and m_l; exactly linear in tau' (coefficient f_tau).
-struct SmoothJerk {
-  Eigen::VectorXd value;                    // n
-  Eigen::MatrixXd d_x, d_tau, d_tau_dot;    // n x 2n, n x n, n x n
-  Eigen::VectorXd d_m;                      // n
-};
-
-// q''' at state x (2n) under the torque tau with slope tau_dot; leaves f's Jacobians there in *f.
-Eigen::VectorXd SmoothJerkValue(const Model& model, DynamicsData& data, const Eigen::VectorXd& x,
-                                const Eigen::VectorXd& tau, const Eigen::VectorXd& tau_dot,
-                                double m_l, ForwardDynamicsJacobians* f) {
-  const int n = model.dof();
-  ForwardDynamicsDerivatives(model, data, x.head(n), x.tail(n), tau, m_l, f);
-  return f->d_q * x.tail(n) + f->d_qd * f->qdd + f->d_tau * tau_dot;
-}
-
-SmoothJerk LinearizeSmoothJerk(const Model& model, DynamicsData& data, const Eigen::VectorXd& x,
-                               const Eigen::VectorXd& tau, const Eigen::VectorXd& tau_dot, double m_l) {
-  const int n = model.dof();
-  ForwardDynamicsJacobians f(n);
-  auto jerk = [&](const Eigen::VectorXd& at, const Eigen::VectorXd& torque, double mass) {
-    return SmoothJerkValue(model, data, at, torque, tau_dot, mass, &f);
-  };
-  SmoothJerk out;
-  out.value = jerk(x, tau, m_l);
-  out.d_tau_dot = f.d_tau;
-  out.d_x.resize(n, 2 * n);
-  out.d_tau.resize(n, n);
-  constexpr double kRelativeStep = 1e-6;
-  for (int k = 0; k < 2 * n; ++k) {
-    const double e = kRelativeStep * std::max(1.0, std::abs(x[k]));
-    Eigen::VectorXd plus = x, minus = x;
-    plus[k] += e;
-    minus[k] -= e;
-    out.d_x.col(k) = (jerk(plus, tau, m_l) - jerk(minus, tau, m_l)) / (2.0 * e);
-  }
-  for (int k = 0; k < n; ++k) {
-    const double e = kRelativeStep * std::max(1.0, std::abs(tau[k]));
-    Eigen::VectorXd plus = tau, minus = tau;
-    plus[k] += e;
-    minus[k] -= e;
-    out.d_tau.col(k) = (jerk(x, plus, m_l) - jerk(x, minus, m_l)) / (2.0 * e);
-  }
-  const double e = kRelativeStep * std::max(1.0, m_l);
-  out.d_m = (jerk(x, tau, m_l + e) - jerk(x, tau, m_l - e)) / (2.0 * e);
-  return out;
 }
 
 // Which points carry smooth-jerk rows: under the linear hold, with jerk rows in the LP, on the
 // continuous model (q'' is continuous there, so q''' is a function the limit can bound).
 bool SmoothJerkInLp(const ConstraintSet& constraints, const IlpOptions& options) {
-  return NodeJerkInLp(constraints, options) && options.transition.linear_hold;
+  return NodeJerkInLp(constraints, options) && options.transition.linear();
 }
 
 // Entry i of q'' = f at a point, from f's Jacobians there.
@@ -204,67 +126,36 @@ Linearized Acceleration(const ForwardDynamicsJacobians& f, int i) {
   return a;
 }
 
-// One side of the ZMP bound (Eq. 32) undivided (dynamics.h ZmpTerms) at a point with q'' = f,
-// over the robot's weight at rest (a constant, so the row has no pole where the ground force D
-// nears zero, and it keeps D >= 0): (N - toe D) / W <= 0 (upper, side 0) or (heel D - N) / W <= 0
-// (lower, side 1).
-Linearized ZmpSide(const Support& support, const ZmpDerivatives& z,
-                   const ForwardDynamicsJacobians& f, double m_l, int side, double weight) {
-  const int n = static_cast<int>(f.qdd.size());
-  const double sign = side == 0 ? 1.0 : -1.0;
-  const double bound = side == 0 ? support.UpperX() : support.LowerX();
-  const double g = sign * (z.value.N(m_l) - bound * z.value.D(m_l));
-  const Eigen::RowVectorXd grad =
-      sign * (z.numerator_0 + m_l * z.numerator_p - bound * (z.denominator_0 + m_l * z.denominator_p));
-  const Eigen::RowVectorXd g_qdd = grad.segment(2 * n, n);
-  Linearized out;
-  out.value = g / weight;
-  out.d_x.resize(2 * n);
-  out.d_x << grad.segment(0, n) + g_qdd * f.d_q, grad.segment(n, n) + g_qdd * f.d_qd;
-  out.d_x /= weight;
-  out.d_tau = g_qdd * f.d_tau / weight;
-  out.d_m = (sign * (z.value.numerator_p - bound * z.value.denominator_p) + g_qdd.dot(f.d_m_l)) / weight;
-  return out;
-}
-
-// Scaled violation of the undivided ZMP bounds at a state with q'' = qdd, over the robot's
-// weight and the foot's length (the LP's rows, ZmpSide).
-double ZmpExcess(const Model& model, DynamicsData& data, const Eigen::VectorXd& q,
-                 const Eigen::VectorXd& qd, const Eigen::VectorXd& qdd, double m_l, double weight) {
-  const Support& support = *model.support;
-  return ZmpUndividedExcess(ComputeZmp(model, data, q, qd, qdd), m_l, support.LowerX(), support.UpperX(), weight) /
-         (support.toe_m + support.heel_m);
-}
-
-// Largest scaled infeasibility of a trajectory on the nonlinear Euler model: the dynamics
-// defect (rad, and velocity over its scale) and the violation of every constraint row the LP
-// carries (torque over the stall torque, ZMP over the foot length, jerk over its limit).
-// Infinite when the discrete model cannot be evaluated (an integrator failure).
-double Infeasibility(const Model& model, const ConstraintSet& constraints,
+// Largest scaled infeasibility of a trajectory on the nonlinear discrete model: the dynamics
+// defect (rad, and velocity over its scale) and the scaled excess (rows.h) of every constraint row
+// the LP carries. Infinite when the discrete model cannot be evaluated (an integrator failure).
+double Infeasibility(const Model& model, const PointRows& rows, const ConstraintSet& constraints,
                      const IlpOptions& options, DynamicsData& data, DiscreteDynamics& dynamics,
                      const DiscreteTrajectory& t, const Scales& scales) {
   const int m = t.intervals(), n = model.dof();
   const double p = t.step_s();
-  Eigen::VectorXd state(2 * n), next(2 * n), interior_qdd(n);
+  Eigen::VectorXd state(2 * n), next(2 * n), point_qdd(n), q3(n);
   std::vector<Eigen::VectorXd> checks;  // the states at the check points of one interval
   std::string error;
   double worst = 0.0;
-  const bool zmp = ZmpInLp(constraints, options);
-  const double weight = zmp ? RestWeight(model, data) : 1.0;
   const bool jerk = JerkInLp(constraints, options);
   const bool node_jerk = NodeJerkInLp(constraints, options);
-  const bool smooth_jerk = SmoothJerkInLp(constraints, options);
+  // At the nodes the joint limits are the LP's variable bounds; at the check points they are rows.
+  PointRows::Kinds at_node;
+  at_node.torque_speed = constraints.torque_speed;
+  at_node.zmp = ZmpInLp(constraints, options);
+  at_node.smooth_jerk = SmoothJerkInLp(constraints, options);
+  PointRows::Kinds at_check = at_node;
+  at_check.joint_limits = constraints.joint_limits;
+  auto note = [&](ConstraintKind kind, int joint, Side, double excess, double) {
+    worst = std::max(worst, excess / rows.Size(kind, joint));
+  };
   ForwardDynamicsJacobians derivatives(n);
-  // Scaled excess of the smooth q''' at state x under torque tau with slope tau_dot.
-  auto smooth_jerk_excess = [&](const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
-                                const Eigen::VectorXd& tau_dot) {
-    const Eigen::VectorXd q3 = SmoothJerkValue(model, data, x, tau, tau_dot, t.m_l, &derivatives);
-    double excess = -kInf;
-    for (int i = 0; i < n; ++i) {
-      const double limit = (*constraints.jerk_max_rad_s3)[i];
-      excess = std::max(excess, (std::abs(q3[i]) - limit) / limit);
-    }
-    return excess;
+  // The rows of `kinds` at state x under torque tau (slope tau_dot), q'' = qdd there.
+  auto point = [&](const PointRows::Kinds& kinds, const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
+                   const Eigen::VectorXd& tau_dot, const Eigen::VectorXd& qdd) {
+    if (kinds.smooth_jerk) q3 = SmoothJerkValue(model, data, x, tau, tau_dot, t.m_l, &derivatives);
+    rows.Evaluate(kinds, data, x.head(n), x.tail(n), tau, t.m_l, qdd, &q3, note);
   };
   // q'' at the nodes from the right, and at the end from the left (q''(T -)).
   std::vector<Eigen::VectorXd> qdd(m + 1, Eigen::VectorXd(n));
@@ -287,44 +178,19 @@ double Infeasibility(const Model& model, const ConstraintSet& constraints,
     for (int i = 0; i < n; ++i) {
       worst = std::max(worst, std::abs(t.q[j + 1][i] - next[i]));
       worst = std::max(worst, std::abs(t.qd[j + 1][i] - next[n + i]) / scales.speed[i]);
-      if (constraints.torque_speed) {
-        const Motor& motor = model.motors[i];
-        const double load = t.tau[j][i] + motor.Slope() * t.qd[j][i];
-        worst = std::max(worst, (std::abs(load) - motor.stall_torque_Nm) / motor.stall_torque_Nm);
-      }
       if (jerk && (node_jerk || j + 2 <= m)) {
-        const double limit = (*constraints.jerk_max_rad_s3)[i];
-        const double value = node_jerk
-                                 ? (qdd[j + 1][i] - qdd[j][i]) / p
-                                 : (t.qd[j + 2][i] - 2.0 * t.qd[j + 1][i] + t.qd[j][i]) / (p * p);
-        worst = std::max(worst, (std::abs(value) - limit) / limit);
+        const double value = node_jerk ? JerkRows::IntervalMean(qdd[j][i], qdd[j + 1][i], p)
+                                       : JerkRows::Difference(t.qd[j][i], t.qd[j + 1][i], t.qd[j + 2][i], p);
+        note(ConstraintKind::kJerk, i, Side::kUpper, JerkRows::Excess(value, (*constraints.jerk_max_rad_s3)[i]), 0.0);
       }
     }
     const Eigen::VectorXd tau_dot = (t.tau[EndInterval(j, m)] - t.tau[j]) / p;
-    if (smooth_jerk) worst = std::max(worst, smooth_jerk_excess(state, t.tau[j], tau_dot));
+    point(at_node, state, t.tau[j], tau_dot, qdd[j]);
     for (size_t c = 0; c < fractions.size(); ++c) {
       const Eigen::VectorXd& at = checks[c];
       const Eigen::VectorXd tau = TorqueAt(options, t, j, fractions[c]);
-      if (smooth_jerk) worst = std::max(worst, smooth_jerk_excess(at, tau, tau_dot));
-      for (int i = 0; i < n; ++i) {
-        if (constraints.torque_speed) {
-          const Motor& motor = model.motors[i];
-          const double load = tau[i] + motor.Slope() * at[n + i];
-          worst = std::max(worst, (std::abs(load) - motor.stall_torque_Nm) / motor.stall_torque_Nm);
-        }
-        if (constraints.joint_limits) {
-          worst = std::max(worst, at[i] - model.q_upper_rad[i]);
-          worst = std::max(worst, model.q_lower_rad[i] - at[i]);
-        }
-      }
-      if (zmp) {
-        const Eigen::VectorXd q = at.head(n), qd = at.tail(n);
-        ForwardDynamics(model, data, q, qd, tau, t.m_l, interior_qdd);
-        worst = std::max(worst, ZmpExcess(model, data, q, qd, interior_qdd, t.m_l, weight));
-      }
-    }
-    if (zmp) {
-      worst = std::max(worst, ZmpExcess(model, data, t.q[j], t.qd[j], qdd[j], t.m_l, weight));
+      if (at_check.zmp) ForwardDynamics(model, data, at.head(n), at.tail(n), tau, t.m_l, point_qdd);
+      point(at_check, at, tau, tau_dot, point_qdd);
     }
   }
   return worst;
@@ -433,6 +299,7 @@ class IlpSolver {
         constraints_(constraints),
         options_(options),
         data_(model),
+        rows_(model, constraints, data_),
         lp_(MakeLpSolver(options.lp)),
         dynamics_(options.discrete_model == DiscreteModel::kContinuous
                       ? MakeContinuousDynamics(model, options.transition)
@@ -440,7 +307,6 @@ class IlpSolver {
         x_(start) {
     layout_.n = model.dof();
     layout_.m = start.intervals();
-    if (model.support) zmp_weight_ = RestWeight(model, data_);
   }
 
   IlpResult Run(std::stop_token stop, const IlpProgress& progress);
@@ -488,9 +354,10 @@ class IlpSolver {
   const ConstraintSet& constraints_;
   const IlpOptions& options_;
   mutable DynamicsData data_;  // scratch; Assemble() evaluates the rest ZMP with it
+  PointRows rows_;             // the constraint rows (rows.h)
   std::unique_ptr<LpSolver> lp_;
   std::unique_ptr<DiscreteDynamics> dynamics_;
-  Layout layout_;
+  SparseColumns layout_;
   Scales scales_;
   DiscreteTrajectory x_;  // current iterate
   std::vector<LinearTransition> transitions_;
@@ -503,7 +370,6 @@ class IlpSolver {
   // of the continuous model also f at the last node under the last torque (j = m).
   std::vector<ForwardDynamicsJacobians> f_;
   std::vector<ZmpDerivatives> zmp_;
-  double zmp_weight_ = 1.0;  // the robot's weight at rest, the ZMP rows' scale (ZmpSide)
   // The same at the interior check points (continuous model with ZMP rows): [j][c] like interior_.
   std::vector<std::vector<ForwardDynamicsJacobians>> interior_f_;
   std::vector<std::vector<ZmpDerivatives>> interior_zmp_;
@@ -644,7 +510,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* mar
       add_variable(-kInf, kInf, x_.qd[j][i], radius * scales_.speed[i], 0.0);
     }
   }
-  DLCC_DEMAND(lp.num_cols() == (condensed ? 1 + m * n : layout_.primary()));
+  DLCC_DEMAND(lp.num_cols() == (condensed ? 1 + m * n : layout_.size()));
 
   // A state term coef * state(j, i) (entry k of X(j) = [q; q']): sparse, a column for j >= 1
   // and a constant moved to the right-hand side for the fixed initial node; condensed, the
@@ -806,8 +672,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* mar
     lp.row_upper[row] += rhs;
     add_slacks(row, scale);
   };
-  const bool linear = options_.transition.linear_hold;
-  auto foot_length = [&] { return model_.support->toe_m + model_.support->heel_m; };
+  const bool linear = options_.transition.linear();
   // State entry k at a point, as a Linearized quantity.
   auto state_entry = [&](const Eigen::VectorXd& state_bar, int k) {
     Linearized v;
@@ -828,11 +693,9 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* mar
       for (int i = 0; i < n; ++i) {
         if (constraints_.torque_speed) {
           const Motor& motor = model_.motors[i];
-          const double k1 = motor.stall_torque_Nm, k2 = motor.Slope();
-          Linearized load = state_entry(t.next, n + i);  // tau + k2 q'
-          load.value = TorqueAt(options_, x_, j, theta)[i] + k2 * t.next[n + i];
-          load.d_x *= k2;
-          load.d_tau[i] = 1.0;
+          const double k1 = motor.stall_torque_Nm;
+          Linearized load = TorqueSpeedRows::LinearizeLoad(motor, i, n, TorqueAt(options_, x_, j, theta)[i],
+                                                           t.next[n + i]);
           load.SplitTorque(linear, theta);
           add_bounded(j, j, &t, load, -k1, k1, k1);
         }
@@ -842,9 +705,10 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* mar
       }
       if (!interior_zmp_.empty()) {
         for (int side = 0; side < 2; ++side) {
-          Linearized g = ZmpSide(*model_.support, interior_zmp_[j][c], interior_f_[j][c], x_.m_l, side, zmp_weight_);
+          Linearized g;
+          rows_.zmp().Linearize(interior_zmp_[j][c], interior_f_[j][c], x_.m_l, side, &g);
           g.SplitTorque(linear, theta);
-          add_bounded(j, j, &t, g, -kInf, 0.0, foot_length());
+          add_bounded(j, j, &t, g, -kInf, 0.0, rows_.zmp().Size());
         }
       }
     }
@@ -874,29 +738,29 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* mar
     }
   }
 
-  // ZMP (Eq. 32) at the nodes, undivided over the weight at rest (ZmpSide), linearised with
+  // ZMP (Eq. 32) at the nodes, undivided over the weight at rest (ZmpRows), linearised with
   // q'' = f linearised too.
   if (ZmpInLp(constraints_, options_)) {
-    const double toe = model_.support->UpperX(), heel = model_.support->LowerX();
-    const double foot = foot_length();
+    const ZmpRows& zmp = rows_.zmp();
+    Linearized g;
     for (int j = 0; j < m; ++j) {
       mark(Block::kZmp, j, false);
       for (int side = 0; side < 2; ++side) {
         if (curved != nullptr) curved->zmp.push_back(lp.num_rows());
-        add_bounded(j, j, nullptr, ZmpSide(*model_.support, zmp_[j], f_[j], x_.m_l, side, zmp_weight_), -kInf, 0.0,
-                    foot);
+        zmp.Linearize(zmp_[j], f_[j], x_.m_l, side, &g);
+        add_bounded(j, j, nullptr, g, -kInf, 0.0, zmp.Size());
       }
     }
-    // The final node is at rest: the ZMP there is the COM, affine in m_l alone.
+    // The final node is at rest: the ZMP there is the COM, affine in m_l alone, a + m_l b <= 0.
     mark(Block::kZmpAtRest, 0, false);
     const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
     const ZmpTerms rest = ComputeZmp(model_, data_, x_.q[m], zero, zero);
-    const int upper = lp.AddRow(-kInf, (toe * rest.denominator_0 - rest.numerator_0) / rest.denominator_0);
-    lp.Add(upper, layout_.Mass(), (rest.numerator_p - toe * rest.denominator_p) / rest.denominator_0);
-    add_slacks(upper, foot);
-    const int lower = lp.AddRow(-kInf, (rest.numerator_0 - heel * rest.denominator_0) / rest.denominator_0);
-    lp.Add(lower, layout_.Mass(), (heel * rest.denominator_p - rest.numerator_p) / rest.denominator_0);
-    add_slacks(lower, foot);
+    for (int side = 0; side < 2; ++side) {
+      const std::array<double, 2> affine = ZmpRows::AffineInPayload(*model_.support, rest, side);
+      const int row = lp.AddRow(-kInf, -affine[0] / zmp.weight());
+      lp.Add(row, layout_.Mass(), affine[1] / zmp.weight());
+      add_slacks(row, zmp.Size());
+    }
   }
 
   // Jerk (Eq. 33); which rows: NodeJerkInLp.
@@ -974,7 +838,7 @@ std::optional<LpBasis> IlpSolver::CoarseBasis(double radius, double penalty,
 
 std::vector<double> IlpSolver::PrimaryValues() const {
   const int m = layout_.m, n = layout_.n;
-  std::vector<double> x(layout_.primary());
+  std::vector<double> x(layout_.size());
   x[layout_.Mass()] = x_.m_l;
   for (int j = 0; j < m; ++j) {
     for (int i = 0; i < n; ++i) x[layout_.Tau(j, i)] = x_.tau[j][i];
@@ -990,7 +854,7 @@ std::vector<double> IlpSolver::PrimaryValues() const {
 
 std::vector<double> IlpSolver::PrimaryScales() const {
   const int m = layout_.m, n = layout_.n;
-  std::vector<double> scale(layout_.primary(), 1.0);
+  std::vector<double> scale(layout_.size(), 1.0);
   scale[layout_.Mass()] = scales_.mass;
   for (int j = 0; j < m; ++j) {
     for (int i = 0; i < n; ++i) scale[layout_.Tau(j, i)] = scales_.torque[i];
@@ -1007,6 +871,7 @@ Eigen::SparseMatrix<double> IlpSolver::Curvature(const LpSolution& solution, con
   const bool zmp = !rows.zmp.empty();
   ForwardDynamicsJacobians f(n);
   ZmpDerivatives z;
+  Linearized row;
   std::vector<Eigen::Triplet<double>> entries;
   for (int j = 0; j < m; ++j) {
     // Velocity row i of interval j is w_i (q'_i(j+1) - q'_i(j) - p f_i(z)), w_i = 1 / speed scale:
@@ -1031,7 +896,7 @@ Eigen::SparseMatrix<double> IlpSolver::Curvature(const LpSolution& solution, con
       if (zmp_curved) {
         ComputeZmpDerivatives(model_, data_, q, qd, f.qdd, &z);
         for (int side = 0; side < 2; ++side) {
-          const Linearized row = ZmpSide(*model_.support, z, f, mass, side, zmp_weight_);  // grad g / W
+          rows_.zmp().Linearize(z, f, mass, side, &row);  // grad g / W
           const double y = zmp_dual[side];
           g.head(2 * n) += y * row.d_x.transpose();
           g.segment(2 * n, n) += y * row.d_tau.transpose();
@@ -1066,7 +931,7 @@ Eigen::SparseMatrix<double> IlpSolver::Curvature(const LpSolution& solution, con
       }
     }
   }
-  Eigen::SparseMatrix<double> w(layout_.primary(), layout_.primary());
+  Eigen::SparseMatrix<double> w(layout_.size(), layout_.size());
   w.setFromTriplets(entries.begin(), entries.end());
   return w;
 }
@@ -1146,7 +1011,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
   double radius = options_.initial_trust_radius;
   double penalty = options_.elastic_penalty;
   scales_ = MakeScales(model_, x_.m_l);
-  double defect = Infeasibility(model_, constraints_, options_, data_, *dynamics_, x_, scales_);
+  double defect = Infeasibility(model_, rows_, constraints_, options_, data_, *dynamics_, x_, scales_);
   filter_.push_back({std::max(defect, 1.0) * 10.0, -kInf});  // cap on the defect
   int stationary = 0;
   bool lp_has_basis = false;
@@ -1216,7 +1081,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     }
     // What the LP's optimum certifies: the multipliers of the trust box's bounds (zero when the
     // box binds nowhere), relative to the objective's size.
-    const int primary = options_.assembly == Assembly::kSparse ? layout_.primary() : 1 + layout_.m * layout_.n;
+    const int primary = options_.assembly == Assembly::kSparse ? layout_.size() : 1 + layout_.m * layout_.n;
     std::vector<double> scale = PrimaryScales();
     scale.resize(primary);  // condensed: the m_l and torque columns come first, as in the sparse LP
     record.kkt_residual = TrustBoxMultiplier(lp, solution, primary, curved.natural_lower, curved.natural_upper, scale,
@@ -1253,7 +1118,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     };
     auto evaluate = [&](const std::vector<double>& x, bool corrected) {
       Candidate c{Extract(x), kInf, corrected};
-      c.defect = Infeasibility(model_, constraints_, options_, data_, *dynamics_, c.trajectory, scales_);
+      c.defect = Infeasibility(model_, rows_, constraints_, options_, data_, *dynamics_, c.trajectory, scales_);
       return c;
     };
     auto accepted = [&](const Candidate& c) { return Acceptable(c.defect, c.trajectory.m_l, defect, x_.m_l); };
@@ -1445,7 +1310,7 @@ bool IlpOptions::IsValid(std::string* why) const {
       discrete_model != DiscreteModel::kContinuous) {
     return fail("interior_checks and extra_checks need the continuous discrete model");
   }
-  if (transition.linear_hold &&
+  if (transition.linear() &&
       (discrete_model != DiscreteModel::kContinuous || assembly != Assembly::kSparse)) {
     return fail("the linear hold needs the continuous discrete model and the sparse assembly");
   }
@@ -1513,39 +1378,27 @@ DiscreteCheck CheckDiscrete(const Model& model, const ConstraintSet& constraints
   const int m = t.intervals(), n = model.dof();
   const double p = t.step_s();
   const std::vector<Eigen::VectorXd> qdd = NodeAccelerations(model, t);
-  const double zmp_weight = constraints.zmp ? RestWeight(model, data) : 1.0;
-  auto note = [&](double violation, const std::string& where) {
+  const PointRows rows(model, constraints, data);
+  PointRows::Kinds kinds = rows.Stated(/*linear_hold=*/false);
+  std::string at;
+  auto note = [&](ConstraintKind kind, int joint, Side side, double violation, double) {
     if (violation > check.max_violation) {
       check.max_violation = violation;
-      check.where = where;
+      check.where = std::string(ToString(kind)) + (kind == ConstraintKind::kJerk ? "" : std::string(" ") + ToString(side)) +
+                    (joint >= 0 ? " " + model.active_joint_names[joint] : "") + at;
     }
   };
   for (int j = 0; j < m; ++j) {
-    const std::string at = " at node " + std::to_string(j);
+    at = " at node " + std::to_string(j);
     for (int i = 0; i < n; ++i) {
       check.defect = std::max(check.defect, std::abs(t.qd[j + 1][i] - t.qd[j][i] - p * qdd[j][i]));
       check.defect = std::max(check.defect, std::abs(t.q[j + 1][i] - t.q[j][i] - p * t.qd[j][i]));
-      const std::string& joint = model.active_joint_names[i];
-      if (constraints.torque_speed) {
-        note(t.tau[j][i] - model.motors[i].UpperTorque(t.qd[j][i]), "torque_speed upper " + joint + at);
-        note(model.motors[i].LowerTorque(t.qd[j][i]) - t.tau[j][i], "torque_speed lower " + joint + at);
-      }
-      if (constraints.joint_limits) {
-        note(t.q[j][i] - model.q_upper_rad[i], "joint_limits upper " + joint + at);
-        note(model.q_lower_rad[i] - t.q[j][i], "joint_limits lower " + joint + at);
-      }
       if (constraints.jerk_max_rad_s3 && j + 2 <= m) {
-        const double jerk = (t.qd[j + 2][i] - 2.0 * t.qd[j + 1][i] + t.qd[j][i]) / (p * p);
-        note(std::abs(jerk) - (*constraints.jerk_max_rad_s3)[i], "jerk " + joint + at);
+        const double jerk = JerkRows::Difference(t.qd[j][i], t.qd[j + 1][i], t.qd[j + 2][i], p);
+        note(ConstraintKind::kJerk, i, Side::kUpper, JerkRows::Excess(jerk, (*constraints.jerk_max_rad_s3)[i]), 0.0);
       }
     }
-    if (constraints.zmp) {
-      const std::array<double, 2> excess =
-          ZmpExcessBySide(ComputeZmp(model, data, t.q[j], t.qd[j], qdd[j]), t.m_l, model.support->LowerX(),
-                          model.support->UpperX(), zmp_weight);
-      note(excess[0], "zmp upper" + at);
-      note(excess[1], "zmp lower" + at);
-    }
+    rows.Evaluate(kinds, data, t.q[j], t.qd[j], t.tau[j], t.m_l, qdd[j], nullptr, note);
   }
   return check;
 }

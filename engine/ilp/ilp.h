@@ -29,22 +29,13 @@
 
 #include <Eigen/Core>
 
-#include "engine/given_path/given_path.h"
 #include "engine/integrate/transition.h"
 #include "engine/lp/lp.h"
 #include "engine/model/model.h"
+#include "engine/problem/constraints.h"
+#include "engine/problem/discrete_trajectory.h"
 
 namespace dlcc::engine {
-
-// Values on the Euler grid: nodes 0..m for the state, intervals 0..m-1 for the torque.
-struct DiscreteTrajectory {
-  double duration_s = 1.0;
-  std::vector<Eigen::VectorXd> q, qd;  // m + 1 nodes
-  std::vector<Eigen::VectorXd> tau;    // m intervals
-  double m_l = 0.0;
-  int intervals() const { return static_cast<int>(tau.size()); }
-  double step_s() const { return duration_s / intervals(); }
-};
 
 enum class RowMode { kInLp, kPostCheck };
 
@@ -90,7 +81,7 @@ struct IlpOptions {
   // smooth q''' rows) also at K = interior_checks points h/K, 2h/K, ..., h after every node (the
   // last one is where the interval's torque meets the next node's speed), their states from one
   // CVODES integration with sensitivities through the interval, so the continuous trajectory
-  // keeps those limits between the nodes too. 0: nodes only. Under transition.linear_hold the
+  // keeps those limits between the nodes too. 0: nodes only. Under transition.linear() the
   // torque ramps from tau(j) to tau(j + 1) over interval j (the last one holds): that needs the
   // continuous model and the sparse assembly.
   int interior_checks = 0;

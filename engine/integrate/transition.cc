@@ -198,8 +198,8 @@ struct ContinuousTransition::Impl {
   Impl(const Model& model, TransitionOptions o)
       : options(o),
         problem(model),
-        sensitivity_count((o.linear_hold ? 4 : 3) * model.dof() + 1) {
-    problem.linear = o.linear_hold;
+        sensitivity_count((o.linear() ? 4 : 3) * model.dof() + 1) {
+    problem.linear = o.linear();
   }
   Impl(const Impl&) = delete;
   Impl& operator=(const Impl&) = delete;

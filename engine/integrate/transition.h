@@ -22,6 +22,7 @@
 #include <Eigen/Core>
 
 #include "engine/model/model.h"
+#include "engine/problem/constraints.h"
 
 namespace dlcc::engine {
 
@@ -32,9 +33,11 @@ struct TransitionOptions {
   double atol = 1e-12;
   // CVODES steps allowed in one Step (mxstep), >= 1.
   long max_steps = 100000;
-  // The torque over the interval: held constant (false), or ramping linearly from tau to tau_end
-  // over the interval's length (true: StepThrough with tau_end; Transition::d_tau_end is filled).
-  bool linear_hold = false;
+  // The torque over the interval: held constant (kZeroOrder), or ramping linearly from tau to
+  // tau_end over the interval's length (kLinear: StepThrough with tau_end; Transition::d_tau_end is
+  // filled).
+  TorqueHold hold = TorqueHold::kZeroOrder;
+  bool linear() const { return hold == TorqueHold::kLinear; }
   bool IsValid(std::string* why) const;
 };
 

@@ -171,7 +171,7 @@ TEST(Transition, JacobiansAgreeWithCentralDifferencesOnTheBiped) { CheckJacobian
 void CheckLinearHoldJacobians(const Case& c) {
   const int n = c.model.dof();
   TransitionOptions linear;
-  linear.linear_hold = true;
+  linear.hold = TorqueHold::kLinear;
   TransitionOptions tight = linear;
   tight.rtol = 1e-12;
   tight.atol = 1e-14;

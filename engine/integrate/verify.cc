@@ -17,6 +17,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include "engine/dynamics/dynamics.h"
+#include "engine/problem/rows.h"
 
 namespace dlcc::engine {
 namespace {
@@ -140,21 +141,20 @@ struct Cvodes {
   }
 };
 
-enum Kind { kTorque = 0, kLimits = 1, kZmpKind = 2, kJerkKind = 3, kKinds = 4 };
-constexpr std::array<const char*, kKinds> kKindNames = {"torque_speed", "joint_limits", "zmp",
-                                                        "jerk"};
+constexpr int kKinds = 4;  // ConstraintKind's values, 0..3, in the order of VerifyResult::worst
+int Index(ConstraintKind kind) { return static_cast<int>(kind); }
 
-// The natural size of a violation, to compare kinds in different units: the joint's stall
-// torque, 1 rad, the support's length, the joint's jerk limit.
-double Scale(const Model& model, const ConstraintSet& constraints, const Violation& v) {
-  double scale = 1.0;
-  if (v.constraint == kKindNames[kTorque]) scale = model.motors[v.joint].stall_torque_Nm;
-  if (v.constraint == kKindNames[kZmpKind]) scale = model.support->heel_m + model.support->toe_m;
-  if (v.constraint == kKindNames[kJerkKind]) scale = (*constraints.jerk_max_rad_s3)[v.joint];
-  return scale > 0.0 && std::isfinite(scale) ? scale : 1.0;
+// The natural size of a violation (rows.h), to compare kinds in different units.
+double Scale(const PointRows& rows, const Violation& v) {
+  for (const ConstraintKind kind : {ConstraintKind::kTorqueSpeed, ConstraintKind::kJointLimits, ConstraintKind::kZmp,
+                                    ConstraintKind::kJerk}) {
+    if (v.constraint == ToString(kind)) return rows.Size(kind, v.joint);
+  }
+  return 1.0;
 }
 
-// Evaluates the constraints at one point of the continuous solution and keeps the worst per kind.
+// Evaluates the constraints (rows.h PointRows) at one point of the continuous solution and keeps
+// the worst per kind.
 class Checker {
  public:
   // smooth_jerk: q''' is a function inside the intervals (the linear hold), so its pointwise
@@ -165,22 +165,23 @@ class Checker {
         constraints_(constraints),
         m_l_(m_l),
         data_(model),
+        rows_(model, constraints, data_),
+        kinds_(rows_.Stated(smooth_jerk)),
         jacobians_(model.dof()),
         qdd_(model.dof()),
         jerk_(model.dof()) {
-    applies_[kTorque] = constraints.torque_speed;
+    applies_[Index(ConstraintKind::kTorqueSpeed)] = constraints.torque_speed;
     if (constraints.joint_limits) {
       for (int i = 0; i < model.dof(); ++i) {
-        applies_[kLimits] = applies_[kLimits] || std::isfinite(model.q_lower_rad[i]) ||
-                            std::isfinite(model.q_upper_rad[i]);
+        bool& limits = applies_[Index(ConstraintKind::kJointLimits)];
+        limits = limits || std::isfinite(model.q_lower_rad[i]) || std::isfinite(model.q_upper_rad[i]);
       }
     }
-    applies_[kZmpKind] = constraints.zmp;
-    if (constraints.zmp) zmp_weight_ = RestWeight(model, data_);
-    applies_[kJerkKind] = constraints.jerk_max_rad_s3.has_value();
+    applies_[Index(ConstraintKind::kZmp)] = constraints.zmp;
+    applies_[Index(ConstraintKind::kJerk)] = constraints.jerk_max_rad_s3.has_value();
     for (int k = 0; k < kKinds; ++k) {
       worst_[k].value = -std::numeric_limits<double>::infinity();
-      worst_[k].constraint = kKindNames[k];
+      worst_[k].constraint = ToString(static_cast<ConstraintKind>(k));
     }
   }
 
@@ -210,54 +211,19 @@ class Checker {
 
   const std::vector<InteriorViolation>& interior_violations() const { return interior_; }
 
- private:
-  void Evaluate(double t, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& qd,
-                const VectorXd& tau, const VectorXd& tau_dot) {
-    const int n = model_.dof();
-    if (applies_[kJerkKind]) {
-      ForwardDynamicsDerivatives(model_, data_, q, qd, tau, m_l_, &jacobians_);
-      qdd_ = jacobians_.qdd;
-      jerk_ = jacobians_.d_q * qd + jacobians_.d_qd * qdd_ + jacobians_.d_tau * tau_dot;
-    } else {
-      ForwardDynamics(model_, data_, q, qd, tau, m_l_, qdd_);
-    }
-    for (int i = 0; i < n; ++i) {
-      if (applies_[kTorque]) {
-        const double upper = model_.motors[i].UpperTorque(qd[i]), lower = model_.motors[i].LowerTorque(qd[i]);
-        Note(kTorque, tau[i] - upper, i, t, "upper", upper);
-        Note(kTorque, lower - tau[i], i, t, "lower", lower);
-      }
-      if (applies_[kLimits]) {
-        if (std::isfinite(model_.q_upper_rad[i])) {
-          Note(kLimits, q[i] - model_.q_upper_rad[i], i, t, "upper", model_.q_upper_rad[i]);
-        }
-        if (std::isfinite(model_.q_lower_rad[i])) {
-          Note(kLimits, model_.q_lower_rad[i] - q[i], i, t, "lower", model_.q_lower_rad[i]);
-        }
-      }
-      // The pointwise q''' is a limit only where it is a function (the linear hold; verify.h).
-      if (applies_[kJerkKind] && smooth_jerk_) Jerk(jerk_[i], i, t);
-    }
-    if (applies_[kZmpKind]) {
-      // Undivided, over the weight at rest (ZmpExcessBySide): metres beyond the foot where the
-      // ground carries the robot's weight, and a violation where it would have to pull.
-      const std::array<double, 2> excess = ZmpExcessBySide(ComputeZmp(model_, data_, q, qd, qdd_), m_l_,
-                                                           model_.support->LowerX(), model_.support->UpperX(),
-                                                           zmp_weight_);
-      Note(kZmpKind, excess[0], -1, t, "upper", model_.support->UpperX());
-      Note(kZmpKind, excess[1], -1, t, "lower", model_.support->LowerX());
-    }
-  }
-
-
- public:
   // The change of q'' across one interval of length p, node to node: the ILP's jerk row.
   void IntervalJerk(double t, const VectorXd& qdd_begin, const VectorXd& qdd_end, double p) {
-    if (!applies_[kJerkKind]) return;
-    for (int i = 0; i < model_.dof(); ++i) Jerk((qdd_end[i] - qdd_begin[i]) / p, i, t);
+    if (!applies_[Index(ConstraintKind::kJerk)]) return;
+    for (int i = 0; i < model_.dof(); ++i) {
+      const double jerk = JerkRows::IntervalMean(qdd_begin[i], qdd_end[i], p);
+      const double limit = (*constraints_.jerk_max_rad_s3)[i];
+      Note(ConstraintKind::kJerk, i, jerk >= 0.0 ? Side::kUpper : Side::kLower, JerkRows::Excess(jerk, limit),
+           jerk >= 0.0 ? limit : -limit, t);
+    }
   }
 
   const VectorXd& qdd() const { return qdd_; }
+  const PointRows& rows() const { return rows_; }
 
   std::vector<Violation> Worst() const {
     std::vector<Violation> worst;
@@ -270,33 +236,43 @@ class Checker {
   }
 
  private:
-  void Jerk(double jerk, int i, double t) {
-    const double limit = (*constraints_.jerk_max_rad_s3)[i];
-    Note(kJerkKind, std::abs(jerk) - limit, i, t, jerk >= 0.0 ? "upper" : "lower",
-         jerk >= 0.0 ? limit : -limit);
+  void Evaluate(double t, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& qd,
+                const VectorXd& tau, const VectorXd& tau_dot) {
+    if (applies_[Index(ConstraintKind::kJerk)]) {
+      ForwardDynamicsDerivatives(model_, data_, q, qd, tau, m_l_, &jacobians_);
+      qdd_ = jacobians_.qdd;
+      jerk_ = JerkRows::Smooth(jacobians_, qd, tau_dot);
+    } else {
+      ForwardDynamics(model_, data_, q, qd, tau, m_l_, qdd_);
+    }
+    // kinds_ holds the pointwise jerk only where it is a function (the linear hold; verify.h).
+    rows_.Evaluate(kinds_, data_, q, qd, tau, m_l_, qdd_, &jerk_,
+                   [&](ConstraintKind kind, int joint, Side side, double excess, double limit) {
+                     Note(kind, joint, side, excess, limit, t);
+                   });
   }
-  void Note(Kind kind, double value, int joint, double t, const char* side, double limit) {
-    Violation& w = worst_[kind];
+
+  void Note(ConstraintKind kind, int joint, Side side, double value, double limit, double t) {
+    Violation& w = worst_[Index(kind)];
     if (value > w.value || std::isnan(value)) {
       if (std::isnan(w.value)) return;  // the first NaN stays: it is the one to report
       w.value = value;
       w.joint = joint;
       w.time_s = t;
-      w.side = side;
+      w.side = ToString(side);
       w.limit = limit;
     }
-    if (inside_ != nullptr && (kind != kJerkKind || smooth_jerk_)) {
-      Violation v;
-      v.value = value;
-      v.constraint = kKindNames[kind];
-      v.joint = joint;
-      v.time_s = t;
-      v.side = side;
-      v.limit = limit;
-      const double scaled = value / Scale(model_, constraints_, v);
+    if (inside_ != nullptr && (kind != ConstraintKind::kJerk || smooth_jerk_)) {
+      const double scaled = value / rows_.Size(kind, joint);
       if (scaled > inside_->scaled) {
         inside_->scaled = scaled;
-        inside_->violation = std::move(v);
+        Violation& v = inside_->violation;
+        v.value = value;
+        v.constraint = ToString(kind);
+        v.joint = joint;
+        v.time_s = t;
+        v.side = ToString(side);
+        v.limit = limit;
       }
     }
   }
@@ -306,7 +282,8 @@ class Checker {
   const ConstraintSet& constraints_;
   double m_l_;
   DynamicsData data_;
-  double zmp_weight_ = 1.0;  // the robot's weight at rest (ZmpExcessBySide)
+  PointRows rows_;
+  PointRows::Kinds kinds_;
   ForwardDynamicsJacobians jacobians_;
   VectorXd qdd_, jerk_;
   std::array<bool, kKinds> applies_{};
@@ -528,7 +505,7 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
   result.interior_violations = checker.interior_violations();
   double largest = -std::numeric_limits<double>::infinity();
   for (const Violation& v : result.worst) {
-    const double scaled = v.value / Scale(model, constraints, v);
+    const double scaled = v.value / Scale(checker.rows(), v);
     if (result.max_violation.constraint.empty() || scaled > largest) {
       result.max_violation = v;
       largest = scaled;
@@ -538,7 +515,7 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
   // The verdict: every kind within the tolerance of its natural size, and the end state met.
   std::vector<std::pair<double, Violation>> failing;
   for (const Violation& v : result.worst) {
-    const double scaled = v.value / Scale(model, constraints, v);
+    const double scaled = v.value / Scale(checker.rows(), v);
     if (!(scaled <= options.tolerance)) failing.push_back({scaled, v});
   }
   for (int i = 0; i < n; ++i) {

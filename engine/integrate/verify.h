@@ -39,17 +39,11 @@
 
 #include <Eigen/Core>
 
-#include "engine/given_path/given_path.h"
-#include "engine/ilp/ilp.h"
 #include "engine/model/model.h"
+#include "engine/problem/constraints.h"
+#include "engine/problem/discrete_trajectory.h"
 
 namespace dlcc::engine {
-
-// How the torques tau(0..m-1) of the m intervals become a function of time.
-enum class TorqueHold {
-  kZeroOrder,  // tau(j) on [t_j, t_j+1): the ILP's Euler model's assumption
-  kLinear,     // tau(j) -> tau(j+1) linearly on [t_j, t_j+1); the last interval holds tau(m-1)
-};
 
 enum class IntegratorMethod {
   kBdf,    // CV_BDF, orders 1-5
@@ -70,18 +64,6 @@ struct VerifyOptions {
   // violation over its constraint's natural size (see max_violation) at most this.
   double tolerance = 1e-6;
   bool IsValid(std::string* why) const;
-};
-
-struct Violation {
-  double value = 0.0;       // > 0 is a violation, <= 0 a margin, in the constraint's unit
-  // "torque_speed", "joint_limits", "zmp", "jerk", or (VerifyResult::failures only)
-  // "final_state": the continuous end state misses the target (value in rad or rad/s).
-  std::string constraint;
-  int joint = -1;           // dof index; -1 for the ZMP
-  double time_s = 0.0;
-  std::string side;         // "upper" or "lower"; for final_state "position" or "velocity"
-  double limit = 0.0;       // what the value is measured against (0 for a final-state error): the
-                            // bound itself (stall torque, joint limit, support edge, jerk limit)
 };
 
 // The worst violation strictly inside one interval (at a check point between its nodes) among

@@ -1,12 +1,14 @@
 #include "engine/nlp/ipopt_crosscheck.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <map>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <stop_token>
 #include <thread>
@@ -18,6 +20,8 @@
 #include <coin/IpTNLP.hpp>
 
 #include "engine/dynamics/dynamics.h"
+#include "engine/problem/discrete_trajectory.h"
+#include "engine/problem/rows.h"
 #include "engine/util/demand.h"
 
 namespace dlcc::engine {
@@ -39,16 +43,6 @@ std::mutex& IpoptMutex() {
   static std::mutex* const mutex = new std::mutex;
   return *mutex;
 }
-
-// Column layout, the same as the ILP's sparse LP (ilp.cc).
-struct Layout {
-  int n = 0, m = 0;
-  int Mass() const { return 0; }
-  int Tau(int j, int i) const { return 1 + j * n + i; }                   // j in [0, m)
-  int Q(int j, int i) const { return 1 + m * n + (j - 1) * 2 * n + i; }   // j in [1, m]
-  int Qd(int j, int i) const { return Q(j, i) + n; }
-  int size() const { return 1 + 3 * m * n; }
-};
 
 // The discrete optimal-trajectory problem as an Ipopt TNLP. Row order: per interval j the n
 // position and n velocity Euler rows; torque-speed rows per (j, joint); two ZMP rows per node and
@@ -80,13 +74,7 @@ class CrosscheckNlp : public Ipopt::TNLP {
       // The final node is at rest: the ZMP there is the COM, affine in m_l alone.
       const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
       rest_ = ComputeZmp(model, data_, start.q[layout_.m], zero, zero);
-      // The robot's weight without payload: a constant that makes the ZMP rows O(1) in metres.
-      DLCC_DEMAND(rest_.denominator_0 > 0.0);
-      zmp_scale_ = 1.0 / rest_.denominator_0;
-      grad_.resize(3 * n);
-      c_q_.resize(n);
-      c_qd_.resize(n);
-      c_tau_.resize(n);
+      zmp_rows_.emplace(model, data_);
     }
     if (jerk_) {
       jerk_scale_.resize(n);
@@ -414,18 +402,16 @@ class CrosscheckNlp : public Ipopt::TNLP {
         const ConstMap tau = Tau(x, j), qd = Qd(x, j);
         for (int i = 0; i < n; ++i) {
           const Motor& motor = model_.motors[i];
-          g[row++] = (tau[i] + motor.Slope() * qd[i]) / motor.stall_torque_Nm;
+          g[row++] = TorqueSpeedRows::Load(motor, tau[i], qd[i]) / TorqueSpeedRows::Size(motor);
         }
       }
     }
-    // ZMP (Eq. 32) undivided, N - toe D <= 0 and heel D - N <= 0, over the robot's weight.
+    // ZMP (Eq. 32) undivided, N - toe D <= 0 and heel D - N <= 0, over the robot's weight (ZmpRows).
     if (zmp_) {
-      const double toe = model_.support->UpperX(), heel = model_.support->LowerX();
       auto sides = [&](const ZmpTerms& z) {
-        const double N = z.numerator_0 + m_l * z.numerator_p;
-        const double D = z.denominator_0 + m_l * z.denominator_p;
-        g[row++] = zmp_scale_ * (N - toe * D);
-        g[row++] = zmp_scale_ * (heel * D - N);
+        const std::array<double, 2> excess = zmp_rows_->Excess(z, m_l);
+        g[row++] = excess[0];
+        g[row++] = excess[1];
       };
       for (int j = 0; j < m; ++j) sides(zmp_values_[j]);
       sides(rest_);
@@ -435,7 +421,7 @@ class CrosscheckNlp : public Ipopt::TNLP {
       for (int j = 0; j + 2 <= m; ++j) {
         const ConstMap a = Qd(x, j), b = Qd(x, j + 1), c = Qd(x, j + 2);
         for (int i = 0; i < n; ++i) {
-          g[row++] = (c[i] - 2.0 * b[i] + a[i]) / (p_ * p_) * jerk_scale_[i];
+          g[row++] = JerkRows::Difference(a[i], b[i], c[i], p_) * jerk_scale_[i];
         }
       }
     }
@@ -508,34 +494,21 @@ class CrosscheckNlp : public Ipopt::TNLP {
       }
     }
     if (zmp_) {
-      const double toe = model_.support->UpperX(), heel = model_.support->LowerX();
       for (int j = 0; j < m; ++j) {
-        const ZmpDerivatives& z = zmp_derivatives_[j];
-        const ForwardDynamicsJacobians& f = jacobians_[j];
         for (int side = 0; side < 2; ++side, ++row) {
-          // Upper: N - toe D. Lower: heel D - N. Chain rule through q'' = f(q, q', tau, m_l).
-          const double sign = (side == 0 ? 1.0 : -1.0) * zmp_scale_;
-          const double bound = side == 0 ? toe : heel;
-          grad_ = sign * (z.numerator_0 + m_l * z.numerator_p -
-                          bound * (z.denominator_0 + m_l * z.denominator_p));
-          const auto g_qdd = grad_.segment(2 * n, n);
-          c_q_.noalias() = g_qdd * f.d_q;
-          c_q_ += grad_.segment(0, n);
-          c_qd_.noalias() = g_qdd * f.d_qd;
-          c_qd_ += grad_.segment(n, n);
-          c_tau_.noalias() = g_qdd * f.d_tau;
-          const double c_m =
-              sign * (z.value.numerator_p - bound * z.value.denominator_p) + g_qdd.dot(f.d_m_l);
+          // Chain rule through q'' = f(q, q', tau, m_l) (ZmpRows::Linearize).
+          zmp_rows_->Linearize(zmp_derivatives_[j], jacobians_[j], m_l, side, &zmp_row_);
           if (j > 0) {
-            for (int k = 0; k < n; ++k) emit(row, layout_.Q(j, k), c_q_[k]);
-            for (int k = 0; k < n; ++k) emit(row, layout_.Qd(j, k), c_qd_[k]);
+            for (int k = 0; k < 2 * n; ++k) emit(row, k < n ? layout_.Q(j, k) : layout_.Qd(j, k - n), zmp_row_.d_x[k]);
           }
-          for (int k = 0; k < n; ++k) emit(row, layout_.Tau(j, k), c_tau_[k]);
-          emit(row, layout_.Mass(), c_m);
+          for (int k = 0; k < n; ++k) emit(row, layout_.Tau(j, k), zmp_row_.d_tau[k]);
+          emit(row, layout_.Mass(), zmp_row_.d_m);
         }
       }
-      emit(row++, layout_.Mass(), zmp_scale_ * (rest_.numerator_p - toe * rest_.denominator_p));
-      emit(row++, layout_.Mass(), zmp_scale_ * (heel * rest_.denominator_p - rest_.numerator_p));
+      for (int side = 0; side < 2; ++side) {
+        emit(row++, layout_.Mass(),
+             ZmpRows::AffineInPayload(*model_.support, rest_, side)[1] / zmp_rows_->weight());
+      }
     }
     if (jerk_) {
       for (int j = 0; j + 2 <= m; ++j) {
@@ -558,12 +531,12 @@ class CrosscheckNlp : public Ipopt::TNLP {
   const bool zmp_, jerk_;
   const double mass_upper_;
   const double p_;
-  Layout layout_;
+  SparseColumns layout_;  // the ILP's sparse LP's columns
   int rows_ = 0;
   Eigen::VectorXd speed_;
   Eigen::VectorXd jerk_scale_;  // 1 / jerk limit: jerk rows in [-1, 1]
   ZmpTerms rest_;
-  double zmp_scale_ = 1.0;
+  std::optional<ZmpRows> zmp_rows_;
   std::vector<int> jac_rows_, jac_cols_;
   std::vector<int> hess_rows_, hess_cols_;              // lower triangle
   std::map<std::pair<int, int>, int> hess_index_;        // (row, col) -> entry
@@ -574,7 +547,7 @@ class CrosscheckNlp : public Ipopt::TNLP {
   std::vector<ForwardDynamicsJacobians> jacobians_;
   std::vector<ZmpTerms> zmp_values_;
   std::vector<ZmpDerivatives> zmp_derivatives_;
-  Eigen::RowVectorXd grad_, c_q_, c_qd_, c_tau_;  // scratch of the ZMP chain rule
+  Linearized zmp_row_;  // scratch of the ZMP rows' gradient
   std::vector<double> solution_;
 };
 

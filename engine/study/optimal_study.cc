@@ -246,7 +246,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     refine.extra_checks.assign(options.intervals, {});
     // The refined optimum is verified under the hold it was refined with.
     VerifyOptions refined_verify = options.verify_options;
-    refined_verify.hold = refine.transition.linear_hold ? TorqueHold::kLinear : TorqueHold::kZeroOrder;
+    refined_verify.hold = refine.transition.hold;
     refined_verify.tolerance = options.refine_tolerance;
     constexpr int kMaxRounds = 4;
     for (int round = 0; round < kMaxRounds && !stop.stop_requested(); ++round) {
