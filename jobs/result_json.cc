@@ -335,7 +335,7 @@ json RefinedToJson(const Job& job, const engine::RefinedResult& refined,
   out["rounds"] = refined.rounds;
   out["reached_tolerance"] = refined.reached_tolerance;
   out["added_checks"] = refined.added_checks;
-  out["hold"] = job.optimal.refine_ilp.transition.linear_hold ? "linear" : "zoh";
+  out["hold"] = job.optimal.refine_ilp.transition.linear() ? "linear" : "zoh";
   out["time_s"] = refined.time_s;
   out["explanation"] = r.explanation;
   // The refined optimum's largest violation is the continuous verification's (the Euler check

@@ -143,7 +143,7 @@ void ReadRefine(const Json& value, Job* job, Problems* problems) {
   if (auto v = r.Integer("interior_checks", false, 0, 20)) ilp.interior_checks = *v;
   // The torque between the set points of the refinement's continuous model: held over each
   // interval (as the Euler ILP assumes) or ramping linearly to the next interval's torque.
-  if (auto hold = r.Enum("hold", false, {"zoh", "linear"})) ilp.transition.linear_hold = *hold == "linear";
+  if (auto hold = r.Enum("hold", false, {"zoh", "linear"})) ilp.transition.hold = *hold == "linear" ? engine::TorqueHold::kLinear : engine::TorqueHold::kZeroOrder;
   if (const Json* list = r.Get("mesh_study", false)) {
     const std::string at = r.PointerTo("mesh_study");
     if (!list->is_array()) {

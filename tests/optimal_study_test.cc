@@ -267,7 +267,7 @@ TEST(Refinement, LinearHoldRefinesToTheToleranceUnderItsOwnHold) {
   jobs::DecodeResult decoded = jobs::DecodeJobText(text);
   ASSERT_TRUE(decoded.job) << decoded.problems.size();
   const jobs::Job& job = *decoded.job;
-  ASSERT_TRUE(job.optimal.refine_ilp.transition.linear_hold);
+  ASSERT_TRUE(job.optimal.refine_ilp.transition.linear());
   engine::OptimalStudyOptions options = job.optimal;
   options.ipopt_crosscheck = false;
   const engine::GivenPathResult given =
