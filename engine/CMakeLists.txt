@@ -34,6 +34,9 @@ add_library(dlcc_engine
   problem/constraints.cc
   problem/rows.cc
   ilp/ilp.cc
+  ilp/defect.cc
+  ilp/lp_assembly.cc
+  ilp/coarse_basis.cc
   ilp/second_order.cc
   ilp/discrete_dynamics.cc
   ilp/starts.cc
