@@ -33,6 +33,7 @@ add_library(dlcc_engine
   lp/glpk_solver.cc
   problem/constraints.cc
   problem/rows.cc
+  problem/series.cc
   ilp/ilp.cc
   ilp/defect.cc
   ilp/lp_assembly.cc

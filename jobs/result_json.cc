@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "engine/dynamics/dynamics.h"
+#include "engine/problem/series.h"
 
 namespace dlcc::jobs {
 namespace {
@@ -172,55 +173,32 @@ json History(const engine::IlpResult& r) {
   return out;
 }
 
-// The series of a discrete trajectory: nodes 0..m for states, 0..m-1 for torques, q'' (= f),
-// ZMP, and the m interval jerks (engine::IntervalJerks) at the interval midpoints.
+// The series of a discrete trajectory (engine::SampleTrajectory): nodes 0..m for states, 0..m-1
+// for torques, q'' (= f), the ground force and the ZMP, and the m interval jerks at the interval
+// midpoints.
 json TrajectoryToJson(const Job& job, const engine::DiscreteTrajectory& t) {
-  const engine::Model& model = job.model;
-  const int m = t.intervals(), n = model.dof();
-  const double p = t.step_s();
-  engine::DynamicsData data(model);
-  const std::vector<Eigen::VectorXd> qdd = engine::NodeAccelerations(model, t);
+  const engine::TrajectorySeries s = engine::SampleTrajectory(job.model, t);
   json out;
-  std::vector<double> nodes, starts;
-  for (int j = 0; j <= m; ++j) nodes.push_back(j * p);
-  for (int j = 0; j < m; ++j) starts.push_back(j * p);
-  out["t_s"] = nodes;
-  out["interval_t_s"] = starts;
-  out["q_rad"] = Rows(t.q);
-  out["qd_rad_s"] = Rows(t.qd);
-  out["qdd_rad_s2"] = Rows(qdd);
-  // The jerk a limit bounds, each interval's mean q''' (engine::IntervalJerks), at its midpoint.
-  std::vector<Eigen::VectorXd> lower, upper;
-  std::vector<double> midpoints;
-  for (int j = 0; j < m; ++j) midpoints.push_back((j + 0.5) * p);
-  out["qddd_rad_s3"] = Rows(engine::IntervalJerks(model, t));
-  out["qddd_t_s"] = midpoints;
-  for (int j = 0; j < m; ++j) {
-    Eigen::VectorXd lo(n), hi(n);
-    for (int i = 0; i < n; ++i) {
-      lo[i] = model.motors[i].LowerTorque(t.qd[j][i]);
-      hi[i] = model.motors[i].UpperTorque(t.qd[j][i]);
-    }
-    lower.push_back(lo);
-    upper.push_back(hi);
-  }
-  out["tau_Nm"] = Rows(t.tau);
-  out["tau_lower_Nm"] = Rows(lower);
-  out["tau_upper_Nm"] = Rows(upper);
-  if (model.support) {
-    std::vector<double> zmp;
-    for (int j = 0; j < m; ++j) zmp.push_back(engine::ComputeZmp(model, data, t.q[j], t.qd[j], qdd[j]).X(t.m_l));
+  out["t_s"] = s.t_s;
+  out["interval_t_s"] = s.interval_t_s;
+  out["q_rad"] = Rows(s.q);
+  out["qd_rad_s"] = Rows(s.qd);
+  out["qdd_rad_s2"] = Rows(s.qdd);
+  out["qddd_rad_s3"] = Rows(s.qddd);
+  out["qddd_t_s"] = s.qddd_t_s;
+  out["tau_Nm"] = Rows(s.tau);
+  out["tau_lower_Nm"] = Rows(s.tau_lower);
+  out["tau_upper_Nm"] = Rows(s.tau_upper);
+  if (job.model.support) {
+    json zmp = json::array();
+    for (const double x : s.zmp_x_m) zmp.push_back(Number(x));
     out["zmp_x_m"] = zmp;
-    out["zmp_lower_m"] = model.support->LowerX();
-    out["zmp_upper_m"] = model.support->UpperX();
+    out["ground_force_N"] = s.ground_force_N;
+    out["zmp_lower_m"] = s.zmp_lower_m;
+    out["zmp_upper_m"] = s.zmp_upper_m;
   }
   json ee = json::array();
-  Eigen::Vector3d position;
-  Eigen::MatrixXd jacobian(3, n);
-  for (int j = 0; j <= m; ++j) {
-    engine::ComputeToolJacobian(model, data, t.q[j], &position, jacobian);
-    ee.push_back({position.x(), position.y(), position.z()});
-  }
+  for (const Eigen::Vector3d& position : s.ee_m) ee.push_back({position.x(), position.y(), position.z()});
   out["ee_m"] = ee;
   return out;
 }
@@ -391,7 +369,7 @@ std::string OptimalTrajectoryCsv(const Job& job, const engine::OptimalStudyResul
   if (study.best < 0) return "";
   const engine::DiscreteTrajectory& t = study.starts[study.best].result.trajectory;
   const std::vector<std::string>& joints = job.model.active_joint_names;
-  const std::vector<Eigen::VectorXd> qdd = engine::NodeAccelerations(job.model, t);
+  const std::vector<Eigen::VectorXd> qdd = engine::SampleTrajectory(job.model, t).qdd;
   csv.precision(12);
   csv << "t_s";
   for (const char* c : {"q_%_rad", "qd_%_rad_s", "qdd_%_rad_s2", "tau_%_Nm"}) {

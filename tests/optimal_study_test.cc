@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "engine/given_path/given_path.h"
+#include "engine/problem/series.h"
 #include "engine/study/optimal_study.h"
 #include "engine/study/study_summary.h"
 #include "jobs/job.h"

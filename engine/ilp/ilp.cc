@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "engine/ilp/internal/ilp_solver.h"
+#include "engine/problem/series.h"
 #include "engine/util/demand.h"
 
 namespace dlcc::engine {
@@ -401,27 +402,6 @@ const char* ToString(IlpStatus status) {
       return "stalled";
   }
   return "?";
-}
-
-std::vector<Eigen::VectorXd> NodeAccelerations(const Model& model, const DiscreteTrajectory& t) {
-  DynamicsData data(model);
-  std::vector<Eigen::VectorXd> qdd(t.intervals(), Eigen::VectorXd(model.dof()));
-  for (int j = 0; j < t.intervals(); ++j) {
-    ForwardDynamics(model, data, t.q[j], t.qd[j], t.tau[j], t.m_l, qdd[j]);
-  }
-  return qdd;
-}
-
-std::vector<Eigen::VectorXd> IntervalJerks(const Model& model, const DiscreteTrajectory& t) {
-  const int m = t.intervals();
-  std::vector<Eigen::VectorXd> qdd = NodeAccelerations(model, t);
-  DynamicsData data(model);
-  Eigen::VectorXd end(model.dof());
-  ForwardDynamics(model, data, t.q[m], t.qd[m], t.tau[m - 1], t.m_l, end);
-  qdd.push_back(end);
-  std::vector<Eigen::VectorXd> jerk;
-  for (int j = 0; j < m; ++j) jerk.push_back((qdd[j + 1] - qdd[j]) / t.step_s());
-  return jerk;
 }
 
 DiscreteCheck CheckDiscrete(const Model& model, const ConstraintSet& constraints,

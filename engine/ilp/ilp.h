@@ -158,15 +158,4 @@ struct DiscreteCheck {
 DiscreteCheck CheckDiscrete(const Model& model, const ConstraintSet& constraints,
                             const DiscreteTrajectory& trajectory);
 
-// q'' at the nodes 0..m-1 (f of the node state and torque), for series and checks.
-std::vector<Eigen::VectorXd> NodeAccelerations(const Model& model, const DiscreteTrajectory& t);
-
-// The jerk a limit bounds (docs/METHOD.md section 8), one per interval j = 0..m-1: its mean q''',
-// (q''(t_j+1 +) - q''(t_j +)) / p with q''(t_j +) = f(X(j), tau(j), m_l) and, for the last,
-// q''(T -) = f(X(m), tau(m-1), m_l). On the continuous model this is the refinement's jerk row and
-// what the verification measures; on a converged Euler trajectory the first m - 1 equal the
-// paper's finite difference (q'(j+2) - 2 q'(j+1) + q'(j)) / p^2. Stamped at the interval's
-// midpoint (j + 1/2) p, like the verification.
-std::vector<Eigen::VectorXd> IntervalJerks(const Model& model, const DiscreteTrajectory& t);
-
 }  // namespace dlcc::engine
