@@ -82,7 +82,8 @@ function facts(r, job) {
     });
     f.peakTau = peak;
     if (t.zmp_x_m) {
-      f.zmpActive = t.zmp_x_m.filter((x) => Math.min(t.zmp_upper_m - x, x - t.zmp_lower_m) <= kActive).length;
+      // null: the ground would have to pull there (no ZMP on the ground), which is not "active".
+      f.zmpActive = t.zmp_x_m.filter((x) => x !== null && Math.min(t.zmp_upper_m - x, x - t.zmp_lower_m) <= kActive).length;
     }
     if (jerk !== undefined) {
       const limit = (i) => (Array.isArray(jerk) ? jerk[i] : jerk);
