@@ -574,6 +574,16 @@ DecodeResult DecodeJob(const nlohmann::json& description) {
     result.problems.push_back({"/robot", "invalid_model", why});
     return result;
   }
+  // The decoder checks every field above with its pointer; the engine's own rules must then hold.
+  // Should one not, the job is refused here, not aborted in a worker.
+  if (!job.given_path.IsValid(&why)) {
+    result.problems.push_back({"/given_path", "invalid_options", why});
+    return result;
+  }
+  if (job.optimal_enabled && !job.optimal.IsValid(&why)) {
+    result.problems.push_back({"/solver", "invalid_options", why});
+    return result;
+  }
   result.job = std::move(job);
   return result;
 }

@@ -9,6 +9,7 @@
 
 #include "engine/problem/rows.h"
 #include "engine/util/demand.h"
+#include "engine/util/option_checks.h"
 
 namespace dlcc::engine {
 namespace {
@@ -143,9 +144,13 @@ double StaticCapacity(const Model& model, DynamicsData& data, const Eigen::Vecto
   return capacity;
 }
 
+bool GivenPathOptions::IsValid(std::string* why) const {
+  return OptionChecks(why).AtLeast("samples", samples, 11).Positive("refine_tolerance_s", refine_tolerance_s).ok();
+}
+
 GivenPathResult SolveGivenPath(const Model& model, const Task& task,
                                const ConstraintSet& constraints, const GivenPathOptions& options) {
-  DLCC_DEMAND(options.samples >= 2);
+  DLCC_DEMAND(options.IsValid(nullptr));
   DLCC_DEMAND(!constraints.zmp || model.support.has_value());
   GivenPathResult result;
   result.samples = options.samples;

@@ -28,8 +28,9 @@ struct GivenPathOptions {
   int samples = 2001;
   // Golden-section refinement of the binding rows between samples.
   bool refine = true;
-  // Refinement stops when the bracket is this narrow (s).
+  // Refinement stops when the bracket is this narrow (s), > 0.
   double refine_tolerance_s = 1e-11;
+  bool IsValid(std::string* why) const;
 };
 
 struct Certificate {
@@ -68,6 +69,7 @@ struct GivenPathResult {
   GivenPathSeries series;
 };
 
+// `options` must be valid (IsValid); jobs/ validates a user's before they get here.
 GivenPathResult SolveGivenPath(const Model& model, const Task& task,
                                const ConstraintSet& constraints, const GivenPathOptions& options);
 

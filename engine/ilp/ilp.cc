@@ -8,6 +8,7 @@
 #include "engine/ilp/internal/ilp_solver.h"
 #include "engine/problem/series.h"
 #include "engine/util/demand.h"
+#include "engine/util/option_checks.h"
 
 namespace dlcc::engine {
 namespace ilp_internal {
@@ -349,31 +350,26 @@ using ilp_internal::IlpSolver;
 using ilp_internal::kInf;
 
 bool IlpOptions::IsValid(std::string* why) const {
-  auto fail = [why](const char* message) {
-    if (why != nullptr) *why = message;
-    return false;
-  };
-  if (max_iterations < 1) return fail("max_iterations must be >= 1");
-  if (!(tolerance > 0.0)) return fail("tolerance must be > 0");
-  if (!(kkt_tolerance > 0.0)) return fail("kkt_tolerance must be > 0");
-  if (!(time_limit_s > 0.0)) return fail("time_limit_s must be > 0");
-  if (!(initial_trust_radius > 0.0)) return fail("initial_trust_radius must be > 0");
-  if (!(elastic_penalty > 0.0)) return fail("elastic_penalty must be > 0");
-  if (interior_checks < 0 || interior_checks > 100) return fail("interior_checks must be 0 to 100");
-  if ((interior_checks > 0 || !extra_checks.empty()) &&
-      discrete_model != DiscreteModel::kContinuous) {
-    return fail("interior_checks and extra_checks need the continuous discrete model");
+  bool fractions = true;
+  for (const std::vector<double>& interval : extra_checks) {
+    for (double f : interval) fractions = fractions && f > 0.0 && f < 1.0;
   }
-  if (transition.linear() &&
-      (discrete_model != DiscreteModel::kContinuous || assembly != Assembly::kSparse)) {
-    return fail("the linear hold needs the continuous discrete model and the sparse assembly");
-  }
-  for (const std::vector<double>& fractions : extra_checks) {
-    for (double f : fractions) {
-      if (!(f > 0.0 && f < 1.0)) return fail("extra_checks must be fractions in (0, 1)");
-    }
-  }
-  return true;
+  const bool continuous = discrete_model == DiscreteModel::kContinuous;
+  return OptionChecks(why)
+      .AtLeast("max_iterations", max_iterations, 1)
+      .Positive("tolerance", tolerance)
+      .Positive("kkt_tolerance", kkt_tolerance)
+      .Positive("time_limit_s", time_limit_s)
+      .Positive("initial_trust_radius", initial_trust_radius)
+      .Positive("elastic_penalty", elastic_penalty)
+      .InRange("interior_checks", interior_checks, 0, 100)
+      .Rule(continuous || (interior_checks == 0 && extra_checks.empty()),
+            "interior_checks and extra_checks need the continuous discrete model")
+      .Rule(!transition.linear() || (continuous && assembly == Assembly::kSparse),
+            "the linear hold needs the continuous discrete model and the sparse assembly")
+      .Rule(fractions, "extra_checks must be fractions in (0, 1)")
+      .Nested("transition", transition)
+      .ok();
 }
 
 const char* ToString(IlpMethod method) { return method == IlpMethod::kSlp ? "ilp" : "slqp"; }

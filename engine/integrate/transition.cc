@@ -16,6 +16,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include "engine/dynamics/dynamics.h"
+#include "engine/util/option_checks.h"
 
 namespace dlcc::engine {
 namespace {
@@ -166,18 +167,12 @@ int SensitivityRhs(int count, sunrealtype t, N_Vector y, N_Vector, N_Vector* yS,
 }  // namespace
 
 bool TransitionOptions::IsValid(std::string* why) const {
-  auto fail = [why](const char* rule, double value) {
-    if (why != nullptr) {
-      std::ostringstream text;
-      text << rule << ", got " << value;
-      *why = text.str();
-    }
-    return false;
-  };
-  if (!(rtol > 0.0) || !std::isfinite(rtol)) return fail("rtol must be > 0", rtol);
-  if (!(atol > 0.0) || !std::isfinite(atol)) return fail("atol must be > 0", atol);
-  if (max_steps < 1) return fail("max_steps must be >= 1", static_cast<double>(max_steps));
-  return true;
+  return OptionChecks(why)
+      .Positive("rtol", rtol)
+      .Positive("atol", atol)
+      .AtLeast("max_steps", static_cast<double>(max_steps), 1)
+      .Rule(hold == TorqueHold::kZeroOrder || hold == TorqueHold::kLinear, "unknown hold")
+      .ok();
 }
 
 // Everything SUNDIALS allocates, freed in reverse order.

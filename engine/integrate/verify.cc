@@ -18,6 +18,7 @@
 
 #include "engine/dynamics/dynamics.h"
 #include "engine/problem/rows.h"
+#include "engine/util/option_checks.h"
 
 namespace dlcc::engine {
 namespace {
@@ -353,30 +354,15 @@ std::string DescribeViolation(const Model& model, const Violation& v) {
 }
 
 bool VerifyOptions::IsValid(std::string* why) const {
-  auto fail = [why](std::string message) {
-    if (why != nullptr) *why = std::move(message);
-    return false;
-  };
-  auto got = [](const char* rule, double value) {
-    std::ostringstream text;
-    text << rule << ", got " << value;
-    return text.str();
-  };
-  if (!(rtol > 0.0) || !std::isfinite(rtol)) return fail(got("rtol must be > 0", rtol));
-  if (!(atol > 0.0) || !std::isfinite(atol)) return fail(got("atol must be > 0", atol));
-  if (checks_per_interval < 0) {
-    return fail(got("checks_per_interval must be >= 0", checks_per_interval));
-  }
-  if (max_steps_per_interval < 1) {
-    return fail(got("max_steps_per_interval must be >= 1",
-                    static_cast<double>(max_steps_per_interval)));
-  }
-  if (!(tolerance > 0.0) || !std::isfinite(tolerance)) return fail(got("tolerance must be > 0", tolerance));
-  if (hold != TorqueHold::kZeroOrder && hold != TorqueHold::kLinear) return fail("unknown hold");
-  if (method != IntegratorMethod::kBdf && method != IntegratorMethod::kAdams) {
-    return fail("unknown method");
-  }
-  return true;
+  return OptionChecks(why)
+      .Positive("rtol", rtol)
+      .Positive("atol", atol)
+      .AtLeast("checks_per_interval", checks_per_interval, 0)
+      .AtLeast("max_steps_per_interval", static_cast<double>(max_steps_per_interval), 1)
+      .Positive("tolerance", tolerance)
+      .Rule(hold == TorqueHold::kZeroOrder || hold == TorqueHold::kLinear, "unknown hold")
+      .Rule(method == IntegratorMethod::kBdf || method == IntegratorMethod::kAdams, "unknown method")
+      .ok();
 }
 
 VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constraints,

@@ -23,6 +23,7 @@
 #include "engine/problem/discrete_trajectory.h"
 #include "engine/problem/rows.h"
 #include "engine/util/demand.h"
+#include "engine/util/option_checks.h"
 
 namespace dlcc::engine {
 namespace {
@@ -582,14 +583,11 @@ const char* StatusName(Ipopt::ApplicationReturnStatus status) {
 }  // namespace
 
 bool IpoptOptions::IsValid(std::string* why) const {
-  auto fail = [why](const char* message) {
-    if (why != nullptr) *why = message;
-    return false;
-  };
-  if (max_iterations < 1) return fail("max_iterations must be >= 1");
-  if (!(tolerance > 0.0)) return fail("tolerance must be > 0");
-  if (!(time_limit_s > 0.0)) return fail("time_limit_s must be > 0");
-  return true;
+  return OptionChecks(why)
+      .AtLeast("max_iterations", max_iterations, 1)
+      .Positive("tolerance", tolerance)
+      .Positive("time_limit_s", time_limit_s)
+      .ok();
 }
 
 IpoptResult SolveWithIpopt(const Model& model, const ConstraintSet& constraints,

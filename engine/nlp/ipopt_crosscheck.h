@@ -20,9 +20,10 @@
 #include <stop_token>
 #include <string>
 
-#include "engine/given_path/given_path.h"
 #include "engine/ilp/ilp.h"
 #include "engine/model/model.h"
+#include "engine/problem/constraints.h"
+#include "engine/problem/discrete_trajectory.h"
 
 namespace dlcc::engine {
 

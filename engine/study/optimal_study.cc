@@ -11,6 +11,7 @@
 
 #include "engine/dynamics/dynamics.h"
 #include "engine/lp/lp.h"
+#include "engine/util/option_checks.h"
 
 namespace dlcc::engine {
 
@@ -175,6 +176,23 @@ StartOutcome SolveStudyStart(const Model& model, const Task& task, const Constra
   return SolveStart(model, task, constraints, options,
                     StartIlpOptions(model, task, constraints, options), m_l_guess, index, stop,
                     progress);
+}
+
+bool OptimalStudyOptions::IsValid(std::string* why) const {
+  bool meshes = true;
+  for (const int mesh : mesh_study) meshes = meshes && mesh >= 2;
+  return OptionChecks(why)
+      .AtLeast("intervals", intervals, 2)
+      .Rule(!starts.empty(), "starts must not be empty")
+      .Positive("agreement_tolerance", agreement_tolerance)
+      .Positive("refine_tolerance", refine_tolerance)
+      .Rule(meshes, "mesh_study entries must be >= 2 intervals")
+      .Rule(mesh_study.empty() || refine, "mesh_study needs refine")
+      .Nested("ilp", ilp)
+      .Nested("ipopt", ipopt)
+      .Nested("verify_options", verify_options)
+      .Nested("refine_ilp", refine_ilp)
+      .ok();
 }
 
 OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,

@@ -60,6 +60,8 @@ struct OptimalStudyOptions {
   // A mesh study (needs refine): the best start solved again, Euler then refined, at each of
   // these numbers of set points, so a user sees how the DLCC converges with the mesh.
   std::vector<int> mesh_study;
+  // Every field and nested options struct, and the rules between them.
+  bool IsValid(std::string* why) const;
 };
 
 // One mesh of a mesh study: the Euler optimum and its refinement at `intervals` set points.
