@@ -43,7 +43,7 @@ if(DLCC_BUILD_TESTS)
   target_compile_definitions(reference_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
   gtest_discover_tests(reference_tests PROPERTIES LABELS "golden" DISCOVERY_TIMEOUT 60)
 
-  add_executable(optimal_tests optimal_study_test.cc)
+  add_executable(optimal_tests optimal_study_test.cc verify_examples_test.cc)
   target_link_libraries(optimal_tests PRIVATE dlcc_jobs GTest::gtest_main)
   target_compile_definitions(optimal_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
   gtest_discover_tests(optimal_tests PROPERTIES LABELS "golden" DISCOVERY_TIMEOUT 60)
@@ -55,15 +55,16 @@ if(DLCC_BUILD_TESTS)
   target_compile_definitions(corpus_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
   gtest_discover_tests(corpus_tests PROPERTIES LABELS "property" TIMEOUT 1200 DISCOVERY_TIMEOUT 60)
 
-  add_executable(nlp_tests ${PROJECT_SOURCE_DIR}/engine/nlp/ipopt_crosscheck_test.cc)
+  add_executable(nlp_tests ipopt_examples_test.cc)
   target_link_libraries(nlp_tests PRIVATE dlcc_jobs GTest::gtest_main)
   target_compile_definitions(nlp_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
   gtest_discover_tests(nlp_tests PROPERTIES LABELS "golden" DISCOVERY_TIMEOUT 60)
 
   add_executable(integrate_tests ${PROJECT_SOURCE_DIR}/engine/integrate/verify_test.cc
                                  ${PROJECT_SOURCE_DIR}/engine/integrate/transition_test.cc)
-  target_link_libraries(integrate_tests PRIVATE dlcc_jobs GTest::gtest_main)
-  target_compile_definitions(integrate_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
+  # Engine tests need the engine alone; tests on the shipped examples (which jobs/ decodes) are
+  # the cross-module ones above.
+  target_link_libraries(integrate_tests PRIVATE dlcc_engine GTest::gtest_main)
   gtest_discover_tests(integrate_tests PROPERTIES LABELS "property" DISCOVERY_TIMEOUT 60)
 
   # dlccd over real HTTP: each test starts the real daemon on port 0 with a temporary data dir.
