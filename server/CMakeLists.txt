@@ -25,6 +25,8 @@ add_library(dlcc_server
   metrics.cc
   views.cc
   http_api.cc
+  http_api_jobs.cc
+  http_api_studies.cc
   http_front.cc
   ${CMAKE_CURRENT_BINARY_DIR}/examples.cc
   ${example_sources}

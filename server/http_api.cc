@@ -14,6 +14,7 @@
 #include "engine/model/builders.h"
 #include "jobs/store/sqlite_job_store.h"
 #include "server/examples.h"
+#include "server/internal/http_context.h"
 #include "server/views.h"
 
 namespace dlcc::server {
@@ -22,42 +23,6 @@ namespace internal {
 // clients/dashboard/dist/dashboard.html, compiled in (server/CMakeLists.txt).
 extern const char* const kDashboardHtml;
 }  // namespace internal
-
-// One request as a handler sees it.
-struct HttpApi::Context {
-  const httplib::Request& request;
-  httplib::Response& response;
-  std::string request_id;
-  std::string route;        // template of the matched route
-  std::string token_name;   // who called, when auth is on
-  std::string Param(size_t k) const { return request.matches[k]; }
-
-  void Json(int status, const nlohmann::json& body) {
-    response.status = status;
-    response.set_content(DumpForHttp(body), "application/json");
-  }
-  void Problem(const ProblemDocument& problem) {
-    response.status = problem.status;
-    response.set_content(DumpForHttp(ProblemToJson(problem, request_id)), "application/problem+json");
-  }
-  void Problem(int status, std::string type, std::string title, std::string detail = {}) {
-    ProblemDocument p;
-    p.status = status;
-    p.type = std::move(type);
-    p.title = std::move(title);
-    p.detail = std::move(detail);
-    Problem(p);
-  }
-  void BadParameter(const std::string& name, const std::string& detail) {
-    ProblemDocument p;
-    p.status = 400;
-    p.type = "invalid-parameter";
-    p.title = "a query parameter or header is invalid";
-    p.detail = detail;
-    p.parameter = name;
-    Problem(p);
-  }
-};
 
 namespace {
 
@@ -72,13 +37,6 @@ bool SecretEquals(const std::string& a, const std::string& b) {
   return diff == 0;
 }
 
-bool IsPrintable(const std::string& text, size_t max) {
-  if (text.empty() || text.size() > max) return false;
-  for (const char c : text) {
-    if (c < 0x21 || c > 0x7e) return false;
-  }
-  return true;
-}
 
 // Path template "/v1/jobs/{id}/files/{name}" -> regex with a group per parameter.
 std::string TemplateToRegex(const std::string& path) {
@@ -107,6 +65,11 @@ int64_t DirectoryBytes(const std::filesystem::path& root) {
   return bytes;
 }
 
+
+}  // namespace
+
+namespace internal {
+
 std::optional<long long> ParseInteger(const std::string& text, long long lo, long long hi) {
   if (text.empty() || text.size() > 19) return std::nullopt;
   size_t used = 0;
@@ -120,7 +83,15 @@ std::optional<long long> ParseInteger(const std::string& text, long long lo, lon
   return value;
 }
 
-}  // namespace
+bool IsPrintable(const std::string& text, size_t max) {
+  if (text.empty() || text.size() > max) return false;
+  for (const char c : text) {
+    if (c < 0x21 || c > 0x7e) return false;
+  }
+  return true;
+}
+
+}  // namespace internal
 
 // Every route: the dispatch table, the 404/405 answers, the roles and `dlccd --print-routes`.
 const std::vector<HttpApi::RouteSpec>& HttpApi::Table() {
@@ -253,7 +224,7 @@ void HttpApi::Install(httplib::Server& server) {
 
 std::string HttpApi::RequestId(const httplib::Request& request) {
   std::string request_id = request.get_header_value("X-Request-Id");
-  if (!IsPrintable(request_id, 64)) {
+  if (!internal::IsPrintable(request_id, 64)) {
     request_id = "r" + std::to_string(std::chrono::duration_cast<std::chrono::microseconds>(
                                           std::chrono::system_clock::now().time_since_epoch())
                                           .count()) +
@@ -266,7 +237,7 @@ bool HttpApi::RefuseBeforeBody(const httplib::Request& request, httplib::Respons
   const std::string encoding = request.get_header_value("Content-Encoding");
   std::optional<long long> length;
   if (request.has_header("Content-Length")) {
-    length = ParseInteger(request.get_header_value("Content-Length"), 0, 999999999999999999LL);
+    length = internal::ParseInteger(request.get_header_value("Content-Length"), 0, 999999999999999999LL);
   }
   const bool encoded = request.has_header("Content-Encoding") && encoding != "identity";
   const bool too_long = length && *length > config_.max_body_bytes;
@@ -484,545 +455,6 @@ void HttpApi::Example(Context& c) {
     }
   }
   c.Problem(404, "unknown-example", "there is no such example", c.Param(1));
-}
-
-bool HttpApi::ReadSubmitParameters(Context& c, int* priority, std::optional<double>* time_limit_s,
-                                   std::string* idempotency_key) {
-  const std::string type = c.request.get_header_value("Content-Type");
-  const std::string media = type.substr(0, type.find(';'));
-  if (media != "application/json") {
-    c.Problem(415, "unsupported-media-type", "the body must be sent as application/json",
-              type.empty() ? "no Content-Type given" : "got " + type);
-    return false;
-  }
-  if (c.request.has_header("Idempotency-Key")) {
-    *idempotency_key = c.request.get_header_value("Idempotency-Key");
-    if (!IsPrintable(*idempotency_key, 200)) {
-      c.BadParameter("Idempotency-Key", "must be 1 to 200 printable ASCII characters");
-      return false;
-    }
-  }
-  for (const auto& [key, value] : c.request.params) {
-    if (key == "priority") {
-      auto p = ParseInteger(value, -100, 100);
-      if (!p) {
-        c.BadParameter("priority", "must be an integer from -100 to 100, got \"" + value + "\"");
-        return false;
-      }
-      *priority = static_cast<int>(*p);
-    } else if (key == "time_limit_s") {
-      char* end = nullptr;
-      const double t = std::strtod(value.c_str(), &end);
-      const double most = service_.options().max_time_limit_s;
-      if (value.empty() || end != value.c_str() + value.size() || !(t > 0 && t <= most)) {
-        std::ostringstream why;
-        why << "must be a number of seconds > 0 and <= " << most << ", got \"" << value << "\"";
-        c.BadParameter("time_limit_s", why.str());
-        return false;
-      }
-      *time_limit_s = t;
-    } else {
-      c.BadParameter(key, "is not a parameter of " + c.route + " (priority, time_limit_s)");
-      return false;
-    }
-  }
-  return true;
-}
-
-void HttpApi::SubmitJob(Context& c) {
-  jobs::SubmitRequest submit;
-  submit.body = c.request.body;
-  if (!ReadSubmitParameters(c, &submit.priority, &submit.time_limit_s, &submit.idempotency_key)) return;
-  const jobs::SubmitResult result = service_.Submit(submit);
-  using Kind = jobs::SubmitResult::Kind;
-  switch (result.kind) {
-    case Kind::kCreated:
-    case Kind::kExisting:
-      c.response.set_header("Location", "/v1/jobs/" + result.job.id);
-      if (result.kind == Kind::kExisting) c.response.set_header("Idempotent-Replayed", "true");
-      c.Json(201, JobToJson(result.job, nullptr));
-      return;
-    case Kind::kInvalid: {
-      ProblemDocument p;
-      p.status = 400;
-      p.type = "invalid-job";
-      p.title = "the job description is invalid";
-      p.detail = std::to_string(result.problems.size()) + " problem(s); each names the JSON pointer of the offending value";
-      p.problems = result.problems;
-      c.Problem(p);
-      return;
-    }
-    case Kind::kConflict:
-      c.Problem(409, "idempotency-conflict",
-                "the Idempotency-Key was used before with a different job",
-                "the original job is /v1/jobs/" + result.job.id);
-      return;
-    case Kind::kQueueFull:
-      c.response.set_header("Retry-After", "5");
-      c.Problem(429, "queue-full", "the queue is full; try again later",
-                std::to_string(service_.options().max_queued) + " jobs are queued");
-      return;
-    case Kind::kShuttingDown:
-      c.response.set_header("Retry-After", "10");
-      c.Problem(503, "shutting-down", "the daemon is shutting down; try again later");
-      return;
-  }
-}
-
-void HttpApi::ListJobs(Context& c) {
-  jobs::JobFilter filter;
-  filter.limit = std::min(50, config_.max_page_size);
-  for (const auto& [key, value] : c.request.params) {
-    if (key == "status") {
-      filter.status = jobs::ParseJobStatus(value);
-      if (!filter.status) {
-        return c.BadParameter("status", "must be queued, running, succeeded, failed or cancelled, got \"" + value + "\"");
-      }
-    } else if (key == "name") {
-      filter.name = value;
-    } else if (key == "sweep") {
-      filter.sweep_id = value;
-    } else if (key == "created_after" || key == "created_before") {
-      const std::optional<int64_t> ms = ParseTime(value);
-      if (!ms) return c.BadParameter(key, "must be an RFC 3339 date-time such as 2026-12-16T08:00:00Z, got \"" + value + "\"");
-      (key == "created_after" ? filter.created_from_ms : filter.created_to_ms) = *ms;
-    } else if (key == "limit") {
-      auto limit = ParseInteger(value, 1, config_.max_page_size);
-      if (!limit) {
-        return c.BadParameter("limit", "must be an integer from 1 to " + std::to_string(config_.max_page_size) + ", got \"" + value + "\"");
-      }
-      filter.limit = static_cast<int>(*limit);
-    } else if (key == "page_token") {
-      filter.before_seq = DecodePageToken(value);
-      if (!filter.before_seq) return c.BadParameter("page_token", "is not a token this server gave out");
-    } else {
-      return c.BadParameter(key, "is not a parameter of GET /v1/jobs (status, name, sweep, created_after, created_before, limit, page_token)");
-    }
-  }
-  const jobs::JobPage page = service_.List(filter);
-  nlohmann::json list = nlohmann::json::array();
-  for (const jobs::JobRecord& job : page.jobs) list.push_back(JobToJson(job, nullptr));
-  c.Json(200, {{"jobs", list},
-               {"next_page_token", page.next_before_seq ? nlohmann::json(EncodePageToken(*page.next_before_seq))
-                                                        : nlohmann::json(nullptr)}});
-}
-
-void HttpApi::GetJob(Context& c) {
-  const std::optional<jobs::JobView> view = service_.Get(c.Param(1));
-  if (!view) return c.Problem(404, "unknown-job", "there is no such job", c.Param(1));
-  c.Json(200, JobToJson(view->record, &view->progress));
-}
-
-void HttpApi::CancelJob(Context& c) {
-  const std::string id = c.Param(1);
-  const std::optional<jobs::JobView> before = service_.Get(id);
-  if (!before) return c.Problem(404, "unknown-job", "there is no such job", id);
-  if (before->record.status == jobs::JobStatus::kSucceeded || before->record.status == jobs::JobStatus::kFailed) {
-    return c.Problem(409, "already-finished", "the job has already finished",
-                     std::string("its status is ") + jobs::JobStatusName(before->record.status));
-  }
-  service_.Cancel(id);
-  const std::optional<jobs::JobView> after = service_.Get(id);
-  if (!after) return c.Problem(404, "unknown-job", "there is no such job", id);
-  // 202: a running job stops at its next check; 200: it is cancelled now.
-  c.Json(after->record.status == jobs::JobStatus::kCancelled ? 200 : 202,
-         JobToJson(after->record, &after->progress));
-}
-
-std::optional<jobs::JobView> HttpApi::SucceededJob(Context& c) {
-  std::optional<jobs::JobView> view = service_.Get(c.Param(1));
-  if (!view) {
-    c.Problem(404, "unknown-job", "there is no such job", c.Param(1));
-    return std::nullopt;
-  }
-  if (view->record.status != jobs::JobStatus::kSucceeded) {
-    const bool finished = jobs::IsFinished(view->record.status);
-    c.Problem(409, finished ? "no-result" : "not-finished",
-              finished ? "the job has no result" : "the job has not finished yet",
-              std::string("its status is ") + jobs::JobStatusName(view->record.status));
-    return std::nullopt;
-  }
-  return view;
-}
-
-void HttpApi::JobResult(Context& c) {
-  const std::optional<jobs::JobView> view = SucceededJob(c);
-  if (!view) return;
-  std::optional<std::string> text = service_.ReadResultFile(view->record, "result.json");
-  if (!text) return c.Problem(500, "missing-result", "the stored result file is missing");
-  c.response.status = 200;
-  c.response.set_content(std::move(*text), "application/json");
-}
-
-void HttpApi::JobFile(Context& c) {
-  const std::optional<jobs::JobView> view = SucceededJob(c);
-  if (!view) return;
-  const std::string name = c.Param(2);
-  // The name pattern has no '/'; names starting with '.' are temporary files, and the archive
-  // has its own route.
-  const bool servable = name.front() != '.' && (name.ends_with(".csv") || name.ends_with(".json"));
-  std::optional<std::string> text = servable ? service_.ReadResultFile(view->record, name) : std::nullopt;
-  if (!text) return c.Problem(404, "unknown-file", "the job has no such result file", name);
-  const bool csv = name.ends_with(".csv");
-  c.response.status = 200;
-  c.response.set_content(std::move(*text), csv ? "text/csv" : "application/json");
-}
-
-void HttpApi::JobArchive(Context& c) {
-  const std::optional<jobs::JobView> view = SucceededJob(c);
-  if (!view) return;
-  std::filesystem::path path;
-  try {
-    path = service_.ArchivePath(view->record);
-  } catch (const std::exception& e) {
-    log_->error("[{}] archive of {}: {}", c.request_id, view->record.id, e.what());
-    return c.Problem(507, "insufficient-storage", "the archive could not be written", e.what());
-  }
-  StreamFile(c, path, "dlcc-" + view->record.id + ".tar.gz");
-}
-
-void HttpApi::StreamFile(Context& c, const std::filesystem::path& path, const std::string& download_name) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return c.Problem(500, "missing-archive", "the archive cannot be read");
-  const off_t size = ::lseek(fd, 0, SEEK_END);
-  auto shared_fd = std::make_shared<int>(fd);
-  c.response.status = 200;
-  c.response.set_header("Content-Disposition", "attachment; filename=\"" + download_name + "\"");
-  c.response.set_content_provider(
-      static_cast<size_t>(size), "application/gzip",
-      [shared_fd](size_t offset, size_t length, httplib::DataSink& sink) {
-        char buffer[1 << 16];
-        const size_t want = std::min(length, sizeof buffer);
-        const ssize_t n = ::pread(*shared_fd, buffer, want, static_cast<off_t>(offset));
-        if (n <= 0) return false;
-        return sink.write(buffer, static_cast<size_t>(n));
-      },
-      [shared_fd](bool) { ::close(*shared_fd); });
-}
-
-void HttpApi::JobEvents(Context& c) {
-  const std::string id = c.Param(1);
-  std::optional<jobs::JobView> view = service_.Get(id);
-  if (!view) return c.Problem(404, "unknown-job", "there is no such job", id);
-  if (sse_streams_.fetch_add(1) >= config_.max_sse_streams) {
-    --sse_streams_;
-    c.response.set_header("Retry-After", "5");
-    return c.Problem(429, "too-many-streams", "too many event streams are open; try again later");
-  }
-  c.response.set_header("Cache-Control", "no-store");
-  c.response.set_header("X-Accel-Buffering", "no");
-  // State shared by the provider's calls: the last progress version and status sent.
-  struct Stream {
-    uint64_t seen = 0;
-    std::string last_status;
-    bool sent_first = false;
-    std::chrono::steady_clock::time_point last_write = std::chrono::steady_clock::now();
-  };
-  auto stream = std::make_shared<Stream>();
-  c.response.status = 200;
-  c.response.set_chunked_content_provider(
-      "text/event-stream",
-      [this, id, stream](size_t, httplib::DataSink& sink) {
-        auto send = [&](const char* event, const nlohmann::json& data) {
-          const std::string text = std::string("event: ") + event + "\ndata: " + DumpForHttp(data) + "\n\n";
-          stream->last_write = std::chrono::steady_clock::now();
-          return sink.write(text.data(), text.size());
-        };
-        for (;;) {
-          if (stopping_) {
-            sink.done();
-            return true;
-          }
-          // The job as it stands comes first, at once.
-          if (!stream->sent_first) {
-            std::optional<jobs::JobView> first = service_.Get(id);
-            if (!first) {
-              sink.done();
-              return true;
-            }
-            stream->sent_first = true;
-            stream->last_status = jobs::JobStatusName(first->record.status);
-            if (!send("status", JobToJson(first->record, &first->progress))) return false;
-            if (jobs::IsFinished(first->record.status)) {
-              if (!send("end", {{"id", id}, {"status", stream->last_status}})) return false;
-              sink.done();
-            }
-            return true;
-          }
-          std::optional<jobs::LiveProgress::Snapshot> live =
-              service_.WaitForProgress(id, stream->seen, std::chrono::milliseconds(500));
-          if (live && live->version != stream->seen) {
-            stream->seen = live->version;
-            if (!send("progress", {{"id", id}, {"status", "running"}, {"progress", live->progress}})) return false;
-            return true;
-          }
-          std::optional<jobs::JobView> now = service_.Get(id);
-          if (!now) {
-            sink.done();
-            return true;
-          }
-          const std::string status = jobs::JobStatusName(now->record.status);
-          if (!stream->sent_first || status != stream->last_status) {
-            stream->sent_first = true;
-            stream->last_status = status;
-            if (!send("status", JobToJson(now->record, &now->progress))) return false;
-          }
-          if (jobs::IsFinished(now->record.status)) {
-            if (!send("end", {{"id", id}, {"status", status}})) return false;
-            sink.done();
-            return true;
-          }
-          if (std::chrono::steady_clock::now() - stream->last_write > std::chrono::seconds(15)) {
-            const std::string ping = ": keep-alive\n\n";
-            stream->last_write = std::chrono::steady_clock::now();
-            if (!sink.write(ping.data(), ping.size())) return false;
-            return true;
-          }
-        }
-      },
-      [this](bool) { --sse_streams_; });
-}
-
-void HttpApi::SubmitSweep(Context& c) {
-  jobs::SweepSubmitRequest submit;
-  submit.body = c.request.body;
-  if (!ReadSubmitParameters(c, &submit.priority, &submit.time_limit_s, &submit.idempotency_key)) return;
-  const jobs::SweepSubmitResult result = service_.SubmitSweep(submit);
-  using Kind = jobs::SubmitResult::Kind;
-  switch (result.kind) {
-    case Kind::kCreated:
-    case Kind::kExisting:
-      c.response.set_header("Location", "/v1/sweeps/" + result.sweep.id);
-      if (result.kind == Kind::kExisting) c.response.set_header("Idempotent-Replayed", "true");
-      c.Json(201, SweepToJson(result.sweep));
-      return;
-    case Kind::kInvalid: {
-      ProblemDocument p;
-      p.status = 400;
-      p.type = "invalid-sweep";
-      p.title = "the sweep is invalid; nothing was stored";
-      p.detail = std::to_string(result.problems.size()) +
-                 " problem(s); a problem of a generated job names its job_index, its parameter "
-                 "values and the pointer into the sweep that produced it";
-      p.problems_json = jobs::SweepProblemsToJson(result.problems);
-      c.Problem(p);
-      return;
-    }
-    case Kind::kConflict:
-      c.Problem(409, "idempotency-conflict", "the Idempotency-Key was used before with a different sweep",
-                "the original sweep is /v1/sweeps/" + result.sweep.id);
-      return;
-    case Kind::kQueueFull:
-      c.response.set_header("Retry-After", "30");
-      c.Problem(429, "queue-full", "the queue has no room for this sweep's jobs; try again later",
-                "at most " + std::to_string(service_.options().max_queued) + " jobs may be queued");
-      return;
-    case Kind::kShuttingDown:
-      c.response.set_header("Retry-After", "10");
-      c.Problem(503, "shutting-down", "the daemon is shutting down; try again later");
-      return;
-  }
-}
-
-void HttpApi::ListSweeps(Context& c) {
-  jobs::SweepFilter filter;
-  filter.limit = std::min(50, config_.max_page_size);
-  for (const auto& [key, value] : c.request.params) {
-    if (key == "schedule") {
-      filter.schedule_id = value;
-    } else if (key == "limit") {
-      auto limit = ParseInteger(value, 1, config_.max_page_size);
-      if (!limit) return c.BadParameter("limit", "must be an integer from 1 to " + std::to_string(config_.max_page_size));
-      filter.limit = static_cast<int>(*limit);
-    } else if (key == "page_token") {
-      filter.before_seq = DecodePageToken(value);
-      if (!filter.before_seq) return c.BadParameter("page_token", "is not a token this server gave out");
-    } else {
-      return c.BadParameter(key, "is not a parameter of GET /v1/sweeps (schedule, limit, page_token)");
-    }
-  }
-  const jobs::SweepPage page = service_.ListSweeps(filter);
-  nlohmann::json list = nlohmann::json::array();
-  for (const jobs::SweepRecord& sweep : page.sweeps) list.push_back(SweepToJson(sweep));
-  c.Json(200, {{"sweeps", list},
-               {"next_page_token", page.next_before_seq ? nlohmann::json(EncodePageToken(*page.next_before_seq))
-                                                        : nlohmann::json(nullptr)}});
-}
-
-void HttpApi::GetSweep(Context& c) {
-  const std::optional<jobs::SweepRecord> sweep = service_.GetSweep(c.Param(1));
-  if (!sweep) return c.Problem(404, "unknown-sweep", "there is no such sweep", c.Param(1));
-  c.Json(200, SweepToJson(*sweep));
-}
-
-void HttpApi::CancelSweep(Context& c) {
-  const std::optional<jobs::SweepRecord> before = service_.GetSweep(c.Param(1));
-  if (!before) return c.Problem(404, "unknown-sweep", "there is no such sweep", c.Param(1));
-  if (before->finished_ms) {
-    return c.Problem(409, "already-finished", "the sweep has already finished",
-                     "its status is " + SweepStatus(*before));
-  }
-  const std::optional<jobs::SweepRecord> after = service_.CancelSweep(c.Param(1));
-  if (!after) return c.Problem(404, "unknown-sweep", "there is no such sweep", c.Param(1));
-  c.Json(after->finished_ms ? 200 : 202, SweepToJson(*after));
-}
-
-void HttpApi::SweepSummary(Context& c) {
-  const std::optional<jobs::SweepRecord> sweep = service_.GetSweep(c.Param(1));
-  if (!sweep) return c.Problem(404, "unknown-sweep", "there is no such sweep", c.Param(1));
-  std::string format = "json";
-  for (const auto& [key, value] : c.request.params) {
-    if (key != "format" || (value != "json" && value != "csv")) {
-      return c.BadParameter(key, "the only parameter is format=json|csv");
-    }
-    format = value;
-  }
-  if (!c.request.has_param("format") && c.request.get_header_value("Accept").find("text/csv") != std::string::npos) {
-    format = "csv";
-  }
-  const nlohmann::json summary = service_.SweepSummary(*sweep);
-  if (format == "csv") {
-    c.response.status = 200;
-    c.response.set_content(jobs::JobService::SweepSummaryCsv(summary), "text/csv");
-    return;
-  }
-  nlohmann::json out = summary;
-  out["status"] = SweepStatus(*sweep);
-  c.Json(200, out);
-}
-
-void HttpApi::SweepArchive(Context& c) {
-  const std::optional<jobs::SweepRecord> sweep = service_.GetSweep(c.Param(1));
-  if (!sweep) return c.Problem(404, "unknown-sweep", "there is no such sweep", c.Param(1));
-  if (!sweep->finished_ms) {
-    return c.Problem(409, "not-finished", "the sweep has not finished yet",
-                     "its status is " + SweepStatus(*sweep));
-  }
-  std::filesystem::path path;
-  try {
-    path = service_.SweepArchivePath(*sweep);
-  } catch (const std::exception& e) {
-    log_->error("[{}] archive of sweep {}: {}", c.request_id, sweep->id, e.what());
-    return c.Problem(507, "insufficient-storage", "the archive could not be written", e.what());
-  }
-  StreamFile(c, path, "dlcc-sweep-" + sweep->id + ".tar.gz");
-}
-
-void HttpApi::InvalidBody(Context& c, const std::string& what,
-                          const std::vector<jobs::SweepProblem>& problems) {
-  ProblemDocument p;
-  p.status = 400;
-  p.type = "invalid-" + what;
-  p.title = "the " + what + " is invalid; nothing was stored";
-  p.detail = std::to_string(problems.size()) + " problem(s); each names the JSON pointer of the offending value";
-  p.problems_json = jobs::SweepProblemsToJson(problems);
-  c.Problem(p);
-}
-
-void HttpApi::CreateSchedule(Context& c) {
-  if (!c.request.params.empty()) {
-    return c.BadParameter(c.request.params.begin()->first, "POST /v1/schedules takes no query parameters");
-  }
-  int priority = 0;
-  std::optional<double> time_limit;
-  std::string key;
-  if (!ReadSubmitParameters(c, &priority, &time_limit, &key)) return;
-  if (const int depth = jobs::JsonNestingDepth(c.request.body); depth > service_.options().max_nesting) {
-    return InvalidBody(c, "schedule", {{{"", "too_deep", "JSON nesting is too deep: " + std::to_string(depth)}, -1, nullptr}});
-  }
-  const jobs::Scheduler::Change change = scheduler_.Create(c.request.body, key);
-  using Kind = jobs::SubmitResult::Kind;
-  if (change.kind == Kind::kInvalid) return InvalidBody(c, "schedule", change.problems);
-  if (change.kind == Kind::kConflict) {
-    return c.Problem(409, "idempotency-conflict", "the Idempotency-Key was used before with a different schedule",
-                     "the original schedule is /v1/schedules/" + change.schedule.id);
-  }
-  c.response.set_header("Location", "/v1/schedules/" + change.schedule.id);
-  if (change.kind == Kind::kExisting) c.response.set_header("Idempotent-Replayed", "true");
-  c.Json(201, ScheduleToJson(change.schedule, scheduler_.NextFireMs(change.schedule)));
-}
-
-void HttpApi::ListSchedules(Context& c) {
-  std::optional<int64_t> before;
-  int limit = std::min(50, config_.max_page_size);
-  for (const auto& [key, value] : c.request.params) {
-    if (key == "limit") {
-      auto l = ParseInteger(value, 1, config_.max_page_size);
-      if (!l) return c.BadParameter("limit", "must be an integer from 1 to " + std::to_string(config_.max_page_size));
-      limit = static_cast<int>(*l);
-    } else if (key == "page_token") {
-      before = DecodePageToken(value);
-      if (!before) return c.BadParameter("page_token", "is not a token this server gave out");
-    } else {
-      return c.BadParameter(key, "is not a parameter of GET /v1/schedules (limit, page_token)");
-    }
-  }
-  std::vector<jobs::ScheduleRecord> page = scheduler_.List(before, limit + 1);
-  nlohmann::json next = nullptr;
-  if (static_cast<int>(page.size()) > limit) {
-    page.pop_back();
-    next = EncodePageToken(page.back().seq);
-  }
-  nlohmann::json list = nlohmann::json::array();
-  for (const jobs::ScheduleRecord& s : page) list.push_back(ScheduleToJson(s, scheduler_.NextFireMs(s)));
-  c.Json(200, {{"schedules", list}, {"next_page_token", next}});
-}
-
-void HttpApi::GetSchedule(Context& c) {
-  const std::optional<jobs::ScheduleRecord> s = scheduler_.Get(c.Param(1));
-  if (!s) return c.Problem(404, "unknown-schedule", "there is no such schedule", c.Param(1));
-  c.Json(200, ScheduleToJson(*s, scheduler_.NextFireMs(*s)));
-}
-
-void HttpApi::PatchSchedule(Context& c) {
-  const std::string type = c.request.get_header_value("Content-Type");
-  const std::string media = type.substr(0, type.find(';'));
-  if (media != "application/json" && media != "application/merge-patch+json") {
-    return c.Problem(415, "unsupported-media-type",
-                     "a PATCH must be sent as application/merge-patch+json or application/json",
-                     type.empty() ? "no Content-Type given" : "got " + type);
-  }
-  if (jobs::JsonNestingDepth(c.request.body) > service_.options().max_nesting) {
-    return InvalidBody(c, "schedule", {{{"", "too_deep", "JSON nesting is too deep"}, -1, nullptr}});
-  }
-  const std::optional<jobs::Scheduler::Change> change = scheduler_.Patch(c.Param(1), c.request.body);
-  if (!change) return c.Problem(404, "unknown-schedule", "there is no such schedule", c.Param(1));
-  if (change->kind == jobs::SubmitResult::Kind::kInvalid) return InvalidBody(c, "schedule", change->problems);
-  c.Json(200, ScheduleToJson(change->schedule, scheduler_.NextFireMs(change->schedule)));
-}
-
-void HttpApi::DeleteSchedule(Context& c) {
-  if (!scheduler_.Delete(c.Param(1))) return c.Problem(404, "unknown-schedule", "there is no such schedule", c.Param(1));
-  c.response.status = 204;
-}
-
-void HttpApi::TriggerSchedule(Context& c) {
-  const std::optional<jobs::ScheduleRecord> s = scheduler_.Get(c.Param(1));
-  if (!s) return c.Problem(404, "unknown-schedule", "there is no such schedule", c.Param(1));
-  const std::optional<jobs::ScheduleRun> run = scheduler_.Trigger(c.Param(1));
-  if (!run) return c.Problem(409, "not-triggered", "the schedule could not be triggered now; try again");
-  c.Json(run->outcome == "started" ? 201 : 200, ScheduleRunToJson(*run));
-}
-
-void HttpApi::ScheduleRuns(Context& c) {
-  const std::optional<jobs::ScheduleRecord> s = scheduler_.Get(c.Param(1));
-  if (!s) return c.Problem(404, "unknown-schedule", "there is no such schedule", c.Param(1));
-  int limit = 100;
-  for (const auto& [key, value] : c.request.params) {
-    auto l = key == "limit" ? ParseInteger(value, 1, 10000) : std::nullopt;
-    if (!l) return c.BadParameter(key, "the only parameter is limit (1 to 10000)");
-    limit = static_cast<int>(*l);
-  }
-  nlohmann::json runs = nlohmann::json::array();
-  for (const jobs::ScheduleRun& run : scheduler_.Runs(c.Param(1), limit)) runs.push_back(ScheduleRunToJson(run));
-  c.Json(200, {{"schedule_id", c.Param(1)}, {"runs", runs}});
-}
-
-void HttpApi::ScheduleTrend(Context& c) {
-  const std::optional<jobs::ScheduleRecord> s = scheduler_.Get(c.Param(1));
-  if (!s) return c.Problem(404, "unknown-schedule", "there is no such schedule", c.Param(1));
-  if (!c.request.params.empty()) return c.BadParameter(c.request.params.begin()->first, "the trend takes no parameters");
-  c.Json(200, scheduler_.Trend(c.Param(1)));
 }
 
 }  // namespace dlcc::server

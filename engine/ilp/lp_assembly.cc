@@ -453,18 +453,8 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* mar
 }
 
 std::vector<double> IlpSolver::PrimaryValues() const {
-  const int m = layout_.m, n = layout_.n;
   std::vector<double> x(layout_.size());
-  x[layout_.Mass()] = x_.m_l;
-  for (int j = 0; j < m; ++j) {
-    for (int i = 0; i < n; ++i) x[layout_.Tau(j, i)] = x_.tau[j][i];
-  }
-  for (int j = 1; j <= m; ++j) {
-    for (int i = 0; i < n; ++i) {
-      x[layout_.Q(j, i)] = x_.q[j][i];
-      x[layout_.Qd(j, i)] = x_.qd[j][i];
-    }
-  }
+  layout_.Pack(x_, x.data());
   return x;
 }
 
@@ -554,24 +544,16 @@ Eigen::SparseMatrix<double> IlpSolver::Curvature(const LpSolution& solution, con
 
 DiscreteTrajectory IlpSolver::Extract(const std::vector<double>& x) const {
   DiscreteTrajectory t = x_;
-  const int m = layout_.m, n = layout_.n;
-  t.m_l = x[layout_.Mass()];
-  for (int j = 0; j < m; ++j) {
-    for (int i = 0; i < n; ++i) t.tau[j][i] = x[layout_.Tau(j, i)];
-  }
-  if (options_.assembly == Assembly::kCondensed) {
+  const bool condensed = options_.assembly == Assembly::kCondensed;
+  layout_.Unpack(x.data(), /*states=*/!condensed, &t);
+  if (condensed) {
+    // The states are not columns: the unrolled affine map of the payload and the torques.
+    const int m = layout_.m, n = layout_.n;
     const Eigen::Map<const Eigen::VectorXd> decision(x.data(), 1 + m * n);
     for (int j = 1; j <= m; ++j) {
       const Eigen::VectorXd state = P_[j] + G_[j] * decision;
       t.q[j] = state.head(n);
       t.qd[j] = state.tail(n);
-    }
-    return t;
-  }
-  for (int j = 1; j <= m; ++j) {
-    for (int i = 0; i < n; ++i) {
-      t.q[j][i] = x[layout_.Q(j, i)];
-      t.qd[j][i] = x[layout_.Qd(j, i)];
     }
   }
   return t;

@@ -265,18 +265,8 @@ class CrosscheckNlp : public Ipopt::TNLP {
   // The last iterate as a trajectory; false when Ipopt returned none.
   bool Solution(DiscreteTrajectory* out) const {
     if (static_cast<int>(solution_.size()) != layout_.size()) return false;
-    const int m = layout_.m, n = layout_.n;
     *out = start_;
-    out->m_l = solution_[layout_.Mass()];
-    for (int j = 0; j < m; ++j) {
-      for (int i = 0; i < n; ++i) out->tau[j][i] = solution_[layout_.Tau(j, i)];
-    }
-    for (int j = 1; j <= m; ++j) {
-      for (int i = 0; i < n; ++i) {
-        out->q[j][i] = solution_[layout_.Q(j, i)];
-        out->qd[j][i] = solution_[layout_.Qd(j, i)];
-      }
-    }
+    layout_.Unpack(solution_.data(), /*states=*/true, out);
     return true;
   }
 
@@ -296,19 +286,7 @@ class CrosscheckNlp : public Ipopt::TNLP {
     return std::all_of(v, v + count, [](double a) { return std::isfinite(a); });
   }
 
-  void StartVector(double* x) const {
-    const int m = layout_.m, n = layout_.n;
-    x[layout_.Mass()] = start_.m_l;
-    for (int j = 0; j < m; ++j) {
-      for (int i = 0; i < n; ++i) x[layout_.Tau(j, i)] = start_.tau[j][i];
-    }
-    for (int j = 1; j <= m; ++j) {
-      for (int i = 0; i < n; ++i) {
-        x[layout_.Q(j, i)] = start_.q[j][i];
-        x[layout_.Qd(j, i)] = start_.qd[j][i];
-      }
-    }
-  }
+  void StartVector(double* x) const { layout_.Pack(start_, x); }
 
   // Evaluates f (and the ZMP terms) at every node for x, with derivatives when asked; cached
   // per point, so eval_g and eval_jac_g at the same x evaluate the dynamics once.

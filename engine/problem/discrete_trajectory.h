@@ -28,6 +28,32 @@ struct SparseColumns {
   int Q(int j, int i) const { return 1 + m * n + (j - 1) * 2 * n + i; }   // j in [1, m]
   int Qd(int j, int i) const { return Q(j, i) + n; }
   int size() const { return 1 + 3 * m * n; }
+  // t's values into x (size() entries).
+  void Pack(const DiscreteTrajectory& t, double* x) const {
+    x[Mass()] = t.m_l;
+    for (int j = 0; j < m; ++j) {
+      for (int i = 0; i < n; ++i) x[Tau(j, i)] = t.tau[j][i];
+    }
+    for (int j = 1; j <= m; ++j) {
+      for (int i = 0; i < n; ++i) {
+        x[Q(j, i)] = t.q[j][i];
+        x[Qd(j, i)] = t.qd[j][i];
+      }
+    }
+  }
+  // x's payload and torques into *t; with states, its nodes 1..m too (node 0 stays: it is fixed).
+  void Unpack(const double* x, bool states, DiscreteTrajectory* t) const {
+    t->m_l = x[Mass()];
+    for (int j = 0; j < m; ++j) {
+      for (int i = 0; i < n; ++i) t->tau[j][i] = x[Tau(j, i)];
+    }
+    for (int j = 1; j <= m && states; ++j) {
+      for (int i = 0; i < n; ++i) {
+        t->q[j][i] = x[Q(j, i)];
+        t->qd[j][i] = x[Qd(j, i)];
+      }
+    }
+  }
 };
 
 }  // namespace dlcc::engine
