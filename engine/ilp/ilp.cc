@@ -71,6 +71,12 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
   // (it did, and the next trial failed again: the radius cycled r, 2r, 4r, r/2 on the 6-joint
   // arm, a rejected LP every third or fourth); each capped growth doubles it, so it ages out.
   double failed_radius = kInf;
+  // SLQP: the payload has stopped moving at a certified optimum but the defect is still open. The
+  // next steps only restore feasibility: the LP's step in a box about the defect's size, without
+  // the QP's (which on a non-unique optimum walks along the optimal face, each long step reopening
+  // the defect it was to close: the 6-joint arm at m = 160 ran into the iteration limit so, its m_l
+  // certified for the last 8 LPs).
+  bool restoring = false;
   for (int iteration = 1;; ++iteration) {
     if (stop.stop_requested()) {
       result.status = IlpStatus::kCancelled;
@@ -188,7 +194,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     // else the LP's step (or its correction). The QP only where it can help: where the trust box
     // binds (record.kkt_residual > 0; otherwise the LP's optimum is a vertex of the linearisation
     // and its step already converges fast).
-    if (SecondOrderApplies() && record.kkt_residual > 0.0) {
+    if (SecondOrderApplies() && record.kkt_residual > 0.0 && !restoring) {
       const WorkingSet* w = working_set();
       qp.curvature = Curvature(solution, curved);  // read by Step() only
       const QpStep step = w->Step();
@@ -287,6 +293,8 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
       result.stopped_by = "stationary_m_l";
       break;
     }
+    restoring = SecondOrderApplies() && stationary >= 1 && certified && !small_defect;
+    if (restoring) radius = std::max(std::min(radius, 10.0 * defect), 10.0 * kMinTrustRadius);
     if (!small_defect && (small_step || stationary >= 3)) {
       // The LP cannot close the defect at this penalty: weigh the slacks more.
       if (penalty >= kMaxPenalty) {
