@@ -106,6 +106,32 @@ paths:
         "500":
           $ref: "#/components/responses/Internal"
 
+  /openapi.yaml:
+    parameters:
+      - $ref: "#/components/parameters/RequestId"
+    get:
+      operationId: getOpenApi
+      tags: [health]
+      summary: This document
+      description: |
+        The OpenAPI 3.1 description of this server's API, the document this text is part of,
+        as YAML (compiled into dlccd, so it always describes the daemon that serves it). Needs no
+        token even when authentication is on.
+      x-dlcc-role: public
+      security: []
+      responses:
+        "200":
+          description: The document.
+          headers:
+            X-Request-Id:
+              $ref: "#/components/headers/XRequestId"
+          content:
+            application/yaml:
+              schema:
+                type: string
+        "500":
+          $ref: "#/components/responses/Internal"
+
   /healthz:
     parameters:
       - $ref: "#/components/parameters/RequestId"
@@ -1897,8 +1923,8 @@ components:
           jobs and sweeps; creating, changing, triggering and deleting schedules;
         * `admin`: everything (no route of v1 needs more than `submit` yet).
 
-        Each operation names the role it needs in `x-dlcc-role`; `public` routes (`/healthz`,
-        `/readyz`) never need a token. A missing or unknown token is 401 `unauthorized` (with
+        Each operation names the role it needs in `x-dlcc-role`; `public` routes (`/`, `/healthz`,
+        `/readyz`, `/openapi.yaml`) never need a token. A missing or unknown token is 401 `unauthorized` (with
         `WWW-Authenticate: Bearer realm="dlcc"`), a token whose role is too low 403 `forbidden`.
 
         With no tokens configured, authentication is off and no route needs a token; the daemon

@@ -18,6 +18,9 @@ endforeach()
 # The web dashboard served at `/`, built from clients/dashboard at configure time (top level).
 dlcc_embed_text(${DLCC_DASHBOARD_DIST}/dashboard.html
   dlcc::server::internal kDashboardHtml dashboard_cc)
+# The API's own description, served at /openapi.yaml.
+dlcc_embed_text(${PROJECT_SOURCE_DIR}/schemas/openapi.yaml
+  dlcc::server::internal kOpenApiYaml openapi_cc)
 configure_file(examples.cc.in ${CMAKE_CURRENT_BINARY_DIR}/examples.cc @ONLY)
 
 add_library(dlcc_server
@@ -31,6 +34,7 @@ add_library(dlcc_server
   ${CMAKE_CURRENT_BINARY_DIR}/examples.cc
   ${example_sources}
   ${dashboard_cc}
+  ${openapi_cc}
 )
 target_include_directories(dlcc_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(dlcc_server PUBLIC ${HTTPLIB_CFLAGS_OTHER})

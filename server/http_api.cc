@@ -20,8 +20,9 @@
 namespace dlcc::server {
 
 namespace internal {
-// clients/dashboard/dist/dashboard.html, compiled in (server/CMakeLists.txt).
+// clients/dashboard/dist/dashboard.html and schemas/openapi.yaml, compiled in (server/CMakeLists.txt).
 extern const char* const kDashboardHtml;
+extern const char* const kOpenApiYaml;
 }  // namespace internal
 
 namespace {
@@ -100,6 +101,7 @@ const std::vector<HttpApi::RouteSpec>& HttpApi::Table() {
       {"GET", "/", false, R::kRead, &HttpApi::Dashboard},
       {"GET", "/healthz", false, R::kRead, &HttpApi::Health},
       {"GET", "/readyz", false, R::kRead, &HttpApi::Ready},
+      {"GET", "/openapi.yaml", false, R::kRead, &HttpApi::OpenApi},
       {"GET", "/metrics", true, R::kRead, &HttpApi::MetricsText},
       {"GET", "/v1/capabilities", true, R::kRead, &HttpApi::Capabilities},
       {"GET", "/v1/presets", true, R::kRead, &HttpApi::Presets},
@@ -354,6 +356,11 @@ void HttpApi::Dashboard(Context& c) {
   c.response.set_header("X-Content-Type-Options", "nosniff");
   c.response.set_header("X-Frame-Options", "DENY");
   c.response.set_content(internal::kDashboardHtml, "text/html; charset=utf-8");
+}
+
+void HttpApi::OpenApi(Context& c) {
+  c.response.status = 200;
+  c.response.set_content(internal::kOpenApiYaml, "application/yaml; charset=utf-8");
 }
 
 void HttpApi::Health(Context& c) { c.Json(200, {{"status", "ok"}}); }

@@ -84,6 +84,7 @@ class HttpApi {
   // Handlers.
   void Dashboard(Context& c);
   void Health(Context& c);
+  void OpenApi(Context& c);
   void Ready(Context& c);
   void MetricsText(Context& c);
   void Capabilities(Context& c);

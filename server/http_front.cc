@@ -267,6 +267,15 @@ class FrontServer::Front {
         expect = true;
       }
     }
+    if (!length && !chunked && !bad_length) {
+      // No Content-Length and no Transfer-Encoding: a request's body is then empty (RFC 9112
+      // section 6.3), but cpp-httplib reads a POST's body until the connection closes, so a
+      // bodiless `curl -X POST .../cancel` waited for the read timeout and got a 400. Say so.
+      const std::string line = body_start - end == 2 ? "Content-Length: 0\r\n" : "Content-Length: 0\n";
+      c.buffer.insert(end, line);
+      body_start += line.size();
+      length = 0;
+    }
     const size_t body = length.value_or(0);
     c.request_end = body_start + body;
     if (chunked || bad_length) {
@@ -277,7 +286,7 @@ class FrontServer::Front {
     }
     // An early answer is coming (100 Continue, or 413 over max_body_bytes): hand over now.
     if (expect || body > server_.payload_max_length_) return true;
-    return data.size() >= c.request_end;
+    return c.buffer.size() >= c.request_end;
   }
 
   void ToReady(std::unique_ptr<Connection> c) {

@@ -117,6 +117,62 @@ class DaemonCase(unittest.TestCase):
                          "5xx answers counted in /metrics")
 
 
+# ----------------------------------------------------------------------------- bodiless POST
+
+
+def read_answer(sock: socket.socket) -> tuple:
+    """One HTTP answer on a raw socket: (status, body), by its Content-Length."""
+    data = b""
+    while b"\r\n\r\n" not in data:
+        chunk = sock.recv(65536)
+        if not chunk:
+            break
+        data += chunk
+    head, _, body = data.partition(b"\r\n\r\n")
+    lines = head.decode("latin-1").split("\r\n")
+    length = 0
+    for line in lines[1:]:
+        name, _, value = line.partition(":")
+        if name.strip().lower() == "content-length":
+            length = int(value.strip())
+    while len(body) < length:
+        chunk = sock.recv(65536)
+        if not chunk:
+            break
+        body += chunk
+    return int(lines[0].split()[1]), body[:length]
+
+
+class BodilessPostTest(DaemonCase):
+    """`curl -X POST .../cancel` sends neither Content-Length nor a body (the README's cancel
+    command). That is an empty body (RFC 9112 section 6.3): the route answers at once, and the
+    kept-alive connection serves the next request. (It used to wait for a body until the read
+    timeout and answer 400 "the request is malformed".)"""
+
+    WORKERS = 1
+
+    def test_cancel_and_trigger_without_content_length(self) -> None:
+        job_id = harness.submit(self.port, slow_job()).json()["id"]
+        wait_status(self.port, job_id, ("running",), HANG_GUARD_S)
+        sock = socket.create_connection(("127.0.0.1", self.port), timeout=HANG_GUARD_S)
+        try:
+            sock.sendall(f"POST /v1/jobs/{job_id}/cancel HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n".encode())
+            status, body = read_answer(sock)
+            self.assertIn(status, (200, 202), body)
+            # The same connection, next request: nothing was left waiting for a body.
+            sock.sendall(b"POST /v1/schedules/nosuchsched/trigger HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
+            status, body = read_answer(sock)
+            self.assertEqual(status, 404, body)
+            self.assertEqual(json.loads(body)["type"], "https://dlcc.dev/problems/unknown-schedule")
+            sock.sendall(b"GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
+            self.assertEqual(read_answer(sock)[0], 200)
+        finally:
+            sock.close()
+        self.assertEqual(wait_status(self.port, job_id, ("cancelled",), HANG_GUARD_S)["status"], "cancelled")
+        self.assertServing()
+        self.assertNo5xx()
+
+
 # ----------------------------------------------------------------------------- (a) slow loris
 
 

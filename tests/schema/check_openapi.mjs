@@ -705,6 +705,11 @@ async function mainScenario(api) {
   const page = await api.call("GET /", { expect: [200] });
   if (page.status === 200 && !/<html/i.test(page.text)) fail("GET /", "not an HTML page");
   await api.call("GET /healthz", { expect: [200] });
+  // The served description is this very document.
+  const served = await api.call("GET /openapi.yaml", { expect: [200] });
+  if (served.status === 200 && served.text !== readFileSync(docPath, "utf8")) {
+    fail("GET /openapi.yaml", "differs from schemas/openapi.yaml");
+  }
   await api.call("GET /readyz", { expect: [200] });
   const metrics = await api.call("GET /metrics", { expect: [200] });
   if (metrics.status === 200 && !/^dlcc_jobs\{status="queued"\} \d+$/m.test(metrics.text)) {

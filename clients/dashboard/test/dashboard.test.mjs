@@ -258,6 +258,14 @@ async function testDashboard(daemon, server) {
   await page.waitForSelector('table.jobs');
   check((await page.textContent('main')).includes('No jobs yet'), 'jobs page lists no jobs at first');
 
+  // The header links the API's description, which the daemon serves: the repository's own.
+  const apiHref = await page.getAttribute('#nav a[href="/openapi.yaml"]', 'href');
+  check(apiHref === '/openapi.yaml', 'the header links the OpenAPI document', apiHref);
+  const openapi = await fetch(`${daemon}/openapi.yaml`);
+  const openapiText = await openapi.text();
+  check(openapi.status === 200 && openapiText === readFileSync(join(root, '..', '..', 'schemas', 'openapi.yaml'), 'utf8'),
+    'GET /openapi.yaml serves schemas/openapi.yaml', openapi.status);
+
   // Submit the arm2-line example through the form.
   await go('#/submit');
   await page.waitForSelector('#example option[value="arm2-line"]', { state: 'attached' });
