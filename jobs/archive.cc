@@ -61,8 +61,14 @@ std::string DescribeResultFile(const std::string& name) {
        "the given path sampled in time: t, joint angles, velocities, accelerations, jerks, "
        "torques with their speed-dependent bounds, ZMP with its bounds, end-effector position"},
       {"optimal_trajectory.csv",
-       "the best start's optimal trajectory on the Euler grid: t, q, q', tau per joint with "
-       "bounds, ZMP, end-effector position"},
+       "the best start's optimal trajectory on the Euler grid, a row per node: t; q, q' per "
+       "joint; of the interval from that node q'', tau with its torque-speed bounds and the mean "
+       "jerk per joint; with a support the ground force, the ZMP (empty where the ground would "
+       "pull) and its bounds; the end-effector position. The last node has no interval: those "
+       "cells are empty"},
+      {"refined_trajectory.csv",
+       "the refined optimum (the headline when verified), the same columns as "
+       "optimal_trajectory.csv on the continuous model's grid"},
       {"optimal_history.csv", "the ILP's iteration history of every start: DLCC, step, defect"},
       {"README.txt", "this file"},
       {"report.html",

@@ -58,7 +58,10 @@ JobRun RunJob(const Job& job, const engine::Executor& executor, std::stop_token 
   run.result = ResultToJson(job, given, study, timings);
   run.files.push_back({"given_path_series.csv", GivenPathSeriesCsv(job, given)});
   if (study != nullptr) {
-    run.files.push_back({"optimal_trajectory.csv", OptimalTrajectoryCsv(job, *study)});
+    if (study->best >= 0) {
+      run.files.push_back({"optimal_trajectory.csv", TrajectoryCsv(job, study->starts[study->best].result.trajectory)});
+    }
+    if (study->refined) run.files.push_back({"refined_trajectory.csv", TrajectoryCsv(job, study->refined->result.trajectory)});
     run.files.push_back({"optimal_history.csv", OptimalHistoryCsv(*study)});
   }
   return run;

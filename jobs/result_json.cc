@@ -364,34 +364,41 @@ json CrosscheckToJson(const engine::OptimalStudyResult& study) {
   return out;
 }
 
-std::string OptimalTrajectoryCsv(const Job& job, const engine::OptimalStudyResult& study) {
-  std::ostringstream csv;
-  if (study.best < 0) return "";
-  const engine::DiscreteTrajectory& t = study.starts[study.best].result.trajectory;
+std::string TrajectoryCsv(const Job& job, const engine::DiscreteTrajectory& t) {
+  const engine::TrajectorySeries s = engine::SampleTrajectory(job.model, t);
   const std::vector<std::string>& joints = job.model.active_joint_names;
-  const std::vector<Eigen::VectorXd> qdd = engine::SampleTrajectory(job.model, t).qdd;
+  const int m = t.intervals();
+  std::ostringstream csv;
   csv.precision(12);
   csv << "t_s";
-  for (const char* c : {"q_%_rad", "qd_%_rad_s", "qdd_%_rad_s2", "tau_%_Nm"}) {
-    for (const std::string& joint : joints) {
-      std::string name(c);
-      name.replace(name.find('%'), 1, joint);
-      csv << "," << name;
-    }
+  const char* columns[][2] = {{"q", "rad"}, {"qd", "rad_s"}, {"qdd", "rad_s2"}, {"tau", "Nm"},
+                              {"tau_lower", "Nm"}, {"tau_upper", "Nm"}, {"qddd", "rad_s3"}};
+  for (const auto& column : columns) {
+    for (const std::string& joint : joints) csv << "," << column[0] << "_" << joint << "_" << column[1];
   }
-  csv << "\n";
-  for (int j = 0; j <= t.intervals(); ++j) {
-    csv << j * t.step_s();
-    for (int i = 0; i < job.model.dof(); ++i) csv << "," << t.q[j][i];
-    for (int i = 0; i < job.model.dof(); ++i) csv << "," << t.qd[j][i];
-    // The last node has no interval, so no acceleration or torque.
-    for (const auto* series : {&qdd, &t.tau}) {
+  const bool zmp = job.model.support.has_value();
+  if (zmp) csv << ",ground_force_N,zmp_x_m,zmp_lower_m,zmp_upper_m";
+  csv << ",ee_x_m,ee_y_m,ee_z_m\n";
+  // Node j's row also carries interval j's values (the last node has no interval: empty).
+  for (int j = 0; j <= m; ++j) {
+    csv << s.t_s[j];
+    for (const auto* series : {&s.q, &s.qd}) {
+      for (int i = 0; i < job.model.dof(); ++i) csv << "," << (*series)[j][i];
+    }
+    for (const auto* series : {&s.qdd, &s.tau, &s.tau_lower, &s.tau_upper, &s.qddd}) {
       for (int i = 0; i < job.model.dof(); ++i) {
         csv << ",";
-        if (j < t.intervals()) csv << (*series)[j][i];
+        if (j < m) csv << (*series)[j][i];
       }
     }
-    csv << "\n";
+    if (zmp) {
+      csv << ",";
+      if (j < m) csv << s.ground_force_N[j];
+      csv << ",";
+      if (j < m && std::isfinite(s.zmp_x_m[j])) csv << s.zmp_x_m[j];
+      csv << "," << s.zmp_lower_m << "," << s.zmp_upper_m;
+    }
+    csv << "," << s.ee_m[j].x() << "," << s.ee_m[j].y() << "," << s.ee_m[j].z() << "\n";
   }
   return csv.str();
 }

@@ -36,7 +36,12 @@ nlohmann::json ResultToJson(const Job& job, const engine::GivenPathResult& given
 std::string GivenPathSeriesCsv(const Job& job, const engine::GivenPathResult& result);
 // The best start's trajectory on the Euler grid, one row per node (torques of the interval that
 // starts there; the last node has none), and the iteration history of every start.
-std::string OptimalTrajectoryCsv(const Job& job, const engine::OptimalStudyResult& study);
+// A discrete trajectory (the Euler optimum, or the refined one) as CSV, one row per node: t, q, q'
+// per joint, and of the interval starting there q'' (f of the node's state under its torque),
+// tau with the motor's line at the node's speed, the interval's mean jerk; with a support the
+// ground force, the ZMP (empty where the ground would pull) and the foot's bounds; the tool point.
+// The last node has no interval: those cells are empty.
+std::string TrajectoryCsv(const Job& job, const engine::DiscreteTrajectory& trajectory);
 std::string OptimalHistoryCsv(const engine::OptimalStudyResult& study);
 
 }  // namespace dlcc::jobs

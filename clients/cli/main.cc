@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   solve_command->add_option("job", solve.job_path, "job description (JSON file, - for stdin)")
       ->required();
   solve_command->add_option("--out", solve.out_dir,
-                            "also write result.json and given_path_series.csv into this folder");
+                            "also write result.json and the CSVs (given path, optimal and refined trajectories, history) into this folder");
   solve_command->add_flag("--no-series", no_series, "leave the time series out of stdout");
 
   std::string worker_spec, worker_out;

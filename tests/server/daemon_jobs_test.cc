@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <map>
 #include <set>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
@@ -83,8 +84,8 @@ TEST(DaemonJobs, EveryShippedExampleFromSubmissionToArchiveMatchesDlccSolve) {
       files.insert(entry.path().filename().string());
     }
     for (const char* expected : {"job.json", "result.json", "given_path_series.csv",
-                                 "optimal_trajectory.csv", "optimal_history.csv", "README.txt",
-                                 "report.html"}) {
+                                 "optimal_trajectory.csv", "refined_trajectory.csv", "optimal_history.csv",
+                                 "README.txt", "report.html"}) {
       EXPECT_TRUE(files.count(expected)) << expected << " missing from the archive";
     }
     EXPECT_EQ(nlohmann::json::parse(ReadText(folder / "job.json")),
@@ -98,6 +99,28 @@ TEST(DaemonJobs, EveryShippedExampleFromSubmissionToArchiveMatchesDlccSolve) {
     EXPECT_NE(report.find("\"headline_dlcc_kg\""), std::string::npos);
     const std::string series = ReadText(folder / "given_path_series.csv");
     EXPECT_EQ(series.rfind("t_s,", 0), 0u) << series.substr(0, 80);
+    // The trajectory CSVs hold what README.txt says they hold, and the same numbers as result.json:
+    // a row per node, the first row's q the trajectory's first node.
+    for (const auto& [file, key] : {std::pair<std::string, std::string>{"optimal_trajectory.csv", "optimal"},
+                                    {"refined_trajectory.csv", "refined"}}) {
+      std::istringstream lines(ReadText(folder / file));
+      std::string header, first;
+      std::getline(lines, header);
+      std::getline(lines, first);
+      for (const char* column : {"tau_lower_", "tau_upper_", "qddd_", "ee_x_m"}) {
+        EXPECT_NE(header.find(column), std::string::npos) << file << " has no " << column << " column";
+      }
+      const nlohmann::json& trajectory = served[key]["trajectory"];
+      EXPECT_EQ(header.find("zmp_x_m") != std::string::npos, trajectory.contains("zmp_x_m")) << file;
+      int rows = 1;
+      for (std::string row; std::getline(lines, row);) rows += row.empty() ? 0 : 1;
+      EXPECT_EQ(rows, static_cast<int>(trajectory["t_s"].size())) << file;
+      std::istringstream cells(first);
+      std::string t, q0;
+      std::getline(cells, t, ',');
+      std::getline(cells, q0, ',');
+      EXPECT_NEAR(std::stod(q0), trajectory["q_rad"][0][0].get<double>(), 1e-11) << file;
+    }
 
     httplib::Result csv = client->Get("/v1/jobs/" + id + "/files/optimal_history.csv");
     ASSERT_TRUE(csv);
