@@ -1,6 +1,8 @@
 #include "jobs/sweep.h"
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <sstream>
 
 #include "jobs/json_reader.h"
@@ -47,8 +49,17 @@ bool CanSet(const Json& document, const std::string& pointer, std::string* why) 
   return true;
 }
 
+// A generated value as a person would have typed it: to 12 significant digits, so that 0.9 + 4 x
+// 0.1 is the job's 1.3, not 1.3000000000000003 (which the jobs' names, the summary table and its
+// CSV would otherwise carry).
+double Tidy(double value) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.12g", value);
+  return std::strtod(text, nullptr);
+}
+
 // "range": {"start", "stop", "step" | "count"}: start, start + step, ... up to stop (inclusive,
-// to a relative 1e-9), or `count` values evenly from start to stop inclusive.
+// to a relative 1e-9), or `count` values evenly from start to stop inclusive, each Tidy.
 std::optional<std::vector<Json>> ReadRange(const Json& value, const std::string& pointer,
                                            Problems* problems) {
   ObjectReader r(value, pointer, problems);
@@ -69,7 +80,7 @@ std::optional<std::vector<Json>> ReadRange(const Json& value, const std::string&
   std::vector<Json> values;
   if (count) {
     for (int k = 0; k < *count; ++k) {
-      values.emplace_back(*count == 1 ? *start : *start + (*stop - *start) * k / (*count - 1));
+      values.emplace_back(*count == 1 ? *start : Tidy(*start + (*stop - *start) * k / (*count - 1)));
     }
     return values;
   }
@@ -84,7 +95,7 @@ std::optional<std::vector<Json>> ReadRange(const Json& value, const std::string&
                   "the range gives more than " + std::to_string(kMaxValues) + " values");
     return std::nullopt;
   }
-  for (int k = 0; k <= static_cast<int>(n); ++k) values.emplace_back(*start + k * *step);
+  for (int k = 0; k <= static_cast<int>(n); ++k) values.emplace_back(Tidy(*start + k * *step));
   return values;
 }
 

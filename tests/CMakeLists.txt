@@ -17,7 +17,8 @@ if(DLCC_BUILD_TESTS)
   gtest_discover_tests(engine_tests PROPERTIES LABELS "unit;property")
 
   add_executable(jobs_tests ${PROJECT_SOURCE_DIR}/jobs/job_decoder_test.cc
-                            ${PROJECT_SOURCE_DIR}/jobs/schedule/cron_test.cc)
+                            ${PROJECT_SOURCE_DIR}/jobs/schedule/cron_test.cc
+                            ${PROJECT_SOURCE_DIR}/jobs/sweep_test.cc)
   target_link_libraries(jobs_tests PRIVATE dlcc_jobs GTest::gtest_main)
   target_compile_definitions(jobs_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
   gtest_discover_tests(jobs_tests PROPERTIES LABELS "unit")

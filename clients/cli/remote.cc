@@ -156,13 +156,58 @@ void PrintJob(const Json& job) {
   }
 }
 
+// A sweep's summary as a table: a row per job with its parameter values, status, DLCC I, the
+// Euler and refined DLCC II, the headline and its kind, and the starts' agreement.
+void PrintSweepSummary(const Json& summary) {
+  std::vector<std::string> header = {"#", "JOB", "STATUS"};
+  for (const auto& pointer : summary.value("parameters", Json::array())) header.push_back(pointer.get<std::string>());
+  for (const char* column : {"DLCC I kg", "DLCC II kg", "REFINED kg", "HEADLINE kg", "KIND", "AGREEMENT"}) {
+    header.push_back(column);
+  }
+  std::vector<std::vector<std::string>> rows;
+  auto cell = [](const Json& value) {
+    if (value.is_null()) return std::string("-");
+    if (value.is_number()) return Number(value);
+    if (value.is_string()) return value.get<std::string>();
+    return value.dump();
+  };
+  for (const auto& row : summary.value("rows", Json::array())) {
+    std::vector<std::string> line = {std::to_string(row.value("job_index", -1)), row.value("job_id", ""),
+                                     row.value("status", "")};
+    for (const auto& pointer : summary.value("parameters", Json::array())) {
+      const std::string p = pointer.get<std::string>();
+      line.push_back(row["values"].contains(p) ? cell(row["values"][p]) : "-");
+    }
+    for (const char* key : {"dlcc_given_path_kg", "dlcc_optimal_kg", "dlcc_refined_kg", "headline_dlcc_kg",
+                            "headline_kind", "agreement"}) {
+      line.push_back(cell(row.value(key, Json())));
+    }
+    rows.push_back(std::move(line));
+  }
+  std::vector<size_t> width(header.size());
+  for (size_t c = 0; c < header.size(); ++c) {
+    width[c] = header[c].size();
+    for (const auto& line : rows) width[c] = std::max(width[c], line[c].size());
+  }
+  auto print = [&](const std::vector<std::string>& line) {
+    for (size_t c = 0; c < line.size(); ++c) {
+      std::cout << std::left << std::setw(static_cast<int>(width[c])) << line[c] << (c + 1 < line.size() ? "  " : "\n");
+    }
+  };
+  std::cout << summary.value("sweep_id", "") << "  " << summary.value("name", "") << "  " << rows.size() << " jobs\n";
+  print(header);
+  for (const auto& line : rows) print(line);
+}
+
 int ExitForStatus(const std::string& status) {
   return status == "succeeded" ? kOk : kEndedBadly;
 }
 
-// Follows GET /v1/jobs/{id}/events to the end, drawing one line per start.
+// Follows GET /v1/jobs/{id}/events to the end, drawing one line per start on stderr (redrawn in
+// place on a terminal), so that stdout holds only the id and the final status:
+// `id=$(dlcc submit --wait job.json | head -1)` and pipes get no progress lines.
 int Watch(Remote& remote, const std::string& id, bool quiet) {
-  const bool tty = isatty(STDOUT_FILENO) != 0;
+  const bool tty = isatty(STDERR_FILENO) != 0;
   int drawn = 0;
   std::string buffer, event, final_status;
   auto handle = [&](const std::string& name, const Json& data) {
@@ -190,8 +235,8 @@ int Watch(Remote& remote, const std::string& id, bool quiet) {
             << Number(p["refinement"].value("dlcc_kg", Json())) << " kg\n";
       ++count;
     }
-    if (tty && drawn > 0) std::cout << "\033[" << drawn << "F\033[J";
-    std::cout << lines.str() << std::flush;
+    if (tty && drawn > 0) std::cerr << "\033[" << drawn << "F\033[J";
+    std::cerr << lines.str() << std::flush;
     drawn = tty ? count : 0;
   };
   httplib::Result r = remote.http().Get("/v1/jobs/" + id + "/events", [&](const char* data, size_t length) {
@@ -413,15 +458,21 @@ void AddRemoteCommands(CLI::App& app, RemoteOptions& options, std::function<int(
     };
   });
   auto csv = std::make_shared<bool>(false);
-  auto* sweep_summary = sweep->add_subcommand("summary", "Print a sweep's summary table (CSV with --csv)");
+  auto summary_json = std::make_shared<bool>(false);
+  auto* sweep_summary = sweep->add_subcommand("summary", "Print a sweep's summary table (--csv, --json for the raw forms)");
   sweep_summary->add_option("id", *id, "sweep id")->required();
-  sweep_summary->add_flag("--csv", *csv, "CSV instead of JSON");
+  auto* csv_flag = sweep_summary->add_flag("--csv", *csv, "CSV instead of the table");
+  sweep_summary->add_flag("--json", *summary_json, "the summary's JSON instead of the table")->excludes(csv_flag);
   sweep_summary->callback([=] {
     *run = [=] {
       Remote r = remote();
       httplib::Result answer = r.http().Get("/v1/sweeps/" + *id + "/summary?format=" + (*csv ? "csv" : "json"));
       if (!answer || answer->status != 200) return r.Fail(answer);
-      std::cout << answer->body << (*csv ? "" : "\n");
+      if (*csv || *summary_json) {
+        std::cout << answer->body << (*csv ? "" : "\n");
+      } else {
+        PrintSweepSummary(Json::parse(answer->body));
+      }
       return kOk;
     };
   });

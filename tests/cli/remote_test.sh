@@ -37,6 +37,10 @@ check "submit --wait" 0 "$dlcc" submit "$root/schemas/examples/valid/arm2-line.j
 contains "submit --wait shows the outcome" "$work/out" "succeeded"
 contains "submit --wait shows the refined DLCC" "$work/out" "refined 4.7007 kg"
 id=$(head -1 "$work/out")
+# Progress goes to stderr: stdout is the id, then the final status (no line per progress event).
+contains "submit --wait: progress on stderr" "$work/err" "given_path"
+if grep -q "defect" "$work/out"; then failed=$((failed+1)); echo "FAIL submit --wait: progress lines on stdout"; head -5 "$work/out"
+else passed=$((passed+1)); fi
 check "status" 0 "$dlcc" status "$id"
 contains "status headline" "$work/out" "headline 4.7007 kg, refined optimal trajectory (verified in continuous time)"
 contains "status puts the path first" "$work/out" "On your path: 3.1442 kg (limited by torque_speed lower joint2"
@@ -69,7 +73,7 @@ check "submit long" 0 "$dlcc" submit "$work/long.json"
 long=$(cat "$work/out")
 ( sleep 1; "$dlcc" cancel "$long" > /dev/null ) &
 check "watch ends cancelled" 6 "$dlcc" watch "$long"
-contains "watch shows starts" "$work/out" "given_path"
+contains "watch shows starts (on stderr)" "$work/err" "given_path"
 contains "watch ends with the status" "$work/out" "cancelled"
 
 # Sweeps.
@@ -81,6 +85,12 @@ check "sweep status" 0 "$dlcc" sweep status "$sweep"
 contains "sweep status" "$work/out" "succeeded"
 check "sweep summary --csv" 0 "$dlcc" sweep summary "$sweep" --csv
 contains "sweep summary header" "$work/out" "job_index,job_id,/task/duration_s,status"
+check "sweep summary" 0 "$dlcc" sweep summary "$sweep"
+contains "sweep summary is a table" "$work/out" "#  JOB"
+contains "sweep summary has the swept value" "$work/out" "/task/duration_s"
+contains "sweep summary has a row per job" "$work/out" "succeeded  1.1"
+check "sweep summary --json" 0 "$dlcc" sweep summary "$sweep" --json
+contains "sweep summary --json" "$work/out" "\"rows\""
 check "sweep download" 0 "$dlcc" sweep download "$sweep" -o "$work/sweep.tar.gz"
 check "jobs of the sweep" 0 "$dlcc" jobs --sweep "$sweep"
 contains "jobs of the sweep" "$work/out" "#1"
