@@ -375,8 +375,8 @@ void JobService::Execute(const JobRecord& record) {
     };
     try {
       engine::RemoteStarts remote;
-      if (options_.slurm) {
-        SlurmJobContext context;
+      {
+        StartsContext context;
         context.job_id = id;
         context.description = job.description;
         context.max_tries = record.max_attempts;
@@ -387,7 +387,7 @@ void JobService::Execute(const JobRecord& record) {
         context.log = [this, id](std::string_view level, std::string_view message) {
           Log(level, id, message);
         };
-        remote = options_.slurm->StartsFor(std::move(context));
+        remote = options_.starts->StartsFor(std::move(context));
       }
       JobRun run = RunJob(job, pool_->executor(), running->stop.get_token(), observer, remote);
       if (run.outcome == JobRun::Outcome::kCancelled) {

@@ -33,7 +33,7 @@
 #include <nlohmann/json.hpp>
 
 #include "jobs/artifacts.h"
-#include "jobs/executor/slurm_executor.h"
+#include "jobs/executor/starts_backend.h"
 #include "jobs/live_progress.h"
 #include "jobs/problems.h"
 #include "jobs/store/job_store.h"
@@ -63,8 +63,9 @@ struct ServiceOptions {
   int64_t lease_ms = 30000;
   int heartbeat_ms = 2000;
   std::string instance;                 // this instance's name in leases; empty: host:pid:random
-  // Set: the optimal study's starts run as Slurm array tasks (the rest of a job stays here).
-  std::shared_ptr<const SlurmExecutor> slurm;
+  // Where the optimal study's starts run (the rest of a job stays here): on the worker pool, or
+  // e.g. as Slurm array tasks (SlurmExecutor).
+  std::shared_ptr<const StartsBackend> starts = std::make_shared<LocalStarts>();
 };
 
 // What the service tells the daemon about; every field may be empty.

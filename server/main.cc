@@ -17,6 +17,7 @@
 
 #include "engine/util/allocator.h"
 #include "jobs/artifacts.h"
+#include "jobs/executor/slurm_executor.h"
 #include "jobs/job_service.h"
 #include "jobs/store/open_store.h"
 #include "server/config.h"
@@ -109,7 +110,7 @@ int main(int argc, char** argv) {
       if (std::optional<std::string> problem = executor->Check()) {
         throw std::runtime_error("the Slurm executor cannot start: " + *problem);
       }
-      options.slurm = executor;
+      options.starts = executor;
       log->info("executor slurm: spool {}, worker {}", slurm.shared_dir.string(), slurm.worker_command);
     }
     options.lease_ms = static_cast<int64_t>(config.lease_s * 1000);

@@ -42,7 +42,7 @@ std::string Trim(std::string text) {
 
 class ArrayRun {
  public:
-  ArrayRun(const SlurmOptions& options, SlurmJobContext context, size_t starts)
+  ArrayRun(const SlurmOptions& options, StartsContext context, size_t starts)
       : options_(options),
         context_(std::move(context)),
         dir_(options.shared_dir / context_.job_id),
@@ -267,7 +267,7 @@ class ArrayRun {
   }
 
   const SlurmOptions& options_;
-  SlurmJobContext context_;
+  StartsContext context_;
   std::filesystem::path dir_;
   size_t starts_;
   std::vector<TaskRef> tasks_;
@@ -290,7 +290,7 @@ std::optional<std::string> SlurmExecutor::Check() const {
   return std::nullopt;
 }
 
-engine::RemoteStarts SlurmExecutor::StartsFor(SlurmJobContext context) const {
+engine::RemoteStarts SlurmExecutor::StartsFor(StartsContext context) const {
   return [this, context = std::move(context)](double m_l_guess, size_t starts, std::stop_token stop,
                                               const engine::StartIteration& iteration) {
     if (starts == 0) return std::vector<engine::StartOutcome>{};

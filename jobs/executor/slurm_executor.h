@@ -29,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/study/optimal_study.h"
+#include "jobs/executor/starts_backend.h"
 
 namespace dlcc::jobs {
 
@@ -40,26 +41,17 @@ struct SlurmOptions {
   std::vector<std::string> sbatch_args;  // more sbatch options, e.g. "--account=lab"
 };
 
-struct SlurmJobContext {
-  std::string job_id;
-  nlohmann::json description;  // the job as submitted
-  int max_tries = 3;           // per start
-  // Asked on a stop: true leaves the tasks running for a later run of the job to re-attach to
-  // (shutdown); false cancels them (cancel, time limit).
-  std::function<bool()> keep_tasks_on_stop;
-  std::function<void(std::string_view level, std::string_view message)> log;
-};
-
-class SlurmExecutor {
+class SlurmExecutor final : public StartsBackend {
  public:
   explicit SlurmExecutor(SlurmOptions options);
 
   // Why Slurm cannot be used (no squeue on PATH, no controller, no shared directory), or none.
   std::optional<std::string> Check() const;
 
+  const char* name() const override { return "slurm"; }
   // The starts of one job, for RunJob (engine::RemoteStarts). Throws std::runtime_error when
   // Slurm refuses the submission.
-  engine::RemoteStarts StartsFor(SlurmJobContext context) const;
+  engine::RemoteStarts StartsFor(StartsContext context) const override;
 
   const SlurmOptions& options() const { return options_; }
 

@@ -4,9 +4,15 @@
 // their starts agree or end at a certified local optimum.
 //
 //   build/tests/robustness_corpus [STRIDE] [THREADS]   # every STRIDE-th case (default 1: all)
+//   build/tests/robustness_corpus STRIDE THREADS ipopt # the Ipopt cross-check instead
 //
-// Prints one line per case that did not pass (the property test's rule), then the table.
+// Prints one line per case that did not pass (the property test's rule), then the table. With
+// `ipopt`: SLQP with the study's Ipopt cross-check on (cold from the given-path start, warm from
+// the ILP's optimum, both with the exact Hessian), a line per case and a table of how often Ipopt
+// cold converged where the ILP did, and agreed to 1e-6 with the ILP's best or another converged
+// start (a second local optimum that both methods find).
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -34,11 +40,58 @@ struct Tally {
 
 }  // namespace
 
+int IpoptCrosscheck(const std::vector<testing_support::CorpusCase>& corpus, int threads) {
+  int solved = 0, cold_converged = 0, cold_agrees = 0, warm_converged = 0, warm_agrees = 0;
+  std::vector<double> cold_iterations, cold_times, differences;
+  for (testing_support::CorpusCase c : corpus) {
+    c.job.optimal.ipopt_crosscheck = true;
+    const testing_support::CaseResult r = testing_support::RunCorpusCase(c, engine::IlpMethod::kSlqp, threads);
+    if (r.study.best < 0 || !r.study.ipopt) {
+      std::printf("%-60s no converged start: no cross-check\n", c.name.c_str());
+      continue;
+    }
+    ++solved;
+    const engine::IpoptCrosscheck& x = *r.study.ipopt;
+    // Agrees: with the best start's payload, or with any converged start's (the same local optimum).
+    auto agrees = [&](const engine::IpoptResult& ipopt) {
+      if (!ipopt.converged) return false;
+      for (const engine::StartOutcome& s : r.study.starts) {
+        if (!s.error && s.result.status == engine::IlpStatus::kConverged &&
+            std::abs(ipopt.dlcc_kg - s.result.trajectory.m_l) <= 1e-6 * std::max(1.0, std::abs(s.result.trajectory.m_l))) {
+          return true;
+        }
+      }
+      return false;
+    };
+    const double best = r.study.starts[r.study.best].result.trajectory.m_l;
+    cold_converged += x.cold.converged;
+    warm_converged += x.warm.converged;
+    cold_agrees += agrees(x.cold);
+    warm_agrees += agrees(x.warm);
+    if (x.cold.converged) {
+      cold_iterations.push_back(x.cold.iterations);
+      cold_times.push_back(x.cold.time_s);
+      differences.push_back(std::abs(x.cold.dlcc_kg - best) / std::max(1.0, best));
+    }
+    std::printf("%-60s ILP %.9f kg | cold %-15s %4d it %.9f kg%s | warm %-10s %3d it%s\n", c.name.c_str(), best,
+                x.cold.status.c_str(), x.cold.iterations, x.cold.dlcc_kg, agrees(x.cold) ? " agrees" : "",
+                x.warm.status.c_str(), x.warm.iterations, agrees(x.warm) ? " agrees" : "");
+  }
+  std::printf("\n| cases with a converged ILP start | Ipopt cold converged | cold agrees (1e-6) | warm converged | warm agrees | cold iterations, median / max | cold time, median / max |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  std::printf("| %d | %d | %d | %d | %d | %.0f / %.0f | %.2f / %.2f s |\n", solved, cold_converged, cold_agrees,
+              warm_converged, warm_agrees, Median(cold_iterations),
+              cold_iterations.empty() ? 0.0 : *std::max_element(cold_iterations.begin(), cold_iterations.end()),
+              Median(cold_times), cold_times.empty() ? 0.0 : *std::max_element(cold_times.begin(), cold_times.end()));
+  return 0;
+}
+
 int main(int argc, char** argv) {
   const int stride = argc > 1 ? std::max(1, std::atoi(argv[1])) : 1;
   const int threads = argc > 2 ? std::max(1, std::atoi(argv[2])) : 2;
   const std::vector<testing_support::CorpusCase> corpus = testing_support::RobustnessCorpus(stride);
   std::printf("%zu cases (every %d-th), %d threads\n", corpus.size(), stride, threads);
+  if (argc > 3 && std::string(argv[3]) == "ipopt") return IpoptCrosscheck(corpus, threads);
   std::map<std::string, Tally> tallies;
   for (const engine::IlpMethod method : {engine::IlpMethod::kSlp, engine::IlpMethod::kSlqp}) {
     Tally& t = tallies[engine::ToString(method)];
