@@ -115,6 +115,7 @@ json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
       summary["gain_percent"] = 100.0 * (*s.optimal_kg - given_path.dlcc_kg) / given_path.dlcc_kg;
     }
     summary["agreement"] = optimal->agreement.verdict;
+    summary["better_optimum_kg"] = Optional(s.better_optimum_kg);
   }
   out["summary"] = summary;
   out["timings"] = {{"given_path_s", timings.given_path_s}};

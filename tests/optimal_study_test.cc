@@ -141,6 +141,44 @@ TEST(StudySummary, AnUnverifiedRefinedOptimumIsNeverTheHeadline) {
   EXPECT_STREQ(engine::RefinedStatus(*study.refined), "iteration_limit");
 }
 
+// A cross-check that beats every start is not agreement. biped10's line at m = 20 without ZMP
+// rows, in 0.75 of the example's duration (a case of the robustness corpus): the four starts
+// converge and agree on 4.0738 kg, and Ipopt cold, from the given path, reaches 4.2023 kg on the
+// same grid (measured 2026-12-20). The summary must say the starts found a local optimum; on
+// arm2's line, where Ipopt agrees, it must not.
+TEST(StudySummary, AnIpoptOptimumAboveTheStartsIsReportedAsABetterOptimum) {
+  jobs::Job job = Load("biped10-line.json");
+  job.optimal.intervals = 20;
+  job.constraints.zmp = false;
+  job.constraints.jerk_max_rad_s3.reset();
+  job.task.duration_s *= 0.75;
+  job.optimal.ilp.lp = engine::LpBackend::kGlpk;
+  job.optimal.verify = job.optimal.refine = false;
+  const engine::GivenPathResult given = engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
+  const engine::OptimalStudyResult study = engine::RunOptimalStudy(job.model, job.task, job.constraints, job.optimal,
+                                                                   given.dlcc_kg, engine::ThreadExecutor(2));
+  ASSERT_GE(study.best, 0) << study.agreement.verdict;
+  ASSERT_TRUE(study.ipopt);
+  const double starts = study.starts[study.best].result.trajectory.m_l;
+  const engine::StudySummary s = engine::Summarize(job.model, given, &study);
+  std::printf("starts %.9f kg, Ipopt cold %s %.9f kg, warm %s %.9f kg\n", starts, study.ipopt->cold.status.c_str(),
+              study.ipopt->cold.dlcc_kg, study.ipopt->warm.status.c_str(), study.ipopt->warm.dlcc_kg);
+  ASSERT_TRUE(s.better_optimum_kg) << s.text;
+  EXPECT_GT(*s.better_optimum_kg, starts * (1.0 + engine::kBetterOptimumRelative));
+  EXPECT_NE(s.text.find("the starts found a local optimum, not the best one"), std::string::npos) << s.text;
+
+  const jobs::Job arm2 = Load("arm2-line.json");
+  engine::OptimalStudyOptions options = arm2.optimal;
+  options.verify = options.refine = false;
+  const engine::GivenPathResult arm2_given = engine::SolveGivenPath(arm2.model, arm2.task, arm2.constraints, arm2.given_path);
+  const engine::OptimalStudyResult agreed = engine::RunOptimalStudy(arm2.model, arm2.task, arm2.constraints, options,
+                                                                    arm2_given.dlcc_kg, engine::ThreadExecutor(2));
+  const engine::StudySummary none = engine::Summarize(arm2.model, arm2_given, &agreed);
+  ASSERT_TRUE(agreed.ipopt && agreed.ipopt->cold.converged);
+  EXPECT_FALSE(none.better_optimum_kg) << none.text;
+  EXPECT_EQ(none.text.find("local optimum"), std::string::npos) << none.text;
+}
+
 TEST(MeshStudy, ConvergesWithTheMeshAndReproducesTheStudy) {
   const jobs::Job job = Load("arm2-line.json");
   engine::OptimalStudyOptions options = job.optimal;

@@ -147,6 +147,25 @@ StudySummary Summarize(const Model& model, const GivenPathResult& given_path,
   }
   text << ".";
   if (!shown_verified) text << " The headline is therefore " << s.headline << ": " << Kg(s.headline_kg) << ".";
+  // A cross-check that beats the ILP is not agreement: say that the starts' optimum is a local one.
+  if (optimal->ipopt) {
+    for (const auto& [run, by] : {std::pair<const IpoptResult*, const char*>{&optimal->ipopt->cold, "cold"},
+                                  {&optimal->ipopt->warm, "warm"}}) {
+      if (run->converged && run->dlcc_kg > euler.m_l * (1.0 + kBetterOptimumRelative) &&
+          (!s.better_optimum_kg || run->dlcc_kg > *s.better_optimum_kg)) {
+        s.better_optimum_kg = run->dlcc_kg;
+        s.better_optimum_by = by;
+      }
+    }
+    if (s.better_optimum_kg) {
+      std::ostringstream percent;
+      percent.precision(2);
+      percent << std::fixed << 100.0 * (*s.better_optimum_kg / euler.m_l - 1.0);
+      text << " But the Ipopt cross-check (" << s.better_optimum_by << " start) reached " << Kg(*s.better_optimum_kg)
+           << " on the same Euler grid, " << percent.str() << "% above the starts' " << Kg(euler.m_l)
+           << ": the starts found a local optimum, not the best one.";
+    }
+  }
   s.text = text.str();
   return s;
 }

@@ -37,9 +37,18 @@ struct StudySummary {
   HeadlineKind headline_kind = HeadlineKind::kGivenPath;
   double headline_kg = 0.0;
   std::string headline;  // what the headline number is, for people
+  // The Ipopt cross-check converged (cold or warm) to a payload above the ILP's best Euler optimum
+  // by more than kBetterOptimumRelative, on the same grid: the starts agree on a local optimum
+  // and a better one exists. Ipopt's payload, and which run found it.
+  std::optional<double> better_optimum_kg;
+  std::string better_optimum_by;  // "cold" or "warm"
   // Both numbers with their meaning, the user's path first, in one or two sentences.
   std::string text;
 };
+
+// How far above the ILP's optimum Ipopt's must be to count as a better optimum (relative): the
+// default agreement tolerance of the starts.
+inline constexpr double kBetterOptimumRelative = 1e-3;
 
 // `optimal` may be null (the job asked for the given path only).
 StudySummary Summarize(const Model& model, const GivenPathResult& given_path,
