@@ -3533,7 +3533,7 @@ components:
         `outcome` `started` name the sweep or the job they started.
       type: object
       additionalProperties: false
-      required: [slot_at, fired_at, trigger, outcome, detail, sweep_id, job_id]
+      required: [slot_at, fired_at, trigger, outcome, detail, sweep_id, job_id, status]
       properties:
         slot_at:
           description: The cron slot it handles (for a manual trigger, the moment of the trigger).
@@ -3575,6 +3575,17 @@ components:
           description: The job it started (a job target); null otherwise.
           anyOf:
             - $ref: "#/components/schemas/JobId"
+            - type: "null"
+        status:
+          description: |
+            What became of what it started, now: its job's status (`queued`, `running`,
+            `succeeded`, `failed`, `cancelled`) or its sweep's (the same words, as in
+            `GET /v1/sweeps/{id}`). `outcome` stays what the scheduler did (`started`); this
+            follows the job or sweep to its end. Null when the run started nothing, or what it
+            started is gone (retention).
+          anyOf:
+            - type: string
+              enum: [queued, running, succeeded, failed, cancelled]
             - type: "null"
       allOf:
         - description: A started run names exactly one of its sweep and its job; any other names neither.

@@ -85,6 +85,8 @@ class HttpApi {
   void Dashboard(Context& c);
   void Health(Context& c);
   void OpenApi(Context& c);
+  // What a schedule's run started, its status now (ScheduleRunToJson).
+  std::optional<std::string> RunStatus(const jobs::ScheduleRun& run);
   void Ready(Context& c);
   void MetricsText(Context& c);
   void Capabilities(Context& c);

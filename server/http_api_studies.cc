@@ -229,7 +229,17 @@ void HttpApi::TriggerSchedule(Context& c) {
   if (!s) return c.Problem(404, "unknown-schedule", "there is no such schedule", c.Param(1));
   const std::optional<jobs::ScheduleRun> run = scheduler_.Trigger(c.Param(1));
   if (!run) return c.Problem(409, "not-triggered", "the schedule could not be triggered now; try again");
-  c.Json(run->outcome == "started" ? 201 : 200, ScheduleRunToJson(*run));
+  c.Json(run->outcome == "started" ? 201 : 200, ScheduleRunToJson(*run, RunStatus(*run)));
+}
+
+std::optional<std::string> HttpApi::RunStatus(const jobs::ScheduleRun& run) {
+  if (!run.job_id.empty()) {
+    if (const std::optional<jobs::JobView> job = service_.Get(run.job_id)) return jobs::JobStatusName(job->record.status);
+  }
+  if (!run.sweep_id.empty()) {
+    if (const std::optional<jobs::SweepRecord> sweep = service_.GetSweep(run.sweep_id)) return SweepStatus(*sweep);
+  }
+  return std::nullopt;
 }
 
 void HttpApi::ScheduleRuns(Context& c) {
@@ -242,7 +252,7 @@ void HttpApi::ScheduleRuns(Context& c) {
     limit = static_cast<int>(*l);
   }
   nlohmann::json runs = nlohmann::json::array();
-  for (const jobs::ScheduleRun& run : scheduler_.Runs(c.Param(1), limit)) runs.push_back(ScheduleRunToJson(run));
+  for (const jobs::ScheduleRun& run : scheduler_.Runs(c.Param(1), limit)) runs.push_back(ScheduleRunToJson(run, RunStatus(run)));
   c.Json(200, {{"schedule_id", c.Param(1)}, {"runs", runs}});
 }
 

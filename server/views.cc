@@ -83,7 +83,7 @@ nlohmann::json ScheduleToJson(const jobs::ScheduleRecord& schedule, std::optiona
           {"links", {{"self", self}, {"runs", self + "/runs"}, {"trend", self + "/trend"}, {"trigger", self + "/trigger"}}}};
 }
 
-nlohmann::json ScheduleRunToJson(const jobs::ScheduleRun& run) {
+nlohmann::json ScheduleRunToJson(const jobs::ScheduleRun& run, const std::optional<std::string>& status) {
   nlohmann::json detail = run.detail;
   if (!run.detail.empty() && (run.detail.front() == '[' || run.detail.front() == '{')) {
     detail = nlohmann::json::parse(run.detail, nullptr, false);
@@ -95,7 +95,8 @@ nlohmann::json ScheduleRunToJson(const jobs::ScheduleRun& run) {
           {"outcome", run.outcome},
           {"detail", detail},
           {"sweep_id", run.sweep_id.empty() ? nlohmann::json(nullptr) : nlohmann::json(run.sweep_id)},
-          {"job_id", run.job_id.empty() ? nlohmann::json(nullptr) : nlohmann::json(run.job_id)}};
+          {"job_id", run.job_id.empty() ? nlohmann::json(nullptr) : nlohmann::json(run.job_id)},
+          {"status", status ? nlohmann::json(*status) : nlohmann::json(nullptr)}};
 }
 
 nlohmann::json JobToJson(const jobs::JobRecord& job, const nlohmann::json* progress) {

@@ -41,7 +41,9 @@ struct ProblemDocument {
 nlohmann::json SweepToJson(const jobs::SweepRecord& sweep);
 // A schedule and its next fire time (none when paused or never again).
 nlohmann::json ScheduleToJson(const jobs::ScheduleRecord& schedule, std::optional<int64_t> next_fire_ms);
-nlohmann::json ScheduleRunToJson(const jobs::ScheduleRun& run);
+// `status`: the current status of what the run started (its job's, or its sweep's as in
+// SweepToJson), null when it started nothing or that is gone (retention).
+nlohmann::json ScheduleRunToJson(const jobs::ScheduleRun& run, const std::optional<std::string>& status = std::nullopt);
 std::string SweepStatus(const jobs::SweepRecord& sweep);
 nlohmann::json ProblemToJson(const ProblemDocument& problem, std::string_view request_id);
 

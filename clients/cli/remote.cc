@@ -331,7 +331,13 @@ int SimplePost(Remote& remote, const std::string& path, std::initializer_list<in
   for (int s : ok_statuses) {
     if (r->status == s) {
       const Json body = Json::parse(r->body, nullptr, false);
-      std::cout << (body.is_object() ? body.value("status", body.value("outcome", "ok")) : "ok") << "\n";
+      // A schedule's run: what the scheduler did, and the status of what it started; else the
+      // job's or sweep's status.
+      if (body.is_object() && body.contains("outcome")) {
+        std::cout << body.value("outcome", "") << (body["status"].is_string() ? " (" + body["status"].get<std::string>() + ")" : "") << "\n";
+      } else {
+        std::cout << (body.is_object() ? body.value("status", "ok") : "ok") << "\n";
+      }
       return kOk;
     }
   }
@@ -540,9 +546,17 @@ void AddRemoteCommands(CLI::App& app, RemoteOptions& options, std::function<int(
       int code = kOk;
       std::optional<Json> answer = r.GetJson("/v1/schedules/" + *id + "/runs", &code);
       if (!answer) return code;
+      if ((*answer)["runs"].empty()) {
+        std::cout << "no runs yet (next: " << r.GetJson("/v1/schedules/" + *id, &code).value_or(Json::object()).value("next_fire_at", "?")
+                  << "; `dlcc schedule trigger " << *id << "` runs it now)\n";
+        return kOk;
+      }
+      std::cout << std::left << std::setw(26) << "SLOT" << std::setw(9) << "TRIGGER" << std::setw(10) << "OUTCOME"
+                << std::setw(11) << "STATUS" << "STARTED\n";
       for (const auto& item : (*answer)["runs"]) {
-        std::cout << item.value("slot_at", "") << "  " << std::setw(7) << item.value("trigger", "") << "  "
-                  << std::setw(8) << item.value("outcome", "") << "  "
+        std::cout << std::setw(26) << item.value("slot_at", "") << std::setw(9) << item.value("trigger", "")
+                  << std::setw(10) << item.value("outcome", "")
+                  << std::setw(11) << (item["status"].is_string() ? item["status"].get<std::string>() : "-")
                   << (item["sweep_id"].is_string() ? item["sweep_id"].get<std::string>()
                       : item["job_id"].is_string() ? item["job_id"].get<std::string>() : "") << "\n";
       }

@@ -247,6 +247,11 @@ TEST(DaemonSchedules, MissedSlotsAfterDowntimeFollowTheMissedRunPolicy) {
   EXPECT_EQ(ran[0]["outcome"], "started");
   EXPECT_EQ(ran[0]["slot_at"], "2030-01-01T01:00:00.000Z");  // the latest missed slot
   EXPECT_EQ(WaitFinished(*client, ran[0]["job_id"])["status"], "succeeded");
+  // The run's outcome stays what the scheduler did; its status follows the job to its end.
+  const nlohmann::json after = Runs(*client, once);
+  EXPECT_EQ(after[0]["outcome"], "started");
+  EXPECT_EQ(after[0]["status"], "succeeded") << after.dump();
+  EXPECT_TRUE(Runs(*client, skip)[0]["status"].is_null());  // a missed slot started nothing
   // Both go on normally from there.
   EXPECT_EQ(ParseBody(client->Get("/v1/schedules/" + skip))["next_fire_at"], "2030-01-01T01:05:00.000Z");
 }
@@ -279,6 +284,7 @@ TEST(DaemonSchedules, TriggerPatchTrendAndDelete) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   EXPECT_EQ(ParseBody(client->Get("/v1/sweeps/" + sweep_id))["schedule_id"], id);
+  EXPECT_EQ(Runs(*client, id)[0]["status"], "succeeded") << Runs(*client, id).dump();
   EXPECT_EQ(ParseBody(client->Get("/v1/sweeps?schedule=" + id))["sweeps"].size(), 1u);
   const nlohmann::json trend = ParseBody(client->Get("/v1/schedules/" + id + "/trend"));
   ASSERT_EQ(trend["runs"].size(), 1u) << trend.dump();
