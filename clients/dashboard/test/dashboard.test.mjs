@@ -387,7 +387,7 @@ async function testDashboard(daemon, server) {
   const sched = await schedRes.json();
   check(schedRes.status === 201, 'the schedule is accepted', sched);
   for (let i = 0; i < 2; i++) {
-    const t = await fetch(`${daemon}/v1/schedules/${sched.id}/trigger`, { method: 'POST', headers: { 'Content-Length': '0' } });
+    const t = await fetch(`${daemon}/v1/schedules/${sched.id}/trigger`, { method: 'POST', });  // bodiless, as curl -X POST sends it
     await t.arrayBuffer();
     check(t.status === 201 || t.status === 200, `schedule trigger ${i + 1} answers`, t.status);
     await waitFor(async () => {
@@ -405,6 +405,8 @@ async function testDashboard(daemon, server) {
   await checkPlots(page, ['schedule-trend'], 'schedule page');
   const runRows = await page.$$('[data-section="runs"] tbody tr');
   check(runRows.length === 2, 'the schedule page lists its 2 runs', runRows.length);
+  const runStatuses = await page.$$eval('[data-section="runs"] tbody tr span[data-status]', (s) => s.map((x) => x.dataset.status));
+  check(runStatuses.length === 2 && runStatuses.every((x) => x === 'succeeded'), 'each run shows what became of its job: succeeded', runStatuses);
   await shot(page, '07-schedule.png');
 
   // The jobs list now: the submitted job with its headline DLCC; the status filter.

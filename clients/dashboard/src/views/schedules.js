@@ -122,11 +122,12 @@ export function scheduleView(view, params, { signal }) {
         h('td', timeCell(r.fired_at)),
         h('td', r.trigger),
         h('td', r.outcome),
+        h('td', r.status ? h('span', { 'data-status': r.status }, r.status) : '—'),
         h('td', r.sweep_id ? h('a', { href: `#/sweeps/${r.sweep_id}` }, h('code', r.sweep_id)) : r.job_id ? h('a', { href: `#/jobs/${r.job_id}` }, h('code', r.job_id)) : '—'),
         h('td', typeof r.detail === 'string' ? r.detail : JSON.stringify(r.detail)),
       ),
     );
-    replace(runsBox, h('h2', 'Runs'), h('div.table-wrap', table(['Slot', 'Fired', 'Trigger', 'Outcome', 'Submitted', 'Detail'], rows, { empty: 'It has not fired yet.' })));
+    replace(runsBox, h('h2', 'Runs'), h('div.table-wrap', table(['Slot', 'Fired', 'Trigger', 'Outcome', 'Status', 'Submitted', 'Detail'], rows, { empty: 'It has not fired yet.' })));
   }
 
   function showTrend(runs) {
