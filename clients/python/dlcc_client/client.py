@@ -3,7 +3,7 @@
 Every method maps to one route and returns the decoded JSON as plain dicts and lists; errors
 are the exceptions of :mod:`dlcc_client.errors`. See the package README for a tour.
 
-Adding routes (e.g. schedules) takes one short method each on top of the private helpers:
+Adding a route takes one short method on top of the private helpers:
 ``_json(method, path, ...)`` for one JSON answer, ``_paginate(path, key, query)`` for a listing
 with ``next_page_token``, ``_submit(path, document, ...)`` for a POST of a document with
 ``Idempotency-Key``/``priority``/``time_limit_s``, ``_text``/``_download`` for CSV and archives,
@@ -405,6 +405,60 @@ class Client:
         return self._json(
             "POST", _path("v1", "sweeps", _id(id), "cancel"), body=b"", retry=False
         )
+
+    # ------------------------------------------------------------------ schedules
+
+    def create_schedule(self, schedule: Document) -> Dict[str, Any]:
+        """``POST /v1/schedules``: store a schedule (``dlcc.schedule/1``: a cron expression in
+        an IANA time zone and a sweep or a job to submit at each slot); returns it with
+        ``next_fire_at``. An invalid schedule raises :class:`InvalidInput` with pointers."""
+        return self._json("POST", "/v1/schedules", body=_document_bytes(schedule), retry=False)
+
+    def schedule(self, id: JobRef) -> Dict[str, Any]:
+        """``GET /v1/schedules/{id}``: the schedule, its next slot and its last run."""
+        return self._json("GET", _path("v1", "schedules", _id(id)))
+
+    def schedules(self, limit: Optional[int] = None) -> Iterator[Dict[str, Any]]:
+        """``GET /v1/schedules``: every schedule, paged like :meth:`jobs`."""
+        return self._paginate("/v1/schedules", "schedules", {"limit": limit})
+
+    def update_schedule(self, id: JobRef, changes: Mapping[str, Any]) -> Dict[str, Any]:
+        """``PATCH /v1/schedules/{id}`` (JSON merge patch): e.g. ``{"paused": True}`` or a new
+        ``cron``; returns the schedule."""
+        return self._json(
+            "PATCH",
+            _path("v1", "schedules", _id(id)),
+            body=dict(changes),
+            retry=False,
+            content_type="application/merge-patch+json",
+        )
+
+    def pause_schedule(self, id: JobRef) -> Dict[str, Any]:
+        """Stop a schedule from firing (its runs so far stay); returns it."""
+        return self.update_schedule(id, {"paused": True})
+
+    def resume_schedule(self, id: JobRef) -> Dict[str, Any]:
+        """Let a paused schedule fire again from its next slot; returns it."""
+        return self.update_schedule(id, {"paused": False})
+
+    def trigger_schedule(self, id: JobRef) -> Dict[str, Any]:
+        """``POST /v1/schedules/{id}/trigger``: run it now; returns the run (``outcome``, the
+        ``sweep_id`` or ``job_id`` it started, and their ``status``)."""
+        return self._json("POST", _path("v1", "schedules", _id(id), "trigger"), body=b"", retry=False)
+
+    def schedule_runs(self, id: JobRef, limit: Optional[int] = None) -> List[Dict[str, Any]]:
+        """``GET /v1/schedules/{id}/runs``: its runs, newest first, each with what it started and
+        that job's or sweep's ``status`` now."""
+        return self._json("GET", _path("v1", "schedules", _id(id), "runs"), query={"limit": limit})["runs"]
+
+    def schedule_trend(self, id: JobRef) -> List[Dict[str, Any]]:
+        """``GET /v1/schedules/{id}/trend``: its runs oldest first, each with its jobs' headline
+        DLCCs and their min, max and mean: how a nightly study moves over time."""
+        return self._json("GET", _path("v1", "schedules", _id(id), "trend"))["runs"]
+
+    def delete_schedule(self, id: JobRef) -> None:
+        """``DELETE /v1/schedules/{id}``: remove the schedule; the jobs and sweeps it started stay."""
+        self._json("DELETE", _path("v1", "schedules", _id(id)), retry=False)
 
     # ------------------------------------------------------------------ building blocks
 

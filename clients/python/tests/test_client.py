@@ -485,6 +485,41 @@ class DaemonTest(unittest.TestCase):
             self.client.cancel_sweep(submitted)
         self.assertEqual(caught.exception.slug, "already-finished")
 
+    def test_schedule(self) -> None:
+        job = quick(self.arm2_line, "nightly quick")
+        created = self.client.create_schedule(
+            {"schema": "dlcc.schedule/1", "name": "nightly quick", "cron": "0 2 * * *",
+             "time_zone": "Europe/Berlin", "job": job}
+        )
+        self.assertRegex(created["id"], r"^[a-z0-9]+$")
+        self.assertIsNotNone(created["next_fire_at"])
+        self.assertEqual(self.client.schedule(created)["id"], created["id"])
+        self.assertIn(created["id"], [s["id"] for s in self.client.schedules()])
+        self.assertEqual(self.client.schedule_runs(created), [])
+        self.assertTrue(self.client.pause_schedule(created)["paused"])
+        self.assertFalse(self.client.resume_schedule(created)["paused"])
+
+        run = self.client.trigger_schedule(created)
+        self.assertEqual((run["trigger"], run["outcome"]), ("manual", "started"))
+        finished = self.client.wait(run["job_id"], timeout=120)
+        self.assertEqual(finished["status"], "succeeded")
+        runs = self.client.schedule_runs(created)
+        self.assertEqual(len(runs), 1)
+        self.assertEqual((runs[0]["job_id"], runs[0]["status"]), (run["job_id"], "succeeded"))
+        trend = self.client.schedule_trend(created)
+        self.assertEqual(len(trend), 1)
+        self.assertIsNotNone(trend[0]["headline"]["mean_kg"])
+
+        with self.assertRaises(InvalidInput) as caught:
+            self.client.update_schedule(created, {"cron": "61 * * * *"})
+        self.assertTrue(any(p["pointer"] == "/cron" for p in caught.exception.problems), caught.exception.problems)
+        self.client.delete_schedule(created)
+        with self.assertRaises(NotFound):
+            self.client.schedule(created)
+        with self.assertRaises(InvalidInput):
+            self.client.create_schedule({"schema": "dlcc.schedule/1", "name": "no target", "cron": "0 2 * * *",
+                                         "time_zone": "Europe/Berlin"})
+
     def test_invalid_sweep_names_the_job(self) -> None:
         sweep = small_sweep()
         sweep["parameters"][0]["range"] = {"start": -1, "stop": 1, "count": 2}
