@@ -220,7 +220,7 @@ json VerificationToJson(const Job& job, const engine::VerifyResult& v, double to
               {"final_q_error_rad", std::vector<double>(v.final_q_error_rad.data(), v.final_q_error_rad.data() + v.final_q_error_rad.size())},
               {"final_qd_error_rad_s", std::vector<double>(v.final_qd_error_rad_s.data(), v.final_qd_error_rad_s.data() + v.final_qd_error_rad_s.size())},
               {"max_violation", v.max_violation.value},
-              {"where", v.max_violation.constraint.empty() ? json(nullptr) : violation(v.max_violation)},
+              {"where", v.max_violation.empty() ? json(nullptr) : violation(v.max_violation)},
               {"worst", worst},
               {"integrator", {{"steps", v.steps}, {"rhs_evaluations", v.rhs_evaluations},
                               {"jacobian_evaluations", v.jacobian_evaluations},
@@ -232,12 +232,12 @@ json VerificationToJson(const Job& job, const engine::VerifyResult& v, double to
 
 json ViolationToJson(const Job& job, const engine::Violation& w) {
   const std::vector<std::string>& joints = job.model.active_joint_names;
-  return json{{"constraint", w.constraint},
+  return json{{"constraint", engine::ToString(w.kind)},
               {"joint", w.joint >= 0 && w.joint < static_cast<int>(joints.size()) ? json(joints[w.joint]) : json(nullptr)},
               {"time_s", w.time_s},
-              {"side", w.side},
+              {"side", engine::ToString(w.side)},
               {"value", Number(w.value)},
-              {"limit", w.constraint == "final_state" ? json(nullptr) : Number(w.limit)},
+              {"limit", w.kind == engine::ViolationKind::kFinalState ? json(nullptr) : Number(w.limit)},
               {"description", engine::DescribeViolation(job.model, w)}};
 }
 
@@ -319,7 +319,7 @@ json RefinedToJson(const Job& job, const engine::RefinedResult& refined,
   out["explanation"] = r.explanation;
   // The refined optimum's largest violation is the continuous verification's (the Euler check
   // of IlpResult::max_violation measures another model), named.
-  if (refined.verification && !refined.verification->max_violation.constraint.empty()) {
+  if (refined.verification && !refined.verification->max_violation.empty()) {
     out["max_violation"] = Number(refined.verification->max_violation.value);
     out["worst_constraint"] = ViolationToJson(job, refined.verification->max_violation);
   } else {

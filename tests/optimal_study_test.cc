@@ -117,9 +117,9 @@ TEST(StudySummary, AnUnverifiedRefinedOptimumIsNeverTheHeadline) {
   // The same, as if the refined optimum broke its jerk limit on the dense output.
   engine::VerifyResult& v = *study.refined->verification;
   engine::Violation jerk;
-  jerk.constraint = "jerk";
+  jerk.kind = engine::ViolationKind::kJerk;
   jerk.joint = 1;
-  jerk.side = "upper";
+  jerk.side = engine::ViolationSide::kUpper;
   jerk.time_s = 0.5;
   jerk.value = 42.0;
   jerk.limit = 100.0;
@@ -132,7 +132,7 @@ TEST(StudySummary, AnUnverifiedRefinedOptimumIsNeverTheHeadline) {
   EXPECT_DOUBLE_EQ(unverified.headline_kg, given.dlcc_kg);
   EXPECT_EQ(unverified.refined_verified, false);
   ASSERT_TRUE(unverified.optimum_failure);
-  EXPECT_EQ(unverified.optimum_failure->constraint, "jerk");
+  EXPECT_EQ(unverified.optimum_failure->kind, engine::ViolationKind::kJerk);
   EXPECT_NE(unverified.text.find("NOT verified: jerk upper joint2 at t = 0.5 s exceeds its limit by 42"), std::string::npos)
       << unverified.text;
   EXPECT_NE(unverified.text.find("The headline is therefore given path"), std::string::npos) << unverified.text;
@@ -256,7 +256,7 @@ TEST(Refinement, KeepsEveryConstraintOnTheDenseOutput) {
       for (const Eigen::VectorXd& jerk : jerks) worst = std::max(worst, (jerk.cwiseAbs() - limit).maxCoeff());
       const engine::Violation* verified = nullptr;
       for (const engine::Violation& v : study.refined->verification->worst) {
-        if (v.constraint == "jerk") verified = &v;
+        if (v.kind == engine::ViolationKind::kJerk) verified = &v;
       }
       ASSERT_NE(verified, nullptr) << name;
       EXPECT_NEAR(worst, verified->value, 1e-6 * limit.maxCoeff()) << name;
@@ -268,10 +268,10 @@ TEST(Refinement, KeepsEveryConstraintOnTheDenseOutput) {
       // the refinement's own check points, and between them a residual of second order in the
       // spacing remains (6.4e-6 of biped10's foot, 0.8 um of ZMP, seen at 4x the points).
       double size = 1.0;
-      if (v.constraint == "torque_speed") size = job.model.motors[v.joint].stall_torque_Nm;
-      if (v.constraint == "zmp") size = job.model.support->toe_m + job.model.support->heel_m;
-      if (v.constraint == "jerk") size = (*job.constraints.jerk_max_rad_s3)[v.joint];
-      EXPECT_LE(v.value / size, 1e-5) << name << ": " << v.constraint << " " << v.side << " "
+      if (v.kind == engine::ViolationKind::kTorqueSpeed) size = job.model.motors[v.joint].stall_torque_Nm;
+      if (v.kind == engine::ViolationKind::kZmp) size = job.model.support->toe_m + job.model.support->heel_m;
+      if (v.kind == engine::ViolationKind::kJerk) size = (*job.constraints.jerk_max_rad_s3)[v.joint];
+      EXPECT_LE(v.value / size, 1e-5) << name << ": " << engine::ToString(v.kind) << " " << engine::ToString(v.side) << " "
                                       << v.joint << " at t = " << v.time_s << " (" << v.value << ")";
     }
     EXPECT_LE(again.max_scaled_violation, 1e-5) << name;

@@ -77,7 +77,7 @@ TEST(Verify, EulerOptimumMissesTheTargetInContinuousTime) {
                 r.final_qd_error_rad_s[1]);
     std::printf("  %s\n", r.message.c_str());
     std::printf("  max violation: %s %s joint %d at t = %.4f s: %+.4e\n",
-                r.max_violation.constraint.c_str(), r.max_violation.side.c_str(),
+                ToString(r.max_violation.kind), ToString(r.max_violation.side),
                 r.max_violation.joint, r.max_violation.time_s, r.max_violation.value);
     errors[k] = r.final_state_error;
     ASSERT_NE(Find(r, "torque_speed"), nullptr);

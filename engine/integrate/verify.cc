@@ -147,11 +147,8 @@ int Index(ConstraintKind kind) { return static_cast<int>(kind); }
 
 // The natural size of a violation (rows.h), to compare kinds in different units.
 double Scale(const PointRows& rows, const Violation& v) {
-  for (const ConstraintKind kind : {ConstraintKind::kTorqueSpeed, ConstraintKind::kJointLimits, ConstraintKind::kZmp,
-                                    ConstraintKind::kJerk}) {
-    if (v.constraint == ToString(kind)) return rows.Size(kind, v.joint);
-  }
-  return 1.0;
+  const std::optional<ConstraintKind> kind = ConstraintOf(v.kind);
+  return kind ? rows.Size(*kind, v.joint) : 1.0;
 }
 
 // Evaluates the constraints (rows.h PointRows) at one point of the continuous solution and keeps
@@ -182,7 +179,7 @@ class Checker {
     applies_[Index(ConstraintKind::kJerk)] = constraints.jerk_max_rad_s3.has_value();
     for (int k = 0; k < kKinds; ++k) {
       worst_[k].value = -std::numeric_limits<double>::infinity();
-      worst_[k].constraint = ToString(static_cast<ConstraintKind>(k));
+      worst_[k].kind = Of(static_cast<ConstraintKind>(k));
     }
   }
 
@@ -260,7 +257,7 @@ class Checker {
       w.value = value;
       w.joint = joint;
       w.time_s = t;
-      w.side = ToString(side);
+      w.side = Of(side);
       w.limit = limit;
     }
     if (inside_ != nullptr && (kind != ConstraintKind::kJerk || smooth_jerk_)) {
@@ -269,10 +266,10 @@ class Checker {
         inside_->scaled = scaled;
         Violation& v = inside_->violation;
         v.value = value;
-        v.constraint = ToString(kind);
+        v.kind = Of(kind);
         v.joint = joint;
         v.time_s = t;
-        v.side = ToString(side);
+        v.side = Of(side);
         v.limit = limit;
       }
     }
@@ -337,16 +334,16 @@ std::string DescribeViolation(const Model& model, const Violation& v) {
   std::ostringstream text;
   text.precision(4);
   const std::string joint = v.joint >= 0 && v.joint < model.dof() ? " " + model.active_joint_names[v.joint] : "";
-  if (v.constraint == "final_state") {
-    text << "the end state misses the target" << joint << " " << v.side << " by " << std::abs(v.value)
-         << (v.side == "velocity" ? " rad/s" : " rad");
+  if (v.kind == ViolationKind::kFinalState) {
+    text << "the end state misses the target" << joint << " " << ToString(v.side) << " by " << std::abs(v.value)
+         << (v.side == ViolationSide::kVelocity ? " rad/s" : " rad");
     return text.str();
   }
-  const char* unit = v.constraint == "torque_speed" ? " N m"
-                     : v.constraint == "joint_limits" ? " rad"
-                     : v.constraint == "zmp"          ? " m"
-                                                      : " rad/s^3";
-  text << v.constraint << " " << v.side << joint << " at t = " << v.time_s << " s "
+  const char* unit = v.kind == ViolationKind::kTorqueSpeed   ? " N m"
+                     : v.kind == ViolationKind::kJointLimits ? " rad"
+                     : v.kind == ViolationKind::kZmp         ? " m"
+                                                             : " rad/s^3";
+  text << ToString(v.kind) << " " << ToString(v.side) << joint << " at t = " << v.time_s << " s "
        << (v.value > 0.0 ? "exceeds its limit by " : "is within its limit by ") << std::abs(v.value)
        << unit;
   if (v.limit != 0.0) text << " (bound " << v.limit << unit << ")";
@@ -492,12 +489,12 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
   double largest = -std::numeric_limits<double>::infinity();
   for (const Violation& v : result.worst) {
     const double scaled = v.value / Scale(checker.rows(), v);
-    if (result.max_violation.constraint.empty() || scaled > largest) {
+    if (result.max_violation.empty() || scaled > largest) {
       result.max_violation = v;
       largest = scaled;
     }
   }
-  if (!result.max_violation.constraint.empty()) result.max_scaled_violation = largest;
+  if (!result.max_violation.empty()) result.max_scaled_violation = largest;
   // The verdict: every kind within the tolerance of its natural size, and the end state met.
   std::vector<std::pair<double, Violation>> failing;
   for (const Violation& v : result.worst) {
@@ -509,10 +506,10 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
       const double error = speed ? result.final_qd_error_rad_s[i] : result.final_q_error_rad[i];
       if (std::abs(error) <= options.tolerance) continue;
       Violation v;
-      v.constraint = "final_state";
+      v.kind = ViolationKind::kFinalState;
       v.joint = i;
       v.time_s = trajectory.duration_s;
-      v.side = speed ? "velocity" : "position";
+      v.side = speed ? ViolationSide::kVelocity : ViolationSide::kPosition;
       v.value = error;
       v.limit = 0.0;
       failing.push_back({std::abs(error), v});
@@ -534,7 +531,7 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
     text << ". " << DescribeViolation(model, result.failures.front()) << ".";
     if (result.failures.size() > 1) text << " " << result.failures.size() - 1 << " more failing.";
   }
-  if (result.verified && !result.max_violation.constraint.empty()) {
+  if (result.verified && !result.max_violation.empty()) {
     text << " Closest to its limit: " << DescribeViolation(model, result.max_violation) << ".";
   }
   result.message = text.str();

@@ -110,7 +110,7 @@ TEST(Verify, EndStateErrorOfASampledSmoothMotionShrinksAtSecondOrder) {
     ASSERT_NE(limits, nullptr);
     EXPECT_NEAR(limits->value, margin, 1e-3);  // the deviation above is 1e-4 rad at most
     // Relative to the stall torque (17 N m) the torque margin is the smaller one.
-    EXPECT_EQ(r.max_violation.constraint, "torque_speed");
+    EXPECT_EQ(r.max_violation.kind, ViolationKind::kTorqueSpeed);
     EXPECT_LT(r.max_violation.value, 0.0);
     EXPECT_EQ(Find(r, "zmp"), nullptr);   // not asked for
     EXPECT_EQ(Find(r, "jerk"), nullptr);  // not asked for
@@ -211,7 +211,7 @@ TEST(Verify, VerifiedOnlyWhenEveryConstraintAndTheEndStateHold) {
   ASSERT_TRUE(tight.integrated);
   EXPECT_FALSE(tight.verified);
   ASSERT_FALSE(tight.failures.empty());
-  EXPECT_EQ(tight.failures.front().constraint, "final_state");
+  EXPECT_EQ(tight.failures.front().kind, ViolationKind::kFinalState);
   EXPECT_EQ(std::abs(tight.failures.front().value), tight.final_state_error);  // the same number
   EXPECT_EQ(tight.message.rfind("Not verified", 0), 0u) << tight.message;
   EXPECT_NE(tight.message.find("the end state misses the target"), std::string::npos) << tight.message;
@@ -225,7 +225,7 @@ TEST(Verify, VerifiedOnlyWhenEveryConstraintAndTheEndStateHold) {
   EXPECT_FALSE(broken.verified);
   ASSERT_FALSE(broken.failures.empty());
   const Violation& v = broken.failures.front();
-  EXPECT_EQ(v.constraint, "jerk");
+  EXPECT_EQ(v.kind, ViolationKind::kJerk);
   EXPECT_DOUBLE_EQ(std::abs(v.limit), 0.5 * largest);
   // The interval mean stays below the pointwise maximum and near it on 40 intervals (the torques
   // are the midpoints', so the nodes' q'' lag half an interval: about 0.85 of it here).

@@ -29,16 +29,29 @@ enum class TorqueHold {
   kLinear,     // tau(j) -> tau(j+1) linearly on [t_j, t_j+1); the last interval holds tau(m-1)
 };
 
+// What a Violation is of: a constraint kind, or (a verification's failures only) the continuous
+// end state missing its target. kNone: no constraint applies (an empty worst).
+enum class ViolationKind { kNone, kTorqueSpeed, kJointLimits, kZmp, kJerk, kFinalState };
+const char* ToString(ViolationKind kind);  // "", "torque_speed", ..., "jerk", "final_state"
+ViolationKind Of(ConstraintKind kind);
+// The constraint kind a violation is of; none for kNone and kFinalState.
+std::optional<ConstraintKind> ConstraintOf(ViolationKind kind);
+
+// The bound a violation is at: upper or lower, or for a final-state error the position or the
+// velocity that misses.
+enum class ViolationSide { kUpper, kLower, kPosition, kVelocity };
+const char* ToString(ViolationSide side);  // "upper", "lower", "position", "velocity"
+ViolationSide Of(Side side);
+
 struct Violation {
   double value = 0.0;       // > 0 is a violation, <= 0 a margin, in the constraint's unit
-  // "torque_speed", "joint_limits", "zmp", "jerk" (ToString(ConstraintKind)), or (a verification's
-  // failures only) "final_state": the continuous end state misses the target (value in rad or rad/s).
-  std::string constraint;
+  ViolationKind kind = ViolationKind::kNone;
   int joint = -1;           // dof index; -1 for the ZMP
   double time_s = 0.0;
-  std::string side;         // "upper" or "lower"; for final_state "position" or "velocity"
+  ViolationSide side = ViolationSide::kUpper;
   double limit = 0.0;       // what the value is measured against (0 for a final-state error): the
                             // bound itself (stall torque, joint limit, support edge, jerk limit)
+  bool empty() const { return kind == ViolationKind::kNone; }
 };
 
 }  // namespace dlcc::engine

@@ -11,7 +11,7 @@ namespace dlcc::engine {
 
 inline const Violation* Find(const VerifyResult& r, const std::string& kind) {
   for (const Violation& v : r.worst) {
-    if (v.constraint == kind) return &v;
+    if (ToString(v.kind) == kind) return &v;
   }
   return nullptr;
 }
@@ -24,8 +24,8 @@ inline void Print(const char* label, const VerifyResult& r) {
               r.final_qd_error_rad_s.size() ? r.final_qd_error_rad_s.cwiseAbs().maxCoeff() : 0.0,
               r.steps, r.rhs_evaluations, r.jacobian_evaluations, r.error_test_failures, r.time_s);
   for (const Violation& v : r.worst) {
-    std::printf("  worst %-12s %+.6e joint %d %s at t = %.4f s\n", v.constraint.c_str(), v.value,
-                v.joint, v.side.c_str(), v.time_s);
+    std::printf("  worst %-12s %+.6e joint %d %s at t = %.4f s\n", ToString(v.kind), v.value,
+                v.joint, ToString(v.side), v.time_s);
   }
 }
 
