@@ -271,9 +271,9 @@ class FrontServer::Front {
       // No Content-Length and no Transfer-Encoding: a request's body is then empty (RFC 9112
       // section 6.3), but cpp-httplib reads a POST's body until the connection closes, so a
       // bodiless `curl -X POST .../cancel` waited for the read timeout and got a 400. Say so.
-      const std::string line = body_start - end == 2 ? "Content-Length: 0\r\n" : "Content-Length: 0\n";
-      c.buffer.insert(end, line);
-      body_start += line.size();
+      const std::string content_length = body_start - end == 2 ? "Content-Length: 0\r\n" : "Content-Length: 0\n";
+      c.buffer.insert(end, content_length);
+      body_start += content_length.size();
       length = 0;
     }
     const size_t body = length.value_or(0);
