@@ -481,7 +481,7 @@ Eigen::SparseMatrix<double> IlpSolver::Curvature(const LpSolution& solution, con
   std::vector<Eigen::Triplet<double>> entries;
   for (int j = 0; j < m; ++j) {
     // Velocity row i of interval j is w_i (q'_i(j+1) - q'_i(j) - p f_i(z)), w_i = 1 / speed scale:
-    // its curvature is -y w_i p Hess f_i. A ZMP row is g(z) / W, W the weight at rest (ZmpSide),
+    // its curvature is -y w_i p Hess f_i. A ZMP row is g(z) / W, W the weight at rest (ZmpRows),
     // so its curvature is y Hess g / W.
     Eigen::VectorXd weight(n);
     for (int i = 0; i < n; ++i) weight[i] = solution.row_duals[rows.dynamics[j * n + i]] * p / scales_.speed[i];
