@@ -150,6 +150,8 @@ nlohmann::json JobService::SweepSummary(const SweepRecord& sweep) {
                                                         : nlohmann::json::parse(job.sweep_values, nullptr, false)},
                     {"status", JobStatusName(job.status)},
                     {"dlcc_given_path_kg", summary.value("dlcc_given_path_kg", nlohmann::json(nullptr))},
+                    // Why DLCC I is what it is: a 0 with infeasible_without_payload is not a capacity.
+                    {"given_path_status", summary.value("given_path_status", nlohmann::json(nullptr))},
                     {"dlcc_optimal_kg", summary.value("dlcc_optimal_kg", nlohmann::json(nullptr))},
                     {"dlcc_refined_kg", summary.value("dlcc_refined_kg", nlohmann::json(nullptr))},
                     {"headline_dlcc_kg", summary.value("headline_dlcc_kg", nlohmann::json(nullptr))},
@@ -168,7 +170,7 @@ std::string JobService::SweepSummaryCsv(const nlohmann::json& summary) {
   std::ostringstream csv;
   csv << "job_index,job_id";
   for (const auto& pointer : summary["parameters"]) csv << "," << CsvField(pointer);
-  csv << ",status,dlcc_given_path_kg,dlcc_optimal_kg,dlcc_refined_kg,headline_dlcc_kg,headline_kind,"
+  csv << ",status,dlcc_given_path_kg,given_path_status,dlcc_optimal_kg,dlcc_refined_kg,headline_dlcc_kg,headline_kind,"
          "refined_verified,agreement,run_s,error_code\n";
   csv.precision(17);
   for (const auto& row : summary["rows"]) {
@@ -177,7 +179,7 @@ std::string JobService::SweepSummaryCsv(const nlohmann::json& summary) {
       const std::string p = pointer.get<std::string>();
       csv << "," << (row["values"].contains(p) ? CsvField(row["values"][p]) : "");
     }
-    for (const char* key : {"status", "dlcc_given_path_kg", "dlcc_optimal_kg", "dlcc_refined_kg",
+    for (const char* key : {"status", "dlcc_given_path_kg", "given_path_status", "dlcc_optimal_kg", "dlcc_refined_kg",
                             "headline_dlcc_kg", "headline_kind", "refined_verified", "agreement", "run_s",
                             "error_code"}) {
       csv << "," << CsvField(row[key]);

@@ -98,6 +98,7 @@ json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
   auto optional_bool = [](const std::optional<bool>& b) { return b ? json(*b) : json(nullptr); };
   json summary = {{"text", s.text},
                   {"dlcc_given_path_kg", Number(s.given_path_kg)},
+                  {"given_path_status", StatusName(given_path.status)},
                   {"headline_dlcc_kg", Number(s.headline_kg)},
                   {"headline", s.headline},
                   {"headline_kind", engine::ToString(s.headline_kind)}};

@@ -1296,7 +1296,7 @@ paths:
             text/csv:
               schema:
                 type: string
-                description: "Header `job_index,job_id,<pointer>...,status,dlcc_given_path_kg,dlcc_optimal_kg,dlcc_refined_kg,headline_dlcc_kg,headline_kind,refined_verified,agreement,run_s,error_code`, then one line per job."
+                description: "Header `job_index,job_id,<pointer>...,status,dlcc_given_path_kg,given_path_status,dlcc_optimal_kg,dlcc_refined_kg,headline_dlcc_kg,headline_kind,refined_verified,agreement,run_s,error_code`, then one line per job."
         "400":
           $ref: "#/components/responses/InvalidParameter"
         "401":
@@ -3269,6 +3269,7 @@ components:
         - values
         - status
         - dlcc_given_path_kg
+        - given_path_status
         - dlcc_optimal_kg
         - dlcc_refined_kg
         - headline_dlcc_kg
@@ -3292,6 +3293,15 @@ components:
         dlcc_given_path_kg:
           description: DLCC on the given path (DLCC I), kg.
           type: [number, "null"]
+        given_path_status:
+          description: |
+            Why DLCC I is what it is: `ok`; `infeasible_without_payload` (0 kg: the path breaks a
+            limit even unloaded, so the 0 is not a capacity); `path_failed` (the path cannot be
+            followed). Null where the job has not got that far.
+          anyOf:
+            - type: string
+              enum: [ok, infeasible_without_payload, path_failed]
+            - type: "null"
         dlcc_optimal_kg:
           description: DLCC of the optimal trajectory (DLCC II), kg.
           type: [number, "null"]

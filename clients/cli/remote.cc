@@ -178,8 +178,10 @@ void PrintSweepSummary(const Json& summary) {
       const std::string p = pointer.get<std::string>();
       line.push_back(row["values"].contains(p) ? cell(row["values"][p]) : "-");
     }
-    for (const char* key : {"dlcc_given_path_kg", "dlcc_optimal_kg", "dlcc_refined_kg", "headline_dlcc_kg",
-                            "headline_kind", "agreement"}) {
+    // DLCC I with why, when it is not a capacity (a 0 from infeasible_without_payload).
+    const std::string given_status = row.value("given_path_status", Json()).is_string() ? row["given_path_status"].get<std::string>() : "ok";
+    line.push_back(cell(row.value("dlcc_given_path_kg", Json())) + (given_status == "ok" ? "" : " (" + given_status + ")"));
+    for (const char* key : {"dlcc_optimal_kg", "dlcc_refined_kg", "headline_dlcc_kg", "headline_kind", "agreement"}) {
       line.push_back(cell(row.value(key, Json())));
     }
     rows.push_back(std::move(line));

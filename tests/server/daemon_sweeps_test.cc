@@ -119,6 +119,35 @@ TEST(DaemonSweeps, AGridSweepEqualsSingleJobsAndArchivesEveryJob) {
   EXPECT_EQ(ParseBody(client->Get("/v1/sweeps"))["sweeps"][0]["id"], id);
 }
 
+// A DLCC I of 0 kg because the path breaks a limit even unloaded is not a capacity: the summary
+// row, its CSV and the CLI say why. arm2's line in 0.7 s breaks its torque-speed line unloaded.
+TEST(DaemonSweeps, ASummarySaysWhyADlccIsZero) {
+  DaemonProcess daemon;
+  ASSERT_TRUE(daemon.Start());
+  auto client = daemon.Client();
+  nlohmann::json job = nlohmann::json::parse(ExampleText("arm2-line"));
+  job["solver"] = {{"enabled", false}};
+  const nlohmann::json sweep = {{"schema", "dlcc.sweep/1"},
+                                {"name", "too fast"},
+                                {"template", job},
+                                {"parameters", {{{"pointer", "/task/duration_s"}, {"values", {0.7, 1.0}}}}}};
+  httplib::Result r = client->Post("/v1/sweeps", sweep.dump(), "application/json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 201) << r->body;
+  const std::string id = nlohmann::json::parse(r->body)["id"];
+  EXPECT_EQ(WaitSweepFinished(*client, id)["status"], "succeeded");
+  const nlohmann::json summary = ParseBody(client->Get("/v1/sweeps/" + id + "/summary"));
+  ASSERT_EQ(summary["rows"].size(), 2u) << summary.dump();
+  EXPECT_EQ(summary["rows"][0]["dlcc_given_path_kg"], 0.0);
+  EXPECT_EQ(summary["rows"][0]["given_path_status"], "infeasible_without_payload");
+  EXPECT_EQ(summary["rows"][1]["given_path_status"], "ok");
+  EXPECT_GT(summary["rows"][1]["dlcc_given_path_kg"].get<double>(), 0.0);
+  httplib::Result csv = client->Get("/v1/sweeps/" + id + "/summary?format=csv");
+  ASSERT_TRUE(csv);
+  EXPECT_NE(csv->body.find(",dlcc_given_path_kg,given_path_status,"), std::string::npos) << csv->body;
+  EXPECT_NE(csv->body.find(",0.7,succeeded,0.0,infeasible_without_payload,"), std::string::npos) << csv->body;
+}
+
 TEST(DaemonSweeps, ASweepWithOneBadGeneratedJobIsRejectedWhole) {
   DaemonProcess daemon;
   ASSERT_TRUE(daemon.Start());

@@ -118,7 +118,7 @@ export function sweepView(view, params, { signal }) {
         h('td', h('a', { href: `#/jobs/${r.job_id}` }, h('code', r.job_id))),
         summary.parameters.map((p) => h('td.num', valueText(r.values?.[p]))),
         h('td', statusBadge(r.status)),
-        h('td.num', kg(r.dlcc_given_path_kg)),
+        h('td.num', kg(r.dlcc_given_path_kg), r.given_path_status && r.given_path_status !== 'ok' ? h('div.bad', { dataset: { givenStatus: r.given_path_status } }, r.given_path_status.replaceAll('_', ' ')) : null),
         h('td.num', kg(r.dlcc_optimal_kg)),
         h('td.num', kg(r.dlcc_refined_kg)),
         h('td.num', h('strong', kg(r.headline_dlcc_kg)), r.headline_kind ? h('div.muted', r.headline_kind.replace('_', ' ')) : null, r.refined_verified === false ? h('div.bad', '⚠ refined not verified') : null),
