@@ -78,7 +78,7 @@ class ZmpRows {
   // {(N - upper D), (lower D - N)} / W, metres.
   std::array<double, 2> Excess(const ZmpTerms& z, double m_l) const;
   // Side 0 (upper) or 1 (lower) linearised at a point with q'' = f(X, tau, m_l): the chain rule
-  // through f's Jacobians `f`. Resizes *out only when needed (no allocation in a loop).
+  // through f's Jacobians `f`. *out's vectors are resized to fit; the gradient itself is a temporary.
   void Linearize(const ZmpDerivatives& z, const ForwardDynamicsJacobians& f, double m_l, int side,
                  Linearized* out) const;
   // A side undivided as a + m_l b (<= 0), without the division by W: the given path's form.
