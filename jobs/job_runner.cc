@@ -55,6 +55,7 @@ JobRun RunJob(const Job& job, const engine::Executor& executor, std::stop_token 
     }
   }
   const engine::OptimalStudyResult* study = optimal ? &*optimal : nullptr;
+  const auto documents_start = std::chrono::steady_clock::now();
   run.result = ResultToJson(job, given, study, timings);
   run.files.push_back({"given_path_series.csv", GivenPathSeriesCsv(job, given)});
   if (study != nullptr) {
@@ -64,6 +65,9 @@ JobRun RunJob(const Job& job, const engine::Executor& executor, std::stop_token 
     if (study->refined) run.files.push_back({"refined_trajectory.csv", TrajectoryCsv(job, study->refined->result.trajectory)});
     run.files.push_back({"optimal_history.csv", OptimalHistoryCsv(*study)});
   }
+  // Known only now, so set after the fact: the result document, and every CSV file.
+  run.result["timings"]["documents_s"] = SecondsSince(documents_start);
+  run.result["timings"]["total_s"] = SecondsSince(start);
   return run;
 }
 

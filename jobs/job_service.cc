@@ -422,12 +422,20 @@ void JobService::Execute(const JobRecord& record) {
         files.push_back({"result.json", run.result.dump(2) + "\n"});
         for (JobFile& file : run.files) files.push_back(std::move(file));
         JobResultRef result;
+        const auto store_began = std::chrono::steady_clock::now();
         try {
           auto [directory, bytes] = artifacts_.Write(id, files);
           result.directory = directory;
           result.bytes = bytes;
-          result.summary = run.result.value("summary", nlohmann::json::object()).dump();
+          // The record keeps the result's summary and its phase timings (the sweep summary's
+          // columns, without reading every result file).
+          nlohmann::json summary = run.result.value("summary", nlohmann::json::object());
+          summary["timings"] = run.result.value("timings", nlohmann::json::object());
+          result.summary = summary.dump();
           finish(JobStatus::kSucceeded, nullptr, result);
+          const double stored_in =
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - store_began).count();
+          result_store_us_ += static_cast<int64_t>(stored_in * 1e6);
         } catch (const ArtifactError& e) {
           finish(JobStatus::kFailed,
                  ErrorJson("storage", std::string("the result could not be stored: ") + e.what()),

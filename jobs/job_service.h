@@ -194,6 +194,8 @@ class JobService {
   int busy_workers() const { return pool_ ? pool_->busy() : 0; }
   double busy_seconds() const { return pool_ ? pool_->busy_seconds() : 0.0; }
   int64_t ilp_iterations() const { return ilp_iterations_.load(); }
+  // Seconds spent storing succeeded jobs' results: their files, then their database row.
+  double result_store_seconds() const { return static_cast<double>(result_store_us_.load()) * 1e-6; }
   int running_here() const;
   JobStore& store() { return store_; }
 
@@ -242,6 +244,7 @@ class JobService {
   std::atomic<bool> accepting_{false};
   std::atomic<bool> claiming_{false};
   std::atomic<int64_t> ilp_iterations_{0};
+  std::atomic<int64_t> result_store_us_{0};
 
   mutable std::mutex running_mutex_;
   std::condition_variable running_changed_;

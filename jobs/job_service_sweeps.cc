@@ -13,6 +13,12 @@
 namespace dlcc::jobs {
 namespace {
 
+// The phase times of a job's result (`timings`, docs/JOB_FORMAT.md) that the CSV summary has
+// a column for, each in seconds.
+constexpr const char* kSweepPhaseColumns[] = {"given_path_s",      "starts_s",          "verification_s",
+                                              "refinement_s",      "crosscheck_cold_s", "crosscheck_warm_s",
+                                              "documents_s"};
+
 std::string CsvField(const nlohmann::json& value) {
   std::string text;
   if (value.is_null()) return "";
@@ -161,6 +167,7 @@ nlohmann::json JobService::SweepSummary(const SweepRecord& sweep) {
                     {"refined_verified", summary.value("refined_verified", nlohmann::json(nullptr))},
                     {"agreement", summary.value("agreement", nlohmann::json(nullptr))},
                     {"run_s", run_s},
+                    {"timings", summary.value("timings", nlohmann::json(nullptr))},
                     {"error_code", error.is_object() ? error.value("code", nlohmann::json(nullptr)) : nlohmann::json(nullptr)}});
   }
   return {{"sweep_id", sweep.id}, {"name", sweep.name}, {"parameters", pointers}, {"rows", rows}};
@@ -171,7 +178,9 @@ std::string JobService::SweepSummaryCsv(const nlohmann::json& summary) {
   csv << "job_index,job_id";
   for (const auto& pointer : summary["parameters"]) csv << "," << CsvField(pointer);
   csv << ",status,dlcc_given_path_kg,given_path_status,dlcc_optimal_kg,dlcc_refined_kg,headline_dlcc_kg,headline_kind,"
-         "refined_verified,agreement,run_s,error_code\n";
+         "refined_verified,agreement,run_s";
+  for (const char* phase : kSweepPhaseColumns) csv << "," << phase;
+  csv << ",error_code\n";
   csv.precision(17);
   for (const auto& row : summary["rows"]) {
     csv << row["job_index"] << "," << CsvField(row["job_id"]);
@@ -180,10 +189,14 @@ std::string JobService::SweepSummaryCsv(const nlohmann::json& summary) {
       csv << "," << (row["values"].contains(p) ? CsvField(row["values"][p]) : "");
     }
     for (const char* key : {"status", "dlcc_given_path_kg", "given_path_status", "dlcc_optimal_kg", "dlcc_refined_kg",
-                            "headline_dlcc_kg", "headline_kind", "refined_verified", "agreement", "run_s",
-                            "error_code"}) {
+                            "headline_dlcc_kg", "headline_kind", "refined_verified", "agreement", "run_s"}) {
       csv << "," << CsvField(row[key]);
     }
+    for (const char* phase : kSweepPhaseColumns) {
+      const nlohmann::json& t = row["timings"];
+      csv << "," << (t.is_object() && t.contains(phase) ? CsvField(t[phase]) : "");
+    }
+    csv << "," << CsvField(row["error_code"]);
     csv << "\n";
   }
   return csv.str();

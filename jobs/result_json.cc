@@ -120,7 +120,16 @@ json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
   }
   out["summary"] = summary;
   out["timings"] = {{"given_path_s", timings.given_path_s}};
-  if (optimal != nullptr) out["timings"]["optimal_s"] = timings.optimal_s;
+  if (optimal != nullptr) {
+    const engine::StudyTimings& t = optimal->timings;
+    out["timings"]["optimal_s"] = timings.optimal_s;
+    out["timings"]["starts_s"] = t.starts_s;
+    out["timings"]["verification_s"] = t.verification_s;
+    out["timings"]["refinement_s"] = t.refinement_s;
+    out["timings"]["crosscheck_cold_s"] = t.crosscheck_cold_s;
+    out["timings"]["crosscheck_warm_s"] = t.crosscheck_warm_s;
+    out["timings"]["mesh_study_s"] = t.mesh_study_s;
+  }
   return out;
 }
 

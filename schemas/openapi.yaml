@@ -1296,7 +1296,7 @@ paths:
             text/csv:
               schema:
                 type: string
-                description: "Header `job_index,job_id,<pointer>...,status,dlcc_given_path_kg,given_path_status,dlcc_optimal_kg,dlcc_refined_kg,headline_dlcc_kg,headline_kind,refined_verified,agreement,run_s,error_code`, then one line per job."
+                description: "Header `job_index,job_id,<pointer>...,status,dlcc_given_path_kg,given_path_status,dlcc_optimal_kg,dlcc_refined_kg,headline_dlcc_kg,headline_kind,refined_verified,agreement,run_s,given_path_s,starts_s,verification_s,refinement_s,crosscheck_cold_s,crosscheck_warm_s,documents_s,error_code` (the phase times of `timings`, s, empty where a phase did not run), then one line per job."
         "400":
           $ref: "#/components/responses/InvalidParameter"
         "401":
@@ -2627,7 +2627,7 @@ components:
             - $ref: "#/components/schemas/JobError"
             - type: "null"
         summary:
-          description: The headline numbers of the result (the result document's `summary`); present once it has succeeded.
+          description: "The headline numbers of the result (the result document's `summary`) and, as `timings`, its phase times (the result's `timings`, s); present once it has succeeded."
           $ref: "./result.schema.json#/properties/summary"
         links:
           $ref: "#/components/schemas/JobLinks"
@@ -3277,6 +3277,7 @@ components:
         - refined_verified
         - agreement
         - run_s
+        - timings
         - error_code
       properties:
         job_index:
@@ -3324,6 +3325,12 @@ components:
           description: Its run time, s.
           type: [number, "null"]
           minimum: 0
+        timings:
+          description: "Where its run time went: the result document's `timings` (given_path_s, starts_s, verification_s, refinement_s, crosscheck_cold_s, crosscheck_warm_s, documents_s, total_s, ...; s); null for a job without a result."
+          type: [object, "null"]
+          additionalProperties:
+            type: number
+            minimum: 0
         error_code:
           description: Its error's `code` when it failed or was cancelled.
           anyOf:

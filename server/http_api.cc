@@ -389,6 +389,7 @@ void HttpApi::MetricsText(Context& c) {
   g.busy_workers = service_.busy_workers();
   g.busy_seconds = service_.busy_seconds();
   g.ilp_iterations = service_.ilp_iterations();
+  g.result_store_seconds = service_.result_store_seconds();
   g.result_bytes = service_.store().ResultBytes();
   g.data_dir_bytes = DirectoryBytes(service_.options().data_dir);
   g.sse_streams = sse_streams_.load();

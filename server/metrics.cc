@@ -89,6 +89,9 @@ std::string Metrics::Render(const Gauges& g) const {
         "Busy worker time over available worker time since start.",
         capacity > 0 ? g.busy_seconds / capacity : 0.0);
   gauge("dlcc_ilp_iterations_total", "counter", "ILP iterations done by all jobs.", g.ilp_iterations);
+  gauge("dlcc_result_store_seconds_total", "counter",
+        "Time spent storing succeeded jobs' results (their files, then their database row).",
+        g.result_store_seconds);
   gauge("dlcc_result_bytes", "gauge", "Bytes of stored result files.", g.result_bytes);
   gauge("dlcc_data_dir_bytes", "gauge", "Bytes used by the data directory (database and results).",
         g.data_dir_bytes);

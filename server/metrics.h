@@ -42,6 +42,7 @@ class Metrics {
     int workers = 0, busy_workers = 0;
     double busy_seconds = 0;
     int64_t ilp_iterations = 0;
+    double result_store_seconds = 0;
     int64_t result_bytes = 0, data_dir_bytes = 0;
     int sse_streams = 0;
     int64_t scheduler_ticks = 0;

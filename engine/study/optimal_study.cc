@@ -195,6 +195,9 @@ bool OptimalStudyOptions::IsValid(std::string* why) const {
       .ok();
 }
 
+// The smallest trust radius a refinement round after the first starts with (scaled units).
+constexpr double kRefineRoundMinRadius = 1e-4;
+
 OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
                                    const ConstraintSet& constraints,
                                    const OptimalStudyOptions& options, double m_l_guess,
@@ -203,10 +206,15 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
   auto enter = [&observer](StudyPhase phase) {
     if (observer.phase) observer.phase(phase);
   };
+  using Clock = std::chrono::steady_clock;
+  auto seconds_since = [](Clock::time_point began) {
+    return std::chrono::duration<double>(Clock::now() - began).count();
+  };
   OptimalStudyResult study;
   const IlpOptions ilp = StartIlpOptions(model, task, constraints, options);
   study.static_bound_kg = ilp.static_bound_kg;
   enter(StudyPhase::kStarts);
+  const Clock::time_point starts_began = Clock::now();
   if (remote) {
     study.starts = remote(m_l_guess, options.starts.size(), stop, observer.iteration);
     study.starts.resize(options.starts.size());
@@ -225,6 +233,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     }
     executor(tasks);
   }
+  study.timings.starts_s = seconds_since(starts_began);
   // The best start: the first converged one within 1e-9 of the largest payload, so that starts
   // agreeing to rounding are not ranked by their last bits (at a degenerate optimum, such as the
   // static bound, their trajectories differ, and the refinement starts from the one picked).
@@ -244,8 +253,10 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     // refined one.
     VerifyOptions verify = options.verify_options;
     verify.tolerance = options.refine_tolerance;
+    const Clock::time_point began = Clock::now();
     study.verification = VerifyTrajectory(model, constraints,
                                           study.starts[study.best].result.trajectory, verify);
+    study.timings.verification_s = seconds_since(began);
   }
   if (options.refine && study.best >= 0 && !stop.stop_requested()) {
     enter(StudyPhase::kRefinement);
@@ -260,7 +271,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     refine.jerk_mode = ilp.jerk_mode;
     refine.lp = ilp.lp;
     const DiscreteTrajectory* from = &study.starts[study.best].result.trajectory;
-    const auto began = std::chrono::steady_clock::now();
+    const Clock::time_point began = Clock::now();
     refine.extra_checks.assign(options.intervals, {});
     // The refined optimum is verified under the hold it was refined with.
     VerifyOptions refined_verify = options.verify_options;
@@ -290,8 +301,20 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
       if (end_state && added == 0) break;
       if (!end_state) refine.tolerance *= 1e-2;
       from = &refined.result.trajectory;
+      // The next round starts from this round's optimum and only has to meet the rows it added:
+      // its trust box starts at 4 x the radius this round ended with (at least
+      // kRefineRoundMinRadius), not at the default. From the default box the iterate left the
+      // optimum along a degenerate face (at the static bound, where any trajectory in the box is
+      // optimal) and met new interior violations there, round after round: urdf-arm6-line took 9
+      // LPs a round (4 rejected) instead of 3.
+      if (!refined.result.history.empty()) {
+        refine.initial_trust_radius =
+            std::min(options.refine_ilp.initial_trust_radius,
+                     std::max(4.0 * refined.result.history.back().trust_radius, kRefineRoundMinRadius));
+      }
     }
-    refined.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+    refined.time_s = seconds_since(began);
+    study.timings.refinement_s = refined.time_s;
     study.refined = std::move(refined);
   }
   if (options.ipopt_crosscheck && study.best >= 0 && !stop.stop_requested()) {
@@ -303,15 +326,19 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
       return std::abs(r.dlcc_kg - best) / std::max(1e-12, std::abs(best));
     };
     DiscreteTrajectory first;
+    const Clock::time_point cold_began = Clock::now();
     if (!MakeStart(model, task, options.starts.front(), options.intervals, m_l_guess, &first)) {
       check.cold = SolveWithIpopt(model, constraints, ilp, first, options.ipopt, stop);
       check.cold_relative_difference = relative(check.cold);
     } else {
       check.cold.message = "the first start could not be built";
     }
+    study.timings.crosscheck_cold_s = seconds_since(cold_began);
+    const Clock::time_point warm_began = Clock::now();
     check.warm = SolveWithIpopt(model, constraints, ilp, study.starts[study.best].result.trajectory,
                                 options.ipopt, stop);
     check.warm_relative_difference = relative(check.warm);
+    study.timings.crosscheck_warm_s = seconds_since(warm_began);
     study.ipopt = std::move(check);
   }
   if (!options.mesh_study.empty() && study.refined && !stop.stop_requested()) {
@@ -323,6 +350,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     mesh.verify = true;
     mesh.refine = true;
     mesh.mesh_study.clear();
+    const Clock::time_point mesh_began = Clock::now();
     for (int intervals : options.mesh_study) {
       if (stop.stop_requested()) break;
       const auto began = std::chrono::steady_clock::now();
@@ -346,6 +374,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
       point.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
       study.mesh_study.push_back(point);
     }
+    study.timings.mesh_study_s = seconds_since(mesh_began);
   }
   return study;
 }

@@ -114,6 +114,18 @@ struct Agreement {
   std::string verdict;
 };
 
+// Wall-clock seconds of each stage of a study (0 for a stage that did not run). A cross-check
+// stage includes the time it waited for Ipopt (in-process solves share one lock; the solve's own
+// time is IpoptResult::time_s).
+struct StudyTimings {
+  double starts_s = 0.0;          // every start, the parallel part
+  double verification_s = 0.0;    // the Euler optimum integrated and checked
+  double refinement_s = 0.0;      // every refinement round, its verifications included
+  double crosscheck_cold_s = 0.0;
+  double crosscheck_warm_s = 0.0;
+  double mesh_study_s = 0.0;
+};
+
 struct OptimalStudyResult {
   std::vector<StartOutcome> starts;
   int best = -1;  // index of the best converged start, -1 if none converged
@@ -124,6 +136,7 @@ struct OptimalStudyResult {
   std::optional<VerifyResult> verification;
   std::optional<RefinedResult> refined;  // when asked for and some start converged
   std::vector<MeshPoint> mesh_study;     // when asked for and refined
+  StudyTimings timings;
 };
 
 // The stages of a study, in the order they run (stages not asked for are skipped).

@@ -315,7 +315,7 @@ TEST(DaemonInput, CapabilitiesPresetsAndExamplesDescribeTheServer) {
   EXPECT_EQ(client->Get("/readyz")->status, 200);
   const std::string metrics = client->Get("/metrics")->body;
   for (const char* name : {"dlcc_jobs{status=\"queued\"}", "dlcc_queue_depth", "dlcc_workers_busy",
-                           "dlcc_http_request_seconds_bucket", "dlcc_ilp_iterations_total",
+                           "dlcc_http_request_seconds_bucket", "dlcc_ilp_iterations_total", "dlcc_result_store_seconds_total",
                            "dlcc_data_dir_bytes", "dlcc_worker_utilisation"}) {
     EXPECT_NE(metrics.find(name), std::string::npos) << name;
   }

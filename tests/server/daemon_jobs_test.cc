@@ -65,7 +65,11 @@ TEST(DaemonJobs, EveryShippedExampleFromSubmissionToArchiveMatchesDlccSolve) {
     const nlohmann::json local = SolveLocally(ExampleText(name), scratch, name);
     EXPECT_EQ(WithoutWallClock(served), WithoutWallClock(local))
         << "the daemon's result differs from dlcc solve's";
-    EXPECT_EQ(job["summary"], served["summary"]);
+    // The job's view: the result's summary, and its timings beside them.
+    nlohmann::json view_summary = job["summary"];
+    EXPECT_EQ(view_summary["timings"], served["timings"]);
+    view_summary.erase("timings");
+    EXPECT_EQ(view_summary, served["summary"]);
 
     // The archive, unpacked by tar (an independent reader).
     httplib::Result archive = client->Get("/v1/jobs/" + id + "/archive");

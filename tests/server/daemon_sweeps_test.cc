@@ -76,6 +76,21 @@ TEST(DaemonSweeps, AGridSweepEqualsSingleJobsAndArchivesEveryJob) {
       EXPECT_EQ(row[key], single["summary"][key]) << key;
     }
     EXPECT_TRUE(row["dlcc_refined_kg"].is_number());
+    // Where the job's time went, per phase: the result's own timings, also on the job's view.
+    const nlohmann::json result = ParseBody(client->Get("/v1/jobs/" + row["job_id"].get<std::string>() + "/result"));
+    EXPECT_EQ(row["timings"], result["timings"]);
+    for (const char* phase : {"given_path_s", "starts_s", "verification_s", "refinement_s", "crosscheck_cold_s",
+                              "crosscheck_warm_s", "documents_s", "total_s"}) {
+      ASSERT_TRUE(row["timings"][phase].is_number()) << phase << ": " << row["timings"].dump();
+      EXPECT_GT(row["timings"][phase].get<double>(), 0.0) << phase;  // every stage ran
+    }
+    double stages = 0.0;
+    for (const char* phase : {"starts_s", "verification_s", "refinement_s", "crosscheck_cold_s", "crosscheck_warm_s"}) {
+      stages += row["timings"][phase].get<double>();
+    }
+    EXPECT_LE(stages, row["timings"]["optimal_s"].get<double>());
+    EXPECT_LE(row["timings"]["optimal_s"].get<double>() + row["timings"]["given_path_s"].get<double>(),
+              row["timings"]["total_s"].get<double>());
     distinct_refined.insert(row["dlcc_refined_kg"].dump());
     // The sweep's job is an ordinary job too, filterable by sweep.
     const nlohmann::json job = ParseBody(client->Get("/v1/jobs/" + row["job_id"].get<std::string>()));
@@ -91,6 +106,10 @@ TEST(DaemonSweeps, AGridSweepEqualsSingleJobsAndArchivesEveryJob) {
   EXPECT_EQ(std::count(csv->body.begin(), csv->body.end(), '\n'), 13);
   EXPECT_EQ(csv->body.rfind("job_index,job_id,/task/duration_s,/robot/planar_chain/links/1/motor/stall_torque_Nm,status", 0), 0u)
       << csv->body.substr(0, 200);
+  EXPECT_NE(csv->body.find(",run_s,given_path_s,starts_s,verification_s,refinement_s,crosscheck_cold_s,"
+                           "crosscheck_warm_s,documents_s,error_code\n"),
+            std::string::npos)
+      << csv->body.substr(0, 400);
 
   httplib::Result archive = client->Get("/v1/sweeps/" + id + "/archive");
   ASSERT_TRUE(archive);
