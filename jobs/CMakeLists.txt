@@ -32,6 +32,7 @@ add_library(dlcc_jobs
   executor/command.cc
   executor/start_file.cc
   executor/worker.cc
+  executor/crosscheck_process.cc
   executor/slurm_executor.cc
   ${pg_migration_0001_cc}
   ${report_template_cc}

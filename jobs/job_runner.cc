@@ -17,7 +17,7 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
 }  // namespace
 
 JobRun RunJob(const Job& job, const engine::Executor& executor, std::stop_token stop,
-              const JobObserver& observer, const engine::RemoteStarts& remote) {
+              const JobObserver& observer, const engine::StudyBackends& backends) {
   JobRun run;
   if (observer.phase) observer.phase("given_path");
   const auto start = std::chrono::steady_clock::now();
@@ -46,7 +46,7 @@ JobRun RunJob(const Job& job, const engine::Executor& executor, std::stop_token 
     }
     study_observer.iteration = observer.iteration;
     optimal = engine::RunOptimalStudy(job.model, job.task, job.constraints, job.optimal, guess,
-                                      executor, stop, study_observer, remote);
+                                      executor, stop, study_observer, backends);
     timings.optimal_s = SecondsSince(optimal_start);
     // A stopped study holds only what had finished: not a result anyone asked for.
     if (stop.stop_requested()) {

@@ -48,9 +48,10 @@ struct JobObserver {
   std::function<void(int, const engine::IlpIteration&)> iteration;
 };
 
-// The optimal study's starts run on `executor`, or by `remote` when it is set (a batch system;
-// jobs/executor/slurm_executor.h).
+// The optimal study's starts run on `executor`, or by `backends.starts` when it is set (a batch
+// system; jobs/executor/slurm_executor.h); its Ipopt solves here, or by `backends.crosscheck`
+// (a child process each; jobs/executor/crosscheck_process.h).
 JobRun RunJob(const Job& job, const engine::Executor& executor, std::stop_token stop = {},
-              const JobObserver& observer = {}, const engine::RemoteStarts& remote = {});
+              const JobObserver& observer = {}, const engine::StudyBackends& backends = {});
 
 }  // namespace dlcc::jobs

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "jobs/archive.h"
+#include "jobs/executor/crosscheck_process.h"
 #include "jobs/job.h"
 #include "jobs/job_runner.h"
 
@@ -374,7 +375,7 @@ void JobService::Execute(const JobRecord& record) {
       forward(start, it);
     };
     try {
-      engine::RemoteStarts remote;
+      engine::StudyBackends backends;
       {
         StartsContext context;
         context.job_id = id;
@@ -387,9 +388,14 @@ void JobService::Execute(const JobRecord& record) {
         context.log = [this, id](std::string_view level, std::string_view message) {
           Log(level, id, message);
         };
-        remote = options_.starts->StartsFor(std::move(context));
+        backends.starts = options_.starts->StartsFor(std::move(context));
       }
-      JobRun run = RunJob(job, pool_->executor(), running->stop.get_token(), observer, remote);
+      if (!options_.crosscheck_program.empty()) {
+        // Ipopt's own limit is CPU time; the wall-clock guard is for a child that hangs.
+        backends.crosscheck = CrosscheckInChildProcess(options_.crosscheck_program, job.description,
+                                                       4.0 * job.optimal.ipopt.time_limit_s + 60.0);
+      }
+      JobRun run = RunJob(job, pool_->executor(), running->stop.get_token(), observer, backends);
       if (run.outcome == JobRun::Outcome::kCancelled) {
         switch (running->reason.load()) {
           case StopReason::kShutdown:

@@ -66,6 +66,10 @@ struct ServiceOptions {
   // Where the optimal study's starts run (the rest of a job stays here): on the worker pool, or
   // e.g. as Slurm array tasks (SlurmExecutor).
   std::shared_ptr<const StartsBackend> starts = std::make_shared<LocalStarts>();
+  // Each Ipopt cross-check solve in a child process of this program (an absolute path: the
+  // daemon's own; jobs/executor/crosscheck_process.h), so that workers' cross-checks overlap and
+  // an Ipopt crash fails only that solve. Empty: in this process, one solve at a time.
+  std::string crosscheck_program;
 };
 
 // What the service tells the daemon about; every field may be empty.

@@ -17,6 +17,7 @@
 
 #include "engine/util/allocator.h"
 #include "jobs/artifacts.h"
+#include "jobs/executor/crosscheck_process.h"
 #include "jobs/executor/slurm_executor.h"
 #include "jobs/job_service.h"
 #include "jobs/store/open_store.h"
@@ -51,6 +52,10 @@ std::shared_ptr<spdlog::logger> MakeLogger(const dlcc::server::DaemonConfig& con
 int main(int argc, char** argv) {
   using namespace dlcc;
   engine::RetainFreedMemory();  // before any thread starts
+  // One Ipopt cross-check solve for a running daemon (jobs/executor/crosscheck_process.h).
+  if (argc == 2 && std::string_view(argv[1]) == jobs::kCrosscheckChildFlag) {
+    return jobs::RunCrosscheckChild(std::cin, std::cout, std::cerr);
+  }
   std::string message;
   bool exit_ok = false;
   const std::optional<server::DaemonConfig> parsed = server::ParseDaemonConfig(argc, argv, &message, &exit_ok);
@@ -112,6 +117,12 @@ int main(int argc, char** argv) {
       }
       options.starts = executor;
       log->info("executor slurm: spool {}, worker {}", slurm.shared_dir.string(), slurm.worker_command);
+    }
+    {
+      std::error_code error;
+      const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
+      if (error) throw std::runtime_error("cannot find this program's path for the cross-check processes: " + error.message());
+      options.crosscheck_program = self.string();
     }
     options.lease_ms = static_cast<int64_t>(config.lease_s * 1000);
     options.heartbeat_ms = static_cast<int>(config.heartbeat_s * 1000);

@@ -18,9 +18,13 @@ if(DLCC_BUILD_TESTS)
 
   add_executable(jobs_tests ${PROJECT_SOURCE_DIR}/jobs/job_decoder_test.cc
                             ${PROJECT_SOURCE_DIR}/jobs/schedule/cron_test.cc
-                            ${PROJECT_SOURCE_DIR}/jobs/sweep_test.cc)
-  target_link_libraries(jobs_tests PRIVATE dlcc_jobs GTest::gtest_main)
-  target_compile_definitions(jobs_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
+                            ${PROJECT_SOURCE_DIR}/jobs/sweep_test.cc
+                            ${PROJECT_SOURCE_DIR}/jobs/executor/crosscheck_process_test.cc)
+  target_link_libraries(jobs_tests PRIVATE dlcc_jobs GTest::gtest_main Threads::Threads)
+  # The cross-check child is the real daemon (jobs/executor/crosscheck_process.h).
+  target_compile_definitions(jobs_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}"
+    DLCCD_PATH="$<TARGET_FILE:dlccd>")
+  add_dependencies(jobs_tests dlccd)
   gtest_discover_tests(jobs_tests PROPERTIES LABELS "unit")
 
   # The store contract against SQLite and, when DLCC_TEST_POSTGRES_ADMIN_URL is set, PostgreSQL.

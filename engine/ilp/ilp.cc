@@ -293,7 +293,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
       result.stopped_by = "stationary_m_l";
       break;
     }
-    restoring = SecondOrderApplies() && stationary >= 1 && certified && !small_defect;
+    restoring = RestorationApplies() && stationary >= 1 && certified && !small_defect;
     if (restoring) radius = std::max(std::min(radius, 10.0 * defect), 10.0 * kMinTrustRadius);
     if (!small_defect && (small_step || stationary >= 3)) {
       // The LP cannot close the defect at this penalty: weigh the slacks more.

@@ -10,11 +10,13 @@
 // nodes 0..m-1 in their exact (undivided) form N - toe D <= 0, heel D - N <= 0 with q'' = f, and
 // the final-rest ZMP rows, and the finite-difference jerk rows. Maximise m_l (Eq. 45).
 // First derivatives are exact (our Jet Jacobians, the chain rule through q'' = f); the Hessian
-// is Ipopt's limited-memory approximation.
+// of the Lagrangian is exact to the rounding of central differences of those exact gradients
+// (a block per node, coupled through m_l).
 //
-// Thread-safety: Ipopt 3.11 with MUMPS is not thread-safe (docs/DEPENDENCIES.md). Calls may come
-// from any thread; they are serialised by one process-wide mutex, held from the creation of the
-// Ipopt application until it is destroyed. The Model may be shared.
+// Thread-safety: Ipopt 3.11 with MUMPS is not thread-safe. Calls may come from any thread; they
+// are serialised by one process-wide mutex, held from the creation of the Ipopt application until
+// it is destroyed. The Model may be shared. A daemon runs each solve in a child process instead
+// (jobs/executor/crosscheck_process.h), so that its workers' solves do not wait for each other.
 #pragma once
 
 #include <stop_token>

@@ -178,6 +178,13 @@ StartOutcome SolveStudyStart(const Model& model, const Task& task, const Constra
                     progress);
 }
 
+IpoptResult SolveStudyCrosscheck(const Model& model, const Task& task, const ConstraintSet& constraints,
+                                 const OptimalStudyOptions& options, const DiscreteTrajectory& start,
+                                 std::stop_token stop) {
+  return SolveWithIpopt(model, constraints, StartIlpOptions(model, task, constraints, options), start,
+                        options.ipopt, stop);
+}
+
 bool OptimalStudyOptions::IsValid(std::string* why) const {
   bool meshes = true;
   for (const int mesh : mesh_study) meshes = meshes && mesh >= 2;
@@ -202,7 +209,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
                                    const ConstraintSet& constraints,
                                    const OptimalStudyOptions& options, double m_l_guess,
                                    const Executor& executor, std::stop_token stop,
-                                   const StudyObserver& observer, const RemoteStarts& remote) {
+                                   const StudyObserver& observer, const StudyBackends& backends) {
   auto enter = [&observer](StudyPhase phase) {
     if (observer.phase) observer.phase(phase);
   };
@@ -215,8 +222,8 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
   study.static_bound_kg = ilp.static_bound_kg;
   enter(StudyPhase::kStarts);
   const Clock::time_point starts_began = Clock::now();
-  if (remote) {
-    study.starts = remote(m_l_guess, options.starts.size(), stop, observer.iteration);
+  if (backends.starts) {
+    study.starts = backends.starts(m_l_guess, options.starts.size(), stop, observer.iteration);
     study.starts.resize(options.starts.size());
     for (size_t k = 0; k < options.starts.size(); ++k) study.starts[k].spec = options.starts[k];
   } else {
@@ -318,8 +325,13 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     study.refined = std::move(refined);
   }
   if (options.ipopt_crosscheck && study.best >= 0 && !stop.stop_requested()) {
-    // Ipopt serialises itself (one process-wide lock); the ILP starts above ran in parallel.
+    // In this process Ipopt serialises itself (one process-wide lock); a remote cross-check (a
+    // child process each) does not wait for other studies' solves.
     enter(StudyPhase::kCrosscheck);
+    auto solve = [&](const DiscreteTrajectory& from) {
+      return backends.crosscheck ? backends.crosscheck(from, stop)
+                                 : SolveWithIpopt(model, constraints, ilp, from, options.ipopt, stop);
+    };
     IpoptCrosscheck check;
     const double best = study.agreement.best_kg;
     auto relative = [best](const IpoptResult& r) {
@@ -328,15 +340,14 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     DiscreteTrajectory first;
     const Clock::time_point cold_began = Clock::now();
     if (!MakeStart(model, task, options.starts.front(), options.intervals, m_l_guess, &first)) {
-      check.cold = SolveWithIpopt(model, constraints, ilp, first, options.ipopt, stop);
+      check.cold = solve(first);
       check.cold_relative_difference = relative(check.cold);
     } else {
       check.cold.message = "the first start could not be built";
     }
     study.timings.crosscheck_cold_s = seconds_since(cold_began);
     const Clock::time_point warm_began = Clock::now();
-    check.warm = SolveWithIpopt(model, constraints, ilp, study.starts[study.best].result.trajectory,
-                                options.ipopt, stop);
+    check.warm = solve(study.starts[study.best].result.trajectory);
     check.warm_relative_difference = relative(check.warm);
     study.timings.crosscheck_warm_s = seconds_since(warm_began);
     study.ipopt = std::move(check);

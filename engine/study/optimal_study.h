@@ -161,20 +161,38 @@ using StartIteration = std::function<void(int start, const IlpIteration& iterati
 using RemoteStarts = std::function<std::vector<StartOutcome>(
     double m_l_guess, size_t starts, std::stop_token stop, const StartIteration& iteration)>;
 
+// Solves one Ipopt cross-check somewhere else (a child process: Ipopt 3.11 with MUMPS is not
+// thread-safe, so in-process solves share one lock), exactly as SolveStudyCrosscheck would here
+// from `start`. Must return early, with status "cancelled", on a stop request, and report a
+// solve that died (a crashed process) as a failed IpoptResult, not throw.
+using RemoteCrosscheck = std::function<IpoptResult(const DiscreteTrajectory& start, std::stop_token stop)>;
+
+// Where the parts of a study that can run elsewhere run: each one that is empty runs here.
+struct StudyBackends {
+  RemoteStarts starts;          // the starts (else as tasks on the study's executor)
+  RemoteCrosscheck crosscheck;  // each Ipopt solve, cold and warm (else SolveStudyCrosscheck)
+};
+
 // A stop request ends the running stage at its next check (each ILP iteration, each Ipopt
 // iteration) and skips the stages after it; the result then holds what had finished.
-// The starts run as tasks on `executor`, or, when `remote` is set, by `remote`.
 OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
                                    const ConstraintSet& constraints,
                                    const OptimalStudyOptions& options, double m_l_guess,
                                    const Executor& executor, std::stop_token stop = {},
                                    const StudyObserver& observer = {},
-                                   const RemoteStarts& remote = {});
+                                   const StudyBackends& backends = {});
 
 // Start `index` of a study on its own, as RunOptimalStudy solves it (the static bound of
 // Eq. 34 included): what a remote worker runs.
 StartOutcome SolveStudyStart(const Model& model, const Task& task, const ConstraintSet& constraints,
                              const OptimalStudyOptions& options, double m_l_guess, size_t index,
                              std::stop_token stop = {}, const IlpProgress& progress = {});
+
+// The study's Ipopt cross-check from `start` (the first start's initial trajectory for the cold
+// solve, the best start's optimum for the warm one), under the study's ILP options (the static
+// bound included): what a cross-check process runs.
+IpoptResult SolveStudyCrosscheck(const Model& model, const Task& task, const ConstraintSet& constraints,
+                                 const OptimalStudyOptions& options, const DiscreteTrajectory& start,
+                                 std::stop_token stop = {});
 
 }  // namespace dlcc::engine

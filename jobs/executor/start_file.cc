@@ -75,6 +75,27 @@ engine::IlpIteration ReadIteration(const nlohmann::json& it) {
 
 }  // namespace
 
+nlohmann::json ExactNumber(double x) { return Num(x); }
+double ReadExactNumber(const nlohmann::json& value) { return ReadNum(value); }
+
+nlohmann::json TrajectoryToJson(const engine::DiscreteTrajectory& t) {
+  return {{"duration_s", Num(t.duration_s)},
+          {"m_l", Num(t.m_l)},
+          {"q", Vectors(t.q)},
+          {"qd", Vectors(t.qd)},
+          {"tau", Vectors(t.tau)}};
+}
+
+engine::DiscreteTrajectory TrajectoryFromJson(const nlohmann::json& t) {
+  engine::DiscreteTrajectory out;
+  out.duration_s = ReadNum(t.at("duration_s"));
+  out.m_l = ReadNum(t.at("m_l"));
+  out.q = ReadVectors(t.at("q"));
+  out.qd = ReadVectors(t.at("qd"));
+  out.tau = ReadVectors(t.at("tau"));
+  return out;
+}
+
 nlohmann::json IterationToJson(const engine::IlpIteration& it) {
   return {it.iteration,   Num(it.m_l),          Num(it.step),     Num(it.defect),
           Num(it.trust_radius), static_cast<int>(it.lp_status), it.accepted, Num(it.elapsed_s),
@@ -117,12 +138,7 @@ nlohmann::json StartOutcomeToJson(const engine::StartOutcome& outcome) {
           {"status", static_cast<int>(r.status)},
           {"stopped_by", r.stopped_by},
           {"explanation", r.explanation},
-          {"trajectory",
-           {{"duration_s", Num(r.trajectory.duration_s)},
-            {"m_l", Num(r.trajectory.m_l)},
-            {"q", Vectors(r.trajectory.q)},
-            {"qd", Vectors(r.trajectory.qd)},
-            {"tau", Vectors(r.trajectory.tau)}}},
+          {"trajectory", TrajectoryToJson(r.trajectory)},
           {"iterations", r.iterations},
           {"history", history},
           {"defect", Num(r.defect)},
@@ -145,12 +161,7 @@ std::optional<engine::StartOutcome> StartOutcomeFromJson(const nlohmann::json& v
     r.status = static_cast<engine::IlpStatus>(value.at("status").get<int>());
     r.stopped_by = value.at("stopped_by").get<std::string>();
     r.explanation = value.at("explanation").get<std::string>();
-    const nlohmann::json& t = value.at("trajectory");
-    r.trajectory.duration_s = ReadNum(t.at("duration_s"));
-    r.trajectory.m_l = ReadNum(t.at("m_l"));
-    r.trajectory.q = ReadVectors(t.at("q"));
-    r.trajectory.qd = ReadVectors(t.at("qd"));
-    r.trajectory.tau = ReadVectors(t.at("tau"));
+    r.trajectory = TrajectoryFromJson(value.at("trajectory"));
     r.iterations = value.at("iterations").get<int>();
     for (const nlohmann::json& it : value.at("history")) r.history.push_back(ReadIteration(it));
     r.defect = ReadNum(value.at("defect"));

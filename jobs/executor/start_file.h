@@ -27,6 +27,14 @@ nlohmann::json WorkerSpecToJson(const WorkerSpec& spec);
 // None (and *error set) when the document is not a worker spec.
 std::optional<WorkerSpec> WorkerSpecFromJson(const nlohmann::json& value, std::string* error);
 
+// A number that reads back bit for bit: finite ones as JSON numbers, the others as "nan",
+// "inf", "-inf". ReadExactNumber throws on anything else.
+nlohmann::json ExactNumber(double x);
+double ReadExactNumber(const nlohmann::json& value);
+// {duration_s, m_l, q, qd, tau}, every number exact. TrajectoryFromJson throws on a malformed one.
+nlohmann::json TrajectoryToJson(const engine::DiscreteTrajectory& trajectory);
+engine::DiscreteTrajectory TrajectoryFromJson(const nlohmann::json& value);
+
 nlohmann::json StartOutcomeToJson(const engine::StartOutcome& outcome);
 // The start's spec is not in the file (it is the job's); the caller sets it.
 std::optional<engine::StartOutcome> StartOutcomeFromJson(const nlohmann::json& value,

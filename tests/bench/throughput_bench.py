@@ -20,6 +20,7 @@ import json
 import math
 import os
 import pathlib
+import re
 import shutil
 import subprocess
 import sys
@@ -152,7 +153,9 @@ def main():
             run_s.append(r["run_s"])
     run_s.sort()
     store_s = metric(metrics, "dlcc_result_store_seconds_total")
-    agree = sum(1 for r in rows if isinstance(r.get("agreement"), str) and r["agreement"].startswith("All"))
+    # The verdict reads "4 of 4 starts agree on ..." when every start agrees.
+    agree = sum(1 for r in rows if isinstance(r.get("agreement"), str)
+                and re.match(r"^(\d+) of \1 starts agree", r["agreement"]))
     print(f"store: {args.store.split('@')[-1] if args.store else 'SQLite'}, workers: {args.workers or os.cpu_count()}, "
           f"m = {args.set_points}")
     print(f"jobs: {len(rows)} submitted, {succeeded} succeeded, {archives} archives downloaded "

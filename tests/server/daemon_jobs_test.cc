@@ -1,9 +1,12 @@
 // Integration tests of dlccd running jobs, over real HTTP against a real daemon process: every
 // shipped example from submission to archive (compared with `dlcc solve`), live progress as
 // Server-Sent Events, cancellation of a running job, and kill -9 in the middle of jobs.
+#include <signal.h>
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -295,6 +298,66 @@ TEST(DaemonJobs, CancelStopsARunningJobWithinAnIterationAndTheWorkerTakesTheNext
   EXPECT_EQ(next["status"], "succeeded") << next.dump();
   // A cancelled job has no result.
   EXPECT_EQ(client->Get("/v1/jobs/" + long_id + "/result")->status, 409);
+}
+
+// The pid of a child of `parent` whose command line holds `flag`, or -1.
+pid_t ChildWithFlag(pid_t parent, const std::string& flag) {
+  std::error_code error;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc", error)) {
+    const std::string name = entry.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream stat(entry.path() / "stat");
+    std::string line;
+    std::getline(stat, line);
+    const size_t close = line.rfind(')');  // the name may hold spaces; the fields follow it
+    if (close == std::string::npos) continue;
+    std::istringstream fields(line.substr(close + 2));
+    char state = 0;
+    pid_t ppid = -1;
+    fields >> state >> ppid;
+    if (ppid != parent) continue;
+    std::ifstream cmdline(entry.path() / "cmdline");
+    const std::string args((std::istreambuf_iterator<char>(cmdline)), std::istreambuf_iterator<char>());
+    if (args.find(flag) != std::string::npos) return static_cast<pid_t>(std::stoi(name));
+  }
+  return -1;
+}
+
+// Each Ipopt solve runs in a child process of dlccd (jobs/executor/crosscheck_process.h): one
+// killed with SIGKILL fails that cross-check, which says how, and the job still succeeds with
+// its ILP and refined results.
+TEST(DaemonJobs, AKilledCrosscheckProcessFailsOnlyThatCrosscheck) {
+  DaemonProcess daemon({"--workers", "1"});
+  ASSERT_TRUE(daemon.Start());
+  auto client = daemon.Client();
+  const std::string id = Submit(*client, SlowJob(120));
+  pid_t killed = -1;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(300);
+  while (killed < 0 && std::chrono::steady_clock::now() < deadline) {
+    const pid_t child = ChildWithFlag(daemon.pid(), "--crosscheck-child");
+    if (child > 0 && ::kill(child, SIGKILL) == 0) {
+      killed = child;
+      break;
+    }
+    if (ParseBody(client->Get("/v1/jobs/" + id))["status"] != "running" &&
+        ParseBody(client->Get("/v1/jobs/" + id))["status"] != "queued") {
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  ASSERT_GT(killed, 0) << "no cross-check process was seen while the job ran";
+  const nlohmann::json job = WaitFinished(*client, id);
+  ASSERT_EQ(job["status"], "succeeded") << job.dump() << daemon.Log();
+  const nlohmann::json result = ParseBody(client->Get("/v1/jobs/" + id + "/result"));
+  const nlohmann::json& ipopt = result["crosscheck"]["ipopt"];
+  // The first solve is the cold one; the one killed is that, or (had it ended first) the warm one.
+  const nlohmann::json& failed = ipopt["cold"]["status"] == "failed" ? ipopt["cold"] : ipopt;
+  EXPECT_EQ(failed["status"], "failed") << ipopt.dump();
+  EXPECT_FALSE(failed["converged"].get<bool>());
+  EXPECT_NE(failed["message"].get<std::string>().find("killed by signal 9"), std::string::npos) << failed.dump();
+  EXPECT_TRUE(result["optimal"]["dlcc_kg"].is_number()) << result["optimal"].dump();
+  EXPECT_TRUE(result["refined"]["dlcc_kg"].is_number()) << result["refined"].dump();
+  EXPECT_EQ(ChildWithFlag(daemon.pid(), "--crosscheck-child"), -1) << "a cross-check process is left";
 }
 
 TEST(DaemonJobs, CancellingAQueuedJobIsImmediate) {

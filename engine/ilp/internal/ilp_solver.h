@@ -199,6 +199,13 @@ class IlpSolver {
     return options_.method == IlpMethod::kSlqp && options_.discrete_model == DiscreteModel::kExplicitEuler &&
            options_.assembly == Assembly::kSparse;
   }
+  // The restoration steps (an LP step in a box of 10 x the defect once m_l is stationary and
+  // certified): where the QP runs, and on the continuous model (the refinement), where the
+  // iterate at the static bound otherwise shrinks its box by 4 per LP, the defect by 16.
+  bool RestorationApplies() const {
+    return SecondOrderApplies() ||
+           (options_.method == IlpMethod::kSlqp && options_.discrete_model == DiscreteModel::kContinuous);
+  }
   // A starting basis for `lp` (this grid's LP, its blocks `marks`) from the optimal basis of the
   // same LP on half as many intervals about a coarse copy of the iterate, itself started the same
   // way: cold, the dual simplex needs a number of pivots that grows with m, each costing about
