@@ -138,8 +138,9 @@ class TomlReader {
   }
   void Workers(const toml::table& t) {
     const std::string s = "workers";
-    Keys(t, s, {"count", "max_attempts", "default_time_limit_s", "max_time_limit_s"});
+    Keys(t, s, {"count", "max_attempts", "default_time_limit_s", "max_time_limit_s", "crosscheck"});
     Integer(t, s, "count", 0, 1024, &config_->workers);
+    Text(t, s, "crosscheck", &config_->crosscheck);
     Integer(t, s, "max_attempts", 1, 100, &config_->max_attempts);
     Number(t, s, "default_time_limit_s", 1, 1e7, &config_->default_time_limit_s);
     Number(t, s, "max_time_limit_s", 1, 1e7, &config_->max_time_limit_s);
@@ -266,7 +267,7 @@ std::optional<DaemonConfig> ParseDaemonConfig(int argc, char** argv, std::string
   std::optional<int> workers, http_threads;
   std::optional<long long> max_queued;
   std::optional<double> retention_days, lease_s, heartbeat_s, slurm_poll_s;
-  std::optional<std::string> executor, slurm_shared_dir, slurm_worker, slurm_partition;
+  std::optional<std::string> executor, slurm_shared_dir, slurm_worker, slurm_partition, crosscheck;
   app.add_option("--config", config_file, "TOML configuration file (see deploy/dlccd.example.toml)");
   app.add_option("--listen", listen, "HOST:PORT to listen on (port 0: any free port)");
   app.add_option("--data-dir", data_dir, "folder for the database and result files");
@@ -274,6 +275,8 @@ std::optional<DaemonConfig> ParseDaemonConfig(int argc, char** argv, std::string
   app.add_option("--port-file", port_file, "write the bound port into this file once listening");
   app.add_option("--workers", workers, "worker threads (0: one per core)");
   app.add_option("--http-threads", http_threads, "HTTP connection threads");
+  app.add_option("--crosscheck", crosscheck,
+                 "where each job's Ipopt cross-check runs: process (a child process per job, the default) or in_process");
   app.add_option("--max-queued", max_queued, "refuse submissions beyond this many queued jobs");
   app.add_option("--retention-days", retention_days, "remove finished jobs older than this (0: keep)");
   app.add_option("--lease-s", lease_s, "a claimed job's lease: taken back this long after its instance's last renewal");
@@ -336,6 +339,7 @@ std::optional<DaemonConfig> ParseDaemonConfig(int argc, char** argv, std::string
   if (lease_s) config.lease_s = *lease_s;
   if (heartbeat_s) config.heartbeat_s = *heartbeat_s;
   if (executor) config.executor = *executor;
+  if (crosscheck) config.crosscheck = *crosscheck;
   if (slurm_shared_dir) config.slurm_shared_dir = *slurm_shared_dir;
   if (slurm_worker) config.slurm_worker_command = *slurm_worker;
   if (slurm_partition) config.slurm_partition = *slurm_partition;
@@ -359,6 +363,9 @@ std::optional<DaemonConfig> ParseDaemonConfig(int argc, char** argv, std::string
   if (!(config.lease_s >= 1 && config.lease_s <= 86400)) problems.push_back("--lease-s must be 1 to 86400");
   if (!(config.heartbeat_s >= 0.1 && config.heartbeat_s <= 3600)) {
     problems.push_back("--heartbeat-s must be 0.1 to 3600");
+  }
+  if (config.crosscheck != "process" && config.crosscheck != "in_process") {
+    problems.push_back("[workers] crosscheck must be \"process\" or \"in_process\", got \"" + config.crosscheck + "\"");
   }
   if (config.executor != "local" && config.executor != "slurm") {
     problems.push_back("[executor] kind must be \"local\" or \"slurm\", got \"" + config.executor + "\"");

@@ -45,6 +45,10 @@ struct DaemonConfig {
   int workers = 0;                        // 0: the number of cores
   int max_attempts = 3;
   double default_time_limit_s = 3600, max_time_limit_s = 86400;
+  // Where a job's Ipopt cross-check runs: "process" (a child process per job: workers' solves
+  // overlap, a crash fails only that cross-check) or "in_process" (one solve at a time, no
+  // process start-up).
+  std::string crosscheck = "process";
   // [limits]
   long long max_body_bytes = 4 << 20;
   long long max_queued = 10000;

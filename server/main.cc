@@ -118,7 +118,7 @@ int main(int argc, char** argv) {
       options.starts = executor;
       log->info("executor slurm: spool {}, worker {}", slurm.shared_dir.string(), slurm.worker_command);
     }
-    {
+    if (config.crosscheck == "process") {
       std::error_code error;
       const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
       if (error) throw std::runtime_error("cannot find this program's path for the cross-check processes: " + error.message());

@@ -326,30 +326,51 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
   }
   if (options.ipopt_crosscheck && study.best >= 0 && !stop.stop_requested()) {
     // In this process Ipopt serialises itself (one process-wide lock); a remote cross-check (a
-    // child process each) does not wait for other studies' solves.
+    // child process per study) does not wait for other studies' solves.
     enter(StudyPhase::kCrosscheck);
-    auto solve = [&](const DiscreteTrajectory& from) {
-      return backends.crosscheck ? backends.crosscheck(from, stop)
-                                 : SolveWithIpopt(model, constraints, ilp, from, options.ipopt, stop);
-    };
     IpoptCrosscheck check;
     const double best = study.agreement.best_kg;
     auto relative = [best](const IpoptResult& r) {
       return std::abs(r.dlcc_kg - best) / std::max(1e-12, std::abs(best));
     };
-    DiscreteTrajectory first;
-    const Clock::time_point cold_began = Clock::now();
-    if (!MakeStart(model, task, options.starts.front(), options.intervals, m_l_guess, &first)) {
-      check.cold = solve(first);
+    // Cold from the first start's initial trajectory (when it can be built), warm from the best
+    // start's optimum.
+    std::vector<DiscreteTrajectory> from(1);
+    const bool cold = !MakeStart(model, task, options.starts.front(), options.intervals, m_l_guess, &from.front());
+    if (!cold) from.clear();
+    from.push_back(study.starts[study.best].result.trajectory);
+    std::vector<IpoptResult> solved;
+    std::vector<double> wall_s;
+    if (backends.crosscheck) {
+      const Clock::time_point began = Clock::now();
+      std::vector<RemoteSolve> remote = backends.crosscheck(from, stop);
+      const double total = seconds_since(began);
+      remote.resize(from.size());
+      for (const RemoteSolve& r : remote) {
+        solved.push_back(r.result);
+        wall_s.push_back(r.wall_s);
+      }
+      // The first solve carries what the remote side took to start.
+      double later = 0.0;
+      for (size_t k = 1; k < wall_s.size(); ++k) later += wall_s[k];
+      wall_s.front() = std::max(0.0, total - later);
+    } else {
+      for (const DiscreteTrajectory& start : from) {
+        const Clock::time_point began = Clock::now();
+        solved.push_back(SolveWithIpopt(model, constraints, ilp, start, options.ipopt, stop));
+        wall_s.push_back(seconds_since(began));
+      }
+    }
+    if (cold) {
+      check.cold = solved.front();
       check.cold_relative_difference = relative(check.cold);
+      study.timings.crosscheck_cold_s = wall_s.front();
     } else {
       check.cold.message = "the first start could not be built";
     }
-    study.timings.crosscheck_cold_s = seconds_since(cold_began);
-    const Clock::time_point warm_began = Clock::now();
-    check.warm = solve(study.starts[study.best].result.trajectory);
+    check.warm = solved.back();
     check.warm_relative_difference = relative(check.warm);
-    study.timings.crosscheck_warm_s = seconds_since(warm_began);
+    study.timings.crosscheck_warm_s = wall_s.back();
     study.ipopt = std::move(check);
   }
   if (!options.mesh_study.empty() && study.refined && !stop.stop_requested()) {

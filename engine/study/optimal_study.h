@@ -161,16 +161,23 @@ using StartIteration = std::function<void(int start, const IlpIteration& iterati
 using RemoteStarts = std::function<std::vector<StartOutcome>(
     double m_l_guess, size_t starts, std::stop_token stop, const StartIteration& iteration)>;
 
-// Solves one Ipopt cross-check somewhere else (a child process: Ipopt 3.11 with MUMPS is not
-// thread-safe, so in-process solves share one lock), exactly as SolveStudyCrosscheck would here
-// from `start`. Must return early, with status "cancelled", on a stop request, and report a
-// solve that died (a crashed process) as a failed IpoptResult, not throw.
-using RemoteCrosscheck = std::function<IpoptResult(const DiscreteTrajectory& start, std::stop_token stop)>;
+// Solves the Ipopt cross-check somewhere else (a child process: Ipopt 3.11 with MUMPS is not
+// thread-safe, so in-process solves share one lock): one result per start, in order, each exactly
+// as SolveStudyCrosscheck would give it here, and each solve's wall time there (what it took
+// from the moment the remote side was ready, for the first one from when it was asked). Must
+// return early, with status "cancelled", on a stop request, and report solves that died (a
+// crashed process) as failed IpoptResults, not throw.
+struct RemoteSolve {
+  IpoptResult result;
+  double wall_s = 0.0;
+};
+using RemoteCrosscheck =
+    std::function<std::vector<RemoteSolve>(const std::vector<DiscreteTrajectory>& starts, std::stop_token stop)>;
 
 // Where the parts of a study that can run elsewhere run: each one that is empty runs here.
 struct StudyBackends {
   RemoteStarts starts;          // the starts (else as tasks on the study's executor)
-  RemoteCrosscheck crosscheck;  // each Ipopt solve, cold and warm (else SolveStudyCrosscheck)
+  RemoteCrosscheck crosscheck;  // the Ipopt solves, cold and warm together (else SolveStudyCrosscheck)
 };
 
 // A stop request ends the running stage at its next check (each ILP iteration, each Ipopt

@@ -97,18 +97,35 @@ class ChildSolve {
   ChildSolve(const ChildSolve&) = delete;
   ChildSolve& operator=(const ChildSolve&) = delete;
 
-  engine::IpoptResult Run(std::stop_token stop, double wall_limit_s) {
-    if (!start_error_.empty()) return Failed("failed", "The Ipopt cross-check process could not start: " + start_error_ + ".");
+  // Every solve's result, in order; on any failure every one is that failure.
+  std::vector<engine::RemoteSolve> Run(std::stop_token stop, double wall_limit_s, size_t solves) {
+    const std::vector<engine::RemoteSolve> answer = RunOnce(stop, wall_limit_s);
+    if (answer.size() == solves) return answer;
+    const engine::IpoptResult failed = answer.size() == 1 && answer.front().result.status != "converged"
+                                           ? answer.front().result
+                                           : Failed("failed", "The Ipopt cross-check process answered " +
+                                                                  std::to_string(answer.size()) + " solves, not " +
+                                                                  std::to_string(solves) + ".");
+    return std::vector<engine::RemoteSolve>(solves, engine::RemoteSolve{failed, 0.0});
+  }
+
+ private:
+  static std::vector<engine::RemoteSolve> One(engine::IpoptResult result) {
+    return {engine::RemoteSolve{std::move(result), 0.0}};
+  }
+
+  std::vector<engine::RemoteSolve> RunOnce(std::stop_token stop, double wall_limit_s) {
+    if (!start_error_.empty()) return One(Failed("failed", "The Ipopt cross-check process could not start: " + start_error_ + "."));
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(wall_limit_s);
     size_t written = 0;
     while (from_child_ >= 0 || child_errors_ >= 0) {
       if (stop.stop_requested()) {
-        return Failed("cancelled", "Ipopt was stopped: the solve was cancelled.");
+        return One(Failed("cancelled", "Ipopt was stopped: the solve was cancelled."));
       }
       if (std::chrono::steady_clock::now() > deadline) {
         std::ostringstream message;
         message << "The Ipopt cross-check process ran longer than " << wall_limit_s << " s and was stopped.";
-        return Failed("time_limit", message.str());
+        return One(Failed("time_limit", message.str()));
       }
       pollfd fds[3] = {{from_child_, POLLIN, 0}, {child_errors_, POLLIN, 0}, {to_child_, POLLOUT, 0}};
       if (poll(fds, 3, kPollMs) < 0 && errno != EINTR) break;
@@ -127,16 +144,15 @@ class ChildSolve {
     const nlohmann::json document = nlohmann::json::parse(answer_, nullptr, false);
     std::string why;
     if (WIFEXITED(status) && WEXITSTATUS(status) == 0 && !document.is_discarded()) {
-      if (std::optional<engine::IpoptResult> result = IpoptResultFromJson(document, &why)) return *result;
+      if (std::optional<std::vector<engine::RemoteSolve>> solves = AnswerFromJson(document, &why)) return *solves;
     }
     std::string message = "The Ipopt cross-check process " + HowItEnded(status) + " without a result";
     if (!why.empty()) message += " (" + why + ")";
     message += "; the cross-check is missing, the ILP's result stands.";
     if (!errors_.empty()) message += " Its last output: " + Tail(errors_);
-    return Failed("failed", message);
+    return One(Failed("failed", message));
   }
 
- private:
   static void Drain(const pollfd& fd, int* descriptor, std::string* sink) {
     if (*descriptor < 0 || (fd.revents & (POLLIN | POLLHUP | POLLERR)) == 0) return;
     char buffer[65536];
@@ -167,17 +183,13 @@ class ChildSolve {
 }  // namespace
 
 nlohmann::json IpoptResultToJson(const engine::IpoptResult& r) {
-  return {{"schema", kCrosscheckSchema},           {"status", r.status},
+  return {{"status", r.status},
           {"converged", r.converged},          {"dlcc_kg", ExactNumber(r.dlcc_kg)},
           {"iterations", r.iterations},        {"time_s", ExactNumber(r.time_s)},
           {"trajectory", TrajectoryToJson(r.trajectory)}, {"message", r.message}};
 }
 
 std::optional<engine::IpoptResult> IpoptResultFromJson(const nlohmann::json& value, std::string* error) {
-  if (!value.is_object() || value.value("schema", "") != kCrosscheckSchema) {
-    *error = std::string("not a ") + kCrosscheckSchema + " document";
-    return std::nullopt;
-  }
   try {
     engine::IpoptResult r;
     r.status = value.at("status").get<std::string>();
@@ -189,18 +201,49 @@ std::optional<engine::IpoptResult> IpoptResultFromJson(const nlohmann::json& val
     r.message = value.at("message").get<std::string>();
     return r;
   } catch (const std::exception& e) {
-    *error = std::string("malformed ") + kCrosscheckSchema + " document: " + e.what();
+    *error = std::string("malformed Ipopt result: ") + e.what();
     return std::nullopt;
   }
+}
+
+nlohmann::json AnswerToJson(const std::vector<engine::RemoteSolve>& solves) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const engine::RemoteSolve& s : solves) list.push_back({{"result", IpoptResultToJson(s.result)}, {"wall_s", ExactNumber(s.wall_s)}});
+  return {{"schema", kCrosscheckSchema}, {"solves", list}};
+}
+
+std::optional<std::vector<engine::RemoteSolve>> AnswerFromJson(const nlohmann::json& value, std::string* error) {
+  if (!value.is_object() || value.value("schema", "") != kCrosscheckSchema || !value.contains("solves") ||
+      !value["solves"].is_array()) {
+    *error = std::string("not a ") + kCrosscheckSchema + " document";
+    return std::nullopt;
+  }
+  std::vector<engine::RemoteSolve> out;
+  for (const nlohmann::json& solve : value["solves"]) {
+    if (!solve.is_object() || !solve.contains("result") || !solve.contains("wall_s")) {
+      *error = std::string("malformed ") + kCrosscheckSchema + " document: a solve without result and wall_s";
+      return std::nullopt;
+    }
+    std::optional<engine::IpoptResult> result = IpoptResultFromJson(solve["result"], error);
+    if (!result) return std::nullopt;
+    try {
+      out.push_back({std::move(*result), ReadExactNumber(solve["wall_s"])});
+    } catch (const std::exception& e) {
+      *error = std::string("malformed ") + kCrosscheckSchema + " document: " + e.what();
+      return std::nullopt;
+    }
+  }
+  return out;
 }
 
 engine::RemoteCrosscheck CrosscheckInChildProcess(std::string program, nlohmann::json job_description,
                                                   double wall_limit_s) {
   return [program = std::move(program), job = std::move(job_description), wall_limit_s](
-             const engine::DiscreteTrajectory& start, std::stop_token stop) {
-    const nlohmann::json request = {{"schema", kRequestSchema}, {"job", job}, {"start", TrajectoryToJson(start)}};
+             const std::vector<engine::DiscreteTrajectory>& starts, std::stop_token stop) {
+    nlohmann::json request = {{"schema", kRequestSchema}, {"job", job}, {"starts", nlohmann::json::array()}};
+    for (const engine::DiscreteTrajectory& start : starts) request["starts"].push_back(TrajectoryToJson(start));
     ChildSolve child(program, request.dump());
-    return child.Run(stop, wall_limit_s);
+    return child.Run(stop, wall_limit_s, starts.size());
   };
 }
 
@@ -208,7 +251,7 @@ int RunCrosscheckChild(std::istream& in, std::ostream& out, std::ostream& log) {
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const nlohmann::json request = nlohmann::json::parse(text, nullptr, false);
   if (!request.is_object() || request.value("schema", "") != kRequestSchema || !request.contains("job") ||
-      !request.contains("start")) {
+      !request.contains("starts") || !request["starts"].is_array()) {
     log << "dlccd " << kCrosscheckChildFlag << ": standard input is not a " << kRequestSchema << " document\n";
     return 2;
   }
@@ -218,17 +261,23 @@ int RunCrosscheckChild(std::istream& in, std::ostream& out, std::ostream& log) {
         << "\n";
     return 2;
   }
-  engine::DiscreteTrajectory start;
+  std::vector<engine::DiscreteTrajectory> starts;
   try {
-    start = TrajectoryFromJson(request["start"]);
+    for (const nlohmann::json& start : request["starts"]) starts.push_back(TrajectoryFromJson(start));
   } catch (const std::exception& e) {
     log << "dlccd " << kCrosscheckChildFlag << ": malformed start: " << e.what() << "\n";
     return 2;
   }
   const Job& job = *decoded.job;
-  const engine::IpoptResult result =
-      engine::SolveStudyCrosscheck(job.model, job.task, job.constraints, job.optimal, start);
-  out << IpoptResultToJson(result).dump() << "\n";
+  std::vector<engine::RemoteSolve> solves;
+  for (const engine::DiscreteTrajectory& start : starts) {
+    const auto began = std::chrono::steady_clock::now();
+    engine::RemoteSolve solve;
+    solve.result = engine::SolveStudyCrosscheck(job.model, job.task, job.constraints, job.optimal, start);
+    solve.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+    solves.push_back(std::move(solve));
+  }
+  out << AnswerToJson(solves).dump() << "\n";
   out.flush();
   return out ? 0 : 1;
 }

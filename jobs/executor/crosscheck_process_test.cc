@@ -68,8 +68,14 @@ TEST(CrosscheckProcess, TheDaemonAsChildGivesTheInProcessSolveBitForBit) {
   const engine::DiscreteTrajectory start = FirstStart(job);
   const engine::IpoptResult here =
       engine::SolveStudyCrosscheck(job.model, job.task, job.constraints, job.optimal, start);
-  const engine::IpoptResult there =
-      CrosscheckInChildProcess(DLCCD_PATH, ExampleDescription("arm2-line.json"), 600)(start, {});
+  const std::vector<engine::RemoteSolve> solves =
+      CrosscheckInChildProcess(DLCCD_PATH, ExampleDescription("arm2-line.json"), 600)({start, here.trajectory}, {});
+  ASSERT_EQ(solves.size(), 2u);
+  const engine::IpoptResult& there = solves[0].result;
+  EXPECT_GT(solves[0].wall_s, 0.0);
+  // The second solve starts from the first one's optimum: Ipopt stays there.
+  EXPECT_EQ(solves[1].result.status, "converged") << solves[1].result.message;
+  EXPECT_NEAR(solves[1].result.dlcc_kg, here.dlcc_kg, 1e-9 * here.dlcc_kg);
   ASSERT_TRUE(here.converged) << here.message;
   EXPECT_EQ(there.status, here.status) << there.message;
   EXPECT_EQ(there.converged, here.converged);
@@ -105,15 +111,26 @@ TEST(CrosscheckProcess, TheResultDocumentReadsBackExactly) {
   EXPECT_EQ(back->time_s, r.time_s);
   EXPECT_EQ(back->trajectory.q[1], r.trajectory.q[1]);
   EXPECT_EQ(back->trajectory.tau[0], r.trajectory.tau[0]);
-  EXPECT_FALSE(IpoptResultFromJson(nlohmann::json{{"schema", "dlcc.crosscheck/1"}}, &error));
+  EXPECT_FALSE(IpoptResultFromJson(nlohmann::json::object(), &error));
   EXPECT_NE(error.find("malformed"), std::string::npos) << error;
+  // The child's whole answer.
+  const std::optional<std::vector<engine::RemoteSolve>> answer =
+      AnswerFromJson(nlohmann::json::parse(AnswerToJson({{r, 0.25}, {r, 1.0 / 3.0}}).dump()), &error);
+  ASSERT_TRUE(answer) << error;
+  ASSERT_EQ(answer->size(), 2u);
+  EXPECT_EQ((*answer)[1].wall_s, 1.0 / 3.0);
+  EXPECT_EQ((*answer)[1].result.dlcc_kg, r.dlcc_kg);
+  EXPECT_FALSE(AnswerFromJson(nlohmann::json{{"schema", "dlcc.crosscheck/1"}}, &error));
 }
 
 TEST(CrosscheckProcess, AChildThatCrashesIsAFailedCrosscheckSayingHow) {
   ScriptChild child("cat > /dev/null; echo 'MUMPS went wrong' >&2; kill -SEGV $$");
   const Job job = testing_support::LoadExample("arm2-line.json");
-  const engine::IpoptResult r =
-      CrosscheckInChildProcess(child.path(), ExampleDescription("arm2-line.json"), 600)(FirstStart(job), {});
+  const std::vector<engine::RemoteSolve> solves =
+      CrosscheckInChildProcess(child.path(), ExampleDescription("arm2-line.json"), 600)({FirstStart(job), FirstStart(job)}, {});
+  ASSERT_EQ(solves.size(), 2u);  // both solves of the study fail with it
+  EXPECT_EQ(solves[1].result.status, "failed");
+  const engine::IpoptResult& r = solves[0].result;
   EXPECT_EQ(r.status, "failed");
   EXPECT_FALSE(r.converged);
   EXPECT_NE(r.message.find("killed by signal 11"), std::string::npos) << r.message;
@@ -125,7 +142,7 @@ TEST(CrosscheckProcess, AChildThatAnswersNonsenseIsAFailedCrosscheck) {
   ScriptChild child("cat > /dev/null; echo '{\"schema\": \"something else\"}'");
   const Job job = testing_support::LoadExample("arm2-line.json");
   const engine::IpoptResult r =
-      CrosscheckInChildProcess(child.path(), ExampleDescription("arm2-line.json"), 600)(FirstStart(job), {});
+      CrosscheckInChildProcess(child.path(), ExampleDescription("arm2-line.json"), 600)({FirstStart(job)}, {}).front().result;
   EXPECT_EQ(r.status, "failed");
   EXPECT_NE(r.message.find("exited with code 0 without a result (not a dlcc.crosscheck/1 document)"), std::string::npos)
       << r.message;
@@ -140,7 +157,7 @@ TEST(CrosscheckProcess, AStopKillsTheChildAndLeavesNoProcess) {
     stop.request_stop();
   });
   const engine::IpoptResult r = CrosscheckInChildProcess(child.path(), ExampleDescription("arm2-line.json"), 600)(
-      FirstStart(job), stop.get_token());
+      {FirstStart(job)}, stop.get_token()).front().result;
   canceller.join();
   EXPECT_EQ(r.status, "cancelled") << r.message;
   const pid_t pid = ReadPid(child.folder() / "pid");
@@ -152,7 +169,7 @@ TEST(CrosscheckProcess, AChildPastItsWallLimitIsStopped) {
   ScriptChild child("echo $$ > \"$(dirname \"$0\")/pid\"; exec sleep 300");
   const Job job = testing_support::LoadExample("arm2-line.json");
   const engine::IpoptResult r =
-      CrosscheckInChildProcess(child.path(), ExampleDescription("arm2-line.json"), 0.2)(FirstStart(job), {});
+      CrosscheckInChildProcess(child.path(), ExampleDescription("arm2-line.json"), 0.2)({FirstStart(job)}, {}).front().result;
   EXPECT_EQ(r.status, "time_limit") << r.message;
   EXPECT_NE(r.message.find("longer than 0.2 s"), std::string::npos) << r.message;
   const pid_t pid = ReadPid(child.folder() / "pid");
@@ -163,7 +180,7 @@ TEST(CrosscheckProcess, AChildPastItsWallLimitIsStopped) {
 TEST(CrosscheckProcess, AProgramThatIsNotThereIsAFailedCrosscheck) {
   const Job job = testing_support::LoadExample("arm2-line.json");
   const engine::IpoptResult r =
-      CrosscheckInChildProcess("/nonexistent/dlccd", ExampleDescription("arm2-line.json"), 600)(FirstStart(job), {});
+      CrosscheckInChildProcess("/nonexistent/dlccd", ExampleDescription("arm2-line.json"), 600)({FirstStart(job)}, {}).front().result;
   EXPECT_EQ(r.status, "failed");
   EXPECT_NE(r.message.find("could not start"), std::string::npos) << r.message;
 }

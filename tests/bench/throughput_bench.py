@@ -86,6 +86,8 @@ def main():
     parser.add_argument("--set-points", type=int, default=40, help="Euler intervals m (default 40)")
     parser.add_argument("--workers", type=int, default=0, help="dlccd --workers (default 0: one per core)")
     parser.add_argument("--store", default="", help="dlccd --store URL (default: SQLite in the data dir)")
+    parser.add_argument("--crosscheck", default="process", choices=["process", "in_process"],
+                        help="dlccd --crosscheck (default process)")
     parser.add_argument("--build", default=str(ROOT / "build"), help="the build folder")
     parser.add_argument("--keep", action="store_true", help="keep the data folder and print where")
     args = parser.parse_args()
@@ -97,7 +99,7 @@ def main():
     command = [str(pathlib.Path(args.build) / "server/dlccd"), "--data-dir", str(work / "data"),
                "--listen", "127.0.0.1:0", "--port-file", str(port_file), "--workers", str(args.workers),
                "--max-queued", str(max(10000, 2 * args.jobs)), "--log-level", "warn",
-               "--log-file", str(work / "dlccd.log")]
+               "--log-file", str(work / "dlccd.log"), "--crosscheck", args.crosscheck]
     if args.store:
         command += ["--store", args.store]
     daemon = subprocess.Popen(command)
@@ -157,7 +159,7 @@ def main():
     agree = sum(1 for r in rows if isinstance(r.get("agreement"), str)
                 and re.match(r"^(\d+) of \1 starts agree", r["agreement"]))
     print(f"store: {args.store.split('@')[-1] if args.store else 'SQLite'}, workers: {args.workers or os.cpu_count()}, "
-          f"m = {args.set_points}")
+          f"m = {args.set_points}, cross-check: {args.crosscheck}")
     print(f"jobs: {len(rows)} submitted, {succeeded} succeeded, {archives} archives downloaded "
           f"({archive_bytes / 1e6:.1f} MB)")
     print(f"wall: {wall:.1f} s for the sweep, {60.0 * len(rows) / wall:.1f} jobs per minute "

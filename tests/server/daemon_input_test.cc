@@ -177,14 +177,16 @@ TEST(DaemonInput, TheExampleConfigParsesAndABadOneNamesEveryProblem) {
   EXPECT_EQ(std::system(ok.c_str()), 0);
   EXPECT_NE(ReadText(dir.path() / "routes").find("POST /v1/jobs submit"), std::string::npos);
   const std::filesystem::path bad = dir.path() / "bad.toml";
-  std::ofstream(bad) << "[limits]\nmax_starts = 0\ncolour = 1\n[server]\nlisten = \"nowhere\"\n[bar]\n";
+  std::ofstream(bad) << "[limits]\nmax_starts = 0\ncolour = 1\n[server]\nlisten = \"nowhere\"\n[bar]\n"
+                         "[workers]\ncrosscheck = \"thread\"\n";
   const std::string command = std::string(DLCCD_PATH) + " --config " + bad.string() + " 2> " +
                               (dir.path() / "err").string();
   EXPECT_EQ(WEXITSTATUS(std::system(command.c_str())), 2);
   const std::string err = ReadText(dir.path() / "err");
   for (const char* expected : {"[limits] max_starts must be in [1, 64], got 0",
                                "[limits] colour is not a known key", "[bar] unknown table",
-                               "[server] listen must be HOST:PORT"}) {
+                               "[server] listen must be HOST:PORT",
+                               "[workers] crosscheck must be \"process\" or \"in_process\", got \"thread\""}) {
     EXPECT_NE(err.find(expected), std::string::npos) << expected << " not in:\n" << err;
   }
 }

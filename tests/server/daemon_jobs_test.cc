@@ -360,6 +360,26 @@ TEST(DaemonJobs, AKilledCrosscheckProcessFailsOnlyThatCrosscheck) {
   EXPECT_EQ(ChildWithFlag(daemon.pid(), "--crosscheck-child"), -1) << "a cross-check process is left";
 }
 
+// `--crosscheck in_process` (one Ipopt at a time, no child process) gives the same result as
+// the default child processes, to the bit.
+TEST(DaemonJobs, TheCrosscheckInProcessEqualsTheCrosscheckInAChildProcess) {
+  DaemonProcess in_process({"--workers", "1", "--crosscheck", "in_process"});
+  ASSERT_TRUE(in_process.Start());
+  DaemonProcess child({"--workers", "1"});
+  ASSERT_TRUE(child.Start());
+  auto a = in_process.Client();
+  auto b = child.Client();
+  const std::string id_a = Submit(*a, ExampleText("biped10-circle"));
+  const std::string id_b = Submit(*b, ExampleText("biped10-circle"));
+  ASSERT_EQ(WaitFinished(*a, id_a)["status"], "succeeded");
+  ASSERT_EQ(WaitFinished(*b, id_b)["status"], "succeeded");
+  const nlohmann::json ra = ParseBody(a->Get("/v1/jobs/" + id_a + "/result"));
+  const nlohmann::json rb = ParseBody(b->Get("/v1/jobs/" + id_b + "/result"));
+  EXPECT_EQ(ra["crosscheck"]["ipopt"]["status"], "converged") << ra["crosscheck"].dump();
+  EXPECT_EQ(WithoutWallClock(ra), WithoutWallClock(rb));
+  EXPECT_EQ(ChildWithFlag(in_process.pid(), "--crosscheck-child"), -1);
+}
+
 TEST(DaemonJobs, CancellingAQueuedJobIsImmediate) {
   DaemonProcess daemon({"--workers", "1"});
   ASSERT_TRUE(daemon.Start());

@@ -86,8 +86,20 @@ export function summaryTable(result) {
     h('h2', 'Summary'),
     s.text ? h('p.summary-text', s.text) : null,
     h('table.grid.summary', h('thead', h('tr', h('th', 'Quantity'), h('th.num', 'Value'), h('th', 'Details'))), h('tbody', rows)),
-    result.timings ? h('p.muted', `Timings: given path ${duration(result.timings.given_path_s)}`, isNumber(result.timings.optimal_s) ? `, optimal trajectory ${duration(result.timings.optimal_s)}` : '', r && isNumber(r.time_s) ? `, refinement ${duration(r.time_s)}` : '', '.') : null,
+    result.timings ? h('p.muted', timingsText(result.timings)) : null,
   );
+}
+
+// Where the job's time went, stage by stage (the result's `timings`; stages that ran only).
+export function timingsText(t) {
+  const stages = [
+    ['given_path_s', 'given path'], ['starts_s', 'starts'], ['verification_s', 'verification'],
+    ['refinement_s', 'refinement'], ['crosscheck_cold_s', 'Ipopt cold'], ['crosscheck_warm_s', 'Ipopt warm'],
+    ['mesh_study_s', 'mesh study'], ['documents_s', 'documents'],
+  ];
+  const parts = stages.filter(([key]) => isNumber(t[key]) && t[key] > 0).map(([key, label]) => `${label} ${duration(t[key])}`);
+  const total = isNumber(t.total_s) ? ` (${duration(t.total_s)} in all)` : '';
+  return `Timings: ${parts.join(', ')}${total}.`;
 }
 
 export function startsTable(result) {

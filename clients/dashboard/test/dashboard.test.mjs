@@ -290,6 +290,9 @@ async function testDashboard(daemon, server) {
   // optimum, which misses its target on the continuous robot, is not (a warning, never a ✓).
   const summaryText = await page.textContent('section[data-section="summary"] .summary-text');
   check(/^On your path: \d+\.\d+ kg \(limited by .*\)\. On the best trajectory between the same end poses: \d+\.\d+ kg \(refined, verified in continuous time\), which leaves your path by up to \d+\.\d cm\.$/.test(summaryText), 'the summary states the path first, then the verified optimum and its distance from the path', summaryText);
+  // Where the job's time went: every stage that ran, and the whole.
+  const timings = await page.textContent('section[data-section="summary"] p.muted');
+  check(/^Timings: given path [^,]+ s, starts [^,]+ s, verification [^,]+ s, refinement [^,]+ s, Ipopt cold [^,]+ s, Ipopt warm [^,]+ s, documents [^,]+ s \([^)]+ s in all\)\.$/.test(timings.replace(/\u2009/g, ' ')), 'the summary says where the time went, stage by stage', timings);
   const verdicts = await page.$$eval('section[data-section="verification"] .verif h3', (hs) => hs.map((x) => x.textContent));
   check(verdicts.length === 2 && verdicts[0].includes('⚠ not verified') && !verdicts[0].includes('✓') && verdicts[1].includes('✓ verified'), 'verification: the Euler optimum warns, the refined one is verified', verdicts);
   const explanation = await page.textContent('.certificate .explanation');
