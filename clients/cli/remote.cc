@@ -136,6 +136,23 @@ std::string Number(const Json& value, int precision = 4) {
   return text.str();
 }
 
+// Where a finished job's time went, stage by stage (the result's `timings`; stages that ran).
+void PrintTimings(const Json& t) {
+  static const std::pair<const char*, const char*> kStages[] = {
+      {"given_path_s", "given path"},   {"starts_s", "starts"},          {"verification_s", "verification"},
+      {"refinement_s", "refinement"},   {"crosscheck_cold_s", "Ipopt cold"}, {"crosscheck_warm_s", "Ipopt warm"},
+      {"mesh_study_s", "mesh study"},   {"documents_s", "documents"}};
+  std::cout << "  time:";
+  const char* separator = " ";
+  for (const auto& [key, label] : kStages) {
+    if (!t.contains(key) || !t[key].is_number() || t[key].get<double>() <= 0.0) continue;
+    std::cout << separator << label << " " << Number(t[key], 3) << " s";
+    separator = ", ";
+  }
+  if (t.contains("total_s")) std::cout << " (" << Number(t["total_s"], 3) << " s in all)";
+  std::cout << "\n";
+}
+
 void PrintJob(const Json& job) {
   std::cout << job.value("id", "") << "  " << job.value("status", "") << "  " << job.value("name", "") << "\n";
   std::cout << "  created " << job.value("created_at", "") << ", attempts " << job.value("attempts", 0);
@@ -150,6 +167,17 @@ void PrintJob(const Json& job) {
               << Number(s.value("dlcc_refined_kg", Json())) << " kg; headline "
               << Number(s.value("headline_dlcc_kg", Json())) << " kg, " << s.value("headline", "") << "\n";
     if (s.contains("agreement")) std::cout << "  " << s.value("agreement", "") << "\n";
+    if (s.contains("timings") && s["timings"].is_object()) PrintTimings(s["timings"]);
+  }
+  // A running job: its phase, how long it has run, each start's ILP iteration.
+  if (job.value("status", "") == "running" && job.contains("progress") && job["progress"].is_object()) {
+    const Json& p = job["progress"];
+    std::cout << "  running: " << p.value("phase", "") << ", " << Number(p.value("elapsed_s", Json()), 1) << " s";
+    if (p.contains("starts") && p["starts"].is_array() && !p["starts"].empty()) {
+      std::cout << "; starts at iteration";
+      for (const Json& start : p["starts"]) std::cout << " " << start.value("iteration", 0);
+    }
+    std::cout << "\n";
   }
   if (job.contains("error") && job["error"].is_object()) {
     std::cout << "  error " << job["error"].value("code", "") << ": " << job["error"].value("message", "") << "\n";

@@ -44,6 +44,9 @@ else passed=$((passed+1)); fi
 check "status" 0 "$dlcc" status "$id"
 contains "status headline" "$work/out" "headline 4.7007 kg, refined optimal trajectory (verified in continuous time)"
 contains "status puts the path first" "$work/out" "On your path: 3.1442 kg (limited by torque_speed lower joint2"
+contains "status says where the time went" "$work/out" "  time: given path "
+contains "status names the refinement's time" "$work/out" ", refinement "
+contains "status gives the total" "$work/out" " s in all)"
 check "status --json" 0 "$dlcc" status "$id" --json
 contains "status --json" "$work/out" "\"status\": \"succeeded\""
 check "watch a finished job" 0 "$dlcc" watch "$id"
@@ -71,6 +74,15 @@ node -e 'const j=JSON.parse(require("fs").readFileSync(process.argv[1]));j.discr
   "$root/schemas/examples/valid/biped10-line.json" > "$work/long.json"
 check "submit long" 0 "$dlcc" submit "$work/long.json"
 long=$(cat "$work/out")
+# While it runs, status shows its phase and each start's iteration.
+for _ in $(seq 300); do
+  "$dlcc" status "$long" > "$work/out" 2> "$work/err" || true
+  grep -q "starts at iteration" "$work/out" && break
+  sleep 0.1
+done
+contains "status of a running job" "$work/out" "  running: "
+contains "status of a running job shows the starts" "$work/out" "; starts at iteration"
+
 ( sleep 1; "$dlcc" cancel "$long" > /dev/null ) &
 check "watch ends cancelled" 6 "$dlcc" watch "$long"
 contains "watch shows starts (on stderr)" "$work/err" "given_path"
