@@ -385,7 +385,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     const Clock::time_point mesh_began = Clock::now();
     for (int intervals : options.mesh_study) {
       if (stop.stop_requested()) break;
-      const auto began = std::chrono::steady_clock::now();
+      const Clock::time_point began = Clock::now();
       mesh.intervals = intervals;
       const OptimalStudyResult at = RunOptimalStudy(model, task, constraints, mesh, m_l_guess,
                                                     ThreadExecutor(1), stop);
@@ -403,7 +403,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
         }
         point.reached_tolerance = at.refined->reached_tolerance;
       }
-      point.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+      point.time_s = seconds_since(began);
       study.mesh_study.push_back(point);
     }
     study.timings.mesh_study_s = seconds_since(mesh_began);

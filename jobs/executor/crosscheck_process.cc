@@ -97,35 +97,39 @@ class ChildSolve {
   ChildSolve(const ChildSolve&) = delete;
   ChildSolve& operator=(const ChildSolve&) = delete;
 
-  // Every solve's result, in order; on any failure every one is that failure.
+  // Every solve's result, in order; when the child gives none (or the wrong number), every
+  // solve gets the one failure that says why.
   std::vector<engine::RemoteSolve> Run(std::stop_token stop, double wall_limit_s, size_t solves) {
-    const std::vector<engine::RemoteSolve> answer = RunOnce(stop, wall_limit_s);
-    if (answer.size() == solves) return answer;
-    const engine::IpoptResult failed = answer.size() == 1 && answer.front().result.status != "converged"
-                                           ? answer.front().result
-                                           : Failed("failed", "The Ipopt cross-check process answered " +
-                                                                  std::to_string(answer.size()) + " solves, not " +
-                                                                  std::to_string(solves) + ".");
-    return std::vector<engine::RemoteSolve>(solves, engine::RemoteSolve{failed, 0.0});
+    engine::IpoptResult failure;
+    std::optional<std::vector<engine::RemoteSolve>> answer = RunOnce(stop, wall_limit_s, &failure);
+    if (answer && answer->size() == solves) return *answer;
+    if (answer) {
+      failure = Failed("failed", "The Ipopt cross-check process answered " + std::to_string(answer->size()) +
+                                     " solves, not " + std::to_string(solves) + ".");
+    }
+    return std::vector<engine::RemoteSolve>(solves, engine::RemoteSolve{failure, 0.0});
   }
 
  private:
-  static std::vector<engine::RemoteSolve> One(engine::IpoptResult result) {
-    return {engine::RemoteSolve{std::move(result), 0.0}};
-  }
-
-  std::vector<engine::RemoteSolve> RunOnce(std::stop_token stop, double wall_limit_s) {
-    if (!start_error_.empty()) return One(Failed("failed", "The Ipopt cross-check process could not start: " + start_error_ + "."));
+  // The child's answer, or none with *failure set.
+  std::optional<std::vector<engine::RemoteSolve>> RunOnce(std::stop_token stop, double wall_limit_s,
+                                                          engine::IpoptResult* failure) {
+    if (!start_error_.empty()) {
+      *failure = Failed("failed", "The Ipopt cross-check process could not start: " + start_error_ + ".");
+      return std::nullopt;
+    }
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(wall_limit_s);
     size_t written = 0;
     while (from_child_ >= 0 || child_errors_ >= 0) {
       if (stop.stop_requested()) {
-        return One(Failed("cancelled", "Ipopt was stopped: the solve was cancelled."));
+        *failure = Failed("cancelled", "Ipopt was stopped: the solve was cancelled.");
+        return std::nullopt;
       }
       if (std::chrono::steady_clock::now() > deadline) {
         std::ostringstream message;
         message << "The Ipopt cross-check process ran longer than " << wall_limit_s << " s and was stopped.";
-        return One(Failed("time_limit", message.str()));
+        *failure = Failed("time_limit", message.str());
+        return std::nullopt;
       }
       pollfd fds[3] = {{from_child_, POLLIN, 0}, {child_errors_, POLLIN, 0}, {to_child_, POLLOUT, 0}};
       if (poll(fds, 3, kPollMs) < 0 && errno != EINTR) break;
@@ -144,13 +148,14 @@ class ChildSolve {
     const nlohmann::json document = nlohmann::json::parse(answer_, nullptr, false);
     std::string why;
     if (WIFEXITED(status) && WEXITSTATUS(status) == 0 && !document.is_discarded()) {
-      if (std::optional<std::vector<engine::RemoteSolve>> solves = AnswerFromJson(document, &why)) return *solves;
+      if (std::optional<std::vector<engine::RemoteSolve>> solves = AnswerFromJson(document, &why)) return solves;
     }
     std::string message = "The Ipopt cross-check process " + HowItEnded(status) + " without a result";
     if (!why.empty()) message += " (" + why + ")";
     message += "; the cross-check is missing, the ILP's result stands.";
     if (!errors_.empty()) message += " Its last output: " + Tail(errors_);
-    return One(Failed("failed", message));
+    *failure = Failed("failed", message);
+    return std::nullopt;
   }
 
   static void Drain(const pollfd& fd, int* descriptor, std::string* sink) {
