@@ -7,6 +7,7 @@
 #include "engine/model/builders.h"
 #include "jobs/job.h"
 #include "jobs/json_reader.h"
+#include "jobs/payload_decoder.h"
 #include "jobs/solver_decoder.h"
 
 namespace dlcc::jobs {
@@ -449,6 +450,10 @@ DecodeResult DecodeJob(const nlohmann::json& description) {
 
   std::optional<engine::Model> model;
   if (const Json* robot = top.Get("robot", true)) model = ReadRobot(*robot, &problems, &job.robot_label);
+  if (const Json* payload_json = top.Get("payload", false)) {
+    std::optional<engine::PayloadBody> payload = internal::ReadPayload(*payload_json, &problems);
+    if (model && payload) model->tool.payload = *payload;
+  }
 
   std::optional<engine::Task> task;
   std::vector<std::string> point_pointers;

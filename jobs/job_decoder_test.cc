@@ -104,6 +104,46 @@ TEST(JobDecoder, NumberOverflowIsNotJsonNotAnException) {
   EXPECT_EQ(result.problems.front().pointer, "");
 }
 
+// The payload: a point mass by default; shapes give their textbook inertias per kg in the tool
+// link's axes (box (b^2 + c^2) / 12 ..., cylinder r^2 / 2 along its axis and (3 r^2 + l^2) / 12
+// across, sphere 2 r^2 / 5); the numbers as given; the offset as given.
+TEST(JobDecoder, APayloadIsAPointUnlessGivenAndShapesGiveTheirTextbookInertias) {
+  nlohmann::json job = nlohmann::json::parse(Read(fs::path(DLCC_EXAMPLES_DIR) / "valid/arm2-line.json"));
+  DecodeResult plain = DecodeJob(job);
+  ASSERT_TRUE(plain.job) << Describe(plain.problems);
+  EXPECT_TRUE(plain.job->model.tool.payload.IsPointAtTool());
+  auto payload_of = [&](const nlohmann::json& payload) {
+    nlohmann::json with = job;
+    with["payload"] = payload;
+    DecodeResult result = DecodeJob(with);
+    EXPECT_TRUE(result.job) << payload.dump() << "\n" << Describe(result.problems);
+    return result.job ? result.job->model.tool.payload : engine::PayloadBody{};
+  };
+  const engine::PayloadBody box = payload_of(
+      {{"com_offset_m", {0.05, -0.01, 0.02}}, {"shape", {{"type", "box"}, {"size_m", {0.1, 0.06, 0.04}}}}});
+  EXPECT_EQ(box.com_offset_m, Eigen::Vector3d(0.05, -0.01, 0.02));
+  EXPECT_DOUBLE_EQ(box.inertia_per_kg_m2(0, 0), (0.06 * 0.06 + 0.04 * 0.04) / 12.0);
+  EXPECT_DOUBLE_EQ(box.inertia_per_kg_m2(1, 1), (0.1 * 0.1 + 0.04 * 0.04) / 12.0);
+  EXPECT_DOUBLE_EQ(box.inertia_per_kg_m2(2, 2), (0.1 * 0.1 + 0.06 * 0.06) / 12.0);
+  EXPECT_EQ(box.inertia_per_kg_m2(0, 1), 0.0);
+  const engine::PayloadBody cylinder = payload_of(
+      {{"shape", {{"type", "cylinder"}, {"radius_m", 0.03}, {"length_m", 0.2}, {"axis", "y"}}}});
+  EXPECT_DOUBLE_EQ(cylinder.inertia_per_kg_m2(1, 1), 0.5 * 0.03 * 0.03);
+  EXPECT_DOUBLE_EQ(cylinder.inertia_per_kg_m2(0, 0), (3 * 0.03 * 0.03 + 0.2 * 0.2) / 12.0);
+  EXPECT_DOUBLE_EQ(cylinder.inertia_per_kg_m2(2, 2), (3 * 0.03 * 0.03 + 0.2 * 0.2) / 12.0);
+  EXPECT_TRUE(cylinder.com_offset_m.isZero(0.0));
+  const engine::PayloadBody sphere = payload_of({{"shape", {{"type", "sphere"}, {"radius_m", 0.05}}}});
+  EXPECT_EQ(sphere.inertia_per_kg_m2, Eigen::Matrix3d::Identity() * (0.4 * 0.05 * 0.05));
+  const engine::PayloadBody numbers = payload_of(
+      {{"inertia_per_kg_m2", {{"ixx", 0.002}, {"iyy", 0.003}, {"izz", 0.004}, {"ixy", 0.0005}, {"iyz", -0.0002}}}});
+  EXPECT_EQ(numbers.inertia_per_kg_m2(0, 1), 0.0005);
+  EXPECT_EQ(numbers.inertia_per_kg_m2(1, 0), 0.0005);
+  EXPECT_EQ(numbers.inertia_per_kg_m2(2, 1), -0.0002);
+  EXPECT_EQ(numbers.inertia_per_kg_m2(0, 2), 0.0);
+  // Everything at its default is the point mass again.
+  EXPECT_TRUE(payload_of({{"com_offset_m", {0, 0, 0}}}).IsPointAtTool());
+}
+
 TEST(JobDecoder, PointerEscapesTildeAndSlash) {
   EXPECT_EQ(JoinPointer("/motors", "a/b~c"), "/motors/a~1b~0c");
 }

@@ -83,6 +83,23 @@ json GivenPathToJson(const Job& job, const engine::GivenPathResult& r) {
   return out;
 }
 
+namespace {
+
+// What m_l is: the paper's point at the tool point, or a rigid body fixed to the tool link.
+json PayloadToJson(const engine::Model& model) {
+  const engine::PayloadBody& p = model.tool.payload;
+  const engine::Body& tool = model.bodies[model.tool.body];
+  const Eigen::Matrix3d& J = p.inertia_per_kg_m2;
+  return {{"kind", p.IsPointAtTool() ? "point_mass" : "rigid_body"},
+          {"tool_link", tool.name},
+          {"com_offset_m", {p.com_offset_m.x(), p.com_offset_m.y(), p.com_offset_m.z()}},
+          {"inertia_per_kg_m2",
+           {{"ixx", J(0, 0)}, {"iyy", J(1, 1)}, {"izz", J(2, 2)},
+            {"ixy", J(0, 1)}, {"ixz", J(0, 2)}, {"iyz", J(1, 2)}}}};
+}
+
+}  // namespace
+
 json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
                   const engine::OptimalStudyResult* optimal, const Timings& timings) {
   json out;
@@ -91,6 +108,7 @@ json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
   out["robot"] = {{"name", job.robot_label},
                   {"active_joints", job.model.active_joint_names},
                   {"dof", job.model.dof()}};
+  out["payload"] = PayloadToJson(job.model);
   out["given_path"] = GivenPathToJson(job, given_path);
   // The summary (engine/study/study_summary.h): the user's path first, then the optimum with its
   // continuous-time verdict; the headline is the largest verified value, labelled.

@@ -310,7 +310,15 @@ double MechanicalEnergy(const Model& model, DynamicsData& data, const Ref<const 
     point(b.inertia.mass_kg, static_cast<int>(i), b.inertia.com_m);
     energy += 0.5 * r.w[i].dot(b.inertia.inertia_com_kgm2 * r.w[i]);
   }
-  point(model.tool.tip_mass_kg + m_l, model.tool.body, model.tool.offset_m);
+  const PayloadBody& payload = model.tool.payload;
+  if (payload.IsPointAtTool()) {
+    point(model.tool.tip_mass_kg + m_l, model.tool.body, model.tool.offset_m);
+  } else {
+    const Eigen::Vector3d& w = r.w[model.tool.body];
+    point(model.tool.tip_mass_kg, model.tool.body, model.tool.offset_m);
+    point(m_l, model.tool.body, model.tool.offset_m + payload.com_offset_m);
+    energy += 0.5 * m_l * w.dot(payload.inertia_per_kg_m2 * w);
+  }
   return energy;
 }
 

@@ -2,8 +2,8 @@
 //
 //   M(q, m_l) q'' + C(q, q', m_l) q' + G(q, m_l) = tau        (Eq. 1, D = I: every dof actuated)
 //
-// q, q', q'', tau have model.dof() entries, one per active joint; m_l is the payload in kg at the
-// tool point. Everything is computed by one recursive Newton-Euler pass (templated on the scalar
+// q, q', q'', tau have model.dof() entries, one per active joint; m_l is the payload in kg, a
+// point at the tool point or a rigid body fixed to the tool body (model.h PayloadBody). Everything is computed by one recursive Newton-Euler pass (templated on the scalar
 // internally, so the same code runs with ceres::Jet for exact derivatives).
 //
 // Ownership and threads: a DynamicsData is the per-thread workspace for one Model; it must not be

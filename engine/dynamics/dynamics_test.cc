@@ -77,6 +77,26 @@ Model Arm6() {
   return std::get<Model>(std::move(built));
 }
 
+// A rigid payload off the tool point with a full inertia (a 0.2 x 0.1 x 0.06 m box, turned).
+PayloadBody TurnedBox() {
+  PayloadBody payload;
+  payload.com_offset_m = {0.03, -0.02, 0.08};
+  const Eigen::Vector3d sides(0.2, 0.1, 0.06);
+  const Eigen::Vector3d box((sides.y() * sides.y() + sides.z() * sides.z()) / 12.0,
+                            (sides.x() * sides.x() + sides.z() * sides.z()) / 12.0,
+                            (sides.x() * sides.x() + sides.y() * sides.y()) / 12.0);
+  const Eigen::Matrix3d R = AxisAngle(Eigen::Vector3d(1.0, 2.0, -0.5).normalized(), 0.7);
+  payload.inertia_per_kg_m2 = R * box.asDiagonal() * R.transpose();
+  return payload;
+}
+
+Model Arm6WithRigidPayload() {
+  Model model = Arm6();
+  model.name = "arm6_rigid_payload";
+  model.tool.payload = TurnedBox();
+  return model;
+}
+
 struct Case {
   std::string name;
   Model model;
@@ -88,6 +108,7 @@ std::vector<Case> Catalogue() {
   cases.push_back({"planar3", Planar3()});
   cases.push_back({"biped10", *BuildPreset("biped10")});
   cases.push_back({"arm6", Arm6()});
+  cases.push_back({"arm6_rigid_payload", Arm6WithRigidPayload()});
   return cases;
 }
 
@@ -205,7 +226,9 @@ TEST(Dynamics, PayloadTermIsExactlyAffine) {
         InverseDynamics(c.model, data, s.q, s.qd, s.qdd, m, tau);
         EXPECT_LT(RelativeError(tau, tau_0 + m * tau_p), 1e-13) << c.name << " m " << m;
       }
-      // tau_p = J^T (a_tool - g) per kg (METHOD section 2).
+      // tau_p = J^T (a_tool - g) per kg (METHOD section 2), for a point payload; a rigid one is
+      // checked by its closed form on a pendulum and by energy conservation below.
+      if (!c.model.tool.payload.IsPointAtTool()) continue;
       ToolKinematics tool(n);
       ComputeToolKinematics(c.model, data, s.q, s.qd, s.qdd, &tool);
       const Eigen::VectorXd expected =
@@ -272,9 +295,10 @@ Eigen::Vector3d CenterOfMass(const Model& model, const Eigen::VectorXd& q, doubl
     moment += b.inertia.mass_kg * (pose[i] * b.inertia.com_m);
     mass += b.inertia.mass_kg;
   }
-  const double point = model.tool.tip_mass_kg + m_l;
-  moment += point * (pose[model.tool.body] * model.tool.offset_m);
-  mass += point;
+  const Eigen::Isometry3d& tool = pose[model.tool.body];
+  moment += model.tool.tip_mass_kg * (tool * model.tool.offset_m) +
+            m_l * (tool * (model.tool.offset_m + model.tool.payload.com_offset_m));
+  mass += model.tool.tip_mass_kg + m_l;
   if (model.support) {
     for (const PointMass& s : model.support->static_masses) {
       moment += s.mass_kg * s.position_m;
@@ -416,6 +440,111 @@ TEST(Dynamics, EnergyIsConservedUnderZeroTorqueWithCvodes) {
     SUNMatDestroy(A);
     N_VDestroy(y);
     SUNContext_Free(&context);
+  }
+}
+
+// The velocity terms of Newton-Euler against Lagrange: C(q, q') q' = sum_jk (dM_ij/dq_k -
+// dM_jk/dq_i / 2) q'_j q'_k, with dM/dq by central differences of the mass matrix. Energy
+// conservation cannot see a wrong gyroscopic moment (w x I w does no work); this can.
+TEST(Dynamics, VelocityTermsAreTheChristoffelSymbolsOfTheMassMatrix) {
+  std::mt19937 rng(41);
+  for (const Case& c : Catalogue()) {
+    DynamicsData data(c.model);
+    const int n = c.model.dof();
+    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
+    for (int trial = 0; trial < 5; ++trial) {
+      const RandomState s = Draw(c.model, rng);
+      std::vector<Eigen::MatrixXd> dM(n, Eigen::MatrixXd(n, n));
+      const double h = 1e-6;
+      for (int k = 0; k < n; ++k) {
+        Eigen::VectorXd plus = s.q, minus = s.q;
+        plus[k] += h;
+        minus[k] -= h;
+        Eigen::MatrixXd Mp(n, n), Mm(n, n);
+        MassMatrix(c.model, data, plus, s.m_l, Mp);
+        MassMatrix(c.model, data, minus, s.m_l, Mm);
+        dM[k] = (Mp - Mm) / (2.0 * h);
+      }
+      Eigen::VectorXd expected = Eigen::VectorXd::Zero(n);
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < n; ++j) {
+          for (int k = 0; k < n; ++k) {
+            expected[i] += (dM[k](i, j) - 0.5 * dM[i](j, k)) * s.qd[j] * s.qd[k];
+          }
+        }
+      }
+      Eigen::VectorXd with_velocity(n), gravity_only(n);
+      InverseDynamics(c.model, data, s.q, s.qd, zero, s.m_l, with_velocity);
+      InverseDynamics(c.model, data, s.q, zero, zero, s.m_l, gravity_only);
+      EXPECT_LT(RelativeError(with_velocity - gravity_only, expected), 1e-7) << c.name;
+    }
+  }
+}
+
+// A rigid payload whose centre is the tool point and whose inertia is zero is the point mass,
+// to the bit, on every model of the catalogue.
+TEST(Dynamics, ARigidPayloadReducedToAPointIsThePointMassExactly) {
+  std::mt19937 rng(31);
+  for (const Case& c : Catalogue()) {
+    if (!c.model.tool.payload.IsPointAtTool()) continue;
+    Model rigid = c.model;
+    // A centre 1e-300 m off the tool point takes the rigid-body branch yet moves nothing.
+    rigid.tool.payload.com_offset_m = {0.0, 0.0, 1e-300};
+    ASSERT_FALSE(rigid.tool.payload.IsPointAtTool());
+    DynamicsData point_data(c.model), rigid_data(rigid);
+    const int n = c.model.dof();
+    for (int trial = 0; trial < 5; ++trial) {
+      const RandomState s = Draw(c.model, rng);
+      Eigen::VectorXd a0(n), ap(n), b0(n), bp(n);
+      InverseDynamicsSplit(c.model, point_data, s.q, s.qd, s.qdd, a0, ap);
+      InverseDynamicsSplit(rigid, rigid_data, s.q, s.qd, s.qdd, b0, bp);
+      EXPECT_LT(RelativeError(b0, a0), 1e-15) << c.name;
+      EXPECT_LT(RelativeError(bp, ap), 1e-15) << c.name;
+      if (c.model.support) {
+        const ZmpTerms za = ComputeZmp(c.model, point_data, s.q, s.qd, s.qdd);
+        const ZmpTerms zb = ComputeZmp(rigid, rigid_data, s.q, s.qd, s.qdd);
+        EXPECT_NEAR(zb.numerator_p, za.numerator_p, 1e-12 * std::max(1.0, std::abs(za.numerator_p)));
+        EXPECT_NEAR(zb.denominator_p, za.denominator_p, 1e-12 * std::max(1.0, std::abs(za.denominator_p)));
+      }
+    }
+  }
+}
+
+// An offset rigid payload on a one-joint pendulum, written out by hand. The joint turns the
+// link from +x towards +z (about -y); the payload's centre is r = (L + c_x, c_y, c_z) in the
+// link's frame, so per kg
+//   tau_p = (r_x^2 + r_z^2 + J_yy) q'' + g (r_x cos q - r_z sin q)
+// (products of inertia and c_y give moments about other axes, not about the joint), and with
+// x, z its world position, a its acceleration plus g along z, the ZMP numerator per kg is
+//   a_z x - a_x (z - ground) + J_yy q''   and the denominator a_z.
+TEST(Dynamics, AnOffsetRigidPayloadOnAPendulumMatchesItsClosedForm) {
+  Model model = OneLinkOnAFoot(0.08, 0.01);
+  model.tool.tip_mass_kg = 0.25;
+  model.tool.payload = TurnedBox();
+  DynamicsData data(model);
+  const double L = 0.2, g = 9.81;
+  const Eigen::Vector3d r = Eigen::Vector3d(L, 0.0, 0.0) + model.tool.payload.com_offset_m;
+  const double J_yy = model.tool.payload.inertia_per_kg_m2(1, 1);
+  std::mt19937 rng(37);
+  std::uniform_real_distribution<double> angle(-3.0, 3.0), rate(-4.0, 4.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    Eigen::VectorXd q(1), qd(1), qdd(1), tau_0(1), tau_p(1);
+    q << angle(rng);
+    qd << rate(rng);
+    qdd << 5.0 * rate(rng);
+    InverseDynamicsSplit(model, data, q, qd, qdd, tau_0, tau_p);
+    const double c = std::cos(q[0]), s = std::sin(q[0]);
+    const double expected = (r.x() * r.x() + r.z() * r.z() + J_yy) * qdd[0] +
+                            g * (r.x() * c - r.z() * s);
+    EXPECT_NEAR(tau_p[0], expected, 1e-12 * std::max(1.0, std::abs(expected)));
+
+    const double x = 0.0 + r.x() * c - r.z() * s, z = 0.5 + r.x() * s + r.z() * c;
+    const double a_x = -(z - 0.5) * qdd[0] - x * qd[0] * qd[0];
+    const double a_z = x * qdd[0] - (z - 0.5) * qd[0] * qd[0] + g;
+    const ZmpTerms zmp = ComputeZmp(model, data, q, qd, qdd);
+    const double numerator = a_z * x - a_x * z + J_yy * qdd[0];
+    EXPECT_NEAR(zmp.numerator_p, numerator, 1e-12 * std::max(1.0, std::abs(numerator)));
+    EXPECT_NEAR(zmp.denominator_p, a_z, 1e-12 * std::max(1.0, std::abs(a_z)));
   }
 }
 

@@ -1,8 +1,10 @@
 #include "engine/model/model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 namespace dlcc::engine {
@@ -45,6 +47,12 @@ bool Model::IsValid(std::string* why) const {
     if (!(q_lower_rad[k] < q_upper_rad[k])) return fail("limits of " + active_joint_names[k]);
   }
   if (tool.body < 0 || tool.body >= static_cast<int>(bodies.size())) return fail("no tool body");
+  const Eigen::Matrix3d& J = tool.payload.inertia_per_kg_m2;
+  if (!tool.payload.com_offset_m.allFinite() || !J.allFinite() ||
+      (J - J.transpose()).cwiseAbs().maxCoeff() > 1e-12 * std::max(1.0, J.cwiseAbs().maxCoeff()) ||
+      J.selfadjointView<Eigen::Lower>().eigenvalues().minCoeff() < -1e-12 * std::max(1.0, J.norm())) {
+    return fail("the payload's inertia per kg is not symmetric positive semidefinite");
+  }
   return true;
 }
 

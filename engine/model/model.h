@@ -67,11 +67,23 @@ struct Support {
   double UpperX() const { return ankle_x_m + toe_m; }
 };
 
-// The point on one body that carries the end-effector mass and the payload m_l.
+// The payload m_l as a rigid body fixed to the tool body: its centre of mass sits at the tool
+// point plus `com_offset_m`, and its inertia about that centre is m_l times `inertia_per_kg_m2`
+// (both in the tool body's frame). Everything scales with m_l, so the dynamics stay affine in it
+// (METHOD section 2). The default, both zero, is the paper's point mass at the tool point.
+struct PayloadBody {
+  Eigen::Vector3d com_offset_m = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d inertia_per_kg_m2 = Eigen::Matrix3d::Zero();  // symmetric, positive semidefinite
+  bool IsPointAtTool() const { return com_offset_m.isZero(0.0) && inertia_per_kg_m2.isZero(0.0); }
+};
+
+// The point on one body that carries the end-effector mass and the payload m_l, and the task
+// point the path is written for.
 struct ToolPoint {
   int body = -1;
   Eigen::Vector3d offset_m = Eigen::Vector3d::Zero();  // in that body's frame
-  double tip_mass_kg = 0.0;                            // end effector, without the payload
+  double tip_mass_kg = 0.0;                            // end effector, without the payload, at offset_m
+  PayloadBody payload;
 };
 
 struct Model {

@@ -33,7 +33,7 @@ const invalidDir = join(schemaDir, "examples", "invalid");
 // The problem codes of docs/JOB_FORMAT.md.
 const kCodes = new Set([
   "not_json", "type", "required", "unknown_key", "out_of_range", "enum", "size", "size_mismatch",
-  "order", "exclusive", "unknown_joint", "invalid_urdf", "no_support", "unreachable",
+  "order", "exclusive", "unknown_joint", "invalid_urdf", "no_support", "unreachable", "not_physical",
 ]);
 
 // ajv keyword -> the decoder's code for the same problem.
@@ -55,6 +55,7 @@ const kKeywordCode = {
   maxProperties: "size",
   uniqueItems: "order",
   oneOf: "exclusive",
+  not: "exclusive",
 };
 
 let passed = 0;

@@ -3,6 +3,7 @@
 // kind answered 4xx (never 5xx) while the daemon keeps serving, auth and roles, limits,
 // 200 concurrent submissions with idempotent retries, listing with filters and pages.
 #include <atomic>
+#include <filesystem>
 #include <mutex>
 #include <set>
 
@@ -310,7 +311,14 @@ TEST(DaemonInput, CapabilitiesPresetsAndExamplesDescribeTheServer) {
   for (const auto& p : presets["presets"]) names.insert(p["name"]);
   EXPECT_TRUE(names.count("biped10") && names.count("arm2"));
   const nlohmann::json examples = ParseBody(client->Get("/v1/examples"));
-  EXPECT_EQ(examples["examples"].size(), 10u);
+  // Every file of schemas/examples/valid is served, and nothing else.
+  std::set<std::string> served, shipped;
+  for (const auto& e : examples["examples"]) served.insert(e["name"].get<std::string>());
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::filesystem::path(DLCC_EXAMPLES_DIR) / "valid")) {
+    if (entry.path().extension() == ".json") shipped.insert(entry.path().stem().string());
+  }
+  EXPECT_EQ(served, shipped) << examples.dump();
   httplib::Result example = client->Get("/v1/examples/biped10-line");
   ASSERT_EQ(example->status, 200);
   EXPECT_EQ(nlohmann::json::parse(example->body), nlohmann::json::parse(ExampleText("biped10-line")));

@@ -145,10 +145,26 @@ void Forces(const Model& model, const T& m_l, bool with_bodies, Recursion<T>& r,
     }
     if (i == model.tool.body) {
       const Vec3<T> o = model.tool.offset_m.template cast<T>();
-      const T point_mass = with_bodies ? T(model.tool.tip_mass_kg) + m_l : m_l;
-      const Vec3<T> F = PointAcceleration(r, i, o) * point_mass;
-      r.f[i] += F;
-      r.n[i] += o.cross(F);
+      const PayloadBody& payload = model.tool.payload;
+      if (payload.IsPointAtTool()) {
+        // The paper's point payload shares the tool point with the end effector.
+        const T point_mass = with_bodies ? T(model.tool.tip_mass_kg) + m_l : m_l;
+        const Vec3<T> F = PointAcceleration(r, i, o) * point_mass;
+        r.f[i] += F;
+        r.n[i] += o.cross(F);
+      } else {
+        if (with_bodies) {
+          const Vec3<T> F = PointAcceleration(r, i, o) * T(model.tool.tip_mass_kg);
+          r.f[i] += F;
+          r.n[i] += o.cross(F);
+        }
+        // A rigid payload: Newton-Euler about its own centre, every term times m_l.
+        const Vec3<T> c = (model.tool.offset_m + payload.com_offset_m).template cast<T>();
+        const Mat3<T> J = payload.inertia_per_kg_m2.template cast<T>();
+        const Vec3<T> F = PointAcceleration(r, i, c) * m_l;
+        r.f[i] += F;
+        r.n[i] += c.cross(F) + (J * r.wd[i] + r.w[i].cross(J * r.w[i])) * m_l;
+      }
     }
   }
   for (int i = count - 1; i >= 0; --i) {
@@ -193,7 +209,18 @@ void Zmp(const Model& model, const Recursion<T>& r, T out[4]) {
   const Vec3<T> p = r.world_p[b] + r.world_R[b] * o;
   const Vec3<T> a = r.world_R[b] * PointAcceleration(r, b, o);
   add_point(T(model.tool.tip_mass_kg), p, a, &out[0], &out[2]);
-  add_point(T(1.0), p, a, &out[1], &out[3]);
+  const PayloadBody& payload = model.tool.payload;
+  if (payload.IsPointAtTool()) {
+    add_point(T(1.0), p, a, &out[1], &out[3]);
+  } else {
+    // Per kg of a rigid payload: its centre's motion and its angular momentum's rate.
+    const Vec3<T> c = (model.tool.offset_m + payload.com_offset_m).template cast<T>();
+    add_point(T(1.0), r.world_p[b] + r.world_R[b] * c, r.world_R[b] * PointAcceleration(r, b, c),
+              &out[1], &out[3]);
+    const Mat3<T> J = payload.inertia_per_kg_m2.template cast<T>();
+    const Vec3<T> L_dot = r.world_R[b] * (J * r.wd[b] + r.w[b].cross(J * r.w[b]));
+    out[1] -= L_dot.y();
+  }
   const Vec3<T> still = (-model.gravity_m_s2).template cast<T>();
   for (const PointMass& m : model.support->static_masses) {
     add_point(T(m.mass_kg), m.position_m.template cast<T>(), still, &out[0], &out[2]);

@@ -1,0 +1,123 @@
+#include "jobs/payload_decoder.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+
+namespace dlcc::jobs::internal {
+namespace {
+
+const Bound kPositive{0.0, true};
+constexpr double kMaxSize_m = 100.0;
+
+// The six numbers of a symmetric inertia, URDF's names: ixx, iyy, izz (>= 0), ixy, ixz, iyz
+// (default 0). It must be a physical one: positive semidefinite, each principal moment at most the
+// sum of the other two (the triangle inequality every mass distribution obeys).
+std::optional<Eigen::Matrix3d> ReadInertia(const Json& value, const std::string& pointer,
+                                           Problems* problems) {
+  ObjectReader r(value, pointer, problems);
+  if (!r.ok()) return std::nullopt;
+  const size_t before = problems->size();
+  const Bound non_negative{0.0, false};
+  auto ixx = r.Number("ixx", true, non_negative);
+  auto iyy = r.Number("iyy", true, non_negative);
+  auto izz = r.Number("izz", true, non_negative);
+  auto ixy = r.Number("ixy", false);
+  auto ixz = r.Number("ixz", false);
+  auto iyz = r.Number("iyz", false);
+  r.Finish();
+  if (problems->size() != before || !ixx || !iyy || !izz) return std::nullopt;
+  Eigen::Matrix3d J;
+  J << *ixx, ixy.value_or(0.0), ixz.value_or(0.0), ixy.value_or(0.0), *iyy, iyz.value_or(0.0),
+      ixz.value_or(0.0), iyz.value_or(0.0), *izz;
+  const Eigen::Vector3d principal = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(J).eigenvalues();
+  const double scale = std::max(principal.cwiseAbs().maxCoeff(), 1e-300);
+  if (principal.minCoeff() < -1e-12 * scale) {
+    problems->Add(pointer, "not_physical",
+                  "is not positive semidefinite: its smallest principal moment is " +
+                      std::to_string(principal.minCoeff()) + " m^2");
+    return std::nullopt;
+  }
+  const double sum = principal.sum();
+  if (2.0 * principal.maxCoeff() > sum * (1.0 + 1e-12)) {
+    problems->Add(pointer, "not_physical",
+                  "breaks the triangle inequality: the largest principal moment (" +
+                      std::to_string(principal.maxCoeff()) +
+                      " m^2) exceeds the sum of the other two (" +
+                      std::to_string(sum - principal.maxCoeff()) + " m^2); no body has it");
+    return std::nullopt;
+  }
+  return J;
+}
+
+std::optional<Eigen::Matrix3d> ReadShape(const Json& value, const std::string& pointer,
+                                         Problems* problems) {
+  ObjectReader r(value, pointer, problems);
+  if (!r.ok()) return std::nullopt;
+  auto type = r.Enum("type", true, {"box", "cylinder", "sphere"});
+  if (!type) return std::nullopt;  // the other keys depend on it
+  std::optional<Eigen::Matrix3d> inertia;
+  if (*type == "box") {
+    if (auto size = r.Numbers("size_m", true, 3, 3, kPositive, Bound{kMaxSize_m})) {
+      inertia = BoxInertiaPerKg(Eigen::Vector3d((*size)[0], (*size)[1], (*size)[2]));
+    }
+  } else if (*type == "cylinder") {
+    auto radius = r.Number("radius_m", true, kPositive, Bound{kMaxSize_m});
+    auto length = r.Number("length_m", true, kPositive, Bound{kMaxSize_m});
+    auto axis = r.Enum("axis", true, {"x", "y", "z"});
+    if (radius && length && axis) {
+      inertia = CylinderInertiaPerKg(*radius, *length, (*axis)[0] - 'x');
+    }
+  } else if (auto radius = r.Number("radius_m", true, kPositive, Bound{kMaxSize_m})) {
+    inertia = SphereInertiaPerKg(*radius);
+  }
+  r.Finish();
+  return inertia;
+}
+
+}  // namespace
+
+Eigen::Matrix3d BoxInertiaPerKg(const Eigen::Vector3d& size_m) {
+  const Eigen::Vector3d s2 = size_m.cwiseProduct(size_m);
+  return (Eigen::Vector3d(s2.y() + s2.z(), s2.x() + s2.z(), s2.x() + s2.y()) / 12.0).asDiagonal();
+}
+
+Eigen::Matrix3d CylinderInertiaPerKg(double radius_m, double length_m, int axis) {
+  const double across = (3.0 * radius_m * radius_m + length_m * length_m) / 12.0;
+  Eigen::Vector3d diagonal = Eigen::Vector3d::Constant(across);
+  diagonal[axis] = 0.5 * radius_m * radius_m;
+  return diagonal.asDiagonal();
+}
+
+Eigen::Matrix3d SphereInertiaPerKg(double radius_m) {
+  return Eigen::Matrix3d::Identity() * (0.4 * radius_m * radius_m);
+}
+
+std::optional<engine::PayloadBody> ReadPayload(const Json& value, Problems* problems) {
+  ObjectReader r(value, "/payload", problems);
+  if (!r.ok()) return std::nullopt;
+  const size_t before = problems->size();
+  engine::PayloadBody payload;
+  if (auto offset = r.Numbers("com_offset_m", false, 3, 3, Bound{-kMaxSize_m}, Bound{kMaxSize_m})) {
+    payload.com_offset_m = Eigen::Vector3d((*offset)[0], (*offset)[1], (*offset)[2]);
+  }
+  const bool has_inertia = r.Has("inertia_per_kg_m2"), has_shape = r.Has("shape");
+  if (has_inertia && has_shape) {
+    r.Get("inertia_per_kg_m2", false);
+    r.Get("shape", false);
+    problems->Add("/payload", "exclusive",
+                  "give the inertia either as inertia_per_kg_m2 or as a shape, not both");
+  } else if (const Json* inertia = r.Get("inertia_per_kg_m2", false)) {
+    if (auto J = ReadInertia(*inertia, r.PointerTo("inertia_per_kg_m2"), problems)) {
+      payload.inertia_per_kg_m2 = *J;
+    }
+  } else if (const Json* shape = r.Get("shape", false)) {
+    if (auto J = ReadShape(*shape, r.PointerTo("shape"), problems)) payload.inertia_per_kg_m2 = *J;
+  }
+  r.Finish();
+  if (problems->size() != before) return std::nullopt;
+  return payload;
+}
+
+}  // namespace dlcc::jobs::internal

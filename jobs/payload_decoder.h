@@ -1,0 +1,22 @@
+// Decoding of a job's `payload` (docs/JOB_FORMAT.md): the point mass of the paper by default, or a
+// rigid body fixed to the tool link, its centre of mass offset from the tool point and its
+// inertia given per kilogram or by a shape of uniform density. Internal to the job decoder.
+#pragma once
+
+#include <optional>
+
+#include "engine/model/model.h"
+#include "jobs/json_reader.h"
+
+namespace dlcc::jobs::internal {
+
+// The payload body, or nothing when a problem was reported (each at its pointer under /payload).
+std::optional<engine::PayloadBody> ReadPayload(const Json& value, Problems* problems);
+
+// Inertia about the centre of mass per kilogram of a uniform solid, in its own axes (m^2).
+Eigen::Matrix3d BoxInertiaPerKg(const Eigen::Vector3d& size_m);
+// A solid cylinder whose axis is the given coordinate axis (0 = x, 1 = y, 2 = z).
+Eigen::Matrix3d CylinderInertiaPerKg(double radius_m, double length_m, int axis);
+Eigen::Matrix3d SphereInertiaPerKg(double radius_m);
+
+}  // namespace dlcc::jobs::internal
