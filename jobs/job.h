@@ -24,6 +24,9 @@ inline constexpr std::string_view kResultSchema = "dlcc.result/1";
 struct Job {
   std::string name;          // may be empty
   std::string robot_label;   // preset name, "planar_chain" or "urdf"
+  // Where each active joint's motor came from: "job", "urdf_limit" (<limit effort velocity>) or
+  // "preset".
+  std::vector<std::string> motor_sources;
   engine::Model model;
   engine::Task task;
   engine::ConstraintSet constraints;

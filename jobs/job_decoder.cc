@@ -51,14 +51,24 @@ std::optional<Eigen::Vector2d> ReadXZ(ObjectReader& reader, std::string_view key
   return Eigen::Vector2d((*numbers)[0], (*numbers)[1]);
 }
 
-std::optional<engine::Motor> ReadMotor(const Json& value, const std::string& pointer,
-                                       Problems* problems) {
+// A joint's drive as the joint sees it.
+struct Drive {
+  engine::Motor motor;
+  double armature_kgm2 = 0.0;
+};
+
+// {stall_torque_Nm, no_load_speed_rad_s, gear_ratio, rotor_inertia_kgm2}: the motor's own values
+// and its gear; the joint sees G k1, w0 / G and the reflected rotor inertia G^2 J_rotor.
+std::optional<Drive> ReadMotor(const Json& value, const std::string& pointer, Problems* problems) {
   ObjectReader r(value, pointer, problems);
   auto stall = r.Number("stall_torque_Nm", true, kPositive);
   auto speed = r.Number("no_load_speed_rad_s", true, kPositive);
+  auto gear = r.Number("gear_ratio", false, kPositive, Bound{1e4});
+  auto rotor = r.Number("rotor_inertia_kgm2", false, kNonNegative, Bound{1e3});
   r.Finish();
   if (!stall || !speed) return std::nullopt;
-  return engine::Motor{*stall, *speed};
+  const double G = gear.value_or(1.0);
+  return Drive{engine::Motor{G * *stall, *speed / G}, G * G * rotor.value_or(0.0)};
 }
 
 std::optional<engine::SupportSpec> ReadSupport(const Json& value, const std::string& pointer,
@@ -142,7 +152,10 @@ std::optional<engine::Model> ReadPlanarChain(const Json& value, const std::strin
           }
         }
         if (const Json* motor = l.Get("motor", true)) {
-          if (auto m = ReadMotor(*motor, l.PointerTo("motor"), problems)) link.motor = *m;
+          if (auto drive = ReadMotor(*motor, l.PointerTo("motor"), problems)) {
+            link.motor = drive->motor;
+            link.armature_kgm2 = drive->armature_kgm2;
+          }
         }
         l.Finish();
         spec.links.push_back(link);
@@ -169,7 +182,7 @@ std::string ModelErrorCode(engine::ModelErrorKind kind) {
 }
 
 std::optional<engine::Model> ReadUrdf(const Json& value, const std::string& pointer,
-                                      Problems* problems) {
+                                      Problems* problems, std::vector<std::string>* motor_sources) {
   ObjectReader r(value, pointer, problems);
   if (!r.ok()) return std::nullopt;
   const size_t before = problems->size();
@@ -218,14 +231,15 @@ std::optional<engine::Model> ReadUrdf(const Json& value, const std::string& poin
     t.Finish();
   }
   if (auto tip = r.Number("tip_mass_kg", true, kNonNegative)) spec.tip_mass_kg = *tip;
-  if (const Json* motors = r.Get("motors", true)) {
+  if (const Json* motors = r.Get("motors", false)) {
     const std::string p = r.PointerTo("motors");
     if (!motors->is_object()) {
       problems->Add(p, "type", "must be an object {joint name: motor}");
     } else {
       for (auto it = motors->begin(); it != motors->end(); ++it) {
-        if (auto m = ReadMotor(it.value(), JoinPointer(p, it.key()), problems)) {
-          spec.motors[it.key()] = *m;
+        if (auto drive = ReadMotor(it.value(), JoinPointer(p, it.key()), problems)) {
+          spec.motors[it.key()] = drive->motor;
+          if (drive->armature_kgm2 > 0.0) spec.armature_kgm2[it.key()] = drive->armature_kgm2;
         }
       }
     }
@@ -251,11 +265,14 @@ std::optional<engine::Model> ReadUrdf(const Json& value, const std::string& poin
     }
     return std::nullopt;
   }
+  for (const std::string& joint : spec.active_joints) {
+    motor_sources->push_back(spec.motors.count(joint) != 0 ? "job" : "urdf_limit");
+  }
   return std::get<engine::Model>(std::move(built));
 }
 
-std::optional<engine::Model> ReadRobot(const Json& value, Problems* problems,
-                                       std::string* label) {
+std::optional<engine::Model> ReadRobot(const Json& value, Problems* problems, std::string* label,
+                                       std::vector<std::string>* motor_sources) {
   ObjectReader r(value, "/robot", problems);
   if (!r.ok()) return std::nullopt;
   const int sources = static_cast<int>(r.Has("preset")) + static_cast<int>(r.Has("planar_chain")) +
@@ -271,12 +288,14 @@ std::optional<engine::Model> ReadRobot(const Json& value, Problems* problems,
     if (auto name = r.Enum("preset", true, engine::PresetNames())) {
       model = engine::BuildPreset(*name);
       *label = *name;
+      motor_sources->assign(model->dof(), "preset");
     }
   } else if (const Json* chain = r.Get("planar_chain", false)) {
     model = ReadPlanarChain(*chain, r.PointerTo("planar_chain"), problems);
     *label = "planar_chain";
+    if (model) motor_sources->assign(model->dof(), "job");
   } else if (const Json* urdf = r.Get("urdf", false)) {
-    model = ReadUrdf(*urdf, r.PointerTo("urdf"), problems);
+    model = ReadUrdf(*urdf, r.PointerTo("urdf"), problems, motor_sources);
     *label = "urdf";
   }
   r.Finish();
@@ -449,7 +468,7 @@ DecodeResult DecodeJob(const nlohmann::json& description) {
   if (auto name = top.String("name", false, kMaxNameLength)) job.name = *name;
 
   std::optional<engine::Model> model;
-  if (const Json* robot = top.Get("robot", true)) model = ReadRobot(*robot, &problems, &job.robot_label);
+  if (const Json* robot = top.Get("robot", true)) model = ReadRobot(*robot, &problems, &job.robot_label, &job.motor_sources);
   if (const Json* payload_json = top.Get("payload", false)) {
     std::optional<engine::PayloadBody> payload = internal::ReadPayload(*payload_json, &problems);
     if (model && payload) model->tool.payload = *payload;

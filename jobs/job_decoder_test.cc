@@ -144,6 +144,30 @@ TEST(JobDecoder, APayloadIsAPointUnlessGivenAndShapesGiveTheirTextbookInertias) 
   EXPECT_TRUE(payload_of({{"com_offset_m", {0, 0, 0}}}).IsPointAtTool());
 }
 
+// A URDF joint without a motor entry takes <limit effort velocity>; a gear scales the motor's
+// values to the joint (G k1, w0 / G) and reflects the rotor inertia (G^2 J); the result says which.
+TEST(JobDecoder, MotorsDefaultToTheUrdfLimitsAndGearsScaleToTheJoint) {
+  nlohmann::json job =
+      nlohmann::json::parse(Read(fs::path(DLCC_EXAMPLES_DIR) / "invalid/48-urdf-missing-motor.json"))["job"];
+  std::string& xml = job["robot"]["urdf"]["xml"].get_ref<std::string&>();
+  const std::string none = "effort=\"0\" velocity=\"0\"";
+  ASSERT_NE(xml.find(none), std::string::npos);
+  xml.replace(xml.find(none), none.size(), "effort=\"12.5\" velocity=\"3.5\"");
+  job["robot"]["urdf"]["motors"]["shoulder"] = {
+      {"stall_torque_Nm", 0.5}, {"no_load_speed_rad_s", 300.0}, {"gear_ratio", 50.0},
+      {"rotor_inertia_kgm2", 2e-5}};
+  DecodeResult result = DecodeJob(job);
+  ASSERT_TRUE(result.job) << Describe(result.problems);
+  const engine::Model& model = result.job->model;
+  EXPECT_EQ(model.motors[0].stall_torque_Nm, 25.0);
+  EXPECT_EQ(model.motors[0].no_load_speed_rad_s, 6.0);
+  EXPECT_DOUBLE_EQ(model.bodies[model.dof_body[0]].armature_kgm2, 2500 * 2e-5);
+  EXPECT_EQ(model.motors[1].stall_torque_Nm, 12.5);
+  EXPECT_EQ(model.motors[1].no_load_speed_rad_s, 3.5);
+  EXPECT_EQ(model.bodies[model.dof_body[1]].armature_kgm2, 0.0);
+  EXPECT_EQ(result.job->motor_sources, (std::vector<std::string>{"job", "urdf_limit"}));
+}
+
 TEST(JobDecoder, PointerEscapesTildeAndSlash) {
   EXPECT_EQ(JoinPointer("/motors", "a/b~c"), "/motors/a~1b~0c");
 }

@@ -105,9 +105,19 @@ json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
   json out;
   out["schema"] = std::string(kResultSchema);
   if (!job.name.empty()) out["job_name"] = job.name;
+  json motors = json::array();
+  for (int k = 0; k < job.model.dof(); ++k) {
+    const engine::Motor& m = job.model.motors[k];
+    motors.push_back({{"joint", job.model.active_joint_names[k]},
+                      {"stall_torque_Nm", m.stall_torque_Nm},
+                      {"no_load_speed_rad_s", m.no_load_speed_rad_s},
+                      {"armature_kgm2", job.model.bodies[job.model.dof_body[k]].armature_kgm2},
+                      {"source", k < static_cast<int>(job.motor_sources.size()) ? job.motor_sources[k] : "job"}});
+  }
   out["robot"] = {{"name", job.robot_label},
                   {"active_joints", job.model.active_joint_names},
-                  {"dof", job.model.dof()}};
+                  {"dof", job.model.dof()},
+                  {"motors", motors}};
   out["payload"] = PayloadToJson(job.model);
   out["given_path"] = GivenPathToJson(job, given_path);
   // The summary (engine/study/study_summary.h): the user's path first, then the optimum with its

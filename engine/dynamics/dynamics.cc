@@ -309,6 +309,7 @@ double MechanicalEnergy(const Model& model, DynamicsData& data, const Ref<const 
     const Body& b = model.bodies[i];
     point(b.inertia.mass_kg, static_cast<int>(i), b.inertia.com_m);
     energy += 0.5 * r.w[i].dot(b.inertia.inertia_com_kgm2 * r.w[i]);
+    if (b.dof >= 0) energy += 0.5 * b.armature_kgm2 * qd[b.dof] * qd[b.dof];
   }
   const PayloadBody& payload = model.tool.payload;
   if (payload.IsPointAtTool()) {

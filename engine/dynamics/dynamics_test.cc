@@ -92,8 +92,12 @@ PayloadBody TurnedBox() {
 
 Model Arm6WithRigidPayload() {
   Model model = Arm6();
-  model.name = "arm6_rigid_payload";
+  model.name = "arm6_rigid_payload_geared";
   model.tool.payload = TurnedBox();
+  // Geared drives on three joints: reflected rotor inertias G^2 J_rotor.
+  model.bodies[model.dof_body[0]].armature_kgm2 = 0.4;
+  model.bodies[model.dof_body[2]].armature_kgm2 = 0.15;
+  model.bodies[model.dof_body[5]].armature_kgm2 = 0.02;
   return model;
 }
 
@@ -108,7 +112,7 @@ std::vector<Case> Catalogue() {
   cases.push_back({"planar3", Planar3()});
   cases.push_back({"biped10", *BuildPreset("biped10")});
   cases.push_back({"arm6", Arm6()});
-  cases.push_back({"arm6_rigid_payload", Arm6WithRigidPayload()});
+  cases.push_back({"arm6_rigid_payload_geared", Arm6WithRigidPayload()});
   return cases;
 }
 
@@ -521,6 +525,7 @@ TEST(Dynamics, AnOffsetRigidPayloadOnAPendulumMatchesItsClosedForm) {
   Model model = OneLinkOnAFoot(0.08, 0.01);
   model.tool.tip_mass_kg = 0.25;
   model.tool.payload = TurnedBox();
+  model.bodies[0].armature_kgm2 = 0.03;
   DynamicsData data(model);
   const double L = 0.2, g = 9.81;
   const Eigen::Vector3d r = Eigen::Vector3d(L, 0.0, 0.0) + model.tool.payload.com_offset_m;
@@ -537,6 +542,11 @@ TEST(Dynamics, AnOffsetRigidPayloadOnAPendulumMatchesItsClosedForm) {
     const double expected = (r.x() * r.x() + r.z() * r.z() + J_yy) * qdd[0] +
                             g * (r.x() * c - r.z() * s);
     EXPECT_NEAR(tau_p[0], expected, 1e-12 * std::max(1.0, std::abs(expected)));
+    // Without the payload: the link (2 kg, COM 0.08 m, 0.01 kg m^2), the 0.25 kg tip at L and the
+    // drive's reflected inertia 0.03 kg m^2.
+    const double unloaded = (0.01 + 2.0 * 0.08 * 0.08 + 0.25 * L * L + 0.03) * qdd[0] +
+                            g * (2.0 * 0.08 + 0.25 * L) * c;
+    EXPECT_NEAR(tau_0[0], unloaded, 1e-12 * std::max(1.0, std::abs(unloaded)));
 
     const double x = 0.0 + r.x() * c - r.z() * s, z = 0.5 + r.x() * s + r.z() * c;
     const double a_x = -(z - 0.5) * qdd[0] - x * qd[0] * qd[0];

@@ -36,7 +36,8 @@ struct PlanarLinkSpec {
   double com_m = 0.0;         // distance of the COM from the link's joint, along the link
   double inertia_kgm2 = 0.0;  // about the COM, perpendicular to the x-z plane
   std::optional<double> lower_rad, upper_rad;
-  Motor motor;
+  Motor motor;                 // at the joint
+  double armature_kgm2 = 0.0;  // reflected rotor inertia at the joint
 };
 
 // A serial chain in the vertical x-z plane: q1 from +x towards +z (a rotation about -y), every
@@ -59,7 +60,10 @@ struct UrdfSpec {
   std::string tool_link;
   Eigen::Vector3d tool_offset_m = Eigen::Vector3d::Zero();
   double tip_mass_kg = 0.0;
-  std::map<std::string, Motor> motors;  // one per active joint
+  // At the joint, per active joint. An active joint without an entry takes its URDF
+  // <limit effort velocity> as stall torque and no-load speed (both must be > 0).
+  std::map<std::string, Motor> motors;
+  std::map<std::string, double> armature_kgm2;  // reflected rotor inertia per active joint, default 0
   bool use_urdf_limits = true;
   std::optional<SupportSpec> support;
 };
@@ -69,7 +73,7 @@ enum class ModelErrorKind {
   kUnknownJoint,     // an active joint, a posture or motor entry names no joint of the URDF
   kNotRevolute,      // an active joint is not revolute/continuous
   kUnknownLink,      // the tool link is not in the URDF
-  kMissingMotor,     // an active joint without a motor
+  kMissingMotor,     // an active joint without a motor, and its URDF <limit> gives none
 };
 
 struct ModelError {

@@ -47,6 +47,9 @@ struct Body {
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  // unit, body frame; revolute joints only
   Inertia inertia;
   int dof = -1;  // index into q for active joints, -1 otherwise
+  // Reflected rotor inertia G^2 J_rotor of an active joint's drive (kg m^2): its torque adds
+  // armature * q'' at the joint. Its angular momentum is left out of the ZMP.
+  double armature_kgm2 = 0.0;
 };
 
 // A motionless point mass in the world frame (the rest of a body a planar chain does not model).

@@ -47,6 +47,7 @@ Model BuildPlanarChain(const PlanarChainSpec& spec) {
     body.inertia.inertia_com_kgm2 =
         Eigen::Vector3d(0.0, link.inertia_kgm2, link.inertia_kgm2).asDiagonal();
     body.dof = i;
+    body.armature_kgm2 = link.armature_kgm2;
     model.bodies.push_back(body);
     model.active_joint_names.push_back(body.joint_name);
     model.dof_body.push_back(i);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <set>
 
 #include <Eigen/Geometry>
@@ -40,6 +41,16 @@ Eigen::Vector3d ToEigen(const urdf::Vector3& v) { return {v.x, v.y, v.z}; }
 
 Eigen::Matrix3d ToEigen(const urdf::Rotation& r) {
   return Eigen::Quaterniond(r.w, r.x, r.y, r.z).normalized().toRotationMatrix();
+}
+
+// The motor a URDF states for a joint: <limit effort> as the stall torque and <limit velocity> as
+// the no-load speed, when both are positive.
+std::optional<Motor> MotorFromLimit(const urdf::Joint& joint) {
+  if (!joint.limits || !(joint.limits->effort > 0.0) || !(joint.limits->velocity > 0.0) ||
+      !std::isfinite(joint.limits->effort) || !std::isfinite(joint.limits->velocity)) {
+    return std::nullopt;
+  }
+  return Motor{joint.limits->effort, joint.limits->velocity};
 }
 
 bool IsRevolute(const urdf::Joint& joint) {
@@ -81,9 +92,15 @@ ModelOrErrors BuildFromUrdf(const UrdfSpec& spec) {
       errors.push_back({ModelErrorKind::kNotRevolute, where,
                         "joint '" + name + "' is not revolute; only revolute joints can be active"});
     }
-    if (spec.motors.find(name) == spec.motors.end()) {
+    if (joint && spec.motors.find(name) == spec.motors.end() && !MotorFromLimit(*joint)) {
+      const std::string limit =
+          joint->limits ? "effort " + std::to_string(joint->limits->effort) + ", velocity " +
+                              std::to_string(joint->limits->velocity)
+                        : "none";
       errors.push_back({ModelErrorKind::kMissingMotor, "motors/" + name,
-                        "active joint '" + name + "' has no motor"});
+                        "active joint '" + name + "' has no motor, and its URDF <limit> gives no "
+                        "positive effort and velocity to take as stall torque and no-load speed (" +
+                            limit + "): give motors/" + name});
     }
   }
   for (const auto& [name, angle] : spec.posture_rad) {
@@ -100,6 +117,12 @@ ModelOrErrors BuildFromUrdf(const UrdfSpec& spec) {
     }
   }
   for (const auto& [name, motor] : spec.motors) {
+    if (active.count(name) == 0) {
+      errors.push_back({ModelErrorKind::kUnknownJoint, "motors/" + name,
+                        "'" + name + "' is not an active joint"});
+    }
+  }
+  for (const auto& [name, armature] : spec.armature_kgm2) {
     if (active.count(name) == 0) {
       errors.push_back({ModelErrorKind::kUnknownJoint, "motors/" + name,
                         "'" + name + "' is not an active joint"});
@@ -155,7 +178,10 @@ ModelOrErrors BuildFromUrdf(const UrdfSpec& spec) {
         body.axis = axis;
         body.dof = k;
         model.dof_body[k] = static_cast<int>(model.bodies.size());
-        model.motors[k] = spec.motors.at(joint.name);
+        const auto motor = spec.motors.find(joint.name);
+        model.motors[k] = motor != spec.motors.end() ? motor->second : *MotorFromLimit(joint);
+        const auto armature = spec.armature_kgm2.find(joint.name);
+        if (armature != spec.armature_kgm2.end()) body.armature_kgm2 = armature->second;
         if (spec.use_urdf_limits && joint.type == urdf::Joint::REVOLUTE && joint.limits &&
             joint.limits->lower < joint.limits->upper) {
           model.q_lower_rad[k] = joint.limits->lower;

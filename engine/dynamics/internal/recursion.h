@@ -27,6 +27,7 @@ struct Recursion {
   std::vector<Mat3<T>> world_R;   // world_R_body
   std::vector<Vec3<T>> world_p;   // body origin in the world
   std::vector<Vec3<T>> w, v, wd, a, f, n;
+  std::vector<T> joint_qdd;  // q'' per dof of the last Motion() (0 when it had none)
   std::vector<char> moving;  // the body is in the subtree of an active joint
   // Rodrigues terms pre-multiplied by the joint's fixed rotation: parent_R_body(q) =
   // joint_R + sin(q) joint_R K + (1 - cos(q)) joint_R K^2, with K the axis' cross matrix.
@@ -44,6 +45,7 @@ struct Recursion {
     f.resize(count);
     n.resize(count);
     moving.resize(count);
+    joint_qdd.resize(model.dof());
     joint_RK.resize(count);
     joint_RK2.resize(count);
     for (size_t i = 0; i < count; ++i) {
@@ -112,6 +114,7 @@ void Motion(const Model& model, const T* qd, const T* qdd, bool gravity, Recursi
       const Vec3<T> spin = axis * qd[b.dof];
       r.wd[i] += r.w[i].cross(spin);
       if (qdd != nullptr) r.wd[i] += axis * qdd[b.dof];
+      r.joint_qdd[b.dof] = qdd != nullptr ? qdd[b.dof] : T(0.0);
       r.w[i] += spin;
     }
   }
@@ -170,7 +173,10 @@ void Forces(const Model& model, const T& m_l, bool with_bodies, Recursion<T>& r,
   for (int i = count - 1; i >= 0; --i) {
     if (!r.moving[i]) continue;
     const Body& b = model.bodies[i];
-    if (b.dof >= 0) tau[b.dof] = b.axis.template cast<T>().dot(r.n[i]);
+    if (b.dof >= 0) {
+      tau[b.dof] = b.axis.template cast<T>().dot(r.n[i]);
+      if (with_bodies && b.armature_kgm2 > 0.0) tau[b.dof] += T(b.armature_kgm2) * r.joint_qdd[b.dof];
+    }
     if (b.parent >= 0 && r.moving[b.parent]) {
       const Vec3<T> f_parent = r.parent_R[i] * r.f[i];
       r.f[b.parent] += f_parent;
