@@ -18,7 +18,7 @@ dlcc_embed_text(${DLCC_DASHBOARD_DIST}/report.html.in
 add_library(dlcc_jobs
   json_reader.cc
   job_decoder.cc
-  payload_decoder.cc
+  tool_decoder.cc
   solver_decoder.cc
   result_json.cc
   job_runner.cc

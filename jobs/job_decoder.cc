@@ -7,7 +7,7 @@
 #include "engine/model/builders.h"
 #include "jobs/job.h"
 #include "jobs/json_reader.h"
-#include "jobs/payload_decoder.h"
+#include "jobs/tool_decoder.h"
 #include "jobs/solver_decoder.h"
 
 namespace dlcc::jobs {
@@ -403,7 +403,7 @@ std::optional<engine::Task> ReadPath(const Json& value, Problems* problems,
   r.Finish();
   if (problems->size() != before) return std::nullopt;
   if (task.space == engine::Task::Space::kCartesian && dimension == 2) {
-    task.constrained = {true, false, true};
+    task.coordinates.position = {true, false, true};
   }
   return task;
 }
@@ -411,21 +411,28 @@ std::optional<engine::Task> ReadPath(const Json& value, Problems* problems,
 void CheckEndpoints(const engine::Model& model, const engine::Task& task,
                     const std::vector<std::string>& point_pointers, Problems* problems) {
   if (task.space != engine::Task::Space::kCartesian || point_pointers.size() < 2) return;
-  engine::InverseKinematics ik(model, task.constrained);
+  engine::InverseKinematics ik(model, task.coordinates);
   engine::CurveSample sample;
   const double s_values[] = {0.0, 1.0};
   for (int e = 0; e < 2; ++e) {
     task.path.Evaluate(s_values[e], &sample);
-    const Eigen::Vector3d target = sample.value;
+    const engine::ToolTarget target = task.TargetAt(s_values[e], sample.value);
     const Eigen::VectorXd* seed = (e == 0 && task.ik_seed_rad) ? &*task.ik_seed_rad : nullptr;
     engine::IkResult result = ik.SolveGlobal(target, seed);
     if (!result.converged) {
       std::ostringstream text;
       text.precision(6);
-      text << "the tool cannot reach (" << target.x() << ", ";
-      if (task.constrained[1]) text << target.y() << ", ";
-      text << target.z() << ") m within the joint limits: the closest reachable point is "
-           << result.residual_m << " m away";
+      text << "the tool cannot reach (" << target.position_m.x() << ", ";
+      if (task.coordinates.position[1]) text << target.position_m.y() << ", ";
+      text << target.position_m.z() << ") m";
+      if (task.coordinates.orientation == engine::OrientationMode::kFree) {
+        text << " within the joint limits: the closest reachable point is " << result.residual_m
+             << " m away";
+      } else {
+        text << " in the orientation task.orientation asks, within the joint limits: the closest "
+             << "reachable pose is " << result.residual_m
+             << " away (m, and the sine of the angle for the orientation)";
+      }
       problems->Add(e == 0 ? point_pointers.front() : point_pointers.back(), "unreachable",
                     text.str());
     }
@@ -480,6 +487,15 @@ DecodeResult DecodeJob(const nlohmann::json& description) {
   if (const Json* task_json = top.Get("task", true)) {
     ObjectReader t(*task_json, "/task", &problems);
     if (const Json* path = t.Get("path", true)) task = ReadPath(*path, &problems, &point_pointers);
+    if (const Json* orientation = t.Get("orientation", false)) {
+      if (task && task->space == engine::Task::Space::kJoint) {
+        problems.Add("/task/orientation", "exclusive",
+                     "a joint path fixes every joint already; only a Cartesian path can hold the "
+                     "tool's orientation");
+      } else if (task) {
+        internal::ReadOrientation(*orientation, &*task, &problems);
+      }
+    }
     auto law = t.Enum("time_law", true, {"cubic", "quintic"});
     auto duration = t.Number("duration_s", true, kPositive, Bound{kMaxDuration_s});
     ik_seed = t.Numbers("ik_seed_rad", false, 1, kMaxLinks);
@@ -580,7 +596,8 @@ DecodeResult DecodeJob(const nlohmann::json& description) {
                      "the path constrains " + std::to_string(task->TaskDimension()) +
                          " coordinates but the robot has " + std::to_string(n) +
                          " active joints; they must be equal ([x, z] points for 2 joints, "
-                         "[x, y, z] for 3)");
+                         "[x, y, z] for 3, plus 2 with a tool_axis orientation or 3 with a "
+                         "fixed or slerp one)");
       } else if (problems.empty()) {
         CheckEndpoints(*model, *task, point_pointers, &problems);
       }

@@ -13,7 +13,8 @@ if(DLCC_BUILD_TESTS)
   target_link_libraries(engine_tests PRIVATE dlcc_engine GTest::gtest_main
     SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
   target_compile_definitions(engine_tests PRIVATE
-    DLCC_ARM6_URDF="${PROJECT_SOURCE_DIR}/tests/models/arm6.urdf")
+    DLCC_ARM6_URDF="${PROJECT_SOURCE_DIR}/tests/models/arm6.urdf"
+    DLCC_UR5_URDF="${PROJECT_SOURCE_DIR}/tests/models/real/ur5_robot.urdf")
   gtest_discover_tests(engine_tests PROPERTIES LABELS "unit;property")
 
   add_executable(jobs_tests ${PROJECT_SOURCE_DIR}/jobs/job_decoder_test.cc

@@ -89,7 +89,7 @@ DynamicsData& DynamicsData::operator=(DynamicsData&&) noexcept = default;
 ForwardDynamicsJacobians::ForwardDynamicsJacobians(int dof)
     : qdd(dof), d_q(dof, dof), d_qd(dof, dof), d_tau(dof, dof), d_m_l(dof) {}
 
-ToolKinematics::ToolKinematics(int dof) : jacobian(3, dof) {}
+ToolKinematics::ToolKinematics(int dof) : jacobian(3, dof), angular_jacobian(3, dof) {}
 
 void InverseDynamics(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
                      const Ref<const VectorXd>& qd, const Ref<const VectorXd>& qdd, double m_l,
@@ -193,14 +193,17 @@ void ToolMotion(const Model& model, const internal::Recursion<double>& r, Eigen:
 }
 
 void ToolJacobian(const Model& model, const internal::Recursion<double>& r,
-                  const Eigen::Vector3d& tool_p, Ref<MatrixXd> jacobian) {
+                  const Eigen::Vector3d& tool_p, Ref<MatrixXd> jacobian,
+                  Ref<MatrixXd>* angular_jacobian = nullptr) {
   jacobian.setZero();
+  if (angular_jacobian != nullptr) angular_jacobian->setZero();
   // A dof moves the tool when its body is the tool body or one of its ancestors.
   for (int i = model.tool.body; i >= 0; i = model.bodies[i].parent) {
     const Body& b = model.bodies[i];
     if (b.dof < 0) continue;
     const Eigen::Vector3d axis_world = r.world_R[i] * b.axis;
     jacobian.col(b.dof) = axis_world.cross(tool_p - r.world_p[i]);
+    if (angular_jacobian != nullptr) angular_jacobian->col(b.dof) = axis_world;
   }
 }
 
@@ -214,7 +217,13 @@ void ComputeToolKinematics(const Model& model, DynamicsData& data, const Ref<con
   internal::Motion(model, qd.data(), qdd.data(), false, r);
   ToolMotion(model, r, &out->position_m, &out->velocity_m_s, &out->acceleration_m_s2);
   if (out->jacobian.cols() != model.dof()) out->jacobian.resize(3, model.dof());
-  ToolJacobian(model, r, out->position_m, out->jacobian);
+  if (out->angular_jacobian.cols() != model.dof()) out->angular_jacobian.resize(3, model.dof());
+  const int b = model.tool.body;
+  out->rotation = r.world_R[b];
+  out->angular_velocity_rad_s = r.world_R[b] * r.w[b];
+  out->angular_acceleration_rad_s2 = r.world_R[b] * r.wd[b];
+  Ref<MatrixXd> angular(out->angular_jacobian);
+  ToolJacobian(model, r, out->position_m, out->jacobian, &angular);
 }
 
 void ComputeToolJacobian(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
@@ -224,6 +233,17 @@ void ComputeToolJacobian(const Model& model, DynamicsData& data, const Ref<const
   const int b = model.tool.body;
   *position_m = r.world_p[b] + r.world_R[b] * model.tool.offset_m;
   ToolJacobian(model, r, *position_m, jacobian);
+}
+
+void ComputeToolFrameJacobian(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                              Eigen::Vector3d* position_m, Eigen::Matrix3d* rotation,
+                              Ref<MatrixXd> jacobian, Ref<MatrixXd> angular_jacobian) {
+  auto& r = data.workspaces().real.recursion;
+  internal::Positions(model, q.data(), r);
+  const int b = model.tool.body;
+  *position_m = r.world_p[b] + r.world_R[b] * model.tool.offset_m;
+  *rotation = r.world_R[b];
+  ToolJacobian(model, r, *position_m, jacobian, &angular_jacobian);
 }
 
 ZmpTerms ComputeZmp(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,

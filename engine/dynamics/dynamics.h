@@ -76,12 +76,16 @@ void ForwardDynamicsDerivatives(const Model& model, DynamicsData& data,
                                 const Ref<const VectorXd>& tau, double m_l,
                                 ForwardDynamicsJacobians* out);
 
-// The tool point's motion in the world frame.
+// The tool point's motion, and the tool link's rotation, in the world frame.
 struct ToolKinematics {
   Eigen::Vector3d position_m;
   Eigen::Vector3d velocity_m_s;
   Eigen::Vector3d acceleration_m_s2;  // true acceleration (gravity not included)
   MatrixXd jacobian;                  // 3 x dof: velocity = jacobian * q'
+  Eigen::Matrix3d rotation;                     // world_R_tool link
+  Eigen::Vector3d angular_velocity_rad_s;       // of the tool link
+  Eigen::Vector3d angular_acceleration_rad_s2;  // of the tool link
+  MatrixXd angular_jacobian;                    // 3 x dof: angular velocity = it * q'
   explicit ToolKinematics(int dof = 0);
 };
 void ComputeToolKinematics(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
@@ -90,6 +94,10 @@ void ComputeToolKinematics(const Model& model, DynamicsData& data, const Ref<con
 // Tool position and 3 x dof Jacobian only (what inverse kinematics needs).
 void ComputeToolJacobian(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
                          Eigen::Vector3d* position_m, Ref<MatrixXd> jacobian);
+// The same plus the tool link's rotation world_R_tool and its 3 x dof angular Jacobian (world).
+void ComputeToolFrameJacobian(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
+                              Eigen::Vector3d* position_m, Eigen::Matrix3d* rotation,
+                              Ref<MatrixXd> jacobian, Ref<MatrixXd> angular_jacobian);
 
 // Whole-robot ZMP in the sagittal plane (METHOD section 3), split by the payload:
 //   x_zmp(m_l) = (numerator_0 + m_l numerator_p) / (denominator_0 + m_l denominator_p).

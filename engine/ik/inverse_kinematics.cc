@@ -12,7 +12,7 @@ namespace {
 // Ceres cost with the analytic position Jacobian.
 class ToolCost : public ceres::CostFunction {
  public:
-  ToolCost(InverseKinematics* ik, const Eigen::Vector3d& target, int dof)
+  ToolCost(InverseKinematics* ik, const ToolTarget& target, int dof)
       : ik_(ik), target_(target), dof_(dof) {
     set_num_residuals(ik->residual_count());
     mutable_parameter_block_sizes()->push_back(dof);
@@ -34,7 +34,7 @@ class ToolCost : public ceres::CostFunction {
 
  private:
   InverseKinematics* ik_;
-  Eigen::Vector3d target_;
+  ToolTarget target_;
   int dof_;
 };
 
@@ -43,7 +43,7 @@ struct TinyToolFunction {
   using Scalar = double;
   enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = Eigen::Dynamic };
   InverseKinematics* ik;
-  Eigen::Vector3d target;
+  ToolTarget target;
   int dof;
   int NumResiduals() const { return ik->residual_count(); }
   int NumParameters() const { return dof; }
@@ -60,34 +60,95 @@ struct TinyToolFunction {
 
 }  // namespace
 
-InverseKinematics::InverseKinematics(const Model& model, std::array<bool, 3> constrained,
+InverseKinematics::InverseKinematics(const Model& model, const ToolCoordinates& coordinates,
                                      IkOptions options)
     : model_(model),
-      constrained_(constrained),
-      residual_count_(static_cast<int>(constrained[0]) + static_cast<int>(constrained[1]) +
-                      static_cast<int>(constrained[2])),
+      coordinates_(coordinates),
+      residual_count_(coordinates.Count()),
       options_(options),
       data_(model),
       full_jacobian_(3, model.dof()),
+      angular_jacobian_(3, model.dof()),
       residual_(residual_count_),
       jacobian_(residual_count_, model.dof()),
       lu_(model.dof()) {}
 
 InverseKinematics::~InverseKinematics() = default;
 
-void InverseKinematics::Evaluate(const Eigen::VectorXd& q, const Eigen::Vector3d& target,
+namespace {
+
+Eigen::Vector3d Vee(const Eigen::Matrix3d& m) { return {m(2, 1), m(0, 2), m(1, 0)}; }
+
+Eigen::Matrix3d Cross(const Eigen::Vector3d& u) {
+  Eigen::Matrix3d m;
+  m << 0.0, -u.z(), u.y(), u.z(), 0.0, -u.x(), -u.y(), u.x(), 0.0;
+  return m;
+}
+
+}  // namespace
+
+void AcrossDirection(const Eigen::Vector3d& direction, Eigen::Vector3d* e1, Eigen::Vector3d* e2) {
+  // The world axis least aligned with the direction seeds the first perpendicular.
+  Eigen::Index least = 0;
+  direction.cwiseAbs().minCoeff(&least);
+  *e1 = direction.cross(Eigen::Vector3d::Unit(least)).normalized();
+  *e2 = direction.cross(*e1);
+}
+
+void InverseKinematics::Evaluate(const Eigen::VectorXd& q, const ToolTarget& target,
                                  Eigen::VectorXd* residual, Eigen::MatrixXd* jacobian) {
   Eigen::Vector3d p;
-  ComputeToolJacobian(model_, data_, q, &p, full_jacobian_);
+  Eigen::Matrix3d R;
+  ComputeToolFrameJacobian(model_, data_, q, &p, &R, full_jacobian_, angular_jacobian_);
   residual->resize(residual_count_);
   if (jacobian != nullptr) jacobian->resize(residual_count_, model_.dof());
   int row = 0;
   for (int k = 0; k < 3; ++k) {
-    if (!constrained_[k]) continue;
-    (*residual)[row] = p[k] - target[k];
+    if (!coordinates_.position[k]) continue;
+    (*residual)[row] = p[k] - target.position_m[k];
     if (jacobian != nullptr) jacobian->row(row) = full_jacobian_.row(k);
     ++row;
   }
+  if (coordinates_.orientation == OrientationMode::kFull) {
+    // e = vee(B - B^T) / 2 with B = R*^T R; a joint turning about world axis w gives
+    // dB = [u]x B with u = R*^T w, so de = vee([u]x B + B^T [u]x) / 2.
+    const Eigen::Matrix3d B = target.rotation.transpose() * R;
+    residual->segment<3>(row) = 0.5 * Vee(B - B.transpose());
+    if (jacobian != nullptr) {
+      for (int j = 0; j < model_.dof(); ++j) {
+        const Eigen::Matrix3d U = Cross(target.rotation.transpose() * angular_jacobian_.col(j));
+        jacobian->block<3, 1>(row, j) = 0.5 * Vee(U * B + B.transpose() * U);
+      }
+    }
+  } else if (coordinates_.orientation == OrientationMode::kToolAxis) {
+    // The tool axis a = R axis must equal the direction d: its components along two unit
+    // vectors across d vanish; da = w x a, so d(e_i . a) = (a x e_i) . w.
+    const Eigen::Vector3d a = R * coordinates_.tool_axis;
+    Eigen::Vector3d e[2];
+    AcrossDirection(target.direction, &e[0], &e[1]);
+    for (int i = 0; i < 2; ++i) {
+      (*residual)[row + i] = e[i].dot(a);
+      if (jacobian != nullptr) jacobian->row(row + i) = a.cross(e[i]).transpose() * angular_jacobian_;
+    }
+  }
+}
+
+void InverseKinematics::Judge(const Eigen::VectorXd& q, const ToolTarget& target, IkResult* result) {
+  Evaluate(q, target, &residual_, nullptr);
+  result->residual_m = residual_.norm();
+  result->wrong_branch = false;
+  if (coordinates_.orientation != OrientationMode::kFree) {
+    // The residuals are sines: they vanish again when the tool is turned by 180 degrees.
+    Eigen::Vector3d p;
+    Eigen::Matrix3d R;
+    ComputeToolFrameJacobian(model_, data_, q, &p, &R, full_jacobian_, angular_jacobian_);
+    const double cosine = coordinates_.orientation == OrientationMode::kFull
+                              ? 0.5 * ((target.rotation.transpose() * R).trace() - 1.0)
+                              : (R * coordinates_.tool_axis).dot(target.direction);
+    result->wrong_branch = !(cosine > 0.0);
+  }
+  result->converged =
+      result->residual_m <= options_.tolerance_m && !result->wrong_branch && WithinLimits(q);
 }
 
 bool InverseKinematics::WithinLimits(const Eigen::VectorXd& q) const {
@@ -97,7 +158,7 @@ bool InverseKinematics::WithinLimits(const Eigen::VectorXd& q) const {
   return true;
 }
 
-IkResult InverseKinematics::SolveBounded(const Eigen::Vector3d& target,
+IkResult InverseKinematics::SolveBounded(const ToolTarget& target,
                                          const Eigen::VectorXd& seed) {
   const int n = model_.dof();
   IkResult result;
@@ -127,14 +188,11 @@ IkResult InverseKinematics::SolveBounded(const Eigen::Vector3d& target,
   solver_options.num_threads = 1;
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &problem, &summary);
-  Eigen::VectorXd r;
-  Evaluate(result.q, target, &r, nullptr);
-  result.residual_m = r.norm();
-  result.converged = result.residual_m <= options_.tolerance_m;
+  Judge(result.q, target, &result);
   return result;
 }
 
-IkResult InverseKinematics::SolveGlobal(const Eigen::Vector3d& target,
+IkResult InverseKinematics::SolveGlobal(const ToolTarget& target,
                                         const Eigen::VectorXd* seed) {
   const int n = model_.dof();
   std::vector<Eigen::VectorXd> seeds;
@@ -156,13 +214,16 @@ IkResult InverseKinematics::SolveGlobal(const Eigen::Vector3d& target,
   best.residual_m = std::numeric_limits<double>::infinity();
   for (const Eigen::VectorXd& s : seeds) {
     IkResult candidate = SolveBounded(target, s);
-    if (candidate.residual_m < best.residual_m) best = candidate;
+    // A solution on the orientation's far branch is no nearer than any other miss.
+    const bool better = candidate.converged || std::isinf(best.residual_m) ||
+                        (!candidate.wrong_branch && (best.wrong_branch || candidate.residual_m < best.residual_m));
+    if (better) best = candidate;
     if (best.converged) break;
   }
   return best;
 }
 
-IkResult InverseKinematics::Track(const Eigen::Vector3d& target, const Eigen::VectorXd& seed) {
+IkResult InverseKinematics::Track(const ToolTarget& target, const Eigen::VectorXd& seed) {
   IkResult result;
   if (residual_count_ == model_.dof()) {
     // Square task (as many constrained coordinates as joints): plain Newton steps from the
@@ -176,9 +237,7 @@ IkResult InverseKinematics::Track(const Eigen::Vector3d& target, const Eigen::Ve
       result.q -= lu_.solve(residual_);
       if (!result.q.allFinite() || (result.q - seed).norm() > 1.0) break;  // diverging
     }
-    Evaluate(result.q, target, &residual_, nullptr);
-    result.residual_m = residual_.norm();
-    result.converged = result.residual_m <= options_.tolerance_m && WithinLimits(result.q);
+    Judge(result.q, target, &result);
     if (result.converged) return result;
   }
   TinyToolFunction function{this, target, model_.dof()};
@@ -191,10 +250,7 @@ IkResult InverseKinematics::Track(const Eigen::Vector3d& target, const Eigen::Ve
   Eigen::VectorXd q = seed;
   solver.Solve(function, &q);
   result.q = q;
-  Eigen::VectorXd r;
-  Evaluate(q, target, &r, nullptr);
-  result.residual_m = r.norm();
-  result.converged = result.residual_m <= options_.tolerance_m && WithinLimits(q);
+  Judge(q, target, &result);
   if (result.converged) return result;
   IkResult bounded = SolveBounded(target, seed);
   return bounded.converged ? bounded : (bounded.residual_m < result.residual_m ? bounded : result);

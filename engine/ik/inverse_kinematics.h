@@ -1,4 +1,5 @@
-// Inverse kinematics of the tool point, with Ceres: a bounded least-squares solve (joint limits
+// Inverse kinematics of the tool (its point, and the orientation when the task fixes it, see
+// tool_coordinates.h), with Ceres: a bounded least-squares solve (joint limits
 // respected) for a first point or a hard one; for continuation along a path, where the previous
 // solution seeds the next so the branch (elbow up or down) stays continuous, Newton steps on
 // square tasks and Ceres' TinySolver (Levenberg-Marquardt) otherwise, both falling back to the
@@ -14,12 +15,14 @@
 #include <Eigen/Core>
 
 #include "engine/dynamics/dynamics.h"
+#include "engine/ik/tool_coordinates.h"
 #include "engine/model/model.h"
 
 namespace dlcc::engine {
 
 struct IkOptions {
-  // Converged when the constrained coordinates are within this distance of the target (m).
+  // Converged when the constrained coordinates are within this distance of the target (m; the
+  // orientation coordinates, sines of angles, count as radians).
   double tolerance_m = 1e-10;
   // Iteration limit of each local solve.
   int max_iterations = 100;
@@ -29,37 +32,47 @@ struct IkResult {
   bool converged = false;
   Eigen::VectorXd q;        // dof entries, within the joint limits
   double residual_m = 0.0;  // distance from the target in the constrained coordinates
+  // On the orientation's far branch (the tool turned by more than 90 degrees from the target,
+  // where the sine residual vanishes again at 180): never converged.
+  bool wrong_branch = false;
 };
+
+// Two unit vectors e1, e2 across the unit `direction`, with e1 x e2 = direction; the tool-axis
+// coordinates are the tool axis' components along them.
+void AcrossDirection(const Eigen::Vector3d& direction, Eigen::Vector3d* e1, Eigen::Vector3d* e2);
 
 class InverseKinematics {
  public:
-  // `constrained`: which world coordinates (x, y, z) the tool must reach.
-  InverseKinematics(const Model& model, std::array<bool, 3> constrained, IkOptions options = {});
+  // `coordinates`: which coordinates of the tool the task fixes.
+  InverseKinematics(const Model& model, const ToolCoordinates& coordinates, IkOptions options = {});
   ~InverseKinematics();
 
   // Bounded solve from `seed` (Ceres), then from a fixed set of further seeds if that fails;
   // returns the best found. Deterministic.
-  IkResult SolveGlobal(const Eigen::Vector3d& target, const Eigen::VectorXd* seed);
+  IkResult SolveGlobal(const ToolTarget& target, const Eigen::VectorXd* seed);
   // Continuation from `seed`: TinySolver; falls back to the bounded solve when it fails to
   // converge or leaves the joint limits.
-  IkResult Track(const Eigen::Vector3d& target, const Eigen::VectorXd& seed);
+  IkResult Track(const ToolTarget& target, const Eigen::VectorXd& seed);
 
-  // Residual (constrained coordinates) and task Jacobian (rows of the constrained coordinates)
-  // at q; used by the solvers and by differential kinematics.
-  void Evaluate(const Eigen::VectorXd& q, const Eigen::Vector3d& target, Eigen::VectorXd* residual,
+  // Residual (constrained coordinates: position differences, then the orientation's: the sine
+  // vector vee(B - B^T) / 2 of B = R_target^T R for kFull, the tool axis' components across the
+  // target direction for kToolAxis) and its exact Jacobian at q.
+  void Evaluate(const Eigen::VectorXd& q, const ToolTarget& target, Eigen::VectorXd* residual,
                 Eigen::MatrixXd* jacobian);
   int residual_count() const { return residual_count_; }
 
  private:
-  IkResult SolveBounded(const Eigen::Vector3d& target, const Eigen::VectorXd& seed);
+  IkResult SolveBounded(const ToolTarget& target, const Eigen::VectorXd& seed);
   bool WithinLimits(const Eigen::VectorXd& q) const;
+  // Converged: residual within tolerance, on the near orientation branch, within the limits.
+  void Judge(const Eigen::VectorXd& q, const ToolTarget& target, IkResult* result);
 
   const Model& model_;
-  std::array<bool, 3> constrained_;
+  ToolCoordinates coordinates_;
   int residual_count_;
   IkOptions options_;
   DynamicsData data_;
-  Eigen::MatrixXd full_jacobian_;
+  Eigen::MatrixXd full_jacobian_, angular_jacobian_;
   Eigen::VectorXd residual_;  // scratch of Track()
   Eigen::MatrixXd jacobian_;
   Eigen::PartialPivLU<Eigen::MatrixXd> lu_;

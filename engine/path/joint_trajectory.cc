@@ -11,28 +11,20 @@ namespace {
 // Step of the central difference for q_sss, in path parameter units.
 constexpr double kThirdDerivativeStep = 1e-4;
 
-Eigen::VectorXd Select(const Eigen::VectorXd& v, const std::array<bool, 3>& mask) {
-  Eigen::VectorXd out(static_cast<int>(mask[0]) + static_cast<int>(mask[1]) +
-                      static_cast<int>(mask[2]));
-  int row = 0;
-  for (int k = 0; k < 3; ++k) {
-    if (mask[k]) out[row++] = v[k];
-  }
-  return out;
-}
-
-std::string FormatPoint(const Eigen::Vector3d& p, const std::array<bool, 3>& mask) {
+std::string FormatPoint(const Eigen::Vector3d& p, const ToolCoordinates& coordinates) {
   std::ostringstream text;
   text.precision(6);
   text << "(";
   const char* names[] = {"x", "y", "z"};
   bool first = true;
   for (int k = 0; k < 3; ++k) {
-    if (!mask[k]) continue;
+    if (!coordinates.position[k]) continue;
     text << (first ? "" : ", ") << names[k] << " " << p[k];
     first = false;
   }
   text << ") m";
+  if (coordinates.orientation == OrientationMode::kFull) text << " with the tool's orientation";
+  if (coordinates.orientation == OrientationMode::kToolAxis) text << " with the tool axis' direction";
   return text.str();
 }
 
@@ -41,7 +33,7 @@ std::string FormatPoint(const Eigen::Vector3d& p, const std::array<bool, 3>& mas
 JointTrajectory::JointTrajectory(const Model& model, const Task& task)
     : model_(model),
       task_(task),
-      ik_(model, task.constrained),
+      ik_(model, task.coordinates),
       data_(model),
       tool_(model.dof()) {}
 
@@ -52,15 +44,15 @@ std::optional<PathFailure> JointTrajectory::Start() {
     return std::nullopt;
   }
   task_.path.Evaluate(0.0, &curve_);
-  const Eigen::Vector3d target = curve_.value;
+  const ToolTarget target = task_.TargetAt(0.0, curve_.value);
   const Eigen::VectorXd* seed = task_.ik_seed_rad ? &*task_.ik_seed_rad : nullptr;
   IkResult ik = ik_.SolveGlobal(target, seed);
   if (!ik.converged) {
     PathFailure failure;
     failure.t_s = 0.0;
-    failure.point_m = target;
+    failure.point_m = target.position_m;
     failure.distance_m = ik.residual_m;
-    failure.message = "path point " + FormatPoint(target, task_.constrained) +
+    failure.message = "path point " + FormatPoint(target.position_m, task_.coordinates) +
                       " at t = 0 s is out of reach: the closest reachable point is " +
                       std::to_string(ik.residual_m) + " m away";
     return failure;
@@ -79,44 +71,76 @@ std::optional<PathFailure> JointTrajectory::GeometryAt(double s, double t_s,
     out->q_ss = curve_.d2;
     return std::nullopt;
   }
-  const Eigen::Vector3d target = curve_.value;
+  const ToolTarget target = task_.TargetAt(s, curve_.value);
   IkResult ik = ik_.Track(target, seed);
   if (!ik.converged) {
     PathFailure failure;
     failure.t_s = t_s;
-    failure.point_m = target;
+    failure.point_m = target.position_m;
     failure.distance_m = ik.residual_m;
-    failure.message = "path point " + FormatPoint(target, task_.constrained) + " at t = " +
-                      std::to_string(t_s) + " s is out of reach within the joint limits: the " +
-                      "closest reachable point is " + std::to_string(ik.residual_m) + " m away";
+    failure.message = "path point " + FormatPoint(target.position_m, task_.coordinates) +
+                      " at t = " + std::to_string(t_s) + " s is out of reach within the joint " +
+                      "limits: the closest reachable point is " + std::to_string(ik.residual_m) +
+                      " m away";
     return failure;
   }
   out->q = ik.q;
-  Eigen::Vector3d p;
-  Eigen::MatrixXd full(3, model_.dof());
-  ComputeToolJacobian(model_, data_, out->q, &p, full);
-  Eigen::MatrixXd J(ik_.residual_count(), model_.dof());
+  // Differential kinematics on the task's coordinates: A q_s = b1 and A q_ss = b2, where b2 holds
+  // what the path asks of the second derivative less what q_s alone produces (tool_ at q' = q_s,
+  // q'' = 0, no gravity: dJ/ds q_s for the point, the angular acceleration for the orientation).
+  const ToolCoordinates& c = task_.coordinates;
+  const int n = model_.dof();
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
+  ComputeToolKinematics(model_, data_, out->q, zero, zero, &tool_);
+  Eigen::MatrixXd A(c.Count(), n);
+  Eigen::VectorXd b1(c.Count()), b2(c.Count());
   int row = 0;
   for (int k = 0; k < 3; ++k) {
-    if (task_.constrained[k]) J.row(row++) = full.row(k);
+    if (!c.position[k]) continue;
+    A.row(row) = tool_.jacobian.row(k);
+    b1[row++] = curve_.d1[k];
   }
-  Eigen::PartialPivLU<Eigen::MatrixXd> lu(J);
+  const Eigen::Vector3d axis = tool_.rotation * c.tool_axis;
+  Eigen::Vector3d across[2];
+  if (c.orientation == OrientationMode::kFull) {
+    A.middleRows<3>(row) = tool_.angular_jacobian;
+    b1.segment<3>(row) = task_.OrientationRatePerS();
+  } else if (c.orientation == OrientationMode::kToolAxis) {
+    AcrossDirection(target.direction, &across[0], &across[1]);
+    for (int i = 0; i < 2; ++i) {
+      A.row(row + i) = axis.cross(across[i]).transpose() * tool_.angular_jacobian;
+      b1[row + i] = 0.0;
+    }
+  }
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu(A);
   const double det = std::abs(lu.determinant());
   if (!(det > 1e-10)) {
     PathFailure failure;
     failure.t_s = t_s;
-    failure.point_m = target;
+    failure.point_m = target.position_m;
     failure.message = "the robot is at a singular configuration at t = " + std::to_string(t_s) +
-                      " s, point " + FormatPoint(target, task_.constrained) +
+                      " s, point " + FormatPoint(target.position_m, c) +
                       ": the path's velocity cannot be followed there";
     return failure;
   }
-  out->q_s = lu.solve(Select(curve_.d1, task_.constrained));
-  // (dJ/ds) q_s is the tool acceleration for q' = q_s, q'' = 0, without gravity.
-  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model_.dof());
+  out->q_s = lu.solve(b1);
   ComputeToolKinematics(model_, data_, out->q, out->q_s, zero, &tool_);
-  out->q_ss = lu.solve(Select(Eigen::VectorXd(curve_.d2 - Eigen::VectorXd(tool_.acceleration_m_s2)),
-                              task_.constrained));
+  row = 0;
+  for (int k = 0; k < 3; ++k) {
+    if (c.position[k]) b2[row++] = curve_.d2[k] - tool_.acceleration_m_s2[k];
+  }
+  if (c.orientation == OrientationMode::kFull) {
+    // The slerp turns at a constant rate: the angular acceleration per s^2 is zero.
+    b2.segment<3>(row) = -tool_.angular_acceleration_rad_s2;
+  } else if (c.orientation == OrientationMode::kToolAxis) {
+    // e_i . a stays 0: (a x e_i) . (w_ss) = -e_i . (w x (w x a)), w_ss = A q_ss + alpha_0.
+    const Eigen::Vector3d& w = tool_.angular_velocity_rad_s;
+    for (int i = 0; i < 2; ++i) {
+      b2[row + i] = -axis.cross(across[i]).dot(tool_.angular_acceleration_rad_s2) -
+                    across[i].dot(w.cross(w.cross(axis)));
+    }
+  }
+  out->q_ss = lu.solve(b2);
   return std::nullopt;
 }
 

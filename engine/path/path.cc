@@ -130,8 +130,35 @@ void Curve::Evaluate(double s, CurveSample* out) const {
 
 int Task::TaskDimension() const {
   if (space == Space::kJoint) return path.dimension();
-  return static_cast<int>(constrained[0]) + static_cast<int>(constrained[1]) +
-         static_cast<int>(constrained[2]);
+  return coordinates.Count();
+}
+
+namespace {
+
+// The rotation from start to end as an angle in [0, pi] about a unit axis of the start's frame.
+Eigen::AngleAxisd Turn(const Eigen::Quaterniond& start, const Eigen::Quaterniond& end) {
+  return Eigen::AngleAxisd(start.conjugate() * end);
+}
+
+}  // namespace
+
+ToolTarget Task::TargetAt(double s, const Eigen::Vector3d& point_m) const {
+  ToolTarget target;
+  target.position_m = point_m;
+  target.direction = axis_direction;
+  if (coordinates.orientation == OrientationMode::kFull) {
+    const Eigen::AngleAxisd turn = Turn(orientation_start, orientation_end);
+    target.rotation = orientation_start.toRotationMatrix() *
+                      Eigen::AngleAxisd(s * turn.angle(), turn.axis()).toRotationMatrix();
+  }
+  return target;
+}
+
+Eigen::Vector3d Task::OrientationRatePerS() const {
+  if (coordinates.orientation != OrientationMode::kFull) return Eigen::Vector3d::Zero();
+  const Eigen::AngleAxisd turn = Turn(orientation_start, orientation_end);
+  // R(s) = R0 exp(s theta [k]): body rate theta k, which R(s) maps to R0 theta k in the world.
+  return orientation_start.toRotationMatrix() * (turn.angle() * turn.axis());
 }
 
 }  // namespace dlcc::engine

@@ -9,6 +9,9 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "engine/ik/tool_coordinates.h"
 
 namespace dlcc::engine {
 
@@ -57,14 +60,25 @@ struct Task {
   enum class Space { kCartesian, kJoint };
   Space space = Space::kCartesian;
   Curve path;
-  // Cartesian tasks: which world coordinates (x, y, z) the tool must follow. A planar task
-  // given as [x, z] points constrains x and z only.
-  std::array<bool, 3> constrained = {true, true, true};
+  // Cartesian tasks: which coordinates of the tool the path fixes. A planar task given as
+  // [x, z] points constrains x and z only; an orientation adds 3 (full) or 2 (a tool axis).
+  ToolCoordinates coordinates;
+  // kFull: world_R_tool at s = 0 and s = 1, and between them the shortest rotation from one to
+  // the other at a constant rate in s (slerp), so it follows the same time law as the point.
+  Eigen::Quaterniond orientation_start = Eigen::Quaterniond::Identity();
+  Eigen::Quaterniond orientation_end = Eigen::Quaterniond::Identity();
+  // kToolAxis: the world direction the tool axis keeps (unit).
+  Eigen::Vector3d axis_direction = -Eigen::Vector3d::UnitZ();
   TimeLaw time_law = TimeLaw::kCubic;
   double duration_s = 1.0;
   std::optional<Eigen::VectorXd> ik_seed_rad;  // seeds IK at the start (branch choice)
 
   int TaskDimension() const;  // number of constrained coordinates (Cartesian) or dof (joint)
+  // The tool's target at path parameter s (any s: the rotation extends beyond [0, 1] at the same
+  // rate), given the path's point there.
+  ToolTarget TargetAt(double s, const Eigen::Vector3d& point_m) const;
+  // kFull: the target's world angular velocity per unit s, constant along the slerp.
+  Eigen::Vector3d OrientationRatePerS() const;
 };
 
 }  // namespace dlcc::engine

@@ -1,5 +1,13 @@
 // Paths and time laws: derivatives against central differences, rest-to-rest boundary values,
-// the spline through its points, and joint trajectories consistent with the path (J q' = p').
+// the spline through its points, and joint trajectories consistent with the path (J q' = p'),
+// also for pose tasks on the unedited UR5 URDF (full orientation by slerp, a held tool axis): the
+// pose, its velocity and acceleration along the samples, and the IK residual's exact Jacobian.
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <variant>
+
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include "engine/model/builders.h"
@@ -59,7 +67,7 @@ TEST(JointTrajectory, FollowsThePathWithConsistentDerivatives) {
   const Model model = *BuildPreset("arm2");
   Task task;
   task.path = Curve::Circular({0.159, 0.0, 0.1935}, 0.09, M_PI, 0.0);
-  task.constrained = {true, false, true};
+  task.coordinates.position = {true, false, true};
   task.time_law = TimeLaw::kQuintic;
   task.duration_s = 1.0;
   task.ik_seed_rad = Eigen::Vector2d(0.6, 1.5);
@@ -90,12 +98,153 @@ TEST(JointTrajectory, UnreachableStartNamesPointAndDistance) {
   const Model model = *BuildPreset("arm2");
   Task task;
   task.path = Curve::Linear({0.8, 0.0, 0.0}, {0.3, 0.0, 0.0});
-  task.constrained = {true, false, true};
+  task.coordinates.position = {true, false, true};
   JointTrajectory trajectory(model, task);
   auto failure = trajectory.Start();
   ASSERT_TRUE(failure);
   EXPECT_NEAR(failure->distance_m, 0.8 - 0.49, 1e-6);
   EXPECT_NE(failure->message.find("x 0.8"), std::string::npos) << failure->message;
+}
+
+// The unedited UR5 URDF; motors from its <limit effort velocity>; the joints not listed held at 0.
+Model Ur5(const std::vector<std::string>& active) {
+  std::ifstream file(DLCC_UR5_URDF);
+  std::ostringstream text;
+  text << file.rdbuf();
+  UrdfSpec spec;
+  spec.name = "ur5";
+  spec.xml = text.str();
+  spec.active_joints = active;
+  spec.tool_link = "tool0";
+  ModelOrErrors built = BuildFromUrdf(spec);
+  EXPECT_TRUE(std::holds_alternative<Model>(built));
+  return std::get<Model>(std::move(built));
+}
+
+const std::vector<std::string> kUr5Joints = {"shoulder_pan_joint", "shoulder_lift_joint",
+                                             "elbow_joint",        "wrist_1_joint",
+                                             "wrist_2_joint",      "wrist_3_joint"};
+
+double AngleBetween(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return Eigen::AngleAxisd(a.transpose() * b).angle();
+}
+
+// A pose task around the tool pose at q_seed: the point moves by `move`, and the orientation
+// turns by 40 degrees about a tilted axis (kFull) or keeps the tool's z axis (kToolAxis).
+Task PoseTaskFrom(const Model& model, const Eigen::VectorXd& q_seed, OrientationMode mode) {
+  DynamicsData data(model);
+  ToolKinematics tool(model.dof());
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.dof());
+  ComputeToolKinematics(model, data, q_seed, zero, zero, &tool);
+  Task task;
+  const Eigen::Vector3d move(0.12, -0.1, 0.08);
+  task.path = Curve::Linear(tool.position_m, tool.position_m + move);
+  task.time_law = TimeLaw::kQuintic;
+  task.duration_s = 0.8;
+  task.ik_seed_rad = q_seed;
+  task.coordinates.orientation = mode;
+  task.orientation_start = Eigen::Quaterniond(tool.rotation);
+  task.orientation_end = task.orientation_start *
+                         Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(0.3, -1.0, 0.5).normalized()));
+  task.coordinates.tool_axis = Eigen::Vector3d::UnitZ();
+  task.axis_direction = tool.rotation * Eigen::Vector3d::UnitZ();
+  return task;
+}
+
+TEST(JointTrajectory, AUr5FollowsAFullPoseWithItsVelocityAndAcceleration) {
+  const Model model = Ur5(kUr5Joints);
+  Eigen::VectorXd seed(6);
+  seed << 0.3, -1.3, 1.6, -1.9, -1.5, 0.2;
+  const Task task = PoseTaskFrom(model, seed, OrientationMode::kFull);
+  ASSERT_EQ(task.TaskDimension(), 6);
+  JointTrajectory trajectory(model, task);
+  std::vector<JointState> states;
+  const auto failure = trajectory.Sample(301, &states);
+  ASSERT_FALSE(failure) << failure->message;
+  DynamicsData data(model);
+  ToolKinematics tool(6);
+  double worst_position = 0.0, worst_angle = 0.0;
+  const Eigen::Vector3d rate = task.OrientationRatePerS();
+  EXPECT_NEAR(rate.norm(), 0.7, 1e-12);
+  for (size_t k = 0; k < states.size(); ++k) {
+    const JointState& s = states[k];
+    ComputeToolKinematics(model, data, s.q, s.qd, s.qdd, &tool);
+    const TimeLawValue law = EvaluateTimeLaw(task.time_law, s.t_s, task.duration_s);
+    CurveSample c;
+    task.path.Evaluate(law.s, &c);
+    const ToolTarget target = task.TargetAt(law.s, c.value);
+    worst_position = std::max(worst_position, (tool.position_m - target.position_m).norm());
+    worst_angle = std::max(worst_angle, AngleBetween(tool.rotation, target.rotation));
+    EXPECT_LT((tool.velocity_m_s - Eigen::Vector3d(c.d1) * law.s_t).norm(), 1e-9);
+    EXPECT_LT((tool.angular_velocity_rad_s - rate * law.s_t).norm(), 1e-9) << k;
+    const Eigen::Vector3d a = Eigen::Vector3d(c.d2) * law.s_t * law.s_t + Eigen::Vector3d(c.d1) * law.s_tt;
+    EXPECT_LT((tool.acceleration_m_s2 - a).norm(), 1e-8) << k;
+    EXPECT_LT((tool.angular_acceleration_rad_s2 - rate * law.s_tt).norm(), 1e-8) << k;
+  }
+  EXPECT_LT(worst_position, 1e-9);
+  EXPECT_LT(worst_angle, 1e-9);
+  // The end pose is the end orientation, not its 180-degree twin.
+  EXPECT_LT(AngleBetween(task.TargetAt(1.0, Eigen::Vector3d::Zero()).rotation,
+                         task.orientation_end.toRotationMatrix()), 1e-12);
+}
+
+TEST(JointTrajectory, AFiveJointUr5KeepsItsToolAxisAlongTheDirection) {
+  const Model model = Ur5({kUr5Joints.begin(), kUr5Joints.begin() + 5});
+  Eigen::VectorXd seed(5);
+  seed << 0.3, -1.3, 1.6, -1.9, -1.5;
+  const Task task = PoseTaskFrom(model, seed, OrientationMode::kToolAxis);
+  ASSERT_EQ(task.TaskDimension(), 5);
+  JointTrajectory trajectory(model, task);
+  std::vector<JointState> states;
+  const auto failure = trajectory.Sample(301, &states);
+  ASSERT_FALSE(failure) << failure->message;
+  DynamicsData data(model);
+  ToolKinematics tool(5);
+  for (const JointState& s : states) {
+    ComputeToolKinematics(model, data, s.q, s.qd, s.qdd, &tool);
+    const Eigen::Vector3d axis = tool.rotation * Eigen::Vector3d::UnitZ();
+    EXPECT_LT((axis - task.axis_direction).norm(), 1e-9);
+    // d/dt a = w x a and d2/dt2 a = alpha x a + w x (w x a) vanish with it.
+    const Eigen::Vector3d& w = tool.angular_velocity_rad_s;
+    EXPECT_LT(w.cross(axis).norm(), 1e-9);
+    EXPECT_LT((tool.angular_acceleration_rad_s2.cross(axis) + w.cross(w.cross(axis))).norm(), 1e-8);
+  }
+}
+
+// The residual's Jacobian (what Newton and Levenberg-Marquardt step with) against central
+// differences, for both orientation modes, away from the solution.
+TEST(InverseKinematics, PoseResidualJacobiansMatchCentralDifferences) {
+  std::mt19937 rng(43);
+  std::uniform_real_distribution<double> angle(-2.0, 2.0);
+  for (OrientationMode mode : {OrientationMode::kFull, OrientationMode::kToolAxis}) {
+    const int n = mode == OrientationMode::kFull ? 6 : 5;
+    const Model model = Ur5({kUr5Joints.begin(), kUr5Joints.begin() + n});
+    ToolCoordinates coordinates;
+    coordinates.orientation = mode;
+    coordinates.tool_axis = Eigen::Vector3d(0.2, 0.5, 1.0).normalized();
+    InverseKinematics ik(model, coordinates);
+    ToolTarget target;
+    target.position_m = {0.3, 0.2, 0.4};
+    target.rotation = AxisAngle(Eigen::Vector3d(1, 2, 3).normalized(), 0.9);
+    target.direction = Eigen::Vector3d(0.1, -0.3, -1.0).normalized();
+    for (int trial = 0; trial < 5; ++trial) {
+      Eigen::VectorXd q(n);
+      for (int k = 0; k < n; ++k) q[k] = angle(rng);
+      Eigen::VectorXd r, rp, rm;
+      Eigen::MatrixXd J, unused;
+      ik.Evaluate(q, target, &r, &J);
+      ASSERT_EQ(r.size(), coordinates.Count());
+      for (int j = 0; j < n; ++j) {
+        const double h = 1e-6;
+        Eigen::VectorXd plus = q, minus = q;
+        plus[j] += h;
+        minus[j] -= h;
+        ik.Evaluate(plus, target, &rp, nullptr);
+        ik.Evaluate(minus, target, &rm, nullptr);
+        EXPECT_LT((J.col(j) - (rp - rm) / (2 * h)).norm(), 1e-8) << static_cast<int>(mode) << " joint " << j;
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -1,9 +1,10 @@
-#include "jobs/payload_decoder.h"
+#include "jobs/tool_decoder.h"
 
 #include <algorithm>
 #include <cmath>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 
 namespace dlcc::jobs::internal {
 namespace {
@@ -76,7 +77,84 @@ std::optional<Eigen::Matrix3d> ReadShape(const Json& value, const std::string& p
   return inertia;
 }
 
+// {"rpy_rad": [roll, pitch, yaw]} (URDF's convention: R = Rz(yaw) Ry(pitch) Rx(roll), about the
+// fixed world axes) or {"quaternion_wxyz": [w, x, y, z]} (unit within 1e-3, then normalised).
+std::optional<Eigen::Quaterniond> ReadRotation(ObjectReader& r, Problems* problems) {
+  const bool rpy = r.Has("rpy_rad"), quaternion = r.Has("quaternion_wxyz");
+  if (rpy == quaternion) {
+    r.Get("rpy_rad", false);
+    r.Get("quaternion_wxyz", false);
+    problems->Add(r.pointer(), "exclusive",
+                  "must give the rotation as exactly one of rpy_rad and quaternion_wxyz");
+    return std::nullopt;
+  }
+  if (rpy) {
+    auto angles = r.Numbers("rpy_rad", true, 3, 3, Bound{-100.0}, Bound{100.0});
+    if (!angles) return std::nullopt;
+    using Eigen::AngleAxisd;
+    using Eigen::Vector3d;
+    return Eigen::Quaterniond(AngleAxisd((*angles)[2], Vector3d::UnitZ()) *
+                              AngleAxisd((*angles)[1], Vector3d::UnitY()) *
+                              AngleAxisd((*angles)[0], Vector3d::UnitX()));
+  }
+  auto wxyz = r.Numbers("quaternion_wxyz", true, 4, 4);
+  if (!wxyz) return std::nullopt;
+  Eigen::Quaterniond q((*wxyz)[0], (*wxyz)[1], (*wxyz)[2], (*wxyz)[3]);
+  if (!(std::abs(q.norm() - 1.0) <= 1e-3)) {
+    problems->Add(r.PointerTo("quaternion_wxyz"), "out_of_range",
+                  "must be a unit quaternion (norm within 1e-3 of 1), got norm " + std::to_string(q.norm()));
+    return std::nullopt;
+  }
+  return q.normalized();
+}
+
+std::optional<Eigen::Vector3d> ReadDirection(ObjectReader& r, std::string_view key) {
+  auto v = r.Numbers(key, true, 3, 3);
+  if (!v) return std::nullopt;
+  Eigen::Vector3d d((*v)[0], (*v)[1], (*v)[2]);
+  return d;
+}
+
 }  // namespace
+
+bool ReadOrientation(const Json& value, engine::Task* task, Problems* problems) {
+  ObjectReader r(value, "/task/orientation", problems);
+  if (!r.ok()) return false;
+  const size_t before = problems->size();
+  auto type = r.Enum("type", true, {"fixed", "slerp", "tool_axis"});
+  if (!type) return false;  // the other keys depend on it
+  if (*type == "fixed") {
+    if (auto q = ReadRotation(r, problems)) task->orientation_start = task->orientation_end = *q;
+    task->coordinates.orientation = engine::OrientationMode::kFull;
+  } else if (*type == "slerp") {
+    for (const char* key : {"start", "end"}) {
+      const Json* end = r.Get(key, true);
+      if (end == nullptr) continue;
+      ObjectReader e(*end, r.PointerTo(key), problems);
+      if (!e.ok()) continue;
+      auto q = ReadRotation(e, problems);
+      e.Finish();
+      if (q) (std::string_view(key) == "start" ? task->orientation_start : task->orientation_end) = *q;
+    }
+    task->coordinates.orientation = engine::OrientationMode::kFull;
+  } else {
+    auto axis = ReadDirection(r, "tool_axis");
+    auto direction = ReadDirection(r, "direction");
+    for (auto [v, key] : {std::pair{&axis, "tool_axis"}, std::pair{&direction, "direction"}}) {
+      if (*v && !((*v)->norm() > 1e-9)) {
+        problems->Add(r.PointerTo(key), "out_of_range", "must be a non-zero vector, got [0, 0, 0]");
+        v->reset();
+      }
+    }
+    if (axis && direction) {
+      task->coordinates.tool_axis = axis->normalized();
+      task->axis_direction = direction->normalized();
+    }
+    task->coordinates.orientation = engine::OrientationMode::kToolAxis;
+  }
+  r.Finish();
+  return problems->size() == before;
+}
 
 Eigen::Matrix3d BoxInertiaPerKg(const Eigen::Vector3d& size_m) {
   const Eigen::Vector3d s2 = size_m.cwiseProduct(size_m);

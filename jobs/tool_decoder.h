@@ -1,17 +1,23 @@
-// Decoding of a job's `payload` (docs/JOB_FORMAT.md): the point mass of the paper by default, or a
-// rigid body fixed to the tool link, its centre of mass offset from the tool point and its
-// inertia given per kilogram or by a shape of uniform density. Internal to the job decoder.
+// Decoding of what a job says about the tool (docs/JOB_FORMAT.md): the `payload` it carries (the
+// paper's point mass by default, or a rigid body fixed to the tool link, its centre of mass offset
+// from the tool point and its inertia given per kilogram or by a shape of uniform density), and
+// the orientation a Cartesian task holds it in (`task.orientation`). Internal to the job decoder.
 #pragma once
 
 #include <optional>
 
 #include "engine/model/model.h"
+#include "engine/path/path.h"
 #include "jobs/json_reader.h"
 
 namespace dlcc::jobs::internal {
 
 // The payload body, or nothing when a problem was reported (each at its pointer under /payload).
 std::optional<engine::PayloadBody> ReadPayload(const Json& value, Problems* problems);
+
+// `task.orientation` into the task's coordinates and orientation targets; false after reporting
+// problems (each at its pointer under /task/orientation).
+bool ReadOrientation(const Json& value, engine::Task* task, Problems* problems);
 
 // Inertia about the centre of mass per kilogram of a uniform solid, in its own axes (m^2).
 Eigen::Matrix3d BoxInertiaPerKg(const Eigen::Vector3d& size_m);
