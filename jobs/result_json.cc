@@ -61,6 +61,12 @@ json GivenPathToJson(const Job& job, const engine::GivenPathResult& r) {
       {"joint_limits", {{"ok", r.joint_limits_ok}, {"worst_margin_rad", Optional(r.worst_joint_limit_margin_rad)}}},
       {"jerk", {{"ok", r.jerk_ok}, {"worst_margin_rad_s3", Optional(r.worst_jerk_margin_rad_s3)}}}};
   out["samples"] = r.samples;
+  if (r.tracking) {
+    out["tracking"] = {{"position_error_m", r.tracking->position_error_m},
+                       {"position_at_s", r.tracking->position_at_s},
+                       {"orientation_error_rad", Optional(r.tracking->orientation_error_rad)},
+                       {"orientation_at_s", Optional(r.tracking->orientation_at_s)}};
+  }
   const engine::GivenPathSeries& s = r.series;
   json series;
   series["t_s"] = s.t_s;

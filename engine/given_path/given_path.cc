@@ -7,6 +7,8 @@
 #include <map>
 #include <sstream>
 
+#include <Eigen/Geometry>
+
 #include "engine/problem/rows.h"
 #include "engine/util/demand.h"
 #include "engine/util/option_checks.h"
@@ -314,6 +316,33 @@ GivenPathResult SolveGivenPath(const Model& model, const Task& task,
     }
     ComputeToolKinematics(model, data, state.q, state.qd, state.qdd, &tool);
     s.ee_m.push_back(tool.position_m);
+    if (task.space == Task::Space::kCartesian) {
+      const double path_s = EvaluateTimeLaw(task.time_law, state.t_s, task.duration_s).s;
+      CurveSample point;
+      task.path.Evaluate(path_s, &point);
+      const ToolTarget target = task.TargetAt(path_s, point.value);
+      if (!result.tracking) result.tracking.emplace();
+      GivenPathResult::Tracking& tracking = *result.tracking;
+      double distance2 = 0.0;
+      for (int k = 0; k < 3; ++k) {
+        if (task.coordinates.position[k]) distance2 += std::pow(tool.position_m[k] - target.position_m[k], 2);
+      }
+      if (std::sqrt(distance2) >= tracking.position_error_m) {
+        tracking.position_error_m = std::sqrt(distance2);
+        tracking.position_at_s = state.t_s;
+      }
+      std::optional<double> angle;
+      if (task.coordinates.orientation == OrientationMode::kFull) {
+        angle = Eigen::AngleAxisd(target.rotation.transpose() * tool.rotation).angle();
+      } else if (task.coordinates.orientation == OrientationMode::kToolAxis) {
+        const Eigen::Vector3d axis = tool.rotation * task.coordinates.tool_axis;
+        angle = std::atan2(axis.cross(target.direction).norm(), axis.dot(target.direction));
+      }
+      if (angle && (!tracking.orientation_error_rad || *angle >= *tracking.orientation_error_rad)) {
+        tracking.orientation_error_rad = *angle;
+        tracking.orientation_at_s = state.t_s;
+      }
+    }
   }
   return result;
 }

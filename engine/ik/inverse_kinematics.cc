@@ -110,25 +110,38 @@ void InverseKinematics::Evaluate(const Eigen::VectorXd& q, const ToolTarget& tar
     ++row;
   }
   if (coordinates_.orientation == OrientationMode::kFull) {
-    // e = vee(B - B^T) / 2 with B = R*^T R; a joint turning about world axis w gives
-    // dB = [u]x B with u = R*^T w, so de = vee([u]x B + B^T [u]x) / 2.
+    // The Rodrigues vector of B = R*^T R, doubled: e = 2 tan(theta / 2) k = 2 S / t with
+    // S = vee(B - B^T) = 2 sin(theta) k and t = 1 + tr(B) = 2 (1 + cos(theta)). It is theta k
+    // near the target and grows without bound towards the 180-degree twin, so no solver stops
+    // there. A joint turning about world axis w gives dB = [u]x B with u = R*^T w, hence
+    // dS = vee(dB - dB^T) and dt = tr(dB).
     const Eigen::Matrix3d B = target.rotation.transpose() * R;
-    residual->segment<3>(row) = 0.5 * Vee(B - B.transpose());
+    const Eigen::Vector3d S = Vee(B - B.transpose());
+    const double t = 1.0 + B.trace();
+    residual->segment<3>(row) = (2.0 / t) * S;
     if (jacobian != nullptr) {
       for (int j = 0; j < model_.dof(); ++j) {
         const Eigen::Matrix3d U = Cross(target.rotation.transpose() * angular_jacobian_.col(j));
-        jacobian->block<3, 1>(row, j) = 0.5 * Vee(U * B + B.transpose() * U);
+        const Eigen::Matrix3d dB = U * B;
+        const Eigen::Vector3d dS = Vee(dB - dB.transpose());
+        jacobian->block<3, 1>(row, j) = (2.0 / t) * dS - (2.0 * dB.trace() / (t * t)) * S;
       }
     }
   } else if (coordinates_.orientation == OrientationMode::kToolAxis) {
-    // The tool axis a = R axis must equal the direction d: its components along two unit
-    // vectors across d vanish; da = w x a, so d(e_i . a) = (a x e_i) . w.
+    // The tool axis a = R axis must equal the direction d. Its stereographic coordinates from
+    // -d, e_i = 2 (c_i . a) / (1 + d . a) with c_1, c_2 unit across d, vanish only there (the
+    // opposite direction is infinitely far). da = w x a: d(c . a) = (a x c) . w.
     const Eigen::Vector3d a = R * coordinates_.tool_axis;
-    Eigen::Vector3d e[2];
-    AcrossDirection(target.direction, &e[0], &e[1]);
+    const Eigen::Vector3d& d = target.direction;
+    Eigen::Vector3d c[2];
+    AcrossDirection(d, &c[0], &c[1]);
+    const double t = 1.0 + d.dot(a);
     for (int i = 0; i < 2; ++i) {
-      (*residual)[row + i] = e[i].dot(a);
-      if (jacobian != nullptr) jacobian->row(row + i) = a.cross(e[i]).transpose() * angular_jacobian_;
+      (*residual)[row + i] = 2.0 * c[i].dot(a) / t;
+      if (jacobian != nullptr) {
+        jacobian->row(row + i) = ((2.0 / t) * a.cross(c[i]) - (2.0 * c[i].dot(a) / (t * t)) * a.cross(d))
+                                     .transpose() * angular_jacobian_;
+      }
     }
   }
 }

@@ -32,8 +32,8 @@ struct IkResult {
   bool converged = false;
   Eigen::VectorXd q;        // dof entries, within the joint limits
   double residual_m = 0.0;  // distance from the target in the constrained coordinates
-  // On the orientation's far branch (the tool turned by more than 90 degrees from the target,
-  // where the sine residual vanishes again at 180): never converged.
+  // The tool turned by more than 90 degrees from the target orientation (a guard: the residuals
+  // have no zero there): never converged.
   bool wrong_branch = false;
 };
 
@@ -54,9 +54,10 @@ class InverseKinematics {
   // converge or leaves the joint limits.
   IkResult Track(const ToolTarget& target, const Eigen::VectorXd& seed);
 
-  // Residual (constrained coordinates: position differences, then the orientation's: the sine
-  // vector vee(B - B^T) / 2 of B = R_target^T R for kFull, the tool axis' components across the
-  // target direction for kToolAxis) and its exact Jacobian at q.
+  // Residual (constrained coordinates: position differences, then the orientation's: twice the
+  // Rodrigues vector of B = R_target^T R for kFull, the tool axis' stereographic coordinates
+  // about the target direction for kToolAxis; both ~ the angle near the target and unbounded at
+  // its opposite) and its exact Jacobian at q.
   void Evaluate(const Eigen::VectorXd& q, const ToolTarget& target, Eigen::VectorXd* residual,
                 Eigen::MatrixXd* jacobian);
   int residual_count() const { return residual_count_; }

@@ -241,7 +241,10 @@ TEST(InverseKinematics, PoseResidualJacobiansMatchCentralDifferences) {
         minus[j] -= h;
         ik.Evaluate(plus, target, &rp, nullptr);
         ik.Evaluate(minus, target, &rm, nullptr);
-        EXPECT_LT((J.col(j) - (rp - rm) / (2 * h)).norm(), 1e-8) << static_cast<int>(mode) << " joint " << j;
+        // Relative: far from the target the residuals (tangents of half angles) grow steep.
+        const Eigen::VectorXd difference = (rp - rm) / (2 * h);
+        EXPECT_LT((J.col(j) - difference).norm(), 1e-7 * std::max(1.0, difference.norm()))
+            << static_cast<int>(mode) << " joint " << j << " residual " << r.norm();
       }
     }
   }
