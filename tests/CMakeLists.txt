@@ -44,8 +44,9 @@ if(DLCC_BUILD_TESTS)
   gtest_discover_tests(given_path_tests PROPERTIES LABELS "golden" DISCOVERY_TIMEOUT 60)
 
   # The headline numbers against hand computations and a single-shooting reference of their own.
-  add_executable(reference_tests independent_reference_test.cc)
-  target_link_libraries(reference_tests PRIVATE dlcc_jobs PkgConfig::IPOPT GTest::gtest_main)
+  add_executable(reference_tests independent_reference_test.cc pose_reference_test.cc)
+  target_link_libraries(reference_tests PRIVATE dlcc_jobs PkgConfig::IPOPT urdfdom::urdfdom_model
+    GTest::gtest_main)
   target_compile_definitions(reference_tests PRIVATE DLCC_EXAMPLES_DIR="${DLCC_EXAMPLES_DIR}")
   gtest_discover_tests(reference_tests PROPERTIES LABELS "golden" DISCOVERY_TIMEOUT 60)
 
