@@ -484,6 +484,7 @@ DecodeResult DecodeJob(const nlohmann::json& description) {
   std::optional<engine::Task> task;
   std::vector<std::string> point_pointers;
   std::optional<std::vector<double>> ik_seed;
+  const Json* redundancy = nullptr;
   if (const Json* task_json = top.Get("task", true)) {
     ObjectReader t(*task_json, "/task", &problems);
     if (const Json* path = t.Get("path", true)) task = ReadPath(*path, &problems, &point_pointers);
@@ -499,6 +500,7 @@ DecodeResult DecodeJob(const nlohmann::json& description) {
     auto law = t.Enum("time_law", true, {"cubic", "quintic"});
     auto duration = t.Number("duration_s", true, kPositive, Bound{kMaxDuration_s});
     ik_seed = t.Numbers("ik_seed_rad", false, 1, kMaxLinks);
+    redundancy = t.Get("redundancy", false);
     t.Finish();
     if (task && law && duration) {
       task->time_law = *law == "cubic" ? engine::TimeLaw::kCubic : engine::TimeLaw::kQuintic;
@@ -591,13 +593,25 @@ DecodeResult DecodeJob(const nlohmann::json& description) {
                              std::to_string(task->path.dimension()));
           }
         }
+      } else if (redundancy != nullptr) {
+        if (task->TaskDimension() >= n) {
+          problems.Add("/task/redundancy", "size_mismatch",
+                       "the task constrains " + std::to_string(task->TaskDimension()) +
+                           " coordinates and the robot has " + std::to_string(n) +
+                           " active joints: there is no redundancy to resolve");
+        } else if (internal::ReadRedundancy(*redundancy, *model, &*task, &problems) && problems.empty()) {
+          CheckEndpoints(*model, *task, point_pointers, &problems);
+        }
       } else if (task->TaskDimension() != n) {
         problems.Add("/task/path", "size_mismatch",
                      "the path constrains " + std::to_string(task->TaskDimension()) +
                          " coordinates but the robot has " + std::to_string(n) +
                          " active joints; they must be equal ([x, z] points for 2 joints, "
                          "[x, y, z] for 3, plus 2 with a tool_axis orientation or 3 with a "
-                         "fixed or slerp one)");
+                         "fixed or slerp one" +
+                         std::string(task->TaskDimension() < n ? "; or give task.redundancy to "
+                                                                 "say how the extra joints move"
+                                                               : "") + ")");
       } else if (problems.empty()) {
         CheckEndpoints(*model, *task, point_pointers, &problems);
       }

@@ -156,6 +156,54 @@ bool ReadOrientation(const Json& value, engine::Task* task, Problems* problems) 
   return problems->size() == before;
 }
 
+bool ReadRedundancy(const Json& value, const engine::Model& model, engine::Task* task,
+                    Problems* problems) {
+  ObjectReader r(value, "/task/redundancy", problems);
+  if (!r.ok()) return false;
+  const size_t before = problems->size();
+  const int n = model.dof();
+  auto resolution = r.Enum("resolution", true, {"posture", "joint_limits"});
+  if (!resolution) return false;
+  Eigen::VectorXd posture(n), weights = Eigen::VectorXd::Ones(n);
+  if (*resolution == "posture") {
+    auto angles = r.Numbers("posture_rad", true, 1, 64);
+    auto given_weights = r.Numbers("weights", false, 1, 64, Bound{0.0, true});
+    if (angles && static_cast<int>(angles->size()) != n) {
+      problems->Add(r.PointerTo("posture_rad"), "size_mismatch",
+                    "must have one angle per active joint (" + std::to_string(n) + "), got " +
+                        std::to_string(angles->size()));
+    } else if (angles) {
+      posture = Eigen::Map<const Eigen::VectorXd>(angles->data(), n);
+    }
+    if (given_weights && static_cast<int>(given_weights->size()) != n) {
+      problems->Add(r.PointerTo("weights"), "size_mismatch",
+                    "must have one weight per active joint (" + std::to_string(n) + "), got " +
+                        std::to_string(given_weights->size()));
+    } else if (given_weights) {
+      weights = Eigen::Map<const Eigen::VectorXd>(given_weights->data(), n);
+    }
+  } else {
+    // Joint-limit avoidance: the middle of every range, each joint's distance measured in
+    // half-ranges (weight 4 / range^2).
+    for (int k = 0; k < n; ++k) {
+      const double lo = model.q_lower_rad[k], hi = model.q_upper_rad[k];
+      if (!std::isfinite(lo) || !std::isfinite(hi)) {
+        problems->Add(r.PointerTo("resolution"), "required",
+                      "joint_limits needs finite limits on every active joint; " +
+                          model.active_joint_names[k] + " has none (give resolution posture)");
+        continue;
+      }
+      posture[k] = 0.5 * (lo + hi);
+      weights[k] = 4.0 / ((hi - lo) * (hi - lo));
+    }
+  }
+  r.Finish();
+  if (problems->size() != before) return false;
+  task->posture_rad = posture;
+  task->posture_weights = weights;
+  return true;
+}
+
 Eigen::Matrix3d BoxInertiaPerKg(const Eigen::Vector3d& size_m) {
   const Eigen::Vector3d s2 = size_m.cwiseProduct(size_m);
   return (Eigen::Vector3d(s2.y() + s2.z(), s2.x() + s2.z(), s2.x() + s2.y()) / 12.0).asDiagonal();

@@ -19,6 +19,11 @@ std::optional<engine::PayloadBody> ReadPayload(const Json& value, Problems* prob
 // problems (each at its pointer under /task/orientation).
 bool ReadOrientation(const Json& value, engine::Task* task, Problems* problems);
 
+// `task.redundancy` for a task with fewer coordinates than the model's active joints: the posture
+// and weights of task->posture_rad / posture_weights; false after reporting problems.
+bool ReadRedundancy(const Json& value, const engine::Model& model, engine::Task* task,
+                    Problems* problems);
+
 // Inertia about the centre of mass per kilogram of a uniform solid, in its own axes (m^2).
 Eigen::Matrix3d BoxInertiaPerKg(const Eigen::Vector3d& size_m);
 // A solid cylinder whose axis is the given coordinate axis (0 = x, 1 = y, 2 = z).

@@ -14,7 +14,8 @@ if(DLCC_BUILD_TESTS)
     SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
   target_compile_definitions(engine_tests PRIVATE
     DLCC_ARM6_URDF="${PROJECT_SOURCE_DIR}/tests/models/arm6.urdf"
-    DLCC_UR5_URDF="${PROJECT_SOURCE_DIR}/tests/models/real/ur5_robot.urdf")
+    DLCC_UR5_URDF="${PROJECT_SOURCE_DIR}/tests/models/real/ur5_robot.urdf"
+    DLCC_PANDA_URDF="${PROJECT_SOURCE_DIR}/tests/models/real/panda.urdf")
   gtest_discover_tests(engine_tests PROPERTIES LABELS "unit;property")
 
   add_executable(jobs_tests ${PROJECT_SOURCE_DIR}/jobs/job_decoder_test.cc

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 
 namespace dlcc::engine {
@@ -58,6 +59,103 @@ std::optional<PathFailure> JointTrajectory::Start() {
     return failure;
   }
   start_q_ = ik.q;
+  if (task_.Redundant() && !ResolvePosture(target, &start_q_)) {
+    PathFailure failure;
+    failure.t_s = 0.0;
+    failure.point_m = target.position_m;
+    failure.message = "path point " + FormatPoint(target.position_m, task_.coordinates) +
+                      " at t = 0 s: no configuration nearest the posture was found within the " +
+                      "joint limits from the inverse kinematics solution";
+    return failure;
+  }
+  return std::nullopt;
+}
+
+bool JointTrajectory::ResolvePosture(const ToolTarget& target, Eigen::VectorXd* q) {
+  // Newton on the optimality conditions of min (q - p)^T W (q - p) / 2 s.t. r(q) = 0:
+  //   [H  J^T] [dq]   [-W (q - p)]
+  //   [J   0 ] [mu] = [   -r     ],  H = W + sum_i lambda_i d2 r_i / dq2,
+  // with lambda the least-squares multipliers at q and the curvature term by central
+  // differences of J^T lambda. It converges quadratically near the minimum; a step longer than
+  // kMaxStep_rad falls back to the Gauss-Newton step (back to the task by the weighted
+  // pseudo-inverse, towards the posture within the task's null space).
+  constexpr double kMaxStep_rad = 0.3;
+  constexpr double kCurvatureStep = 1e-6;
+  const int n = model_.dof();
+  const Eigen::VectorXd& w = task_.posture_weights;
+  const Eigen::VectorXd w_inv = w.cwiseInverse();
+  Eigen::VectorXd r, r_unused;
+  Eigen::MatrixXd J, J_plus, J_minus;
+  for (int iteration = 0; iteration < 100; ++iteration) {
+    ik_.Evaluate(*q, target, &r, &J);
+    const int m = static_cast<int>(r.size());
+    const Eigen::VectorXd gradient = w.cwiseProduct(*q - task_.posture_rad);
+    const Eigen::LDLT<Eigen::MatrixXd> JJt(J * J.transpose());
+    if (JJt.info() != Eigen::Success || !(JJt.vectorD().cwiseAbs().minCoeff() > 1e-12)) return false;
+    const Eigen::VectorXd lambda = -JJt.solve(J * gradient);
+    Eigen::MatrixXd H = w.asDiagonal();
+    for (int k = 0; k < n; ++k) {
+      Eigen::VectorXd plus = *q, minus = *q;
+      plus[k] += kCurvatureStep;
+      minus[k] -= kCurvatureStep;
+      ik_.Evaluate(plus, target, &r_unused, &J_plus);
+      ik_.Evaluate(minus, target, &r_unused, &J_minus);
+      H.col(k) += (J_plus - J_minus).transpose() * lambda / (2.0 * kCurvatureStep);
+    }
+    H = (0.5 * (H + H.transpose())).eval();
+    Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n + m, n + m);
+    K.topLeftCorner(n, n) = H;
+    K.topRightCorner(n, m) = J.transpose();
+    K.bottomLeftCorner(m, n) = J;
+    Eigen::VectorXd rhs(n + m);
+    rhs << -gradient, -r;
+    Eigen::VectorXd step = Eigen::FullPivLU<Eigen::MatrixXd>(K).solve(rhs).head(n);
+    if (!step.allFinite() || step.norm() > kMaxStep_rad) {
+      const Eigen::MatrixXd JW = J * w_inv.asDiagonal();
+      const Eigen::LDLT<Eigen::MatrixXd> A(JW * J.transpose());
+      const Eigen::VectorXd pull = task_.posture_rad - *q;
+      step = -JW.transpose() * A.solve(r) + (pull - JW.transpose() * A.solve(J * pull));
+      if (step.norm() > kMaxStep_rad) step *= kMaxStep_rad / step.norm();
+    }
+    *q += step;
+    if (!q->allFinite()) return false;
+    if (r.norm() <= 1e-14 && step.norm() <= 1e-13) break;
+  }
+  ik_.Evaluate(*q, target, &r, &J);
+  for (int k = 0; k < n; ++k) {
+    if ((*q)[k] < model_.q_lower_rad[k] || (*q)[k] > model_.q_upper_rad[k]) return false;
+  }
+  return r.norm() <= 1e-12;
+}
+
+std::optional<PathFailure> JointTrajectory::RedundantGeometryAt(double s, double t_s,
+                                                                const Eigen::VectorXd& seed,
+                                                                Geometry* out) {
+  // h trades truncation (h^4, from the five-point stencils) against the resolution's noise
+  // (1e-14 / h^2 on q_ss).
+  constexpr double h = 1e-3;
+  Eigen::VectorXd q[5];  // at s - 2h, s - h, s, s + h, s + 2h
+  const int order[] = {2, 3, 1, 4, 0};
+  for (int index : order) {
+    const double at = s + (index - 2) * h;
+    q[index] = index == 2 ? seed : (std::abs(index - 2) == 1 ? q[2] : q[index == 4 ? 3 : 1]);
+    task_.path.Evaluate(at, &curve_);
+    const ToolTarget target = task_.TargetAt(at, curve_.value);
+    if (!ResolvePosture(target, &q[index])) {
+      PathFailure failure;
+      failure.t_s = t_s;
+      failure.point_m = target.position_m;
+      failure.message = "path point " + FormatPoint(target.position_m, task_.coordinates) +
+                        " at t = " + std::to_string(t_s) + " s: the configuration nearest the " +
+                        "posture could not be followed there (out of reach, at a singularity or " +
+                        "beyond a joint limit)";
+      return failure;
+    }
+  }
+  out->q = q[2];
+  out->q_s = (q[0] - 8.0 * q[1] + 8.0 * q[3] - q[4]) / (12.0 * h);
+  out->q_ss = (-q[0] + 16.0 * q[1] - 30.0 * q[2] + 16.0 * q[3] - q[4]) / (12.0 * h * h);
+  task_.path.Evaluate(s, &curve_);
   return std::nullopt;
 }
 
@@ -71,6 +169,7 @@ std::optional<PathFailure> JointTrajectory::GeometryAt(double s, double t_s,
     out->q_ss = curve_.d2;
     return std::nullopt;
   }
+  if (task_.Redundant()) return RedundantGeometryAt(s, t_s, seed, out);
   const ToolTarget target = task_.TargetAt(s, curve_.value);
   IkResult ik = ik_.Track(target, seed);
   if (!ik.converged) {

@@ -53,6 +53,13 @@ class JointTrajectory {
   };
   std::optional<PathFailure> GeometryAt(double s, double t_s, const Eigen::VectorXd& seed,
                                         Geometry* out);
+  // Redundant tasks: q(s) = the task's configuration nearest the posture (path.h), from `q` (a
+  // configuration near it); false when it does not converge or leaves the joint limits.
+  bool ResolvePosture(const ToolTarget& target, Eigen::VectorXd* q);
+  // Redundant tasks: q, q_s, q_ss at s, the derivatives by five-point differences of the
+  // resolved q(s) (it is smooth where the task Jacobian has full rank).
+  std::optional<PathFailure> RedundantGeometryAt(double s, double t_s, const Eigen::VectorXd& seed,
+                                                 Geometry* out);
   // q_sss at s by a central difference of q_ss over +-kThirdDerivativeStep.
   std::optional<PathFailure> ThirdDerivative(double s, double t_s, const Geometry& g,
                                              Eigen::VectorXd* q_sss);

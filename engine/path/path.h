@@ -69,11 +69,18 @@ struct Task {
   Eigen::Quaterniond orientation_end = Eigen::Quaterniond::Identity();
   // kToolAxis: the world direction the tool axis keeps (unit).
   Eigen::Vector3d axis_direction = -Eigen::Vector3d::UnitZ();
+  // Redundant arms (more active joints than constrained coordinates): at every point of the path
+  // q is the configuration nearest to `posture_rad` in the weighted norm
+  //   min (q - posture)^T diag(weights) (q - posture)  subject to the task,
+  // the weighted pseudo-inverse with a null-space pull towards the posture, converged.
+  // Empty posture: the task must be square.
+  Eigen::VectorXd posture_rad, posture_weights;
   TimeLaw time_law = TimeLaw::kCubic;
   double duration_s = 1.0;
   std::optional<Eigen::VectorXd> ik_seed_rad;  // seeds IK at the start (branch choice)
 
   int TaskDimension() const;  // number of constrained coordinates (Cartesian) or dof (joint)
+  bool Redundant() const { return posture_rad.size() > 0; }
   // The tool's target at path parameter s (any s: the rotation extends beyond [0, 1] at the same
   // rate), given the path's point there.
   ToolTarget TargetAt(double s, const Eigen::Vector3d& point_m) const;

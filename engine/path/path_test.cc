@@ -250,5 +250,75 @@ TEST(InverseKinematics, PoseResidualJacobiansMatchCentralDifferences) {
   }
 }
 
+// A redundant arm: the Panda with all 7 joints on a 6-coordinate pose task, each sample the
+// configuration nearest a posture. The pose, its velocity and acceleration follow the path; the
+// samples are the constrained minimum (the posture pull has no component left in the task's
+// null space); q' and q'' agree with differences of neighbouring samples.
+TEST(JointTrajectory, ARedundantPandaFollowsThePoseNearestItsPosture) {
+  std::ifstream file(DLCC_PANDA_URDF);
+  std::ostringstream text;
+  text << file.rdbuf();
+  UrdfSpec spec;
+  spec.xml = text.str();
+  for (int i = 1; i <= 7; ++i) spec.active_joints.push_back("panda_joint" + std::to_string(i));
+  spec.tool_link = "panda_hand_tcp";
+  ModelOrErrors built = BuildFromUrdf(spec);
+  ASSERT_TRUE(std::holds_alternative<Model>(built));
+  const Model model = std::get<Model>(std::move(built));
+  // The hand turned by 60 degrees about the vertical while it moves 30 cm (as a user's job).
+  Task task;
+  task.path = Curve::Linear({0.5, -0.15, 0.35}, {0.45, 0.15, 0.45});
+  task.time_law = TimeLaw::kQuintic;
+  task.duration_s = 1.0;
+  task.coordinates.orientation = OrientationMode::kFull;
+  task.orientation_start = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()));
+  task.orientation_end = Eigen::AngleAxisd(M_PI / 3, Eigen::Vector3d::UnitZ()) * task.orientation_start;
+  Eigen::VectorXd seed(7);
+  seed << 0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785;
+  task.ik_seed_rad = seed;
+  ASSERT_EQ(task.TaskDimension(), 6);
+  task.posture_rad = Eigen::VectorXd(7);
+  task.posture_weights = Eigen::VectorXd(7);
+  for (int k = 0; k < 7; ++k) {
+    task.posture_rad[k] = 0.5 * (model.q_lower_rad[k] + model.q_upper_rad[k]);
+    task.posture_weights[k] = 4.0 / std::pow(model.q_upper_rad[k] - model.q_lower_rad[k], 2);
+  }
+  JointTrajectory trajectory(model, task);
+  std::vector<JointState> states;
+  const auto failure = trajectory.Sample(201, &states);
+  ASSERT_FALSE(failure) << failure->message;
+  DynamicsData data(model);
+  ToolKinematics tool(7);
+  InverseKinematics ik(model, task.coordinates);
+  const Eigen::Vector3d rate = task.OrientationRatePerS();
+  for (size_t k = 0; k < states.size(); ++k) {
+    const JointState& s = states[k];
+    ComputeToolKinematics(model, data, s.q, s.qd, s.qdd, &tool);
+    const TimeLawValue law = EvaluateTimeLaw(task.time_law, s.t_s, task.duration_s);
+    CurveSample c;
+    task.path.Evaluate(law.s, &c);
+    const ToolTarget target = task.TargetAt(law.s, c.value);
+    EXPECT_LT((tool.position_m - target.position_m).norm(), 1e-12);
+    EXPECT_LT(AngleBetween(tool.rotation, target.rotation), 1e-12);
+    EXPECT_LT((tool.velocity_m_s - Eigen::Vector3d(c.d1) * law.s_t).norm(), 1e-7) << k;
+    EXPECT_LT((tool.angular_velocity_rad_s - rate * law.s_t).norm(), 1e-7) << k;
+    const Eigen::Vector3d a = Eigen::Vector3d(c.d2) * law.s_t * law.s_t + Eigen::Vector3d(c.d1) * law.s_tt;
+    EXPECT_LT((tool.acceleration_m_s2 - a).norm(), 1e-6) << k;
+    EXPECT_LT((tool.angular_acceleration_rad_s2 - rate * law.s_tt).norm(), 1e-6) << k;
+    // Optimality: W (q - posture) lies in the row space of J, so its null-space part vanishes.
+    Eigen::VectorXd r;
+    Eigen::MatrixXd J;
+    ik.Evaluate(s.q, target, &r, &J);
+    const Eigen::VectorXd gradient = task.posture_weights.cwiseProduct(s.q - task.posture_rad);
+    const Eigen::VectorXd in_rows = J.transpose() * (J * J.transpose()).ldlt().solve(J * gradient);
+    EXPECT_LT((gradient - in_rows).norm(), 1e-10) << k;
+    if (k > 0 && k + 1 < states.size()) {
+      const double dt = states[k + 1].t_s - states[k - 1].t_s;
+      EXPECT_LT((s.qd - (states[k + 1].q - states[k - 1].q) / dt).norm(), 1e-3 * std::max(1.0, s.qd.norm()));
+      EXPECT_LT((s.qdd - (states[k + 1].qd - states[k - 1].qd) / dt).norm(), 1e-2 * std::max(1.0, s.qdd.norm()));
+    }
+  }
+}
+
 }  // namespace
 }  // namespace dlcc::engine
