@@ -151,6 +151,29 @@ Task PoseTaskFrom(const Model& model, const Eigen::VectorXd& q_seed, Orientation
   return task;
 }
 
+// How far sample `s` of a full-pose task is from the task: the pose (position, angle) and the
+// tool's velocity, angular velocity, acceleration and angular acceleration (norms of the misses).
+struct PoseMiss {
+  double position_m, angle_rad, velocity, angular_velocity, acceleration, angular_acceleration;
+};
+PoseMiss MissOfSample(const Model& model, const Task& task, const JointState& s) {
+  DynamicsData data(model);
+  ToolKinematics tool(model.dof());
+  ComputeToolKinematics(model, data, s.q, s.qd, s.qdd, &tool);
+  const TimeLawValue law = EvaluateTimeLaw(task.time_law, s.t_s, task.duration_s);
+  CurveSample c;
+  task.path.Evaluate(law.s, &c);
+  const ToolTarget target = task.TargetAt(law.s, c.value);
+  const Eigen::Vector3d rate = task.OrientationRatePerS();
+  const Eigen::Vector3d a = Eigen::Vector3d(c.d2) * law.s_t * law.s_t + Eigen::Vector3d(c.d1) * law.s_tt;
+  return {(tool.position_m - target.position_m).norm(),
+          AngleBetween(tool.rotation, target.rotation),
+          (tool.velocity_m_s - Eigen::Vector3d(c.d1) * law.s_t).norm(),
+          (tool.angular_velocity_rad_s - rate * law.s_t).norm(),
+          (tool.acceleration_m_s2 - a).norm(),
+          (tool.angular_acceleration_rad_s2 - rate * law.s_tt).norm()};
+}
+
 TEST(JointTrajectory, AUr5FollowsAFullPoseWithItsVelocityAndAcceleration) {
   const Model model = Ur5(kUr5Joints);
   Eigen::VectorXd seed(6);
@@ -161,25 +184,16 @@ TEST(JointTrajectory, AUr5FollowsAFullPoseWithItsVelocityAndAcceleration) {
   std::vector<JointState> states;
   const auto failure = trajectory.Sample(301, &states);
   ASSERT_FALSE(failure) << failure->message;
-  DynamicsData data(model);
-  ToolKinematics tool(6);
   double worst_position = 0.0, worst_angle = 0.0;
-  const Eigen::Vector3d rate = task.OrientationRatePerS();
-  EXPECT_NEAR(rate.norm(), 0.7, 1e-12);
+  EXPECT_NEAR(task.OrientationRatePerS().norm(), 0.7, 1e-12);
   for (size_t k = 0; k < states.size(); ++k) {
-    const JointState& s = states[k];
-    ComputeToolKinematics(model, data, s.q, s.qd, s.qdd, &tool);
-    const TimeLawValue law = EvaluateTimeLaw(task.time_law, s.t_s, task.duration_s);
-    CurveSample c;
-    task.path.Evaluate(law.s, &c);
-    const ToolTarget target = task.TargetAt(law.s, c.value);
-    worst_position = std::max(worst_position, (tool.position_m - target.position_m).norm());
-    worst_angle = std::max(worst_angle, AngleBetween(tool.rotation, target.rotation));
-    EXPECT_LT((tool.velocity_m_s - Eigen::Vector3d(c.d1) * law.s_t).norm(), 1e-9);
-    EXPECT_LT((tool.angular_velocity_rad_s - rate * law.s_t).norm(), 1e-9) << k;
-    const Eigen::Vector3d a = Eigen::Vector3d(c.d2) * law.s_t * law.s_t + Eigen::Vector3d(c.d1) * law.s_tt;
-    EXPECT_LT((tool.acceleration_m_s2 - a).norm(), 1e-8) << k;
-    EXPECT_LT((tool.angular_acceleration_rad_s2 - rate * law.s_tt).norm(), 1e-8) << k;
+    const PoseMiss miss = MissOfSample(model, task, states[k]);
+    worst_position = std::max(worst_position, miss.position_m);
+    worst_angle = std::max(worst_angle, miss.angle_rad);
+    EXPECT_LT(miss.velocity, 1e-9) << k;
+    EXPECT_LT(miss.angular_velocity, 1e-9) << k;
+    EXPECT_LT(miss.acceleration, 1e-8) << k;
+    EXPECT_LT(miss.angular_acceleration, 1e-8) << k;
   }
   EXPECT_LT(worst_position, 1e-9);
   EXPECT_LT(worst_angle, 1e-9);
@@ -287,24 +301,20 @@ TEST(JointTrajectory, ARedundantPandaFollowsThePoseNearestItsPosture) {
   std::vector<JointState> states;
   const auto failure = trajectory.Sample(201, &states);
   ASSERT_FALSE(failure) << failure->message;
-  DynamicsData data(model);
-  ToolKinematics tool(7);
   InverseKinematics ik(model, task.coordinates);
-  const Eigen::Vector3d rate = task.OrientationRatePerS();
   for (size_t k = 0; k < states.size(); ++k) {
     const JointState& s = states[k];
-    ComputeToolKinematics(model, data, s.q, s.qd, s.qdd, &tool);
+    const PoseMiss miss = MissOfSample(model, task, s);
+    EXPECT_LT(miss.position_m, 1e-12) << k;
+    EXPECT_LT(miss.angle_rad, 1e-12) << k;
+    EXPECT_LT(miss.velocity, 1e-7) << k;
+    EXPECT_LT(miss.angular_velocity, 1e-7) << k;
+    EXPECT_LT(miss.acceleration, 1e-6) << k;
+    EXPECT_LT(miss.angular_acceleration, 1e-6) << k;
     const TimeLawValue law = EvaluateTimeLaw(task.time_law, s.t_s, task.duration_s);
     CurveSample c;
     task.path.Evaluate(law.s, &c);
     const ToolTarget target = task.TargetAt(law.s, c.value);
-    EXPECT_LT((tool.position_m - target.position_m).norm(), 1e-12);
-    EXPECT_LT(AngleBetween(tool.rotation, target.rotation), 1e-12);
-    EXPECT_LT((tool.velocity_m_s - Eigen::Vector3d(c.d1) * law.s_t).norm(), 1e-7) << k;
-    EXPECT_LT((tool.angular_velocity_rad_s - rate * law.s_t).norm(), 1e-7) << k;
-    const Eigen::Vector3d a = Eigen::Vector3d(c.d2) * law.s_t * law.s_t + Eigen::Vector3d(c.d1) * law.s_tt;
-    EXPECT_LT((tool.acceleration_m_s2 - a).norm(), 1e-6) << k;
-    EXPECT_LT((tool.angular_acceleration_rad_s2 - rate * law.s_tt).norm(), 1e-6) << k;
     // Optimality: W (q - posture) lies in the row space of J, so its null-space part vanishes.
     Eigen::VectorXd r;
     Eigen::MatrixXd J;
