@@ -27,6 +27,9 @@ struct Job {
   // Where each active joint's motor came from: "job", "urdf_limit" (<limit effort velocity>) or
   // "preset".
   std::vector<std::string> motor_sources;
+  // A redundant arm's resolution, as the job named it: "posture" or "joint_limits" (empty when
+  // the task is square); the posture and weights it stands for are in task.
+  std::string redundancy_resolution;
   engine::Model model;
   engine::Task task;
   engine::ConstraintSet constraints;

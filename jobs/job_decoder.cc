@@ -600,6 +600,7 @@ DecodeResult DecodeJob(const nlohmann::json& description) {
                            " coordinates and the robot has " + std::to_string(n) +
                            " active joints: there is no redundancy to resolve");
         } else if (internal::ReadRedundancy(*redundancy, *model, &*task, &problems) && problems.empty()) {
+          job.redundancy_resolution = (*redundancy)["resolution"].get<std::string>();
           CheckEndpoints(*model, *task, point_pointers, &problems);
         }
       } else if (task->TaskDimension() != n) {

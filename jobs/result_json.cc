@@ -61,6 +61,16 @@ json GivenPathToJson(const Job& job, const engine::GivenPathResult& r) {
       {"joint_limits", {{"ok", r.joint_limits_ok}, {"worst_margin_rad", Optional(r.worst_joint_limit_margin_rad)}}},
       {"jerk", {{"ok", r.jerk_ok}, {"worst_margin_rad_s3", Optional(r.worst_jerk_margin_rad_s3)}}}};
   out["samples"] = r.samples;
+  if (!job.redundancy_resolution.empty()) {
+    // Which configuration the given path is, among the many that hold the task.
+    out["redundancy"] = {{"resolution", job.redundancy_resolution},
+                         {"posture_rad", std::vector<double>(job.task.posture_rad.data(),
+                                                             job.task.posture_rad.data() + job.task.posture_rad.size())},
+                         {"weights", std::vector<double>(job.task.posture_weights.data(),
+                                                         job.task.posture_weights.data() + job.task.posture_weights.size())},
+                         {"meaning", "each sample is the configuration nearest posture_rad, in the norm "
+                                     "weighted by weights, among those that hold the task"}};
+  }
   if (r.tracking) {
     out["tracking"] = {{"position_error_m", r.tracking->position_error_m},
                        {"position_at_s", r.tracking->position_at_s},
