@@ -322,7 +322,7 @@ GivenPathResult SolveGivenPath(const Model& model, const Task& task,
       task.path.Evaluate(path_s, &point);
       const ToolTarget target = task.TargetAt(path_s, point.value);
       if (!result.tracking) result.tracking.emplace();
-      GivenPathResult::Tracking& tracking = *result.tracking;
+      PathTracking& tracking = *result.tracking;
       double distance2 = 0.0;
       for (int k = 0; k < 3; ++k) {
         if (task.coordinates.position[k]) distance2 += std::pow(tool.position_m[k] - target.position_m[k], 2);

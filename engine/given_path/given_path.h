@@ -49,6 +49,14 @@ struct GivenPathSeries {
   std::vector<Eigen::Vector3d> ee_m;
 };
 
+// How closely the samples follow a Cartesian task: the largest distance of the tool point from the
+// path in the constrained coordinates, and the largest angle between the tool's orientation (or
+// tool axis) and the one the task asks, with the times where they occur.
+struct PathTracking {
+  double position_error_m = 0.0, position_at_s = 0.0;
+  std::optional<double> orientation_error_rad, orientation_at_s;
+};
+
 struct GivenPathResult {
   enum class Status { kOk, kInfeasibleWithoutPayload, kPathFailed };
   Status status = Status::kOk;
@@ -66,14 +74,7 @@ struct GivenPathResult {
   std::optional<double> worst_jerk_margin_rad_s3;      // min over samples of limit - |q'''|
   std::optional<PathFailure> path_failure;             // status kPathFailed
   int samples = 0;
-  // How closely the samples follow the task (Cartesian tasks): the largest distance of the tool
-  // point from the path in the constrained coordinates, and the largest angle between the tool's
-  // orientation (or tool axis) and the one the task asks, with the times where they occur.
-  struct Tracking {
-    double position_error_m = 0.0, position_at_s = 0.0;
-    std::optional<double> orientation_error_rad, orientation_at_s;
-  };
-  std::optional<Tracking> tracking;
+  std::optional<PathTracking> tracking;  // Cartesian tasks
   GivenPathSeries series;
 };
 
