@@ -335,9 +335,12 @@ void JobService::Execute(const JobRecord& record) {
   auto finish = [&](JobStatus status, const nlohmann::json& error,
                     const std::optional<JobResultRef>& result) {
     try {
-      // The last snapshot, so a finished job shows how far each start got.
+      // The last snapshot, so a finished job shows how far each start got. Under the progress
+      // lock and marked final, so that a periodic save of an older snapshot cannot land after it.
       if (std::optional<LiveProgress::Snapshot> last = live_.Get(id)) {
         last->progress["phase"] = JobStatusName(status);
+        const std::lock_guard<std::mutex> lock(progress_mutex_);
+        running->final_progress_saved = true;
         store_.SaveProgress(id, last->progress.dump(), NowMs());
       }
       if (!store_.Finish(id, lease_.owner, status, error.is_null() ? std::string() : error.dump(),
@@ -472,7 +475,16 @@ void JobService::PersistProgress(std::map<std::string, uint64_t>* saved) {
     now[id] = snapshot.version;
     auto it = saved->find(id);
     if (it != saved->end() && it->second == snapshot.version) continue;
+    std::shared_ptr<RunningJob> running;
+    {
+      const std::lock_guard<std::mutex> lock(running_mutex_);
+      auto found = running_.find(id);
+      if (found != running_.end()) running = found->second;
+    }
     try {
+      const std::lock_guard<std::mutex> lock(progress_mutex_);
+      // A job no longer running, or whose final progress is saved, keeps what it has.
+      if (running == nullptr || running->final_progress_saved) continue;
       store_.SaveProgress(id, snapshot.progress.dump(), NowMs());
     } catch (const std::exception& e) {
       Log("warn", id, std::string("cannot save progress: ") + e.what());

@@ -212,6 +212,9 @@ class JobService {
     std::atomic<StopReason> reason{StopReason::kNone};
     std::chrono::steady_clock::time_point deadline;
     bool claimed_before_heartbeat = false;  // guarded by running_mutex_
+    // The final progress (phase = the outcome) is saved: the periodic saver must not write an
+    // older snapshot over it. Guarded by progress_mutex_.
+    bool final_progress_saved = false;
     void Stop(StopReason why) {
       StopReason none = StopReason::kNone;
       reason.compare_exchange_strong(none, why);
@@ -251,6 +254,8 @@ class JobService {
   std::atomic<int64_t> result_store_us_{0};
 
   mutable std::mutex running_mutex_;
+  // Orders the periodic progress saves against a job's final one (lock after running_mutex_).
+  std::mutex progress_mutex_;
   std::condition_variable running_changed_;
   std::map<std::string, std::shared_ptr<RunningJob>> running_;
 
