@@ -599,9 +599,9 @@ DecodeResult DecodeJob(const nlohmann::json& description) {
                        "the task constrains " + std::to_string(task->TaskDimension()) +
                            " coordinates and the robot has " + std::to_string(n) +
                            " active joints: there is no redundancy to resolve");
-        } else if (internal::ReadRedundancy(*redundancy, *model, &*task, &problems) && problems.empty()) {
-          job.redundancy_resolution = (*redundancy)["resolution"].get<std::string>();
-          CheckEndpoints(*model, *task, point_pointers, &problems);
+        } else if (auto resolution = internal::ReadRedundancy(*redundancy, *model, &*task, &problems)) {
+          job.redundancy_resolution = *resolution;
+          if (problems.empty()) CheckEndpoints(*model, *task, point_pointers, &problems);
         }
       } else if (task->TaskDimension() != n) {
         problems.Add("/task/path", "size_mismatch",

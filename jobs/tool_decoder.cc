@@ -156,14 +156,14 @@ bool ReadOrientation(const Json& value, engine::Task* task, Problems* problems) 
   return problems->size() == before;
 }
 
-bool ReadRedundancy(const Json& value, const engine::Model& model, engine::Task* task,
+std::optional<std::string> ReadRedundancy(const Json& value, const engine::Model& model, engine::Task* task,
                     Problems* problems) {
   ObjectReader r(value, "/task/redundancy", problems);
-  if (!r.ok()) return false;
+  if (!r.ok()) return std::nullopt;
   const size_t before = problems->size();
   const int n = model.dof();
   auto resolution = r.Enum("resolution", true, {"posture", "joint_limits"});
-  if (!resolution) return false;
+  if (!resolution) return std::nullopt;
   Eigen::VectorXd posture(n), weights = Eigen::VectorXd::Ones(n);
   if (*resolution == "posture") {
     auto angles = r.Numbers("posture_rad", true, 1, 64);
@@ -198,10 +198,10 @@ bool ReadRedundancy(const Json& value, const engine::Model& model, engine::Task*
     }
   }
   r.Finish();
-  if (problems->size() != before) return false;
+  if (problems->size() != before) return std::nullopt;
   task->posture_rad = posture;
   task->posture_weights = weights;
-  return true;
+  return resolution;
 }
 
 Eigen::Matrix3d BoxInertiaPerKg(const Eigen::Vector3d& size_m) {

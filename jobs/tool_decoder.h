@@ -5,6 +5,7 @@
 #pragma once
 
 #include <optional>
+#include <string>
 
 #include "engine/model/model.h"
 #include "engine/path/path.h"
@@ -20,8 +21,9 @@ std::optional<engine::PayloadBody> ReadPayload(const Json& value, Problems* prob
 bool ReadOrientation(const Json& value, engine::Task* task, Problems* problems);
 
 // `task.redundancy` for a task with fewer coordinates than the model's active joints: the posture
-// and weights of task->posture_rad / posture_weights; false after reporting problems.
-bool ReadRedundancy(const Json& value, const engine::Model& model, engine::Task* task,
+// and weights of task->posture_rad / posture_weights, and the resolution's name ("posture" or
+// "joint_limits"); nothing after reporting problems.
+std::optional<std::string> ReadRedundancy(const Json& value, const engine::Model& model, engine::Task* task,
                     Problems* problems);
 
 // Inertia about the centre of mass per kilogram of a uniform solid, in its own axes (m^2).
