@@ -8,7 +8,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 dlcc="$root/build/clients/cli/dlcc"
-out="$root/out"
+out="${DLCC_PAPER_OUT:-$root/out}"  # where results land (the docs test sets it)
 printf '%-16s %10s %10s %11s %11s %17s  %s\n' task "DLCC I kg" "torque kg" "DLCC II kg" "refined kg" \
   "paper I/torque/II" "DLCC I limited by"
 for task in biped10-line biped10-circle arm2-line arm2-circle; do

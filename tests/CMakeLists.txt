@@ -133,6 +133,12 @@ if(DLCC_BUILD_TESTS)
            COMMAND ${Python3_EXECUTABLE} -m unittest discover -s ${PROJECT_SOURCE_DIR}/clients/python/tests)
   set_tests_properties(python_client PROPERTIES LABELS "integration" TIMEOUT 300
                        ENVIRONMENT "DLCCD=$<TARGET_FILE:dlccd>")
+  # Every fenced block of the Markdown the repository ships is run against a real dlccd, or
+  # compared with the file it shows, or names the test that runs it (tests/docs).
+  add_test(NAME docs_examples
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/docs/docs_examples_test.py
+                   --dlccd $<TARGET_FILE:dlccd> --cli $<TARGET_FILE:dlcc>)
+  set_tests_properties(docs_examples PROPERTIES LABELS "integration" TIMEOUT 600)
   # Fault injection, load and security checks against real daemons (tests/reliability).
   add_subdirectory(reliability)
 endif()
