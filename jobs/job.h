@@ -46,9 +46,17 @@ struct DecodeResult {
   std::vector<Problem> problems;
 };
 
-DecodeResult DecodeJob(const nlohmann::json& description);
+// The input limits a job is decoded against: the engine's own by default (`dlcc solve`); dlccd
+// passes its configuration's, so that a value over the limit gets one problem that names the
+// limit which applies (`over_limit`), not the engine's first and the server's after a retry.
+struct JobLimits {
+  int max_set_points = 5000;  // discretization.set_points and every refine.mesh_study entry
+  int max_starts = 16;        // solver.starts
+};
+
+DecodeResult DecodeJob(const nlohmann::json& description, const JobLimits& limits = {});
 // Parses text first; a parse error is one `not_json` problem at pointer "".
-DecodeResult DecodeJobText(std::string_view text);
+DecodeResult DecodeJobText(std::string_view text, const JobLimits& limits = {});
 
 // The problem list as a JSON array of {pointer, code, message}.
 nlohmann::json ProblemsToJson(const std::vector<Problem>& problems);

@@ -449,7 +449,7 @@ nlohmann::json ProblemsToJson(const std::vector<Problem>& problems) {
   return list;
 }
 
-DecodeResult DecodeJobText(std::string_view text) {
+DecodeResult DecodeJobText(std::string_view text, const JobLimits& limits) {
   nlohmann::json description;
   try {
     description = nlohmann::json::parse(text);
@@ -458,10 +458,10 @@ DecodeResult DecodeJobText(std::string_view text) {
     result.problems.push_back({"", "not_json", std::string("the job is not JSON: ") + e.what()});
     return result;
   }
-  return DecodeJob(description);
+  return DecodeJob(description, limits);
 }
 
-DecodeResult DecodeJob(const nlohmann::json& description) {
+DecodeResult DecodeJob(const nlohmann::json& description, const JobLimits& limits) {
   Problems problems;
   DecodeResult result;
   ObjectReader top(description, "", &problems);
@@ -537,10 +537,10 @@ DecodeResult DecodeJob(const nlohmann::json& description) {
     if (auto samples = g.Integer("samples", false, 11, 200001)) job.given_path.samples = *samples;
     g.Finish();
   }
-  if (const Json* d = top.Get("discretization", false)) internal::ReadDiscretization(*d, &job, &problems);
-  if (const Json* s = top.Get("solver", false)) internal::ReadSolver(*s, &job, &problems);
+  if (const Json* d = top.Get("discretization", false)) internal::ReadDiscretization(*d, limits, &job, &problems);
+  if (const Json* s = top.Get("solver", false)) internal::ReadSolver(*s, limits, &job, &problems);
   if (const Json* v = top.Get("verification", false)) internal::ReadVerification(*v, &job, &problems);
-  if (const Json* r = top.Get("refine", false)) internal::ReadRefine(*r, &job, &problems);
+  if (const Json* r = top.Get("refine", false)) internal::ReadRefine(*r, limits, &job, &problems);
   top.Finish();
 
   // Cross-field rules, once the parts they relate are valid.

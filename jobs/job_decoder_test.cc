@@ -104,6 +104,41 @@ TEST(JobDecoder, NumberOverflowIsNotJsonNotAnException) {
   EXPECT_EQ(result.problems.front().pointer, "");
 }
 
+// A count over the limit that applies gets one `over_limit` problem naming that limit: the
+// engine's by default (dlcc solve), the server's when dlccd passes its own, so one retry fixes it.
+TEST(JobDecoder, CountsOverTheLimitNameTheLimitThatApplies) {
+  nlohmann::json job = nlohmann::json::parse(Read(fs::path(DLCC_EXAMPLES_DIR) / "valid/arm2-line.json"));
+  auto only_problem = [](const DecodeResult& result) {
+    EXPECT_FALSE(result.job);
+    EXPECT_EQ(result.problems.size(), 1u) << Describe(result.problems);
+    return result.problems.empty() ? Problem{} : result.problems.front();
+  };
+  job["discretization"] = {{"set_points", 6000}};
+  Problem p = only_problem(DecodeJob(job));
+  EXPECT_EQ(p.pointer, "/discretization/set_points");
+  EXPECT_EQ(p.code, "over_limit");
+  EXPECT_EQ(p.message, "at most 5000 set points are allowed here (max_set_points), got 6000");
+  const JobLimits server{.max_set_points = 2000, .max_starts = 2};
+  p = only_problem(DecodeJob(job, server));
+  EXPECT_EQ(p.message, "at most 2000 set points are allowed here (max_set_points), got 6000");
+  job["discretization"] = {{"set_points", 2000}};
+  EXPECT_TRUE(DecodeJob(job, server).job);
+  job["discretization"] = {{"set_points", 1}};
+  EXPECT_EQ(only_problem(DecodeJob(job, server)).code, "out_of_range");
+
+  job["discretization"] = {{"set_points", 40}};
+  job["refine"] = {{"mesh_study", {20, 40, 3000}}};
+  p = only_problem(DecodeJob(job, server));
+  EXPECT_EQ(p.pointer, "/refine/mesh_study/2");
+  EXPECT_EQ(p.code, "over_limit");
+  job.erase("refine");
+  job["solver"] = {{"starts", {{{"type", "given_path"}}, {{"type", "joint_line"}}, {{"type", "perturbed"}}}}};
+  EXPECT_TRUE(DecodeJob(job).job);
+  p = only_problem(DecodeJob(job, server));
+  EXPECT_EQ(p.pointer, "/solver/starts");
+  EXPECT_EQ(p.message, "at most 2 starts are allowed here (max_starts), got 3");
+}
+
 // The payload: a point mass by default; shapes give their textbook inertias per kg in the tool
 // link's axes (box (b^2 + c^2) / 12 ..., cylinder r^2 / 2 along its axis and (3 r^2 + l^2) / 12
 // across, sphere 2 r^2 / 5); the numbers as given; the offset as given.

@@ -139,14 +139,12 @@ SubmitResult JobService::Submit(const SubmitRequest& request) {
   }
   out.problems = CheckRequest(request.body, request.time_limit_s);
   if (!out.problems.empty()) return out;
-  DecodeResult decoded = DecodeJobText(request.body);
+  DecodeResult decoded = DecodeJobText(request.body, Limits());
   if (!decoded.job) {
     out.problems = std::move(decoded.problems);
     return out;
   }
   const Job& job = *decoded.job;
-  out.problems = CheckLimits(job);
-  if (!out.problems.empty()) return out;
 
   // The canonical text (keys sorted, no spaces) is what idempotent retries are compared by.
   NewJob record = MakeNewJob(job.name, job.description.dump(), request.priority,
@@ -203,29 +201,6 @@ std::vector<Problem> JobService::CheckRequest(std::string_view body,
     message << "time_limit_s must be > 0 and <= " << options_.max_time_limit_s << ", got "
             << *time_limit_s;
     problems.push_back({"", "out_of_range", message.str()});
-  }
-  return problems;
-}
-
-std::vector<Problem> JobService::CheckLimits(const Job& job) const {
-  std::vector<Problem> problems;
-  if (!job.optimal_enabled) return problems;
-  if (job.optimal.intervals > options_.max_set_points) {
-    problems.push_back({"/discretization/set_points", "over_limit",
-                        "this server allows at most " + std::to_string(options_.max_set_points) +
-                            " set points, got " + std::to_string(job.optimal.intervals)});
-  }
-  for (size_t i = 0; i < job.optimal.mesh_study.size(); ++i) {
-    if (job.optimal.mesh_study[i] > options_.max_set_points) {
-      problems.push_back({"/refine/mesh_study/" + std::to_string(i), "over_limit",
-                          "this server allows at most " + std::to_string(options_.max_set_points) +
-                              " set points, got " + std::to_string(job.optimal.mesh_study[i])});
-    }
-  }
-  if (static_cast<int>(job.optimal.starts.size()) > options_.max_starts) {
-    problems.push_back({"/solver/starts", "over_limit",
-                        "this server allows at most " + std::to_string(options_.max_starts) +
-                            " starts, got " + std::to_string(job.optimal.starts.size())});
   }
   return problems;
 }

@@ -182,8 +182,8 @@ class JobService {
                                   const std::string& schedule_id);
   PreparedSubmission PrepareJob(const nlohmann::json& description, int priority,
                                 std::optional<double> time_limit_s);
-  // The server's limits on a decoded job, for decoders that take extra checks.
-  JobCheck LimitCheck() const;
+  // The server's limits a job is decoded against (max_set_points, max_starts).
+  JobLimits Limits() const { return {options_.max_set_points, options_.max_starts}; }
   // A new random id: 'j' jobs, 's' sweeps, 'c' schedules.
   std::string NewId(char prefix = 'j');
   // Idle workers look for new jobs now (after something was stored behind the service's back).
@@ -235,8 +235,6 @@ class JobService {
   NewJob MakeNewJob(std::string name, std::string description, int priority,
                     std::optional<double> time_limit_s, int64_t created_ms);
   static SubmitResult::Kind SubmitKind(InsertOutcome::Kind kind);
-  // The server's limits on a decoded job, as problems.
-  std::vector<Problem> CheckLimits(const Job& job) const;
   // Validation before decoding: nesting depth and the time limit asked for.
   std::vector<Problem> CheckRequest(std::string_view body, const std::optional<double>& time_limit_s) const;
   void Log(std::string_view level, std::string_view job, std::string_view message) const;

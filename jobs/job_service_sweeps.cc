@@ -38,18 +38,12 @@ std::string CsvField(const nlohmann::json& value) {
 
 }  // namespace
 
-JobCheck JobService::LimitCheck() const {
-  return [this](const Job& job, std::vector<Problem>* problems) {
-    for (Problem& p : CheckLimits(job)) problems->push_back(std::move(p));
-  };
-}
-
 PreparedSubmission JobService::PrepareSweep(const nlohmann::json& description, int priority,
                                             std::optional<double> time_limit_s,
                                             const std::string& idempotency_key,
                                             const std::string& schedule_id) {
   PreparedSubmission out;
-  SweepDecodeResult decoded = DecodeSweep(description, options_.max_sweep_jobs, LimitCheck());
+  SweepDecodeResult decoded = DecodeSweep(description, options_.max_sweep_jobs, Limits());
   if (!decoded.sweep) {
     out.problems = std::move(decoded.problems);
     return out;
@@ -79,9 +73,8 @@ PreparedSubmission JobService::PrepareSweep(const nlohmann::json& description, i
 PreparedSubmission JobService::PrepareJob(const nlohmann::json& description, int priority,
                                           std::optional<double> time_limit_s) {
   PreparedSubmission out;
-  DecodeResult decoded = DecodeJob(description);
-  if (decoded.job) decoded.problems = CheckLimits(*decoded.job);
-  if (!decoded.job || !decoded.problems.empty()) {
+  DecodeResult decoded = DecodeJob(description, Limits());
+  if (!decoded.job) {
     for (Problem& p : decoded.problems) out.problems.push_back({std::move(p), -1, nullptr});
     return out;
   }

@@ -188,7 +188,7 @@ std::optional<ScheduleRun> Scheduler::Fire(const ScheduleRecord& schedule, const
 Scheduler::Change Scheduler::Create(std::string_view body, const std::string& idempotency_key) {
   Change out;
   ScheduleDecodeResult decoded =
-      DecodeScheduleText(body, service_.options().max_sweep_jobs, service_.LimitCheck());
+      DecodeScheduleText(body, service_.options().max_sweep_jobs, service_.Limits());
   if (!decoded.schedule) {
     out.problems = std::move(decoded.problems);
     return out;
@@ -219,7 +219,7 @@ std::optional<Scheduler::Change> Scheduler::Patch(const std::string& id, std::st
   }
   const nlohmann::json before = nlohmann::json::parse(current->description);
   ScheduleDecodeResult decoded =
-      PatchSchedule(before, patch, service_.options().max_sweep_jobs, service_.LimitCheck());
+      PatchSchedule(before, patch, service_.options().max_sweep_jobs, service_.Limits());
   if (!decoded.schedule) {
     out.problems = std::move(decoded.problems);
     return out;

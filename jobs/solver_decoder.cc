@@ -5,7 +5,6 @@
 namespace dlcc::jobs::internal {
 namespace {
 
-constexpr int kMaxStarts = 16;
 
 engine::StartKind StartKindOf(const std::string& name) {
   if (name == "joint_line") return engine::StartKind::kJointLine;
@@ -43,15 +42,29 @@ void ReadSamples(ObjectReader& r, engine::StartSpec* spec, Problems* problems) {
   }
 }
 
+// The problem of a count over the limit that applies here, with the limit's name.
+void OverLimit(Problems* problems, const std::string& pointer, int limit, std::string_view what,
+               std::string_view key, const std::string& got) {
+  problems->Add(pointer, "over_limit",
+                "at most " + std::to_string(limit) + " " + std::string(what) + " allowed here (" +
+                    std::string(key) + "), got " + got);
+}
+
 }  // namespace
 
-void ReadDiscretization(const Json& value, Job* job, Problems* problems) {
+void ReadDiscretization(const Json& value, const JobLimits& limits, Job* job, Problems* problems) {
   ObjectReader d(value, "/discretization", problems);
-  if (auto m = d.Integer("set_points", false, 2, 5000)) job->optimal.intervals = *m;
+  const Json* m = d.Get("set_points", false);
+  if (m != nullptr && m->is_number_integer() && m->get<double>() > limits.max_set_points) {
+    OverLimit(problems, d.PointerTo("set_points"), limits.max_set_points, "set points are",
+              "max_set_points", m->dump());
+  } else if (auto n = d.Integer("set_points", false, 2, limits.max_set_points)) {
+    job->optimal.intervals = *n;
+  }
   d.Finish();
 }
 
-void ReadSolver(const Json& value, Job* job, Problems* problems) {
+void ReadSolver(const Json& value, const JobLimits& limits, Job* job, Problems* problems) {
   ObjectReader s(value, "/solver", problems);
   if (auto enabled = s.Bool("enabled", false)) job->optimal_enabled = *enabled;
   engine::IlpOptions& ilp = job->optimal.ilp;
@@ -77,9 +90,11 @@ void ReadSolver(const Json& value, Job* job, Problems* problems) {
     const std::string pointer = s.PointerTo("starts");
     if (!starts->is_array()) {
       problems->Add(pointer, "type", "must be an array of starts, got " + TypeName(*starts));
-    } else if (starts->empty() || starts->size() > kMaxStarts) {
-      problems->Add(pointer, "size", "must have 1 to " + std::to_string(kMaxStarts) +
-                                         " starts, got " + std::to_string(starts->size()));
+    } else if (starts->empty()) {
+      problems->Add(pointer, "size", "must have at least one start");
+    } else if (starts->size() > static_cast<size_t>(limits.max_starts)) {
+      OverLimit(problems, pointer, limits.max_starts, "starts are", "max_starts",
+                std::to_string(starts->size()));
     } else {
       std::vector<engine::StartSpec> specs;
       std::set<std::string> labels;
@@ -130,7 +145,7 @@ void ReadVerification(const Json& value, Job* job, Problems* problems) {
   v.Finish();
 }
 
-void ReadRefine(const Json& value, Job* job, Problems* problems) {
+void ReadRefine(const Json& value, const JobLimits& limits, Job* job, Problems* problems) {
   ObjectReader r(value, "/refine", problems);
   if (auto enabled = r.Bool("enabled", false)) job->optimal.refine = *enabled;
   engine::IlpOptions& ilp = job->optimal.refine_ilp;
@@ -156,8 +171,11 @@ void ReadRefine(const Json& value, Job* job, Problems* problems) {
         const Json& m = (*list)[i];
         if (!m.is_number_integer()) {
           problems->Add(pointer, "type", "must be an integer number of set points");
-        } else if (m.get<int64_t>() < 2 || m.get<int64_t>() > 5000) {
-          problems->Add(pointer, "out_of_range", "must be in [2, 5000], got " + m.dump());
+        } else if (m.get<int64_t>() < 2) {
+          problems->Add(pointer, "out_of_range", "must be >= 2, got " + m.dump());
+        } else if (m.get<int64_t>() > limits.max_set_points) {
+          OverLimit(problems, pointer, limits.max_set_points, "set points are", "max_set_points",
+                    m.dump());
         } else if (i > 0 && m.get<int64_t>() <= (*list)[i - 1].get<int64_t>()) {
           problems->Add(pointer, "out_of_range", "must be larger than the one before it");
         } else {

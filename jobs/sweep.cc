@@ -121,7 +121,7 @@ std::string SweepPointer(const SweepSpec& sweep, const SweepMember& member,
 }  // namespace
 
 SweepDecodeResult DecodeSweep(const nlohmann::json& description, int max_jobs,
-                              const JobCheck& extra_checks, int max_reported_jobs) {
+                              const JobLimits& limits, int max_reported_jobs) {
   Problems problems;
   SweepDecodeResult result;
   auto finish_with_problems = [&] {
@@ -224,11 +224,7 @@ SweepDecodeResult DecodeSweep(const nlohmann::json& description, int max_jobs,
     for (const SweepParameter& parameter : sweep.parameters) {
       member.values[parameter.pointer] = member.job[Json::json_pointer(parameter.pointer)];
     }
-    DecodeResult decoded = DecodeJob(member.job);
-    if (decoded.job && extra_checks) {
-      extra_checks(*decoded.job, &decoded.problems);
-      if (!decoded.problems.empty()) decoded.job.reset();
-    }
+    DecodeResult decoded = DecodeJob(member.job, limits);
     if (!decoded.job) {
       if (++failed <= max_reported_jobs) {
         for (Problem& p : decoded.problems) {
@@ -252,7 +248,7 @@ SweepDecodeResult DecodeSweep(const nlohmann::json& description, int max_jobs,
 }
 
 SweepDecodeResult DecodeSweepText(std::string_view text, int max_jobs,
-                                  const JobCheck& extra_checks) {
+                                  const JobLimits& limits) {
   nlohmann::json description;
   try {
     description = nlohmann::json::parse(text);
@@ -261,7 +257,7 @@ SweepDecodeResult DecodeSweepText(std::string_view text, int max_jobs,
     result.problems.push_back({{"", "not_json", std::string("the sweep is not JSON: ") + e.what()}, -1, nullptr});
     return result;
   }
-  return DecodeSweep(description, max_jobs, extra_checks);
+  return DecodeSweep(description, max_jobs, limits);
 }
 
 nlohmann::json SweepProblemsToJson(const std::vector<SweepProblem>& problems) {

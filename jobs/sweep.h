@@ -59,13 +59,10 @@ struct SweepDecodeResult {
 // Decodes and expands a sweep and validates every generated job with the job decoder.
 // `max_jobs`: more generated jobs than this is a problem at /parameters. At most
 // `max_reported_jobs` failing jobs are reported in full (the count says how many failed).
-// `extra_checks`, when given, adds problems of a decoded generated job (e.g. a server's limits);
-// they are mapped into the sweep like the decoder's own.
-using JobCheck = std::function<void(const Job&, std::vector<Problem>*)>;
+// Every generated job is decoded against `limits` (a server's, e.g.).
 SweepDecodeResult DecodeSweep(const nlohmann::json& description, int max_jobs,
-                              const JobCheck& extra_checks = {}, int max_reported_jobs = 20);
-SweepDecodeResult DecodeSweepText(std::string_view text, int max_jobs,
-                                  const JobCheck& extra_checks = {});
+                              const JobLimits& limits = {}, int max_reported_jobs = 20);
+SweepDecodeResult DecodeSweepText(std::string_view text, int max_jobs, const JobLimits& limits = {});
 
 nlohmann::json SweepProblemsToJson(const std::vector<SweepProblem>& problems);
 

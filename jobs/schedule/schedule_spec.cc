@@ -35,7 +35,7 @@ const char* ToString(MissedPolicy policy) {
 }
 
 ScheduleDecodeResult DecodeSchedule(const nlohmann::json& description, int max_sweep_jobs,
-                                    const JobCheck& extra_checks) {
+                                    const JobLimits& limits) {
   Problems problems;
   ScheduleDecodeResult result;
   ScheduleSpec spec;
@@ -81,12 +81,11 @@ ScheduleDecodeResult DecodeSchedule(const nlohmann::json& description, int max_s
     if (sweep != nullptr && job == nullptr) {
       spec.is_sweep = true;
       spec.target = *sweep;
-      SweepDecodeResult decoded = DecodeSweep(*sweep, max_sweep_jobs, extra_checks);
+      SweepDecodeResult decoded = DecodeSweep(*sweep, max_sweep_jobs, limits);
       Prefix(&result.problems, std::move(decoded.problems), "/sweep");
     } else if (job != nullptr && sweep == nullptr) {
       spec.target = *job;
-      DecodeResult decoded = DecodeJob(*job);
-      if (decoded.job && extra_checks) extra_checks(*decoded.job, &decoded.problems);
+      DecodeResult decoded = DecodeJob(*job, limits);
       for (Problem& p : decoded.problems) {
         p.pointer = "/job" + p.pointer;
         result.problems.push_back({std::move(p), -1, nullptr});
@@ -100,7 +99,7 @@ ScheduleDecodeResult DecodeSchedule(const nlohmann::json& description, int max_s
 }
 
 ScheduleDecodeResult DecodeScheduleText(std::string_view text, int max_sweep_jobs,
-                                        const JobCheck& extra_checks) {
+                                        const JobLimits& limits) {
   nlohmann::json description;
   try {
     description = nlohmann::json::parse(text);
@@ -109,11 +108,11 @@ ScheduleDecodeResult DecodeScheduleText(std::string_view text, int max_sweep_job
     result.problems.push_back({{"", "not_json", std::string("the schedule is not JSON: ") + e.what()}, -1, nullptr});
     return result;
   }
-  return DecodeSchedule(description, max_sweep_jobs, extra_checks);
+  return DecodeSchedule(description, max_sweep_jobs, limits);
 }
 
 ScheduleDecodeResult PatchSchedule(const nlohmann::json& current, const nlohmann::json& patch,
-                                   int max_sweep_jobs, const JobCheck& extra_checks) {
+                                   int max_sweep_jobs, const JobLimits& limits) {
   ScheduleDecodeResult result;
   if (!patch.is_object()) {
     result.problems.push_back({{"", "type", "a PATCH body must be a JSON object (a merge patch)"}, -1, nullptr});
@@ -141,7 +140,7 @@ ScheduleDecodeResult PatchSchedule(const nlohmann::json& current, const nlohmann
       merged[key] = value;
     }
   }
-  return DecodeSchedule(merged, max_sweep_jobs, extra_checks);
+  return DecodeSchedule(merged, max_sweep_jobs, limits);
 }
 
 }  // namespace dlcc::jobs

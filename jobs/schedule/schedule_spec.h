@@ -48,16 +48,16 @@ struct ScheduleDecodeResult {
   std::vector<SweepProblem> problems;    // a sweep target's problems keep job_index and values
 };
 
-// `max_sweep_jobs` and `extra_checks` as for DecodeSweep; problems of the target are prefixed
+// `max_sweep_jobs` and `limits` as for DecodeSweep; problems of the target are prefixed
 // with /sweep or /job.
 ScheduleDecodeResult DecodeSchedule(const nlohmann::json& description, int max_sweep_jobs,
-                                    const JobCheck& extra_checks = {});
+                                    const JobLimits& limits = {});
 ScheduleDecodeResult DecodeScheduleText(std::string_view text, int max_sweep_jobs,
-                                        const JobCheck& extra_checks = {});
+                                        const JobLimits& limits = {});
 // PATCH: `patch` is merged into `current` (RFC 7386 merge patch: null removes a key) and the
 // result decoded as a whole; only name, cron, time_zone, concurrency, missed, history_limit,
 // paused, sweep and job may change.
 ScheduleDecodeResult PatchSchedule(const nlohmann::json& current, const nlohmann::json& patch,
-                                   int max_sweep_jobs, const JobCheck& extra_checks = {});
+                                   int max_sweep_jobs, const JobLimits& limits = {});
 
 }  // namespace dlcc::jobs

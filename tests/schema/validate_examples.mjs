@@ -34,6 +34,7 @@ const invalidDir = join(schemaDir, "examples", "invalid");
 const kCodes = new Set([
   "not_json", "type", "required", "unknown_key", "out_of_range", "enum", "size", "size_mismatch",
   "order", "exclusive", "unknown_joint", "invalid_urdf", "no_support", "unreachable", "not_physical",
+  "over_limit",
 ]);
 
 // ajv keyword -> the decoder's code for the same problem.
@@ -57,6 +58,9 @@ const kKeywordCode = {
   oneOf: "exclusive",
   not: "exclusive",
 };
+// A count above the engine's own limit (the schema's maximum) is the decoder's `over_limit`,
+// which names the limit that applies (the server's may be lower).
+const kAlsoCode = { maximum: "over_limit", maxItems: "over_limit" };
 
 let passed = 0;
 let failed = 0;
@@ -208,7 +212,7 @@ if (validateJob) {
       continue;
     }
     const missing = w.expect.filter(
-      (x) => !errors.some((e) => pointerOf(e) === x.pointer && kKeywordCode[e.keyword] === x.code));
+      (x) => !errors.some((e) => pointerOf(e) === x.pointer && (kKeywordCode[e.keyword] === x.code || kAlsoCode[e.keyword] === x.code)));
     report(missing.length === 0, label,
       missing.length
         ? `no ajv error for ${missing.map((x) => `${x.pointer || '""'} ${x.code}`).join(", ")}; ajv: ${describeErrors(errors)}`

@@ -221,10 +221,23 @@ TEST(DaemonInput, LimitsOnSetPointsAndStartsPointAtTheField) {
   ASSERT_TRUE(daemon.Start());
   auto client = daemon.Client();
   nlohmann::json job = nlohmann::json::parse(ExampleText("arm2-line"));
-  job["discretization"] = {{"set_points", 4000}};
+  // Above the engine's own 5000 as between 2000 and 5000, one problem names the server's limit.
+  for (const int set_points : {4000, 6000}) {
+    job["discretization"] = {{"set_points", set_points}};
+    const nlohmann::json p = Post(*client, job.dump(), 400);
+    ASSERT_EQ(p["problems"].size(), 1u) << p.dump();
+    EXPECT_EQ(p["problems"][0]["pointer"], "/discretization/set_points");
+    EXPECT_EQ(p["problems"][0]["code"], "over_limit");
+    EXPECT_EQ(p["problems"][0]["message"], "at most 2000 set points are allowed here (max_set_points), got " +
+                                               std::to_string(set_points));
+  }
+  job["discretization"] = {{"set_points", 40}};
+  job["solver"] = {{"starts", nlohmann::json::array()}};
+  for (int i = 0; i < 17; ++i) job["solver"]["starts"].push_back({{"type", "perturbed"}, {"seed", i}});
   const nlohmann::json p = Post(*client, job.dump(), 400);
-  EXPECT_EQ(p["problems"][0]["pointer"], "/discretization/set_points");
+  EXPECT_EQ(p["problems"][0]["pointer"], "/solver/starts");
   EXPECT_EQ(p["problems"][0]["code"], "over_limit");
+  EXPECT_EQ(p["problems"][0]["message"], "at most 16 starts are allowed here (max_starts), got 17");
 }
 
 TEST(DaemonInput, TwoHundredConcurrentSubmissionsAreEachStoredOnceAndRetriesCreateNothing) {
