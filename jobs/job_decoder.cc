@@ -1,8 +1,10 @@
 // Job description -> Job. Follows docs/JOB_FORMAT.md key by key; what JSON Schema cannot say
 // (sizes that must agree, ordered limits, reachable endpoints) is checked here too.
+#include <algorithm>
 #include <cmath>
 #include <set>
 
+#include "engine/dynamics/dynamics.h"
 #include "engine/ik/inverse_kinematics.h"
 #include "engine/model/builders.h"
 #include "jobs/job.h"
@@ -408,6 +410,41 @@ std::optional<engine::Task> ReadPath(const Json& value, Problems* problems,
   return task;
 }
 
+// The task coordinates no active joint can move, in words ("y", "the rotation about x"): their
+// rows of the tool Jacobian vanish at every one of a few configurations spread over the joint
+// ranges. A planar chain (every joint about y) cannot move its tool along y nor turn it about x
+// or z; a path that fixes those would fail later as "singular at t = 0" with no hint why.
+std::vector<std::string> CoordinatesNoJointMoves(const engine::Model& model, const engine::Task& task) {
+  const int n = model.dof();
+  engine::DynamicsData data(model);
+  Eigen::Vector3d position;
+  Eigen::Matrix3d rotation;
+  Eigen::MatrixXd linear(3, n), angular(3, n);
+  Eigen::Vector3d moves_linear = Eigen::Vector3d::Zero(), moves_angular = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 5; ++k) {
+    Eigen::VectorXd q(n);
+    for (int j = 0; j < n; ++j) {
+      const double lo = std::max(model.q_lower_rad[j], -3.0), hi = std::min(model.q_upper_rad[j], 3.0);
+      q[j] = lo + (hi - lo) * std::fmod(0.5 + 0.37 * (k + 1) * (j + 1), 1.0);  // spread, fixed
+    }
+    if (k == 0 && task.ik_seed_rad && task.ik_seed_rad->size() == n) q = *task.ik_seed_rad;
+    engine::ComputeToolFrameJacobian(model, data, q, &position, &rotation, linear, angular);
+    moves_linear = moves_linear.cwiseMax(linear.rowwise().norm());
+    moves_angular = moves_angular.cwiseMax(angular.rowwise().norm());
+  }
+  std::vector<std::string> fixed;
+  const char* axis[] = {"x", "y", "z"};
+  for (int i = 0; i < 3; ++i) {
+    if (task.coordinates.position[i] && moves_linear[i] < 1e-12) fixed.push_back(std::string("along ") + axis[i]);
+  }
+  if (task.coordinates.orientation == engine::OrientationMode::kFull) {
+    for (int i = 0; i < 3; ++i) {
+      if (moves_angular[i] < 1e-12) fixed.push_back(std::string("about ") + axis[i]);
+    }
+  }
+  return fixed;
+}
+
 void CheckEndpoints(const engine::Model& model, const engine::Task& task,
                     const std::vector<std::string>& point_pointers, Problems* problems) {
   if (task.space != engine::Task::Space::kCartesian || point_pointers.size() < 2) return;
@@ -584,7 +621,19 @@ DecodeResult DecodeJob(const nlohmann::json& description, const JobLimits& limit
         task->ik_seed_rad = Eigen::Map<Eigen::VectorXd>(ik_seed->data(), n);
       }
     }
-    if (task) {
+    std::vector<std::string> fixed;
+    if (task && task->space == engine::Task::Space::kCartesian && problems.empty()) {
+      fixed = CoordinatesNoJointMoves(*model, *task);
+    }
+    if (!fixed.empty()) {
+      std::string list;
+      for (const std::string& f : fixed) list += (list.empty() ? "" : ", ") + f;
+      problems.Add("/task/path", "size_mismatch",
+                   "the path fixes the tool " + list + ", which no active joint can move (a " +
+                       "planar chain turns every joint about y, so its tool stays in the x-z "
+                       "plane): leave those coordinates out ([x, z] points for a planar robot) "
+                       "and give task.redundancy when the active joints outnumber what is left");
+    } else if (task) {
       if (task->space == engine::Task::Space::kJoint) {
         if (task->path.dimension() != n) {
           for (const std::string& point : point_pointers) {

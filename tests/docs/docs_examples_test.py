@@ -541,6 +541,20 @@ class DocsExamples(unittest.TestCase):
                     with self.subTest(block=b.where(), how=c.how):
                         c.fn(self, b)
 
+    def test_the_example_that_spells_out_every_solver_key_does(self) -> None:
+        # docs/JOB_FORMAT.md: "arm2-line-solver-options.json spells out every key" of `solver`
+        # and `discretization`: each key of those tables is in the example.
+        text = (REPO / "docs/JOB_FORMAT.md").read_text(encoding="utf-8")
+        self.assertIn("`schemas/examples/valid/arm2-line-solver-options.json` spells out every key", text)
+        example = json.loads((REPO / "schemas/examples/valid/arm2-line-solver-options.json").read_text())
+        for section in ("discretization", "solver"):
+            body = text[text.index(f"## `{section}`"):]
+            body = body[:body.index("\n## ", 5)]
+            keys = re.findall(r"^\| `([a-z_]+)` \|", body, re.M)
+            self.assertTrue(keys, section)
+            missing = [k for k in keys if k not in example.get(section, {})]
+            self.assertEqual(missing, [], f"keys of `{section}` in JOB_FORMAT.md that the example leaves out")
+
     def test_counts_the_docs_state_are_the_tree_s(self) -> None:
         invalid = len(list((REPO / "schemas/examples/invalid").glob("*.json")))
         for f in markdown_files():
