@@ -8,8 +8,12 @@ dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/sqlite/0003_schedul
   dlcc::jobs::internal kSqliteMigration0003 migration_0003_cc)
 dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/sqlite/0004_leases.sql
   dlcc::jobs::internal kSqliteMigration0004 migration_0004_cc)
+dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/sqlite/0005_job_schedules.sql
+  dlcc::jobs::internal kSqliteMigration0005 migration_0005_cc)
 dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/postgresql/0001_initial.sql
   dlcc::jobs::internal kPostgresMigration0001 pg_migration_0001_cc)
+dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/store/migrations/postgresql/0002_job_schedules.sql
+  dlcc::jobs::internal kPostgresMigration0002 pg_migration_0002_cc)
 
 # The offline report template, built from clients/dashboard at configure time (top level).
 dlcc_embed_text(${DLCC_DASHBOARD_DIST}/report.html.in
@@ -28,6 +32,7 @@ add_library(dlcc_jobs
   ${migration_0002_cc}
   ${migration_0003_cc}
   ${migration_0004_cc}
+  ${migration_0005_cc}
   store/postgres_job_store.cc
   store/open_store.cc
   executor/command.cc
@@ -36,6 +41,7 @@ add_library(dlcc_jobs
   executor/crosscheck_process.cc
   executor/slurm_executor.cc
   ${pg_migration_0001_cc}
+  ${pg_migration_0002_cc}
   ${report_template_cc}
   store/sqlite_schedules.cc
   schedule/schedule_spec.cc

@@ -181,7 +181,7 @@ class JobService {
                                   std::optional<double> time_limit_s, const std::string& idempotency_key,
                                   const std::string& schedule_id);
   PreparedSubmission PrepareJob(const nlohmann::json& description, int priority,
-                                std::optional<double> time_limit_s);
+                                std::optional<double> time_limit_s, const std::string& schedule_id);
   // The server's limits a job is decoded against (max_set_points, max_starts).
   JobLimits Limits() const { return {options_.max_set_points, options_.max_starts}; }
   // A new random id: 'j' jobs, 's' sweeps, 'c' schedules.

@@ -64,6 +64,7 @@ PreparedSubmission JobService::PrepareSweep(const nlohmann::json& description, i
     job.sweep_id = sweep.id;
     job.sweep_index = member.index;
     job.sweep_values = member.values.dump();
+    job.schedule_id = schedule_id;
     out.jobs.push_back(std::move(job));
   }
   out.sweep = std::move(sweep);
@@ -71,7 +72,8 @@ PreparedSubmission JobService::PrepareSweep(const nlohmann::json& description, i
 }
 
 PreparedSubmission JobService::PrepareJob(const nlohmann::json& description, int priority,
-                                          std::optional<double> time_limit_s) {
+                                          std::optional<double> time_limit_s,
+                                          const std::string& schedule_id) {
   PreparedSubmission out;
   DecodeResult decoded = DecodeJob(description, Limits());
   if (!decoded.job) {
@@ -79,6 +81,7 @@ PreparedSubmission JobService::PrepareJob(const nlohmann::json& description, int
     return out;
   }
   out.jobs.push_back(MakeNewJob(decoded.job->name, description.dump(), priority, time_limit_s, NowMs()));
+  out.jobs.back().schedule_id = schedule_id;
   return out;
 }
 

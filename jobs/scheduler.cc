@@ -156,7 +156,7 @@ std::optional<ScheduleRun> Scheduler::Fire(const ScheduleRecord& schedule, const
   if (run.outcome == "started") {
     PreparedSubmission prepared =
         spec.is_sweep ? service_.PrepareSweep(spec.target, 0, std::nullopt, "", schedule.id)
-                      : service_.PrepareJob(spec.target, 0, std::nullopt);
+                      : service_.PrepareJob(spec.target, 0, std::nullopt, schedule.id);
     const int64_t queued = store_.CountByStatus()[JobStatus::kQueued];
     if (!prepared.problems.empty()) {
       run.outcome = "invalid";

@@ -544,6 +544,12 @@ paths:
           description: Only jobs of this sweep (`sweep_id`). Jobs submitted one by one have none.
           schema:
             type: string
+        - name: schedule
+          in: query
+          required: false
+          description: Only jobs a schedule started (`schedule_id`), directly or through the sweep it fired.
+          schema:
+            type: string
         - name: created_after
           in: query
           required: false
@@ -2551,6 +2557,7 @@ components:
         - name
         - status
         - sweep_id
+        - schedule_id
         - priority
         - attempts
         - max_attempts
@@ -2574,6 +2581,11 @@ components:
           description: The sweep the job belongs to; null for a job submitted on its own.
           anyOf:
             - $ref: "#/components/schemas/JobId"
+            - type: "null"
+        schedule_id:
+          description: The schedule that started the job, directly or through the sweep it fired; null for a job submitted by hand.
+          anyOf:
+            - type: string
             - type: "null"
         sweep_index:
           description: Its position in its sweep, from 0; only for a sweep's job.

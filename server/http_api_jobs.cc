@@ -110,6 +110,8 @@ void HttpApi::ListJobs(Context& c) {
       filter.name = value;
     } else if (key == "sweep") {
       filter.sweep_id = value;
+    } else if (key == "schedule") {
+      filter.schedule_id = value;
     } else if (key == "created_after" || key == "created_before") {
       const std::optional<int64_t> ms = ParseTime(value);
       if (!ms) return c.BadParameter(key, "must be an RFC 3339 date-time such as 2026-12-16T08:00:00Z, got \"" + value + "\"");

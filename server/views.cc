@@ -109,6 +109,7 @@ nlohmann::json JobToJson(const jobs::JobRecord& job, const nlohmann::json* progr
       {"name", job.name},
       {"status", jobs::JobStatusName(job.status)},
       {"sweep_id", job.sweep_id.empty() ? nlohmann::json(nullptr) : nlohmann::json(job.sweep_id)},
+      {"schedule_id", job.schedule_id.empty() ? nlohmann::json(nullptr) : nlohmann::json(job.schedule_id)},
       {"priority", job.priority},
       {"attempts", job.attempts},
       {"max_attempts", job.max_attempts},

@@ -445,10 +445,12 @@ void AddRemoteCommands(CLI::App& app, RemoteOptions& options, std::function<int(
 
   auto filter_status = std::make_shared<std::string>();
   auto filter_sweep = std::make_shared<std::string>();
+  auto filter_schedule = std::make_shared<std::string>();
   auto limit = std::make_shared<int>(20);
   auto* list = app.add_subcommand("jobs", "List jobs, newest first");
   list->add_option("--status", *filter_status, "queued, running, succeeded, failed or cancelled");
   list->add_option("--sweep", *filter_sweep, "only the jobs of this sweep");
+  list->add_option("--schedule", *filter_schedule, "only the jobs this schedule started");
   list->add_option("--limit", *limit, "how many (default 20)");
   list->callback([=] {
     *run = [=] {
@@ -456,6 +458,7 @@ void AddRemoteCommands(CLI::App& app, RemoteOptions& options, std::function<int(
       std::string path = "/v1/jobs?limit=" + std::to_string(*limit);
       if (!filter_status->empty()) path += "&status=" + *filter_status;
       if (!filter_sweep->empty()) path += "&sweep=" + *filter_sweep;
+      if (!filter_schedule->empty()) path += "&schedule=" + *filter_schedule;
       int code = kOk;
       std::optional<Json> page = r.GetJson(path, &code);
       if (!page) return code;
@@ -465,7 +468,9 @@ void AddRemoteCommands(CLI::App& app, RemoteOptions& options, std::function<int(
         const Json headline = job.contains("summary") ? job["summary"].value("headline_dlcc_kg", Json()) : Json();
         std::cout << std::setw(26) << job.value("id", "") << std::setw(11) << job.value("status", "")
                   << std::setw(25) << job.value("created_at", "") << std::setw(12) << Number(headline)
-                  << job.value("name", "") << "\n";
+                  << job.value("name", "")
+                  << (job["schedule_id"].is_string() ? "  (schedule " + job["schedule_id"].get<std::string>() + ")" : "")
+                  << "\n";
       }
       return kOk;
     };

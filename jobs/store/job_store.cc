@@ -38,6 +38,7 @@ JobRecord NewJobRecord(const NewJob& job, int64_t seq, std::string_view sweep_id
   record.id = job.id;
   record.name = job.name;
   record.sweep_id = std::string(sweep_id);
+  record.schedule_id = job.schedule_id;
   record.priority = job.priority;
   record.max_attempts = job.max_attempts;
   record.time_limit_s = job.time_limit_s;

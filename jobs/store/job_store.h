@@ -44,6 +44,7 @@ struct JobRecord {
   std::string id;
   std::string name;
   std::string sweep_id;       // empty for a single job
+  std::string schedule_id;    // the schedule that started it (or its sweep), empty: by hand
   JobStatus status = JobStatus::kQueued;
   int priority = 0;           // higher runs first
   int attempts = 0;
@@ -68,6 +69,7 @@ struct NewJob {
   std::string id;
   std::string name;
   std::string sweep_id;
+  std::string schedule_id;  // empty: submitted by hand
   int priority = 0;
   int max_attempts = 3;
   double time_limit_s = 3600;
@@ -165,6 +167,7 @@ struct JobFilter {
   std::optional<JobStatus> status;
   std::optional<std::string> name;      // exact match
   std::optional<std::string> sweep_id;
+  std::optional<std::string> schedule_id;
   std::optional<int64_t> created_from_ms, created_to_ms;  // inclusive, exclusive
   std::optional<int64_t> before_seq;    // page token: only jobs older than this
   int limit = 50;

@@ -352,6 +352,7 @@ TEST_P(JobStoreContract, SchedulesFireEachSlotOnceEvenFromTwoInstances) {
     FireRequest request;
     request.run = {"c1", kT0 + 3'600'000, "cron", kT0 + 3'600'000, "started", "", "", job_id};
     request.jobs.push_back(MakeJob(job_id));
+    request.jobs.back().schedule_id = "c1";
     return store->FireSchedule(request);
   };
   std::atomic<int> fired{0}, handled{0};
@@ -363,6 +364,17 @@ TEST_P(JobStoreContract, SchedulesFireEachSlotOnceEvenFromTwoInstances) {
   EXPECT_EQ(handled.load(), 1);
   EXPECT_EQ(store_->CountByStatus()[JobStatus::kQueued], 1);
   EXPECT_EQ(store_->ScheduleRuns("c1", 10).size(), 1u);
+  // The fired job says which schedule started it, and the list filters by it.
+  const std::string fired_id = store_->ScheduleRuns("c1", 10)[0].job_id;
+  EXPECT_EQ(store_->Get(fired_id)->schedule_id, "c1");
+  ASSERT_EQ(store_->Insert(MakeJob("by-hand"), 100).kind, InsertOutcome::Kind::kCreated);
+  EXPECT_EQ(store_->Get("by-hand")->schedule_id, "");
+  JobFilter by_schedule;
+  by_schedule.schedule_id = "c1";
+  const JobPage page = store_->List(by_schedule);
+  ASSERT_EQ(page.jobs.size(), 1u);
+  EXPECT_EQ(page.jobs[0].id, fired_id);
+  EXPECT_EQ(page.jobs[0].schedule_id, "c1");
   EXPECT_EQ(store_->GetSchedule("c1")->last_slot_ms, kT0 + 3'600'000);
   schedule.paused = true;
   schedule.updated_ms = kT0 + 1;
@@ -415,6 +427,50 @@ TEST_P(JobStoreContract, InstancesStartingTogetherMigrateOnce) {
 INSTANTIATE_TEST_SUITE_P(Backends, JobStoreContract, ::testing::Values("sqlite", "postgresql"),
                          [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
 
+}  // namespace
+namespace internal {
+extern const char* const kSqliteMigration0001;
+extern const char* const kSqliteMigration0002;
+extern const char* const kSqliteMigration0003;
+extern const char* const kSqliteMigration0004;
+}  // namespace internal
+namespace {
+
+// A store made by a version before jobs knew their schedule: opening it migrates, and the jobs a
+// schedule had started (directly, or through the sweep it fired) get that schedule's id.
+TEST(SqliteStore, AnOldStoreLearnsWhichScheduleStartedEachJob) {
+  Backend backend("sqlite");
+  const std::string path = backend.Url().substr(std::string("sqlite:").size());
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  auto exec = [&](const std::string& sql) {
+    char* error = nullptr;
+    EXPECT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &error), SQLITE_OK) << (error ? error : "");
+    sqlite3_free(error);
+  };
+  exec("CREATE TABLE schema_migrations (version INTEGER PRIMARY KEY, applied_ms INTEGER NOT NULL)");
+  const char* old[] = {internal::kSqliteMigration0001, internal::kSqliteMigration0002,
+                       internal::kSqliteMigration0003, internal::kSqliteMigration0004};
+  for (int v = 1; v <= 4; ++v) {
+    exec(old[v - 1]);
+    exec("INSERT INTO schema_migrations VALUES (" + std::to_string(v) + ", 0)");
+  }
+  const std::string job_columns = "(id, name, sweep_id, status, priority, max_attempts, time_limit_s, description, created_ms)";
+  exec("INSERT INTO schedules (id, name, description, baseline_ms, created_ms, updated_ms) VALUES ('c1', 'n', '{}', 0, 0, 0)");
+  exec("INSERT INTO sweeps (id, description, job_count, schedule_id, created_ms) VALUES ('s1', '{}', 1, 'c1', 0)");
+  exec("INSERT INTO jobs " + job_columns + " VALUES ('direct', 'a', NULL, 'queued', 0, 3, 60, '{}', 1)");
+  exec("INSERT INTO jobs " + job_columns + " VALUES ('swept', 'b', 's1', 'queued', 0, 3, 60, '{}', 2)");
+  exec("INSERT INTO jobs " + job_columns + " VALUES ('by-hand', 'c', NULL, 'queued', 0, 3, 60, '{}', 3)");
+  exec("INSERT INTO schedule_runs (schedule_id, slot_ms, trigger, fired_ms, outcome, job_id) VALUES ('c1', 5, 'manual', 5, 'started', 'direct')");
+  sqlite3_close(db);
+
+  std::unique_ptr<JobStore> store = backend.Open();
+  EXPECT_EQ(store->schema_version(), 5);
+  EXPECT_EQ(store->Get("direct")->schedule_id, "c1");
+  EXPECT_EQ(store->Get("swept")->schedule_id, "c1");
+  EXPECT_EQ(store->Get("by-hand")->schedule_id, "");
+}
+
 TEST(PostgresStore, AFreshDatabaseMigratesConcurrently) {
   if (Backend::AdminUrl() == nullptr) DLCC_SKIP_OR_FAIL("DLCC_TEST_POSTGRES_ADMIN_URL is not set");
   Backend backend("postgresql");
@@ -426,7 +482,7 @@ TEST(PostgresStore, AFreshDatabaseMigratesConcurrently) {
       try {
         PostgresStoreOptions options;
         options.url = url;
-        if (PostgresJobStore(options).schema_version() == 1) ++ok;
+        if (PostgresJobStore(options).schema_version() == 2) ++ok;
       } catch (const StoreError& e) {
         ADD_FAILURE() << e.what();
       }
@@ -436,7 +492,7 @@ TEST(PostgresStore, AFreshDatabaseMigratesConcurrently) {
   EXPECT_EQ(ok.load(), 4);
   pqxx::connection connection(url);
   pqxx::work tx(connection);
-  EXPECT_EQ(tx.exec1("SELECT COUNT(*) FROM schema_migrations")[0].as<int>(), 1);
+  EXPECT_EQ(tx.exec1("SELECT COUNT(*) FROM schema_migrations")[0].as<int>(), 2);
 }
 
 TEST(PostgresStore, AnUnreachableServerIsAStoreErrorNamingIt) {

@@ -12,6 +12,7 @@ namespace dlcc::jobs {
 namespace internal {
 // The migrations, compiled in from jobs/store/migrations/postgresql/ (see CMakeLists.txt).
 extern const char* const kPostgresMigration0001;
+extern const char* const kPostgresMigration0002;
 }  // namespace internal
 
 namespace {
@@ -22,6 +23,7 @@ struct Migration {
 };
 const Migration kMigrations[] = {
     {1, internal::kPostgresMigration0001},
+    {2, internal::kPostgresMigration0002},
 };
 
 // Any constant of ours: the advisory lock migrations take (one per database).
@@ -45,8 +47,8 @@ class Number {
 constexpr const char* kJobColumns =
     "seq, id, name, sweep_id, status, priority, attempts, max_attempts, time_limit_s, "
     "cancel_requested, idempotency_key, description, error, created_ms, started_ms, finished_ms, "
-    "sweep_index, sweep_values, lease_owner";
-constexpr int kJobColumnCount = 19;
+    "sweep_index, sweep_values, lease_owner, schedule_id";
+constexpr int kJobColumnCount = 20;  // the columns after these are a query's own
 
 std::string Text(const pqxx::field& field) { return field.is_null() ? std::string() : field.c_str(); }
 std::optional<int64_t> OptionalInt(const pqxx::field& field) {
@@ -75,6 +77,7 @@ JobRecord ReadJob(const pqxx::row& row) {
   if (auto index = OptionalInt(row[16])) job.sweep_index = static_cast<int>(*index);
   job.sweep_values = Text(row[17]);
   job.lease_owner = Text(row[18]);
+  job.schedule_id = Text(row[19]);
   return job;
 }
 
@@ -83,11 +86,11 @@ int64_t InsertJobRow(pqxx::work& tx, const NewJob& job, const std::string& sweep
   return tx
       .exec_params1("INSERT INTO jobs (id, name, sweep_id, status, priority, max_attempts, "
                     "time_limit_s, idempotency_key, description, created_ms, sweep_index, "
-                    "sweep_values) VALUES ($1, $2, $3, 'queued', $4, $5, $6, $7, $8, $9, "
-                    "$10::integer, $11) RETURNING seq",
+                    "sweep_values, schedule_id) VALUES ($1, $2, $3, 'queued', $4, $5, $6, $7, $8, "
+                    "$9, $10::integer, $11, $12) RETURNING seq",
                     job.id, job.name, OrNull(sweep_id), job.priority, job.max_attempts,
                     job.time_limit_s, OrNull(job.idempotency_key), job.description, job.created_ms,
-                    index.get(), OrNull(job.sweep_values))[0]
+                    index.get(), OrNull(job.sweep_values), OrNull(job.schedule_id))[0]
       .as<int64_t>();
 }
 
@@ -338,6 +341,7 @@ JobPage PostgresJobStore::List(const JobFilter& filter) {
   const std::string status = filter.status ? JobStatusName(*filter.status) : "";
   const std::string name = filter.name.value_or("");
   const std::string sweep = filter.sweep_id.value_or("");
+  const std::string schedule = filter.schedule_id.value_or("");
   const Number from(filter.created_from_ms), to(filter.created_to_ms), before(filter.before_seq);
   return Transact([&](pqxx::work& tx) {
     // Every condition is always present; a NULL parameter switches it off.
@@ -347,10 +351,11 @@ JobPage PostgresJobStore::List(const JobFilter& filter) {
             "IS NULL OR status = $1::text) AND ($2::text IS NULL OR name = $2::text) AND "
             "($3::text IS NULL OR sweep_id = $3::text) AND ($4::bigint IS NULL OR created_ms >= "
             "$4::bigint) AND ($5::bigint IS NULL OR created_ms < $5::bigint) AND ($6::bigint IS "
-            "NULL OR seq < $6::bigint) ORDER BY seq DESC LIMIT $7",
+            "NULL OR seq < $6::bigint) AND ($8::text IS NULL OR schedule_id = $8::text) ORDER BY "
+            "seq DESC LIMIT $7",
         filter.status ? status.c_str() : nullptr, filter.name ? name.c_str() : nullptr,
         filter.sweep_id ? sweep.c_str() : nullptr, from.get(), to.get(), before.get(),
-        filter.limit + 1);
+        filter.limit + 1, filter.schedule_id ? schedule.c_str() : nullptr);
     JobPage page;
     for (const pqxx::row& row : rows) {
       page.jobs.push_back(ReadJob(row));

@@ -17,6 +17,7 @@ extern const char* const kSqliteMigration0001;
 extern const char* const kSqliteMigration0002;
 extern const char* const kSqliteMigration0003;
 extern const char* const kSqliteMigration0004;
+extern const char* const kSqliteMigration0005;
 }  // namespace internal
 
 namespace internal {
@@ -25,7 +26,8 @@ int64_t InsertJobRow(sqlite3* db, const NewJob& job, std::string_view sweep_id) 
   Statement insert(db,
                    "INSERT INTO jobs (id, name, sweep_id, status, priority, max_attempts, "
                    "time_limit_s, idempotency_key, description, created_ms, sweep_index, "
-                   "sweep_values) VALUES (?1, ?2, ?3, 'queued', ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)");
+                   "sweep_values, schedule_id) VALUES (?1, ?2, ?3, 'queued', ?4, ?5, ?6, ?7, ?8, "
+                   "?9, ?10, ?11, ?12)");
   insert.Bind(1, job.id)
       .Bind(2, job.name)
       .BindOptionalText(3, sweep_id)
@@ -36,7 +38,7 @@ int64_t InsertJobRow(sqlite3* db, const NewJob& job, std::string_view sweep_id) 
       .Bind(8, job.description)
       .Bind(9, job.created_ms);
   if (job.sweep_index) insert.Bind(10, *job.sweep_index); else insert.BindNull(10);
-  insert.BindOptionalText(11, job.sweep_values).Run();
+  insert.BindOptionalText(11, job.sweep_values).BindOptionalText(12, job.schedule_id).Run();
   return sqlite3_last_insert_rowid(db);
 }
 
@@ -71,12 +73,14 @@ const Migration kMigrations[] = {
     {2, internal::kSqliteMigration0002},
     {3, internal::kSqliteMigration0003},
     {4, internal::kSqliteMigration0004},
+    {5, internal::kSqliteMigration0005},
 };
 
 constexpr const char* kJobColumns =
     "seq, id, name, sweep_id, status, priority, attempts, max_attempts, time_limit_s, "
     "cancel_requested, idempotency_key, description, error, created_ms, started_ms, finished_ms, "
-    "sweep_index, sweep_values, lease_owner";
+    "sweep_index, sweep_values, lease_owner, schedule_id";
+constexpr int kJobColumnCount = 20;  // the columns after these are a query's own
 
 JobRecord ReadJob(const Statement& row) {
   JobRecord job;
@@ -99,6 +103,7 @@ JobRecord ReadJob(const Statement& row) {
   if (auto index = row.OptionalInt(16)) job.sweep_index = static_cast<int>(*index);
   job.sweep_values = row.Text(17);
   job.lease_owner = row.Text(18);
+  job.schedule_id = row.Text(19);
   return job;
 }
 
@@ -321,7 +326,8 @@ JobPage SqliteJobStore::List(const JobFilter& filter) {
                            " FROM jobs WHERE (?1 IS NULL OR status = ?1) AND (?2 IS NULL OR name "
                            "= ?2) AND (?3 IS NULL OR sweep_id = ?3) AND (?4 IS NULL OR "
                            "created_ms >= ?4) AND (?5 IS NULL OR created_ms < ?5) AND (?6 IS "
-                           "NULL OR seq < ?6) ORDER BY seq DESC LIMIT ?7");
+                           "NULL OR seq < ?6) AND (?8 IS NULL OR schedule_id = ?8) ORDER BY seq "
+                           "DESC LIMIT ?7");
   if (filter.status) select.Bind(1, JobStatusName(*filter.status)); else select.BindNull(1);
   if (filter.name) select.Bind(2, *filter.name); else select.BindNull(2);
   if (filter.sweep_id) select.Bind(3, *filter.sweep_id); else select.BindNull(3);
@@ -329,10 +335,11 @@ JobPage SqliteJobStore::List(const JobFilter& filter) {
   if (filter.created_to_ms) select.Bind(5, *filter.created_to_ms); else select.BindNull(5);
   if (filter.before_seq) select.Bind(6, *filter.before_seq); else select.BindNull(6);
   select.Bind(7, filter.limit + 1);  // one more tells whether there is a next page
+  if (filter.schedule_id) select.Bind(8, *filter.schedule_id); else select.BindNull(8);
   JobPage page;
   while (select.Step()) {
     page.jobs.push_back(ReadJob(select));
-    page.jobs.back().summary = select.Text(19);
+    page.jobs.back().summary = select.Text(kJobColumnCount);
   }
   if (static_cast<int>(page.jobs.size()) > filter.limit) {
     page.jobs.pop_back();
@@ -640,8 +647,8 @@ std::vector<JobRecord> SqliteJobStore::SweepJobs(std::string_view id) {
   std::vector<JobRecord> jobs;
   while (select.Step()) {
     JobRecord job = ReadJob(select);
-    job.result_directory = select.Text(19);
-    job.summary = select.Text(20);
+    job.result_directory = select.Text(kJobColumnCount);
+    job.summary = select.Text(kJobColumnCount + 1);
     jobs.push_back(std::move(job));
   }
   return jobs;

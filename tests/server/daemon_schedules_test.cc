@@ -286,6 +286,14 @@ TEST(DaemonSchedules, TriggerPatchTrendAndDelete) {
   EXPECT_EQ(ParseBody(client->Get("/v1/sweeps/" + sweep_id))["schedule_id"], id);
   EXPECT_EQ(Runs(*client, id)[0]["status"], "succeeded") << Runs(*client, id).dump();
   EXPECT_EQ(ParseBody(client->Get("/v1/sweeps?schedule=" + id))["sweeps"].size(), 1u);
+  // Its jobs say which schedule started them, and the jobs list filters by it.
+  const nlohmann::json listed = ParseBody(client->Get("/v1/jobs?schedule=" + id));
+  ASSERT_EQ(listed["jobs"].size(), 2u) << listed.dump();
+  for (const nlohmann::json& job : listed["jobs"]) {
+    EXPECT_EQ(job["schedule_id"], id);
+    EXPECT_EQ(job["sweep_id"], sweep_id);
+    EXPECT_EQ(ParseBody(client->Get("/v1/jobs/" + job["id"].get<std::string>()))["schedule_id"], id);
+  }
   const nlohmann::json trend = ParseBody(client->Get("/v1/schedules/" + id + "/trend"));
   ASSERT_EQ(trend["runs"].size(), 1u) << trend.dump();
   EXPECT_EQ(trend["runs"][0]["rows"].size(), 2u);

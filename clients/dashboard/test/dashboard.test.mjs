@@ -411,12 +411,19 @@ async function testDashboard(daemon, server) {
   const runStatuses = await page.$$eval('[data-section="runs"] tbody tr span[data-status]', (s) => s.map((x) => x.dataset.status));
   check(runStatuses.length === 2 && runStatuses.every((x) => x === 'succeeded'), 'each run shows what became of its job: succeeded', runStatuses);
   await shot(page, '07-schedule.png');
+  // Its jobs, told apart from jobs submitted by hand: "started by schedule", and a filter.
+  await page.click('a[data-link="schedule-jobs"]');
+  await page.waitForFunction((id) => location.hash === `#/jobs?schedule=${id}`, sched.id);
+  await page.waitForSelector('table.jobs tbody tr[data-job] .started-by');
+  const scheduled = await page.$$eval('table.jobs tbody tr[data-job]', (trs) => trs.map((t) => t.querySelector('.started-by')?.textContent || ''));
+  check(scheduled.length === 4 && scheduled.every((t) => t.includes(sched.id)), 'the jobs a schedule started (2 runs x 2 jobs) say so, and only those are listed', scheduled);
 
   // The jobs list now: the submitted job with its headline DLCC; the status filter.
   await go('#/jobs');
   await page.waitForSelector(`tr[data-job="${jobId}"]`);
   const jobRowText = await page.textContent(`tr[data-job="${jobId}"]`);
   check(/succeeded/.test(jobRowText) && /\d\s*kg/.test(jobRowText), 'the jobs list shows the job with its headline DLCC', jobRowText);
+  check(!(await page.$(`tr[data-job="${jobId}"] .started-by`)), 'a job submitted by hand says no schedule started it');
   await page.selectOption('#status-filter', 'succeeded');
   await page.waitForFunction(() => location.hash === '#/jobs?status=succeeded');
   await page.waitForSelector('table.jobs tbody tr[data-status]');

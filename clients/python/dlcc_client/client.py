@@ -211,8 +211,10 @@ class Client:
         created_after: Union[str, _dt.datetime, None] = None,
         created_before: Union[str, _dt.datetime, None] = None,
         limit: Optional[int] = None,
+        schedule: Optional[JobRef] = None,
     ) -> Iterator[Dict[str, Any]]:
-        """``GET /v1/jobs``: every job matching all the filters given, newest first.
+        """``GET /v1/jobs``: every job matching all the filters given, newest first
+        (``schedule``: only the jobs that schedule started, each with its ``schedule_id``).
 
         Returns an iterator that fetches page after page (``limit`` jobs a page, the server's
         default 50 when None) following ``next_page_token``; the first page is fetched at once so
@@ -224,6 +226,7 @@ class Client:
             "status": status,
             "name": name,
             "sweep": _id(sweep) if sweep is not None else None,
+            "schedule": _id(schedule) if schedule is not None else None,
             "created_after": _timestamp(created_after),
             "created_before": _timestamp(created_before),
             "limit": limit,

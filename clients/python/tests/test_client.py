@@ -503,6 +503,9 @@ class DaemonTest(unittest.TestCase):
         self.assertEqual((run["trigger"], run["outcome"]), ("manual", "started"))
         finished = self.client.wait(run["job_id"], timeout=120)
         self.assertEqual(finished["status"], "succeeded")
+        # The job says which schedule started it, and the jobs list filters by it.
+        self.assertEqual(finished["schedule_id"], created["id"])
+        self.assertEqual([j["id"] for j in self.client.jobs(schedule=created)], [run["job_id"]])
         runs = self.client.schedule_runs(created)
         self.assertEqual(len(runs), 1)
         self.assertEqual((runs[0]["job_id"], runs[0]["status"]), (run["job_id"], "succeeded"))

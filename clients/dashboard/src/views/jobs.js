@@ -18,7 +18,12 @@ export function jobRow(job) {
     'tr',
     { dataset: { job: job.id, status: job.status } },
     h('td', statusBadge(job.status)),
-    h('td', h('a', { href: `#/jobs/${job.id}` }, job.name || h('span.muted', '(unnamed)')), job.sweep_id ? h('div.muted', 'sweep ', h('a', { href: `#/sweeps/${job.sweep_id}` }, `#${job.sweep_index ?? ''}`)) : null),
+    h(
+      'td',
+      h('a', { href: `#/jobs/${job.id}` }, job.name || h('span.muted', '(unnamed)')),
+      job.sweep_id ? h('div.muted', 'sweep ', h('a', { href: `#/sweeps/${job.sweep_id}` }, `#${job.sweep_index ?? ''}`)) : null,
+      job.schedule_id ? h('div.muted.started-by', 'started by schedule ', h('a', { href: `#/schedules/${job.schedule_id}` }, h('code', job.schedule_id))) : null,
+    ),
     h('td', timeCell(job.created_at)),
     h('td.num', runTime(job)),
     h('td.num', done ? kg(job.summary?.headline_dlcc_kg) : '—', done && job.summary?.headline ? h('div.muted', job.summary.headline) : null),
@@ -45,7 +50,7 @@ export function jobsView(view, params, { signal }) {
     'select#status-filter',
     {
       onchange: () => {
-        location.hash = `#/jobs${query({ status: select.value, sweep: params.sweep, limit: params.limit })}`;
+        location.hash = `#/jobs${query({ status: select.value, sweep: params.sweep, schedule: params.schedule, limit: params.limit })}`;
       },
     },
     h('option', { value: '' }, 'all statuses'),
@@ -55,12 +60,12 @@ export function jobsView(view, params, { signal }) {
   const stamp = h('span.muted');
   const pager = new Pager(() => refresh());
   view.append(
-    h('div.page-head', h('h1', 'Jobs'), params.sweep ? h('span', 'of sweep ', h('a', { href: `#/sweeps/${params.sweep}` }, h('code', params.sweep)), ' · ', h('a', { href: '#/jobs' }, 'all jobs')) : null, h('label', 'Status ', select), h('span.spacer'), stamp, h('a.button', { href: '#/submit' }, '+ Submit a job')),
+    h('div.page-head', h('h1', 'Jobs'), params.sweep ? h('span', 'of sweep ', h('a', { href: `#/sweeps/${params.sweep}` }, h('code', params.sweep)), ' · ', h('a', { href: '#/jobs' }, 'all jobs')) : null, params.schedule ? h('span', 'started by schedule ', h('a', { href: `#/schedules/${params.schedule}` }, h('code', params.schedule)), ' · ', h('a', { href: '#/jobs' }, 'all jobs')) : null, h('label', 'Status ', select), h('span.spacer'), stamp, h('a.button', { href: '#/submit' }, '+ Submit a job')),
     h('section.card', body, pager.el),
   );
   async function refresh() {
     try {
-      const page = await getJson(`/v1/jobs${query({ status, sweep: params.sweep, limit, page_token: pager.token })}`, { signal });
+      const page = await getJson(`/v1/jobs${query({ status, sweep: params.sweep, schedule: params.schedule, limit, page_token: pager.token })}`, { signal });
       if (signal.aborted) return;
       replace(body, jobsTable(page.jobs, status ? `No ${status} jobs.` : 'No jobs yet: submit one.'));
       pager.update(page.next_page_token, page.jobs.length);

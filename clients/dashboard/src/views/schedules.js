@@ -87,7 +87,7 @@ export function scheduleView(view, params, { signal }) {
             ['Updated', timeCell(s.updated_at)],
           ].map(([k, v]) => [h('dt', k), h('dd', v ?? '—')]),
         ),
-        s.target === 'sweep' ? h('p', h('a', { href: `#/sweeps?schedule=${s.id}` }, 'the sweeps it submitted')) : null,
+        h('p.row', s.target === 'sweep' ? h('a', { href: `#/sweeps?schedule=${s.id}` }, 'the sweeps it submitted') : null, h('a', { href: `#/jobs?schedule=${s.id}`, dataset: { link: 'schedule-jobs' } }, 'the jobs it started')),
       );
       showRuns(runs.runs);
       showTrend(trend.runs);
