@@ -1,10 +1,11 @@
 // uPlot charts: time series on a shared x (series with their own x grids are merged), x-y paths
 // with equal axis scales, and bar charts. uPlot is the global of uPlot.iife.min.js.
 
-import { h, num, extent } from './util.js';
+import { h, num, extent, dateTime } from './util.js';
 
 export const PALETTE = ['#1f6fd1', '#d1342f', '#2b9a3e', '#8a4fd1', '#e07b00', '#0f9fb5', '#b8327a', '#6b7d1a'];
 export const GREY = '#7a8190';
+export const MARKER = '#b8327a';  // the certificate's time
 
 // Every chart made, so pages can destroy them and tests can find them.
 const live = new Set();
@@ -119,8 +120,60 @@ function seriesOpts(s) {
   return out;
 }
 
+// Tick labels of a time axis (x in Unix seconds) on the 24-hour clock in local time, as the
+// tables show times (util.dateTime): "21:58" or "21:58:07", the date under the first tick of
+// each day; whole dates when the ticks are days apart.
+export function clockTicks(u, splits, axisIdx, space, incr) {
+  const p = (n) => String(n).padStart(2, '0');
+  let lastDay = null;
+  return splits.map((v) => {
+    const d = new Date(v * 1000);
+    const day = `${d.getFullYear()}-${p(d.getMonth() + 1)}-${p(d.getDate())}`;
+    const clock = incr < 60 ? `${p(d.getHours())}:${p(d.getMinutes())}:${p(d.getSeconds())}` : `${p(d.getHours())}:${p(d.getMinutes())}`;
+    const label = incr >= 86400 ? day : day !== lastDay ? `${clock}\n${day}` : clock;
+    lastDay = day;
+    return label;
+  });
+}
+
+// The legend's x entry ("time (s): 0.42") only while the cursor is over the chart; idle, every
+// legend would otherwise start with "time (s): —".
+function hideIdleX(u) {
+  const first = u.root.querySelector('.u-legend .u-series');
+  if (first) first.style.display = u.legend.idx == null ? 'none' : '';
+}
+
+// Vertical lines at given x values, each with a short label at the top (e.g. the time at which
+// the certificate says the payload is limited): opts.markers [{x, label, color}].
+function markerHook(markers) {
+  return (u) => {
+    const ctx = u.ctx;
+    const dpr = window.devicePixelRatio || 1;
+    for (const m of markers) {
+      const x = u.valToPos(m.x, 'x', true);
+      if (!Number.isFinite(x) || x < u.bbox.left - 1 || x > u.bbox.left + u.bbox.width + 1) continue;
+      ctx.save();
+      ctx.strokeStyle = m.color || MARKER;
+      ctx.fillStyle = m.color || MARKER;
+      ctx.lineWidth = 1.5 * dpr;
+      ctx.setLineDash([3 * dpr, 3 * dpr]);
+      ctx.beginPath();
+      ctx.moveTo(x, u.bbox.top);
+      ctx.lineTo(x, u.bbox.top + u.bbox.height);
+      ctx.stroke();
+      ctx.setLineDash([]);
+      ctx.font = `${11 * dpr}px system-ui, sans-serif`;
+      const w = ctx.measureText(m.label).width;
+      const right = x + 4 * dpr + w <= u.bbox.left + u.bbox.width;
+      ctx.textAlign = right ? 'left' : 'right';
+      ctx.fillText(m.label, right ? x + 4 * dpr : x - 4 * dpr, u.bbox.top + 12 * dpr);
+      ctx.restore();
+    }
+  };
+}
+
 // A line chart of several series on a common x. opts: {xLabel, yLabel, height, xValues,
-// yRange, time, bands, legend}
+// yRange, time, bands, legend, markers}
 export function lineChart(box, series, opts = {}) {
   const data = mergeSeries(series);
   const height = opts.height || 280;
@@ -134,12 +187,17 @@ export function lineChart(box, series, opts = {}) {
     legend: { live: opts.legendLive !== false },
     cursor: { drag: { x: true, y: false }, points: { size: 6 } },
     series: [
-      { label: opts.xLabel || 'x', value: opts.time ? undefined : (u, v) => (v == null ? '—' : num(v, 4)) },
+      { label: opts.xLabel || 'x', value: opts.time ? (u, v) => (v == null ? '—' : dateTime(new Date(v * 1000).toISOString())) : (u, v) => (v == null ? '—' : num(v, 4)) },
       ...series.map(seriesOpts),
     ],
+    hooks: {
+      ready: [hideIdleX],
+      setLegend: [hideIdleX],
+      ...(opts.markers?.length ? { draw: [markerHook(opts.markers)] } : {}),
+    },
     axes: [
       axis(opts.xLabel, {
-        ...(opts.time ? { values: undefined } : opts.xValues ? { values: opts.xValues, splits: opts.xSplits } : {}),
+        ...(opts.time ? { values: clockTicks, ...(opts.xAxisSize ? {} : { size: 52 }) } : opts.xValues ? { values: opts.xValues, splits: opts.xSplits } : {}),
         ...(opts.xAxisSize ? { size: opts.xAxisSize } : {}),
       }),
       axis(opts.yLabel, { size: 62 }),
@@ -148,6 +206,7 @@ export function lineChart(box, series, opts = {}) {
   };
   if (opts.xSplits && !opts.xValues) o.axes[0].splits = opts.xSplits;
   const u = new uPlot(o, data, box);
+  if (opts.markers?.length) box.dataset.markers = opts.markers.map((m) => `${m.label}@${m.x}`).join(' | ');
   return track(u, box, height);
 }
 

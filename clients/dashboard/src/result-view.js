@@ -2,7 +2,7 @@
 // the starts and every figure. Used by the dashboard's job page and by the offline report.
 
 import { h, num, kg, percent, duration, withUnit, facts, table, col, extent, isNumber } from './util.js';
-import { figure, lineChart, xyChart, barChart, integerSplits, padRange, PALETTE, GREY } from './plots.js';
+import { figure, lineChart, xyChart, barChart, integerSplits, padRange, PALETTE, GREY, MARKER } from './plots.js';
 
 // One colour per source, the same in every figure.
 export const SOURCE = {
@@ -10,6 +10,7 @@ export const SOURCE = {
   optimal: { color: '#d1342f', label: 'optimal (Euler)' },
   refined: { color: '#2b9a3e', label: 'refined (continuous)' },
   bound: { color: GREY, label: 'bound' },
+  certificate: { color: MARKER, label: 'when DLCC I is limited (the certificate)' },
 };
 
 const yes = (ok) => (ok === true ? h('span.ok', '✓ ok') : ok === false ? h('span.bad', '✗ violated') : '—');
@@ -219,6 +220,16 @@ export function renderFigures(result, ctx = {}) {
   const dof = dofOf(result);
   const groups = [];
   const pending = [];
+  // The certificate's time (what limits the payload on the given path, and when) is marked on
+  // every time plot, and named in full on the plot of the limiting quantity.
+  const lb = g.limited_by || {};
+  const limitJoint = lb.joint != null ? [...Array(dof).keys()].find((j) => jointName(result, j) === lb.joint) : undefined;
+  const limitPlot = { torque_speed: 'torque', zmp: 'zmp', jerk: 'jerk', joint_limits: 'joint-angles' }[lb.constraint];
+  const markersFor = (id, j) => {
+    if (!isNumber(lb.time_s)) return [];
+    const main = id === limitPlot && (j === undefined || limitJoint === undefined || j === limitJoint);
+    return [{ x: lb.time_s, label: main ? `DLCC I limited here: ${where(lb)}` : `DLCC I limit, t = ${num(lb.time_s, 3)} s` }];
+  };
   // Charts are made once their boxes are in the document (uPlot needs their width).
   const plot = (list, id, title, caption, make) => {
     const { fig, box } = figure(id, title, caption);
@@ -284,16 +295,16 @@ export function renderFigures(result, ctx = {}) {
     return figs;
   };
 
-  const threeWay = (key, unit, yLabel) => (box, j) => {
+  const threeWay = (id, key, unit, yLabel) => (box, j) => {
     const series = [{ label: SOURCE.given.label, x: gs.t_s, y: col(gs[key], j), color: SOURCE.given.color, width: 2 }];
     if (ot?.[key]) series.push({ label: SOURCE.optimal.label, x: ot.t_s, y: col(ot[key], j), color: SOURCE.optimal.color, width: 1.8, points: true });
     if (rt?.[key]) series.push({ label: SOURCE.refined.label, x: rt.t_s, y: col(rt[key], j), color: SOURCE.refined.color, width: 1.8, dash: [7, 5] });
-    return lineChart(box, series, { xLabel: 'time (s)', yLabel: `${yLabel} (${unit})` });
+    return lineChart(box, series, { xLabel: 'time (s)', yLabel: `${yLabel} (${unit})`, markers: markersFor(id, j) });
   };
 
   // Figs. 7 and 8.
-  if (gs.q_rad) groups.push({ title: 'Joint angles (Fig. 7)', figs: perJoint('joint-angles', 'Joint angle', null, threeWay('q_rad', 'rad', 'q')) });
-  if (gs.qd_rad_s) groups.push({ title: 'Joint velocities (Fig. 8)', figs: perJoint('joint-velocities', 'Joint velocity', null, threeWay('qd_rad_s', 'rad/s', 'q̇')) });
+  if (gs.q_rad) groups.push({ title: 'Joint angles (Fig. 7)', figs: perJoint('joint-angles', 'Joint angle', null, threeWay('joint-angles', 'q_rad', 'rad', 'q')) });
+  if (gs.qd_rad_s) groups.push({ title: 'Joint velocities (Fig. 8)', figs: perJoint('joint-velocities', 'Joint velocity', null, threeWay('joint-velocities', 'qd_rad_s', 'rad/s', 'q̇')) });
 
   // Fig. 9: ZMP with its support bounds.
   if (gs.zmp_x_m?.length) {
@@ -306,7 +317,7 @@ export function renderFigures(result, ctx = {}) {
       if (rt?.zmp_x_m) series.push({ label: SOURCE.refined.label, ...heldOver(rt, rt.zmp_x_m), color: SOURCE.refined.color, width: 1.8, stepped: true, dash: [7, 5] });
       if (gs.zmp_lower_m) series.push({ label: 'lower bound', x: gs.t_s, y: gs.zmp_lower_m, color: GREY, dash: [4, 4], width: 1.5 });
       if (gs.zmp_upper_m) series.push({ label: 'upper bound', x: gs.t_s, y: gs.zmp_upper_m, color: GREY, dash: [10, 4], width: 1.5 });
-      return lineChart(box, series, { xLabel: 'time (s)', yLabel: 'ZMP x (m)', yRange: padRange });
+      return lineChart(box, series, { xLabel: 'time (s)', yLabel: 'ZMP x (m)', yRange: padRange, markers: markersFor('zmp') });
     });
     groups.push({ title: null, figs });
   }
@@ -327,7 +338,7 @@ export function renderFigures(result, ctx = {}) {
           series.push({ label: '+jerk_max', x: t, y: [lim, lim], color: GREY, dash: [10, 4], width: 1.5 });
           series.push({ label: '−jerk_max', x: t, y: [-lim, -lim], color: GREY, dash: [4, 4], width: 1.5 });
         }
-        return lineChart(box, series, { xLabel: 'time (s)', yLabel: 'jerk (rad/s³)', yRange: padRange });
+        return lineChart(box, series, { xLabel: 'time (s)', yLabel: 'jerk (rad/s³)', yRange: padRange, markers: markersFor('jerk', j) });
       }),
     });
   }
@@ -344,7 +355,7 @@ export function renderFigures(result, ctx = {}) {
         if (gs.tau_upper_Nm) series.push({ label: 'upper bound (given)', x: gs.t_s, y: col(gs.tau_upper_Nm, j), color: GREY, dash: [10, 4], width: 1.5 });
         if (ot?.tau_lower_Nm) series.push({ label: 'lower bound (optimal)', ...heldOver(ot, col(ot.tau_lower_Nm, j)), color: '#b07a7a', dash: [2, 3], width: 1.2, stepped: true });
         if (ot?.tau_upper_Nm) series.push({ label: 'upper bound (optimal)', ...heldOver(ot, col(ot.tau_upper_Nm, j)), color: '#b07a7a', dash: [2, 3], width: 1.2, stepped: true });
-        return lineChart(box, series, { xLabel: 'time (s)', yLabel: 'torque (N m)', yRange: padRange });
+        return lineChart(box, series, { xLabel: 'time (s)', yLabel: 'torque (N m)', yRange: padRange, markers: markersFor('torque', j) });
       }),
     });
   }
@@ -359,7 +370,7 @@ export function renderFigures(result, ctx = {}) {
         series.push({ label: `${jointName(result, j)} Euler`, x: ot.t_s, y: col(ot.q_rad, j), color: c, width: 1.8, points: true });
         series.push({ label: `${jointName(result, j)} refined`, x: rt.t_s, y: col(rt.q_rad, j), color: c, width: 1.8, dash: [7, 5] });
       }
-      return lineChart(box, series, { xLabel: 'time (s)', yLabel: 'q (rad)' });
+      return lineChart(box, series, { xLabel: 'time (s)', yLabel: 'q (rad)', markers: markersFor('euler-vs-refined') });
     });
     groups.push({ title: null, figs });
   }
@@ -367,13 +378,13 @@ export function renderFigures(result, ctx = {}) {
   const sections = groups
     .filter((gr) => gr.figs.length)
     .map((gr) => h('div.plot-group', gr.title ? h('h3.group', gr.title) : null, h('div.plots', { class: gr.wide ? 'wide' : null }, gr.figs)));
-  const el = h('section.card.figures', { dataset: { section: 'figures' } }, h('h2', 'Figures'), legendKey(!!ot, !!rt), sections);
+  const el = h('section.card.figures', { dataset: { section: 'figures' } }, h('h2', 'Figures'), legendKey(!!ot, !!rt, isNumber(lb.time_s)), sections);
   return { el, draw: () => pending.splice(0).forEach((f) => f()) };
 }
 
-function legendKey(optimal, refined) {
+function legendKey(optimal, refined, certificate) {
   const item = (s, dash) => h('span.key', h('i', { style: { borderTopColor: s.color, borderTopStyle: dash ? 'dashed' : 'solid' } }), s.label);
-  return h('p.keys', item(SOURCE.given), optimal ? item(SOURCE.optimal) : null, refined ? item(SOURCE.refined, true) : null, item(SOURCE.bound, true));
+  return h('p.keys', item(SOURCE.given), optimal ? item(SOURCE.optimal) : null, refined ? item(SOURCE.refined, true) : null, item(SOURCE.bound, true), certificate ? item(SOURCE.certificate, true) : null);
 }
 
 // A start's label on two lines: "perturbed(given_path, seed 1)" -> "perturbed" / "given_path, seed 1".

@@ -304,6 +304,29 @@ async function testDashboard(daemon, server) {
   check(legend >= 6, 'Fig. 5 has a series per start plus the refinement', legend);
   const jerkLegend = await page.textContent('figure[data-plot="jerk:0"] .u-legend');
   check(jerkLegend.includes('+jerk_max') && jerkLegend.includes('−jerk_max'), 'the jerk figure has ±jerk_max', jerkLegend);
+  // The certificate's time on the plots: arm2-line's DLCC I is limited by joint2's torque-speed
+  // line at t = 0.482 s. Named in full on that joint's torque plot, a line on every time plot.
+  const markers = await page.$$eval('#result figure.plot', (fs) => fs.map((f) => [f.dataset.plot, f.querySelector('.chart')?.dataset.markers || '']));
+  const named = markers.filter(([, m]) => m.includes('DLCC I limited here'));
+  check(named.length === 1 && named[0][0] === 'torque:1' && /torque_speed.*joint2.*0\.482/.test(named[0][1]), 'the limiting torque plot names the certificate at its time', named);
+  const timePlots = markers.filter(([id]) => /^(joint-|jerk:|torque:|euler-vs-refined)/.test(id));
+  check(timePlots.length === 9 && timePlots.every(([, m]) => /@0\.48/.test(m)), 'every time plot marks the certificate\'s time', timePlots);
+  const markerPixels = await page.evaluate(() => {
+    const c = document.querySelector('figure[data-plot="torque:1"] canvas');
+    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4) if (Math.abs(d[i] - 184) < 12 && Math.abs(d[i + 1] - 50) < 12 && Math.abs(d[i + 2] - 122) < 12) n++;
+    return n;
+  });
+  check(markerPixels > 40, 'the certificate marker is drawn on the torque plot', markerPixels);
+  // Idle legends do not start with "time (s): —"; hovering a plot shows the time there.
+  const idleFirst = await page.$$eval('#result figure.plot', (fs) => fs.filter((f) => /^(joint-|jerk:|torque:)/.test(f.dataset.plot)).map((f) => f.querySelector('.u-legend .u-series')?.style.display));
+  check(idleFirst.length === 8 && idleFirst.every((d) => d === 'none'), 'idle legends leave out the x entry', idleFirst);
+  const over = await page.$('figure[data-plot="torque:1"] .u-over');
+  await over.hover();
+  const hovered = await page.$eval('figure[data-plot="torque:1"] .u-legend .u-series', (e) => [e.style.display, e.textContent]);
+  check(hovered[0] === '' && /time \(s\)\s*\d/.test(hovered[1]), 'hovering a plot shows the time under the cursor in its legend', hovered);
+  await page.mouse.move(0, 0);
   // Every download answers.
   const downloads = await page.$$eval('[data-section="downloads"] a[data-download]', (as) => as.map((a) => a.getAttribute('href')));
   check(downloads.length >= 6, 'downloads: archive, result.json, job.json and the CSVs', downloads);
@@ -357,7 +380,8 @@ async function testDashboard(daemon, server) {
   const sweepRes = await fetch(`${daemon}/v1/sweeps`, {
     method: 'POST',
     headers: { 'Content-Type': 'application/json' },
-    body: JSON.stringify({ schema: 'dlcc.sweep/1', name: 'duration sweep', template, parameters: [{ pointer: '/task/duration_s', values: [1.0, 1.5] }] }),
+    // Two starts each (no cross-check or refinement, to stay quick), so rows have an agreement.
+    body: JSON.stringify({ schema: 'dlcc.sweep/1', name: 'duration sweep', template: { ...template, solver: { starts: [{ type: 'given_path' }, { type: 'joint_line' }], ipopt_crosscheck: false }, refine: { enabled: false } }, parameters: [{ pointer: '/task/duration_s', values: [1.0, 1.5] }] }),
   });
   const sweep = await sweepRes.json();
   check(sweepRes.status === 201, 'the sweep is accepted', sweep);
@@ -370,6 +394,12 @@ async function testDashboard(daemon, server) {
   check(rows.length === 2, 'the sweep summary has 2 rows', rows);
   check(rows.every((r) => r.includes('succeeded') && r.some((c) => /\d\s*kg$/.test(c))), 'each row succeeded with a DLCC', rows);
   check(rows[0]?.includes('1') && rows[1]?.includes('1.5'), 'the rows carry the swept durations', rows);
+  // The whole table, agreement column included, fits the page: nothing is cut off.
+  const fit = await page.$eval('[data-section="sweep-summary"] .table-wrap', (w) => {
+    const cell = w.querySelector('td.agreement');
+    return { scroll: w.scrollWidth, client: w.clientWidth, cellRight: cell.getBoundingClientRect().right, wrapRight: w.getBoundingClientRect().right, text: cell.textContent };
+  });
+  check(fit.scroll <= fit.client + 1 && fit.cellRight <= fit.wrapRight + 1 && fit.text.length > 10, 'the sweep summary fits, its agreement column in view', fit);
   const counts = await page.textContent('[data-count="succeeded"]');
   check(counts.includes('2'), 'the sweep counts 2 succeeded', counts);
   await checkPlots(page, ['sweep:/task/duration_s'], 'sweep page');
@@ -654,6 +684,18 @@ async function testUnverified(daemon, server) {
   check(!body.includes('✓ verified') && body.includes('⚠ not verified'), 'unverified report: a warning, no ✓ verified', body.match(/.{0,60}verified.{0,60}/)?.[0]);
 }
 
+// The time axis's tick labels: the 24-hour clock, as the tables show times (not "9:58pm").
+async function testClockTicks() {
+  const { clockTicks } = await import('../src/plots.js');
+  const at = (h, m, s = 0) => new Date(2026, 11, 24, h, m, s).getTime() / 1000;
+  const hours = clockTicks(null, [at(21, 58), at(22, 58), at(23, 58)], 0, 50, 3600);
+  check(JSON.stringify(hours) === JSON.stringify(['21:58\n2026-12-24', '22:58', '23:58']), 'time ticks: hours on the 24-hour clock, the date under the first', hours);
+  const seconds = clockTicks(null, [at(21, 58, 0), at(21, 58, 30)], 0, 50, 30);
+  check(JSON.stringify(seconds) === JSON.stringify(['21:58:00\n2026-12-24', '21:58:30']), 'time ticks: seconds when they are seconds apart', seconds);
+  const days = clockTicks(null, [at(0, 0), at(24, 0)], 0, 50, 86400);
+  check(JSON.stringify(days) === JSON.stringify(['2026-12-24', '2026-12-25']), 'time ticks: dates when days apart', days);
+}
+
 async function main() {
   const binary = process.argv[2];
   if (!binary || !existsSync(binary)) {
@@ -670,6 +712,7 @@ async function main() {
     const path = join(dist, name);
     check(existsSync(path) && readFileSync(path, 'utf8') === text, `${path} is up to date (node build.mjs)`);
   }
+  await testClockTicks();
   const daemon = await startDaemon(resolve(binary));
   const server = await pageServer(daemon.base);
   const how = !server.proxied ? 'served by dlccd' : server.served === 'stale' ? 'test proxy: dlccd serves an older build' : process.env.DLCC_TEST_PROXY ? 'test proxy (DLCC_TEST_PROXY)' : 'test proxy: dlccd does not serve / yet';

@@ -122,7 +122,7 @@ export function sweepView(view, params, { signal }) {
         h('td.num', kg(r.dlcc_optimal_kg)),
         h('td.num', kg(r.dlcc_refined_kg)),
         h('td.num', h('strong', kg(r.headline_dlcc_kg)), r.headline_kind ? h('div.muted', r.headline_kind.replace('_', ' ')) : null, r.refined_verified === false ? h('div.bad', '⚠ refined not verified') : null),
-        h('td', r.agreement || '—'),
+        h('td.agreement', r.agreement || '—'),
         h('td.num', duration(r.run_s)),
         h('td', r.error_code || ''),
       ),
