@@ -531,7 +531,7 @@ void AddRemoteCommands(CLI::App& app, RemoteOptions& options, std::function<int(
   sweep_cancel->callback([=] { *run = [=] { Remote r = remote(); return SimplePost(r, "/v1/sweeps/" + *id + "/cancel", {200, 202}); }; });
 
   // Schedules.
-  auto* schedule = app.add_subcommand("schedule", "Schedules: add, list, pause, resume, trigger, runs, rm");
+  auto* schedule = app.add_subcommand("schedule", "Schedules: add, list, pause, resume, trigger, runs, trend, rm");
   schedule->require_subcommand(1);
   auto* add = schedule->add_subcommand("add", "Add a schedule (JSON file, dlcc.schedule/1); prints its id");
   add->add_option("schedule", *file, "schedule description")->required();
@@ -594,6 +594,31 @@ void AddRemoteCommands(CLI::App& app, RemoteOptions& options, std::function<int(
                   << std::setw(11) << (item["status"].is_string() ? item["status"].get<std::string>() : "-")
                   << (item["sweep_id"].is_string() ? item["sweep_id"].get<std::string>()
                       : item["job_id"].is_string() ? item["job_id"].get<std::string>() : "") << "\n";
+      }
+      return kOk;
+    };
+  });
+  auto* trend = schedule->add_subcommand("trend", "A schedule's runs, oldest first, with the smallest, mean and largest headline DLCC of each run's jobs");
+  trend->add_option("id", *id, "schedule id")->required();
+  trend->callback([=] {
+    *run = [=] {
+      Remote r = remote();
+      int code = kOk;
+      std::optional<Json> answer = r.GetJson("/v1/schedules/" + *id + "/trend", &code);
+      if (!answer) return code;
+      if ((*answer)["runs"].empty()) {
+        std::cout << "no runs yet: nothing to show a trend of (`dlcc schedule trigger " << *id << "` runs it now)\n";
+        return kOk;
+      }
+      std::cout << std::left << std::setw(26) << "FIRED" << std::setw(9) << "TRIGGER" << std::setw(12) << "STATUS"
+                << std::setw(6) << "JOBS" << std::setw(12) << "MIN kg" << std::setw(12) << "MEAN kg" << "MAX kg\n";
+      for (const auto& item : (*answer)["runs"]) {
+        const Json& headline = item["headline"];
+        std::cout << std::setw(26) << item.value("fired_at", "") << std::setw(9) << item.value("trigger", "")
+                  << std::setw(12) << (item["status"].is_string() ? item["status"].get<std::string>() : item.value("outcome", ""))
+                  << std::setw(6) << item["rows"].size() << std::setw(12) << Number(headline.value("min_kg", Json()))
+                  << std::setw(12) << Number(headline.value("mean_kg", Json())) << Number(headline.value("max_kg", Json()))
+                  << "\n";
       }
       return kOk;
     };
