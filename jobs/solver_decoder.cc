@@ -83,6 +83,7 @@ void ReadSolver(const Json& value, const JobLimits& limits, Job* job, Problems* 
   }
   if (auto v = s.Integer("threads", false, 1, 64)) job->threads = *v;
   if (auto v = s.Bool("ipopt_crosscheck", false)) job->optimal.ipopt_crosscheck = *v;
+  if (auto v = s.Bool("ipopt_seeded_start", false)) job->optimal.ipopt_seeded_start = *v;
   if (auto v = s.Number("agreement_tolerance", false, Bound{0.0, true}, Bound{0.5})) {
     job->optimal.agreement_tolerance = *v;
   }

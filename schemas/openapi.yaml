@@ -2763,8 +2763,10 @@ components:
           description: |
             `queued` (about to start), `given_path` (DLCC on the given path), `starts` (the ILP
             from each start), `verification` (integrating the optimum), `refinement` (the ILP on
-            the continuous model), `crosscheck` (Ipopt); after it stopped, the final status
-            `succeeded`, `failed` or `cancelled`.
+            the continuous model), `crosscheck` (Ipopt), `seeded_start` (one more ILP start from
+            Ipopt's cold optimum when that beat every start; verification, refinement and
+            crosscheck follow again if it became the best), `mesh_study`; after it stopped, the
+            final status `succeeded`, `failed` or `cancelled`.
           type: string
           enum:
             - queued

@@ -141,19 +141,28 @@ TEST(StudySummary, AnUnverifiedRefinedOptimumIsNeverTheHeadline) {
   EXPECT_STREQ(engine::RefinedStatus(*study.refined), "iteration_limit");
 }
 
-// A cross-check that beats every start is not agreement. biped10's line at m = 20 without ZMP
-// rows, in 0.75 of the example's duration (a case of the robustness corpus): the four starts
-// converge and agree on 4.0738 kg, and Ipopt cold, from the given path, reaches 4.2023 kg on the
-// same grid (measured 2026-12-20). The summary must say the starts found a local optimum; on
-// arm2's line, where Ipopt agrees, it must not.
-TEST(StudySummary, AnIpoptOptimumAboveTheStartsIsReportedAsABetterOptimum) {
+// A corpus case where the four default starts agree on a local optimum (4.0738 kg) and Ipopt
+// cold finds a better one (4.2023 kg): biped10's line at 20 set points without ZMP rows or jerk
+// limit, in 0.75 of its duration, on GLPK.
+jobs::Job BipedLineWhereTheStartsMissTheBestOptimum() {
   jobs::Job job = Load("biped10-line.json");
   job.optimal.intervals = 20;
   job.constraints.zmp = false;
   job.constraints.jerk_max_rad_s3.reset();
   job.task.duration_s *= 0.75;
   job.optimal.ilp.lp = engine::LpBackend::kGlpk;
+  return job;
+}
+
+// A cross-check that beats every start is not agreement. biped10's line at m = 20 without ZMP
+// rows, in 0.75 of the example's duration (a case of the robustness corpus): the four starts
+// converge and agree on 4.0738 kg, and Ipopt cold, from the given path, reaches 4.2023 kg on the
+// same grid (measured 2026-12-20). The summary must say the starts found a local optimum; on
+// arm2's line, where Ipopt agrees, it must not.
+TEST(StudySummary, AnIpoptOptimumAboveTheStartsIsReportedAsABetterOptimum) {
+  jobs::Job job = BipedLineWhereTheStartsMissTheBestOptimum();
   job.optimal.verify = job.optimal.refine = false;
+  job.optimal.ipopt_seeded_start = false;  // what the default starts alone find (the seeded start: below)
   const engine::GivenPathResult given = engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
   const engine::OptimalStudyResult study = engine::RunOptimalStudy(job.model, job.task, job.constraints, job.optimal,
                                                                    given.dlcc_kg, engine::ThreadExecutor(2));
@@ -177,6 +186,47 @@ TEST(StudySummary, AnIpoptOptimumAboveTheStartsIsReportedAsABetterOptimum) {
   ASSERT_TRUE(agreed.ipopt && agreed.ipopt->cold.converged);
   EXPECT_FALSE(none.better_optimum_kg) << none.text;
   EXPECT_EQ(none.text.find("local optimum"), std::string::npos) << none.text;
+}
+
+// The same task with the default ipopt_seeded_start: the cold cross-check's better optimum
+// (4.2023 kg against the default starts' 4.0738, measured 2026-12-24) seeds a fifth start, which
+// the ILP takes to the same payload with a first-order certificate; it becomes the best, the
+// verification, the refinement and the warm cross-check run again from it, the verdict says so,
+// and the summary no longer reports a better optimum than the ILP's.
+TEST(StudySummary, ACrossCheckThatBeatsTheStartsSeedsOneMoreStart) {
+  jobs::Job job = BipedLineWhereTheStartsMissTheBestOptimum();
+  ASSERT_TRUE(job.optimal.ipopt_seeded_start);
+  const engine::GivenPathResult given = engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
+  const engine::OptimalStudyResult study = engine::RunOptimalStudy(job.model, job.task, job.constraints, job.optimal,
+                                                                   given.dlcc_kg, engine::ThreadExecutor(2));
+  ASSERT_EQ(study.starts.size(), job.optimal.starts.size() + 1) << study.agreement.verdict;
+  const engine::StartOutcome& seeded = study.starts.back();
+  EXPECT_EQ(seeded.spec.kind, engine::StartKind::kIpoptCold);
+  EXPECT_EQ(seeded.spec.label, "seeded from ipopt_cold");
+  ASSERT_EQ(seeded.result.status, engine::IlpStatus::kConverged) << seeded.result.explanation;
+  EXPECT_LE(seeded.result.kkt_residual, job.optimal.ilp.kkt_tolerance);
+  ASSERT_TRUE(study.ipopt && study.ipopt->cold.converged);
+  EXPECT_NEAR(seeded.result.trajectory.m_l, study.ipopt->cold.dlcc_kg, 1e-6 * study.ipopt->cold.dlcc_kg);
+  EXPECT_EQ(study.best, static_cast<int>(study.starts.size()) - 1);
+  for (size_t k = 0; k + 1 < study.starts.size(); ++k) {
+    const engine::IlpResult& r = study.starts[k].result;
+    if (r.status == engine::IlpStatus::kConverged) EXPECT_LT(r.trajectory.m_l, seeded.result.trajectory.m_l * (1 - 1e-3));
+  }
+  EXPECT_NE(study.agreement.verdict.find("so a start was seeded from it: it converged to"), std::string::npos)
+      << study.agreement.verdict;
+  // The later stages ran on the seeded optimum.
+  ASSERT_TRUE(study.verification && study.refined);
+  EXPECT_EQ(study.verification->final_state_error,
+            engine::VerifyTrajectory(job.model, job.constraints, seeded.result.trajectory,
+                                     [&] {
+                                       engine::VerifyOptions v = job.optimal.verify_options;
+                                       v.tolerance = job.optimal.refine_tolerance;
+                                       return v;
+                                     }())
+                .final_state_error);
+  EXPECT_LT(study.ipopt->warm_relative_difference, 1e-6);
+  const engine::StudySummary s = engine::Summarize(job.model, given, &study);
+  EXPECT_FALSE(s.better_optimum_kg) << s.text;
 }
 
 TEST(MeshStudy, ConvergesWithTheMeshAndReproducesTheStudy) {

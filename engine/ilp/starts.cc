@@ -19,6 +19,11 @@ std::optional<PathFailure> Nodes(const Model& model, const Task& task, const Sta
     *nodes = std::move(along);
     return std::nullopt;
   }
+  if (kind == StartKind::kIpoptCold) {
+    PathFailure failure;
+    failure.message = "a start from the Ipopt cross-check's optimum is made by the study, not sampled";
+    return failure;
+  }
   if (kind == StartKind::kExplicit) {
     constexpr double kEndTolerance_rad = 1e-6;
     const auto& samples = spec.samples_rad;
@@ -71,6 +76,8 @@ const char* ToString(StartKind kind) {
       return "perturbed";
     case StartKind::kExplicit:
       return "explicit";
+    case StartKind::kIpoptCold:
+      return "ipopt_cold";
   }
   return "?";
 }

@@ -15,7 +15,9 @@
 
 namespace dlcc::engine {
 
-enum class StartKind { kGivenPath, kJointLine, kPerturbed, kExplicit };
+// kIpoptCold: a start the study adds from the Ipopt cross-check's cold optimum when that beats
+// every start (optimal_study.h); it is not built by MakeStart, and a job cannot ask for it.
+enum class StartKind { kGivenPath, kJointLine, kPerturbed, kExplicit, kIpoptCold };
 const char* ToString(StartKind kind);
 
 struct StartSpec {

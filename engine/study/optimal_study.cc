@@ -129,6 +129,8 @@ const char* StudyPhaseName(StudyPhase phase) {
       return "crosscheck";
     case StudyPhase::kMeshStudy:
       return "mesh_study";
+    case StudyPhase::kSeededStart:
+      return "seeded_start";
   }
   return "unknown";
 }
@@ -244,17 +246,21 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
   // The best start: the first converged one within 1e-9 of the largest payload, so that starts
   // agreeing to rounding are not ranked by their last bits (at a degenerate optimum, such as the
   // static bound, their trajectories differ, and the refinement starts from the one picked).
-  double largest = -std::numeric_limits<double>::infinity();
-  for (const StartOutcome& s : study.starts) {
-    if (!s.error && s.result.status == IlpStatus::kConverged) largest = std::max(largest, s.result.trajectory.m_l);
-  }
-  for (size_t k = 0; k < study.starts.size() && study.best < 0; ++k) {
-    const StartOutcome& s = study.starts[k];
-    if (s.error || s.result.status != IlpStatus::kConverged) continue;
-    if (s.result.trajectory.m_l >= largest - 1e-9 * std::max(1.0, std::abs(largest))) study.best = static_cast<int>(k);
-  }
-  study.agreement = Compare(study.starts, study.best, options.agreement_tolerance);
-  if (options.verify && study.best >= 0 && !stop.stop_requested()) {
+  auto pick_best = [&] {
+    double largest = -std::numeric_limits<double>::infinity();
+    for (const StartOutcome& s : study.starts) {
+      if (!s.error && s.result.status == IlpStatus::kConverged) largest = std::max(largest, s.result.trajectory.m_l);
+    }
+    study.best = -1;
+    for (size_t k = 0; k < study.starts.size() && study.best < 0; ++k) {
+      const StartOutcome& s = study.starts[k];
+      if (s.error || s.result.status != IlpStatus::kConverged) continue;
+      if (s.result.trajectory.m_l >= largest - 1e-9 * std::max(1.0, std::abs(largest))) study.best = static_cast<int>(k);
+    }
+    study.agreement = Compare(study.starts, study.best, options.agreement_tolerance);
+  };
+  pick_best();
+  auto verify_best = [&] {
     enter(StudyPhase::kVerification);
     // "Verified" means within the refinement's tolerance, for the Euler optimum as for the
     // refined one.
@@ -263,9 +269,9 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     const Clock::time_point began = Clock::now();
     study.verification = VerifyTrajectory(model, constraints,
                                           study.starts[study.best].result.trajectory, verify);
-    study.timings.verification_s = seconds_since(began);
-  }
-  if (options.refine && study.best >= 0 && !stop.stop_requested()) {
+    study.timings.verification_s += seconds_since(began);
+  };
+  auto refine_best = [&] {
     enter(StudyPhase::kRefinement);
     IlpProgress forward;
     if (observer.iteration) {
@@ -321,18 +327,44 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
       }
     }
     refined.time_s = seconds_since(began);
-    study.timings.refinement_s = refined.time_s;
+    study.timings.refinement_s += refined.time_s;
     study.refined = std::move(refined);
-  }
+  };
+  if (options.verify && study.best >= 0 && !stop.stop_requested()) verify_best();
+  if (options.refine && study.best >= 0 && !stop.stop_requested()) refine_best();
+  // Ipopt from each of `from`, here or through the backend, with each solve's wall time.
+  auto solve_ipopt = [&](const std::vector<DiscreteTrajectory>& from, std::vector<IpoptResult>* solved,
+                         std::vector<double>* wall_s) {
+    if (backends.crosscheck) {
+      const Clock::time_point began = Clock::now();
+      std::vector<RemoteSolve> remote = backends.crosscheck(from, stop);
+      const double total = seconds_since(began);
+      remote.resize(from.size());
+      for (const RemoteSolve& r : remote) {
+        solved->push_back(r.result);
+        wall_s->push_back(r.wall_s);
+      }
+      // The first solve carries what the remote side took to start.
+      double later = 0.0;
+      for (size_t k = 1; k < wall_s->size(); ++k) later += (*wall_s)[k];
+      wall_s->front() = std::max(0.0, total - later);
+    } else {
+      for (const DiscreteTrajectory& start : from) {
+        const Clock::time_point began = Clock::now();
+        solved->push_back(SolveWithIpopt(model, constraints, ilp, start, options.ipopt, stop));
+        wall_s->push_back(seconds_since(began));
+      }
+    }
+  };
+  auto relative = [&study](const IpoptResult& r) {
+    const double best = study.agreement.best_kg;
+    return std::abs(r.dlcc_kg - best) / std::max(1e-12, std::abs(best));
+  };
   if (options.ipopt_crosscheck && study.best >= 0 && !stop.stop_requested()) {
     // In this process Ipopt serialises itself (one process-wide lock); a remote cross-check (a
     // child process per study) does not wait for other studies' solves.
     enter(StudyPhase::kCrosscheck);
     IpoptCrosscheck check;
-    const double best = study.agreement.best_kg;
-    auto relative = [best](const IpoptResult& r) {
-      return std::abs(r.dlcc_kg - best) / std::max(1e-12, std::abs(best));
-    };
     // Cold from the first start's initial trajectory (when it can be built), warm from the best
     // start's optimum.
     std::vector<DiscreteTrajectory> from(1);
@@ -341,26 +373,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     from.push_back(study.starts[study.best].result.trajectory);
     std::vector<IpoptResult> solved;
     std::vector<double> wall_s;
-    if (backends.crosscheck) {
-      const Clock::time_point began = Clock::now();
-      std::vector<RemoteSolve> remote = backends.crosscheck(from, stop);
-      const double total = seconds_since(began);
-      remote.resize(from.size());
-      for (const RemoteSolve& r : remote) {
-        solved.push_back(r.result);
-        wall_s.push_back(r.wall_s);
-      }
-      // The first solve carries what the remote side took to start.
-      double later = 0.0;
-      for (size_t k = 1; k < wall_s.size(); ++k) later += wall_s[k];
-      wall_s.front() = std::max(0.0, total - later);
-    } else {
-      for (const DiscreteTrajectory& start : from) {
-        const Clock::time_point began = Clock::now();
-        solved.push_back(SolveWithIpopt(model, constraints, ilp, start, options.ipopt, stop));
-        wall_s.push_back(seconds_since(began));
-      }
-    }
+    solve_ipopt(from, &solved, &wall_s);
     if (cold) {
       check.cold = solved.front();
       check.cold_relative_difference = relative(check.cold);
@@ -373,11 +386,66 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     study.timings.crosscheck_warm_s = wall_s.back();
     study.ipopt = std::move(check);
   }
+  // A cold cross-check that beats every start by more than the agreement tolerance found an
+  // optimum the starts missed: one more ILP start from Ipopt's optimum, so that the ILP reaches
+  // it too and certifies it (its KKT residual), and the verification, the refinement and the
+  // warm cross-check then run on the new best.
+  if (options.ipopt_seeded_start && study.ipopt && study.ipopt->cold.converged && !stop.stop_requested() &&
+      study.ipopt->cold.dlcc_kg > study.agreement.best_kg * (1.0 + options.agreement_tolerance)) {
+    enter(StudyPhase::kSeededStart);
+    const double cold_kg = study.ipopt->cold.dlcc_kg, before_kg = study.agreement.best_kg;
+    const int defaults = static_cast<int>(study.starts.size());
+    const Clock::time_point began = Clock::now();
+    StartOutcome seeded;
+    seeded.spec.kind = StartKind::kIpoptCold;
+    seeded.spec.label = "seeded from ipopt_cold";
+    seeded.result = SolveIlp(model, constraints, ilp, study.ipopt->cold.trajectory, stop, {});
+    const IlpResult& got = seeded.result;
+    study.starts.push_back(std::move(seeded));
+    study.timings.starts_s += seconds_since(began);
+    pick_best();
+    std::ostringstream said;
+    said << " The Ipopt cross-check's cold start reached " << Kg(cold_kg) << ", above every start's "
+         << Kg(before_kg) << ", so a start was seeded from it: ";
+    if (study.best == defaults) {
+      said << "it converged to " << Kg(got.trajectory.m_l) << " in " << got.iterations
+           << " LPs (KKT residual " << got.kkt_residual << "), now the best; the other starts stopped at a "
+           << "local optimum.";
+    } else {
+      said << "it ended " << ToString(got.status) << " (" << got.explanation << "), so the best stays "
+           << Kg(study.agreement.best_kg) << ".";
+    }
+    study.agreement.verdict += said.str();
+    if (study.best == defaults) {
+      if (options.verify) verify_best();
+      if (options.refine && !stop.stop_requested()) refine_best();
+      if (!stop.stop_requested()) {
+        enter(StudyPhase::kCrosscheck);
+        std::vector<IpoptResult> solved;
+        std::vector<double> wall_s;
+        solve_ipopt({study.starts[study.best].result.trajectory}, &solved, &wall_s);
+        study.ipopt->warm = solved.back();
+        study.timings.crosscheck_warm_s += wall_s.back();
+      }
+      study.ipopt->warm_relative_difference = relative(study.ipopt->warm);
+      study.ipopt->cold_relative_difference = relative(study.ipopt->cold);
+    }
+  }
   if (!options.mesh_study.empty() && study.refined && !stop.stop_requested()) {
     enter(StudyPhase::kMeshStudy);
     // Each mesh: the best start alone, its Euler optimum verified and refined, no cross-check.
     OptimalStudyOptions mesh = options;
-    mesh.starts = {options.starts[study.best]};
+    // (the best of the job's own starts: a start seeded from the cross-check has no spec to re-sample)
+    int own_best = study.best;
+    if (own_best >= static_cast<int>(options.starts.size())) {
+      own_best = 0;
+      for (size_t k = 0; k < options.starts.size(); ++k) {
+        const StartOutcome& s = study.starts[k];
+        if (!s.error && s.result.status == IlpStatus::kConverged &&
+            s.result.trajectory.m_l > study.starts[own_best].result.trajectory.m_l) own_best = static_cast<int>(k);
+      }
+    }
+    mesh.starts = {options.starts[own_best]};
     mesh.ipopt_crosscheck = false;
     mesh.verify = true;
     mesh.refine = true;

@@ -30,6 +30,9 @@ struct OptimalStudyOptions {
   bool static_bound = true;                    // m_l <= the static capacity at both ends (Eq. 34)
   double agreement_tolerance = 1e-3;           // relative difference of m_l to the best
   bool ipopt_crosscheck = true;                // solve the same NLP with Ipopt, cold and warm
+  // When the cold cross-check beats every start by more than agreement_tolerance: one more start
+  // from its optimum ("seeded from ipopt_cold"), and the later stages on it if it is the best.
+  bool ipopt_seeded_start = true;
   IpoptOptions ipopt;
   bool verify = true;                          // integrate the best optimum in continuous time
   // Tight by default: the refined optimum's final-state error is then far below 1e-6.
@@ -140,7 +143,10 @@ struct OptimalStudyResult {
 };
 
 // The stages of a study, in the order they run (stages not asked for are skipped).
-enum class StudyPhase { kStarts, kVerification, kRefinement, kCrosscheck, kMeshStudy };
+// kSeededStart (between the cross-check and the mesh study): one more start, from the cold
+// cross-check's optimum, when that beats every start; the verification, the refinement and the
+// warm cross-check then run again on it if it becomes the best.
+enum class StudyPhase { kStarts, kVerification, kRefinement, kCrosscheck, kMeshStudy, kSeededStart };
 const char* StudyPhaseName(StudyPhase phase);  // "starts", "verification", ...
 
 // Live progress, for a daemon to show. Callbacks may come from several threads at once (the
