@@ -1,4 +1,5 @@
 #include "jobs/store/postgres_job_store.h"
+#include "jobs/store/submission_rule.h"
 
 #include <pqxx/pqxx>
 
@@ -299,21 +300,12 @@ void PostgresJobStore::Migrate() {
 InsertOutcome PostgresJobStore::Insert(const NewJob& job, int64_t max_queued) {
   return Transact([&](pqxx::work& tx) {
     InsertOutcome outcome;
-    if (!job.idempotency_key.empty()) {
-      if (auto existing = SelectJob(tx, "idempotency_key = $1", job.idempotency_key)) {
-        outcome.kind = existing->description == job.description ? InsertOutcome::Kind::kExisting
-                                                                 : InsertOutcome::Kind::kConflict;
-        outcome.job = std::move(*existing);
-        return outcome;
-      }
-    }
-    if (QueuedCount(tx) >= max_queued) {
-      outcome.kind = InsertOutcome::Kind::kQueueFull;
-      return outcome;
-    }
-    const int64_t seq = InsertJobRow(tx, job, job.sweep_id);
-    outcome.kind = InsertOutcome::Kind::kCreated;
-    outcome.job = NewJobRecord(job, seq, job.sweep_id);
+    outcome.kind = store_internal::ApplySubmissionRule<JobRecord>(
+        job.idempotency_key, job.description, 1, max_queued,
+        {[&] { return SelectJob(tx, "idempotency_key = $1", job.idempotency_key); },
+         [&] { return QueuedCount(tx); },
+         [&] { return NewJobRecord(job, InsertJobRow(tx, job, job.sweep_id), job.sweep_id); }},
+        &outcome.job);
     return outcome;
   });
 }
@@ -567,28 +559,25 @@ InsertSweepOutcome PostgresJobStore::InsertSweep(const NewSweep& sweep,
                                                  int64_t max_queued) {
   return Transact([&](pqxx::work& tx) {
     InsertSweepOutcome outcome;
-    if (!sweep.idempotency_key.empty()) {
+    const auto stored_under_key = [&]() -> std::optional<SweepRecord> {
       const pqxx::result existing = tx.exec_params(
           std::string("SELECT ") + kSweepColumns + " FROM sweeps WHERE idempotency_key = $1",
           sweep.idempotency_key);
-      if (!existing.empty()) {
-        outcome.sweep = ReadSweep(existing[0]);
-        outcome.kind = outcome.sweep.description == sweep.description
-                           ? InsertOutcome::Kind::kExisting
-                           : InsertOutcome::Kind::kConflict;
-        AddSweepCounts(tx, &outcome.sweep);
-        return outcome;
-      }
-    }
-    if (QueuedCount(tx) + static_cast<int64_t>(jobs.size()) > max_queued) {
-      outcome.kind = InsertOutcome::Kind::kQueueFull;
-      return outcome;
-    }
-    const int64_t seq = InsertSweepRow(tx, sweep, static_cast<int64_t>(jobs.size()));
-    for (const NewJob& job : jobs) InsertJobRow(tx, job, sweep.id);
-    outcome.kind = InsertOutcome::Kind::kCreated;
-    outcome.sweep = NewSweepRecord(sweep, seq, static_cast<int>(jobs.size()));
-    AddSweepCounts(tx, &outcome.sweep);
+      if (existing.empty()) return std::nullopt;
+      SweepRecord record = ReadSweep(existing[0]);
+      AddSweepCounts(tx, &record);
+      return record;
+    };
+    const auto insert = [&] {
+      const int64_t seq = InsertSweepRow(tx, sweep, static_cast<int64_t>(jobs.size()));
+      for (const NewJob& job : jobs) InsertJobRow(tx, job, sweep.id);
+      SweepRecord record = NewSweepRecord(sweep, seq, static_cast<int>(jobs.size()));
+      AddSweepCounts(tx, &record);
+      return record;
+    };
+    outcome.kind = store_internal::ApplySubmissionRule<SweepRecord>(
+        sweep.idempotency_key, sweep.description, static_cast<int64_t>(jobs.size()), max_queued,
+        {stored_under_key, [&] { return QueuedCount(tx); }, insert}, &outcome.sweep);
     return outcome;
   });
 }
@@ -674,23 +663,23 @@ std::optional<std::vector<std::string>> PostgresJobStore::CancelSweep(std::strin
 InsertOutcome::Kind PostgresJobStore::InsertSchedule(const ScheduleRecord& schedule,
                                                      ScheduleRecord* stored) {
   return Transact([&](pqxx::work& tx) {
-    if (!schedule.idempotency_key.empty()) {
-      if (auto existing = SelectSchedule(tx, "idempotency_key = $1", schedule.idempotency_key)) {
-        *stored = *existing;
-        return existing->description == schedule.description ? InsertOutcome::Kind::kExisting
-                                                               : InsertOutcome::Kind::kConflict;
-      }
-    }
-    *stored = schedule;
-    stored->seq =
-        tx.exec_params1("INSERT INTO schedules (id, name, description, paused, baseline_ms, "
+    const auto insert = [&] {
+      ScheduleRecord record = schedule;
+      record.seq =
+          tx.exec_params1("INSERT INTO schedules (id, name, description, paused, baseline_ms, "
                         "idempotency_key, created_ms, updated_ms) VALUES ($1, $2, $3, $4, $5, $6, "
                         "$7, $7) RETURNING seq",
                         schedule.id, schedule.name, schedule.description, schedule.paused,
                         schedule.baseline_ms, OrNull(schedule.idempotency_key), schedule.created_ms)[0]
-            .as<int64_t>();
-    stored->updated_ms = schedule.created_ms;
-    return InsertOutcome::Kind::kCreated;
+              .as<int64_t>();
+      record.updated_ms = schedule.created_ms;
+      return record;
+    };
+    // A schedule queues no job when stored: no queue limit.
+    return store_internal::ApplySubmissionRule<ScheduleRecord>(
+        schedule.idempotency_key, schedule.description, 0, 0,
+        {[&] { return SelectSchedule(tx, "idempotency_key = $1", schedule.idempotency_key); }, {}, insert},
+        stored);
   });
 }
 

@@ -1,4 +1,5 @@
 #include "jobs/store/sqlite_job_store.h"
+#include "jobs/store/submission_rule.h"
 
 #include <sqlite3.h>
 
@@ -274,22 +275,13 @@ InsertOutcome SqliteJobStore::Insert(const NewJob& job, int64_t max_queued) {
   sqlite3* db = lease.db();
   WriteTransaction transaction(db, write_mutex_);
   InsertOutcome outcome;
-  if (!job.idempotency_key.empty()) {
-    if (auto existing = SelectJob(db, "idempotency_key = ?1", job.idempotency_key)) {
-      outcome.kind = existing->description == job.description ? InsertOutcome::Kind::kExisting
-                                                               : InsertOutcome::Kind::kConflict;
-      outcome.job = std::move(*existing);
-      return outcome;
-    }
-  }
-  if (QueuedCount(db) >= max_queued) {
-    outcome.kind = InsertOutcome::Kind::kQueueFull;
-    return outcome;
-  }
-  const int64_t seq = InsertJobRow(db, job, job.sweep_id);
-  transaction.Commit();
-  outcome.kind = InsertOutcome::Kind::kCreated;
-  outcome.job = NewJobRecord(job, seq, job.sweep_id);
+  outcome.kind = store_internal::ApplySubmissionRule<JobRecord>(
+      job.idempotency_key, job.description, 1, max_queued,
+      {[&] { return SelectJob(db, "idempotency_key = ?1", job.idempotency_key); },
+       [&] { return QueuedCount(db); },
+       [&] { return NewJobRecord(job, InsertJobRow(db, job, job.sweep_id), job.sweep_id); }},
+      &outcome.job);
+  if (outcome.kind == InsertOutcome::Kind::kCreated) transaction.Commit();
   return outcome;
 }
 
@@ -580,27 +572,25 @@ InsertSweepOutcome SqliteJobStore::InsertSweep(const NewSweep& sweep,
   sqlite3* db = lease.db();
   WriteTransaction transaction(db, write_mutex_);
   InsertSweepOutcome outcome;
-  if (!sweep.idempotency_key.empty()) {
+  const auto stored_under_key = [&]() -> std::optional<SweepRecord> {
     Statement existing(db, std::string("SELECT ") + kSweepColumns + " FROM sweeps WHERE idempotency_key = ?1");
     existing.Bind(1, sweep.idempotency_key);
-    if (existing.Step()) {
-      outcome.sweep = ReadSweep(existing);
-      outcome.kind = outcome.sweep.description == sweep.description ? InsertOutcome::Kind::kExisting
-                                                                    : InsertOutcome::Kind::kConflict;
-      AddSweepCounts(db, &outcome.sweep);
-      return outcome;
-    }
-  }
-  if (QueuedCount(db) + static_cast<int64_t>(jobs.size()) > max_queued) {
-    outcome.kind = InsertOutcome::Kind::kQueueFull;
-    return outcome;
-  }
-  const int64_t seq = InsertSweepRow(db, sweep, static_cast<int64_t>(jobs.size()));
-  for (const NewJob& job : jobs) InsertJobRow(db, job, sweep.id);
-  outcome.kind = InsertOutcome::Kind::kCreated;
-  outcome.sweep = NewSweepRecord(sweep, seq, static_cast<int>(jobs.size()));
-  AddSweepCounts(db, &outcome.sweep);
-  transaction.Commit();
+    if (!existing.Step()) return std::nullopt;
+    SweepRecord record = ReadSweep(existing);
+    AddSweepCounts(db, &record);
+    return record;
+  };
+  const auto insert = [&] {
+    const int64_t seq = InsertSweepRow(db, sweep, static_cast<int64_t>(jobs.size()));
+    for (const NewJob& job : jobs) InsertJobRow(db, job, sweep.id);
+    SweepRecord record = NewSweepRecord(sweep, seq, static_cast<int>(jobs.size()));
+    AddSweepCounts(db, &record);
+    return record;
+  };
+  outcome.kind = store_internal::ApplySubmissionRule<SweepRecord>(
+      sweep.idempotency_key, sweep.description, static_cast<int64_t>(jobs.size()), max_queued,
+      {stored_under_key, [&] { return QueuedCount(db); }, insert}, &outcome.sweep);
+  if (outcome.kind == InsertOutcome::Kind::kCreated) transaction.Commit();
   return outcome;
 }
 

@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include "jobs/store/internal_sqlite.h"
+#include "jobs/store/submission_rule.h"
 #include "jobs/store/sqlite_job_store.h"
 
 namespace dlcc::jobs {
@@ -42,29 +43,29 @@ InsertOutcome::Kind SqliteJobStore::InsertSchedule(const ScheduleRecord& schedul
   Lease lease(*this);
   sqlite3* db = lease.db();
   WriteTransaction transaction(db, write_mutex_);
-  if (!schedule.idempotency_key.empty()) {
-    if (auto existing = SelectSchedule(db, "idempotency_key = ?1", schedule.idempotency_key)) {
-      *stored = *existing;
-      return existing->description == schedule.description ? InsertOutcome::Kind::kExisting
-                                                             : InsertOutcome::Kind::kConflict;
-    }
-  }
-  Statement(db,
-            "INSERT INTO schedules (id, name, description, paused, baseline_ms, idempotency_key, "
-            "created_ms, updated_ms) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?7)")
-      .Bind(1, schedule.id)
-      .Bind(2, schedule.name)
-      .Bind(3, schedule.description)
-      .Bind(4, schedule.paused ? 1 : 0)
-      .Bind(5, schedule.baseline_ms)
-      .BindOptionalText(6, schedule.idempotency_key)
-      .Bind(7, schedule.created_ms)
-      .Run();
-  *stored = schedule;
-  stored->seq = sqlite3_last_insert_rowid(db);
-  stored->updated_ms = schedule.created_ms;
-  transaction.Commit();
-  return InsertOutcome::Kind::kCreated;
+  const auto insert = [&] {
+    Statement(db,
+              "INSERT INTO schedules (id, name, description, paused, baseline_ms, idempotency_key, "
+              "created_ms, updated_ms) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?7)")
+        .Bind(1, schedule.id)
+        .Bind(2, schedule.name)
+        .Bind(3, schedule.description)
+        .Bind(4, schedule.paused ? 1 : 0)
+        .Bind(5, schedule.baseline_ms)
+        .BindOptionalText(6, schedule.idempotency_key)
+        .Bind(7, schedule.created_ms)
+        .Run();
+    ScheduleRecord record = schedule;
+    record.seq = sqlite3_last_insert_rowid(db);
+    record.updated_ms = schedule.created_ms;
+    return record;
+  };
+  // A schedule queues no job when stored: no queue limit.
+  const InsertOutcome::Kind kind = store_internal::ApplySubmissionRule<ScheduleRecord>(
+      schedule.idempotency_key, schedule.description, 0, 0,
+      {[&] { return SelectSchedule(db, "idempotency_key = ?1", schedule.idempotency_key); }, {}, insert}, stored);
+  if (kind == InsertOutcome::Kind::kCreated) transaction.Commit();
+  return kind;
 }
 
 std::optional<ScheduleRecord> SqliteJobStore::GetSchedule(std::string_view id) {
