@@ -17,9 +17,9 @@ namespace {
 
 constexpr const char* kArchiveName = "archive.tar.gz";
 
-nlohmann::json ErrorJson(std::string_view code, std::string_view message,
+nlohmann::json ErrorJson(FailureReason reason, std::string_view message,
                          const std::vector<Problem>& problems = {}) {
-  nlohmann::json error = {{"code", code}, {"message", message}};
+  nlohmann::json error = nlohmann::json::parse(FailureJson(reason, message));
   if (!problems.empty()) error["problems"] = ProblemsToJson(problems);
   return error;
 }
@@ -333,7 +333,7 @@ void JobService::Execute(const JobRecord& record) {
   if (!decoded.job) {
     // Stored by an older version whose job format this one no longer reads.
     finish(JobStatus::kFailed,
-           ErrorJson("invalid", "the stored job no longer decodes", decoded.problems), std::nullopt);
+           ErrorJson(FailureReason::kInvalid, "the stored job no longer decodes", decoded.problems), std::nullopt);
   } else {
     const Job& job = *decoded.job;
     std::vector<std::string> labels;
@@ -386,18 +386,18 @@ void JobService::Execute(const JobRecord& record) {
           case StopReason::kTimeLimit: {
             std::ostringstream message;
             message << "the job ran longer than its time limit of " << record.time_limit_s << " s";
-            finish(JobStatus::kFailed, ErrorJson("time_limit", message.str()), std::nullopt);
+            finish(JobStatus::kFailed, ErrorJson(FailureReason::kTimeLimit, message.str()), std::nullopt);
             break;
           }
           case StopReason::kCancelled:
           case StopReason::kNone:
-            finish(JobStatus::kCancelled, ErrorJson("cancelled", "cancelled while running"),
+            finish(JobStatus::kCancelled, ErrorJson(FailureReason::kCancelled, "cancelled while running"),
                    std::nullopt);
             break;
         }
       } else if (run.outcome == JobRun::Outcome::kInvalid) {
         finish(JobStatus::kFailed,
-               ErrorJson("unsolvable", run.problems.empty() ? "" : run.problems.front().message,
+               ErrorJson(FailureReason::kUnsolvable, run.problems.empty() ? "" : run.problems.front().message,
                          run.problems),
                std::nullopt);
       } else {
@@ -422,12 +422,12 @@ void JobService::Execute(const JobRecord& record) {
           result_store_us_ += static_cast<int64_t>(stored_in * 1e6);
         } catch (const ArtifactError& e) {
           finish(JobStatus::kFailed,
-                 ErrorJson("storage", std::string("the result could not be stored: ") + e.what()),
+                 ErrorJson(FailureReason::kStorage, std::string("the result could not be stored: ") + e.what()),
                  std::nullopt);
         }
       }
     } catch (const std::exception& e) {
-      finish(JobStatus::kFailed, ErrorJson("internal", std::string("the solve failed: ") + e.what()),
+      finish(JobStatus::kFailed, ErrorJson(FailureReason::kInternal, std::string("the solve failed: ") + e.what()),
              std::nullopt);
     }
     live_.End(id);

@@ -1,6 +1,8 @@
 // What every store shares: status names and the record of a job just stored.
 #include "jobs/store/job_store.h"
 
+#include <nlohmann/json.hpp>
+
 namespace dlcc::jobs {
 
 const char* JobStatusName(JobStatus status) {
@@ -24,6 +26,45 @@ std::optional<JobStatus> ParseJobStatus(std::string_view name) {
     if (name == JobStatusName(s)) return s;
   }
   return std::nullopt;
+}
+
+const char* FailureReasonName(FailureReason reason) {
+  switch (reason) {
+    case FailureReason::kCancelled:
+      return "cancelled";
+    case FailureReason::kTimeLimit:
+      return "time_limit";
+    case FailureReason::kUnsolvable:
+      return "unsolvable";
+    case FailureReason::kInvalid:
+      return "invalid";
+    case FailureReason::kInterrupted:
+      return "interrupted";
+    case FailureReason::kStorage:
+      return "storage";
+    case FailureReason::kInternal:
+      return "internal";
+  }
+  return "internal";
+}
+
+std::string FailureJson(FailureReason reason, std::string_view message) {
+  return nlohmann::json{{"code", FailureReasonName(reason)}, {"message", message}}.dump();
+}
+
+std::string CancelledWhileQueued() { return FailureJson(FailureReason::kCancelled, "cancelled while queued"); }
+
+std::string SweepCancelledWhileQueued() {
+  return FailureJson(FailureReason::kCancelled, "its sweep was cancelled while it was queued");
+}
+
+std::string CancelledWhenItsProcessStopped() {
+  return FailureJson(FailureReason::kCancelled, "cancelled; the process running it stopped before the job did");
+}
+
+std::string InterruptedOnItsLastAttempt(int attempts, int max_attempts) {
+  return FailureJson(FailureReason::kInterrupted, "the process running it stopped, " + std::to_string(attempts) +
+                                                      " of " + std::to_string(max_attempts) + " attempts");
 }
 
 std::map<JobStatus, int64_t> ZeroStatusCounts() {

@@ -212,6 +212,26 @@ struct RecoveryReport {
   std::vector<std::string> requeued, failed;
 };
 
+// Why a job ended without a result: the `code` of the error JSON a failed or cancelled job
+// stores (schemas/openapi.yaml, JobError), named in one place for the service and both stores.
+enum class FailureReason {
+  kCancelled,    // on request (or its sweep was cancelled)
+  kTimeLimit,    // ran longer than its time_limit_s
+  kUnsolvable,   // the task cannot be solved (problems say why)
+  kInvalid,      // a stored job this version no longer decodes
+  kInterrupted,  // its process stopped while it ran, on its last attempt
+  kStorage,      // the result could not be written
+  kInternal,     // the solver failed
+};
+const char* FailureReasonName(FailureReason reason);  // "cancelled", "time_limit", ...
+// The stored error text: {"code": <name>, "message": <message>}.
+std::string FailureJson(FailureReason reason, std::string_view message);
+// The failures both stores write themselves, in words, once.
+std::string CancelledWhileQueued();         // a queued job cancelled
+std::string SweepCancelledWhileQueued();    // a queued job of a cancelled sweep
+std::string CancelledWhenItsProcessStopped();  // a cancel requested, its process gone
+std::string InterruptedOnItsLastAttempt(int attempts, int max_attempts);
+
 // Every status with a count of 0 (counts by status list all five).
 std::map<JobStatus, int64_t> ZeroStatusCounts();
 // The record of `job` as stored with `seq` in `sweep_id` (empty: none), before anything ran.

@@ -237,6 +237,7 @@ TEST_P(JobStoreContract, CancelStopsQueuedAtOnceAndFlagsRunning) {
   ASSERT_EQ(store_->ClaimNext(kT0, kA)->id, "running");
   EXPECT_EQ(store_->Cancel("queued", kT0 + 1), JobStatus::kCancelled);
   EXPECT_EQ(store_->Get("queued")->finished_ms, kT0 + 1);
+  EXPECT_EQ(store_->Get("queued")->error, R"({"code":"cancelled","message":"cancelled while queued"})");
   EXPECT_EQ(store_->Cancel("running", kT0 + 1), JobStatus::kRunning);
   EXPECT_TRUE(store_->Get("running")->cancel_requested);
   EXPECT_FALSE(store_->Cancel("nope", kT0));
@@ -264,7 +265,9 @@ TEST_P(JobStoreContract, ExpiredLeasesAreTakenBackAndRenewedOnesAreNot) {
   EXPECT_EQ(store_->Get("kept")->status, JobStatus::kRunning);
   EXPECT_EQ(store_->Get("lost")->status, JobStatus::kQueued);
   EXPECT_EQ(store_->Get("last")->status, JobStatus::kFailed);
-  EXPECT_NE(store_->Get("last")->error.find("interrupted"), std::string::npos);
+  // The same words from every backend (written once, job_store.h).
+  EXPECT_EQ(store_->Get("last")->error,
+            R"({"code":"interrupted","message":"the process running it stopped, 2 of 2 attempts"})");
   // B comes back from a long pause: its outcome for the job it lost is not recorded.
   EXPECT_FALSE(store_->Finish("lost", "instance-b", JobStatus::kSucceeded, "", std::nullopt, kT0 + 13'000));
   // Start-up of the only instance takes back everything, lease or not.

@@ -476,7 +476,7 @@ std::optional<JobStatus> PostgresJobStore::Cancel(std::string_view id_view, int6
         "finished_ms = CASE status WHEN 'queued' THEN $2 ELSE finished_ms END, error = CASE "
         "status WHEN 'queued' THEN $3 ELSE error END, cancel_requested = (cancel_requested OR "
         "status = 'running') WHERE id = $1 RETURNING status",
-        id, now_ms, R"({"code":"cancelled","message":"cancelled while queued"})");
+        id, now_ms, CancelledWhileQueued());
     std::optional<JobStatus> status;
     if (!rows.empty()) status = ParseJobStatus(Text(rows[0][0]));
     return status;
@@ -488,26 +488,24 @@ RecoveryReport PostgresJobStore::RecoverInterrupted(int64_t now_ms, RecoveryScop
     RecoveryReport report;
     // Locked and skipped when another instance is recovering (or finishing) the same job.
     const pqxx::result interrupted = tx.exec_params(
-        "SELECT id, attempts < max_attempts AND NOT cancel_requested FROM jobs WHERE status = "
+        "SELECT id, attempts, max_attempts, cancel_requested FROM jobs WHERE status = "
         "'running' AND ($1 OR COALESCE(lease_expires_ms, 0) < $2) FOR UPDATE SKIP LOCKED",
         scope == RecoveryScope::kEveryRunningJob, now_ms);
     for (const pqxx::row& row : interrupted) {
       const std::string id = Text(row[0]);
+      const int attempts = row[1].as<int>(), max_attempts = row[2].as<int>();
+      const bool cancel_requested = row[3].as<bool>();
       EndAttempt(tx, id, now_ms, "interrupted");
-      if (row[1].as<bool>()) {
+      if (attempts < max_attempts && !cancel_requested) {
         tx.exec_params("UPDATE jobs SET status = 'queued', started_ms = NULL, lease_expires_ms = "
                        "NULL WHERE id = $1",
                        id);
         report.requeued.push_back(id);
       } else {
-        tx.exec_params(
-            "UPDATE jobs SET status = CASE WHEN cancel_requested THEN 'cancelled' ELSE 'failed' "
-            "END, finished_ms = $2, error = CASE WHEN cancel_requested THEN "
-            "'{\"code\":\"cancelled\",\"message\":\"cancelled; its instance stopped before the "
-            "job did\"}' ELSE json_build_object('code', 'interrupted', 'message', 'the instance "
-            "running it stopped, ' || attempts || ' of ' || max_attempts || ' attempts')::text "
-            "END WHERE id = $1",
-            id, now_ms);
+        tx.exec_params("UPDATE jobs SET status = $3, finished_ms = $2, error = $4 WHERE id = $1", id, now_ms,
+                       JobStatusName(cancel_requested ? JobStatus::kCancelled : JobStatus::kFailed),
+                       cancel_requested ? CancelledWhenItsProcessStopped()
+                                        : InterruptedOnItsLastAttempt(attempts, max_attempts));
         report.failed.push_back(id);
       }
     }
@@ -645,10 +643,9 @@ std::optional<std::vector<std::string>> PostgresJobStore::CancelSweep(std::strin
             .affected_rows() == 0) {
       return running;
     }
-    tx.exec_params("UPDATE jobs SET status = 'cancelled', finished_ms = $2, error = "
-                   "'{\"code\":\"cancelled\",\"message\":\"its sweep was cancelled while it was "
-                   "queued\"}' WHERE sweep_id = $1 AND status = 'queued'",
-                   id, now_ms);
+    tx.exec_params("UPDATE jobs SET status = 'cancelled', finished_ms = $2, error = $3 WHERE sweep_id = $1 "
+                   "AND status = 'queued'",
+                   id, now_ms, SweepCancelledWhileQueued());
     running.emplace();
     for (const pqxx::row& row :
          tx.exec_params("UPDATE jobs SET cancel_requested = TRUE WHERE sweep_id = $1 AND status = "

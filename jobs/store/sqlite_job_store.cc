@@ -482,7 +482,7 @@ std::optional<JobStatus> SqliteJobStore::Cancel(std::string_view id, int64_t now
             "status = 'queued'")
       .Bind(1, id)
       .Bind(2, now_ms)
-      .Bind(3, R"({"code":"cancelled","message":"cancelled while queued"})")
+      .Bind(3, CancelledWhileQueued())
       .Run();
   Statement(db, "UPDATE jobs SET cancel_requested = 1 WHERE id = ?1 AND status = 'running'")
       .Bind(1, id)
@@ -500,31 +500,37 @@ RecoveryReport SqliteJobStore::RecoverInterrupted(int64_t now_ms, RecoveryScope 
   sqlite3* db = lease.db();
   WriteTransaction transaction(db, write_mutex_);
   RecoveryReport report;
-  std::vector<std::pair<std::string, bool>> interrupted;  // (id, attempts left)
+  struct Interrupted {
+    std::string id;
+    int attempts, max_attempts;
+    bool cancel_requested;
+  };
+  std::vector<Interrupted> interrupted;
   {
     Statement running(db,
-                      "SELECT id, attempts < max_attempts, cancel_requested FROM jobs WHERE status "
+                      "SELECT id, attempts, max_attempts, cancel_requested FROM jobs WHERE status "
                       "= 'running' AND (?1 OR COALESCE(lease_expires_ms, 0) < ?2)");
     running.Bind(1, scope == RecoveryScope::kEveryRunningJob ? 1 : 0).Bind(2, now_ms);
-    while (running.Step()) interrupted.emplace_back(running.Text(0), running.Int(1) != 0 && running.Int(2) == 0);
+    while (running.Step()) {
+      interrupted.push_back({running.Text(0), static_cast<int>(running.Int(1)), static_cast<int>(running.Int(2)),
+                             running.Int(3) != 0});
+    }
   }
-  for (const auto& [id, again] : interrupted) {
+  for (const Interrupted& job : interrupted) {
+    const std::string& id = job.id;
     EndAttempt(db, id, now_ms, "interrupted");
-    if (again) {
+    if (job.attempts < job.max_attempts && !job.cancel_requested) {
       Statement(db, "UPDATE jobs SET status = 'queued', started_ms = NULL WHERE id = ?1")
           .Bind(1, id)
           .Run();
       report.requeued.push_back(id);
     } else {
-      Statement(db,
-                "UPDATE jobs SET status = CASE cancel_requested WHEN 1 THEN 'cancelled' ELSE "
-                "'failed' END, finished_ms = ?2, error = CASE cancel_requested WHEN 1 THEN "
-                "'{\"code\":\"cancelled\",\"message\":\"cancelled; the daemon stopped before the "
-                "job did\"}' ELSE json_object('code', 'interrupted', 'message', 'the daemon "
-                "stopped while the job ran, ' || attempts || ' of ' || max_attempts || ' "
-                "attempts') END WHERE id = ?1")
+      Statement(db, "UPDATE jobs SET status = ?3, finished_ms = ?2, error = ?4 WHERE id = ?1")
           .Bind(1, id)
           .Bind(2, now_ms)
+          .Bind(3, JobStatusName(job.cancel_requested ? JobStatus::kCancelled : JobStatus::kFailed))
+          .Bind(4, job.cancel_requested ? CancelledWhenItsProcessStopped()
+                                        : InterruptedOnItsLastAttempt(job.attempts, job.max_attempts))
           .Run();
       report.failed.push_back(id);
     }
@@ -652,11 +658,11 @@ std::optional<std::vector<std::string>> SqliteJobStore::CancelSweep(std::string_
   Statement(db, "UPDATE sweeps SET cancel_requested = 1 WHERE id = ?1").Bind(1, id).Run();
   if (sqlite3_changes(db) == 0) return std::nullopt;
   Statement(db,
-            "UPDATE jobs SET status = 'cancelled', finished_ms = ?2, error = "
-            "'{\"code\":\"cancelled\",\"message\":\"its sweep was cancelled while it was queued\"}' "
-            "WHERE sweep_id = ?1 AND status = 'queued'")
+            "UPDATE jobs SET status = 'cancelled', finished_ms = ?2, error = ?3 WHERE sweep_id = ?1 "
+            "AND status = 'queued'")
       .Bind(1, id)
       .Bind(2, now_ms)
+      .Bind(3, SweepCancelledWhileQueued())
       .Run();
   std::vector<std::string> running;
   {
