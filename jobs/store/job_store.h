@@ -1,6 +1,9 @@
 // The durable job store: every accepted job, its attempts, its last progress snapshot and where
-// its result files are. One interface, so the daemon runs on the embedded SQLite store
-// (sqlite_job_store.h) or, for several instances, on PostgreSQL, unchanged.
+// its result files are, the sweeps and the schedules. Three interfaces (JobQueue, SweepStore,
+// ScheduleStore) that one JobStore implements, so the daemon runs on the embedded SQLite store
+// (sqlite_job_store.h) or, for several instances, on PostgreSQL, unchanged. The rules the
+// backends share are written once: submission (submission_rule.h), failure reasons and the
+// records of what was just stored (below).
 //
 // State machine of a job (every transition is one transaction):
 //   queued -> running      ClaimNext (attempts + 1, a lease for the claiming instance)
@@ -239,16 +242,11 @@ JobRecord NewJobRecord(const NewJob& job, int64_t seq, std::string_view sweep_id
 // The record of `sweep` as stored with `seq` and `job_count` jobs (its counts not yet filled).
 SweepRecord NewSweepRecord(const NewSweep& sweep, int64_t seq, int job_count);
 
-class JobStore {
+// The job queue: submitting, claiming under a lease, finishing, cancelling, recovering, listing
+// and retiring jobs.
+class JobQueue {
  public:
-  virtual ~JobStore() = default;
-
-  // True when several instances may work this store at once (PostgreSQL); then start-up
-  // recovery must wait for leases to expire instead of taking every running job back.
-  virtual bool shared() const = 0;
-  // Where the data is, for logs ("sqlite:PATH", the URL without its password).
-  virtual std::string location() const = 0;
-  virtual int schema_version() const = 0;
+  virtual ~JobQueue() = default;
 
   virtual InsertOutcome Insert(const NewJob& job, int64_t max_queued) = 0;
   virtual std::optional<JobRecord> Get(std::string_view id) = 0;
@@ -278,9 +276,15 @@ class JobStore {
   virtual std::vector<JobRecord> FinishedBefore(int64_t finished_before_ms, int limit) = 0;
   virtual bool Delete(std::string_view id) = 0;
   virtual int64_t ResultBytes() = 0;  // total size of stored results
+};
 
-  // Sweeps: the sweep and all its jobs in one transaction (all or nothing). The jobs' sweep_id is
-  // set to the sweep's. Queue-full when the jobs would take the queue beyond `max_queued`.
+// Sweeps: a sweep and its jobs, stored and cancelled as one.
+class SweepStore {
+ public:
+  virtual ~SweepStore() = default;
+
+  // The sweep and all its jobs in one transaction (all or nothing). The jobs' sweep_id is set to
+  // the sweep's. Queue-full when the jobs would take the queue beyond `max_queued`.
   virtual InsertSweepOutcome InsertSweep(const NewSweep& sweep, const std::vector<NewJob>& jobs,
                                          int64_t max_queued) = 0;
   virtual std::optional<SweepRecord> GetSweep(std::string_view id) = 0;
@@ -290,9 +294,14 @@ class JobStore {
   // Marks the sweep cancelled and cancels its queued jobs; returns the ids of its running jobs
   // (now cancel_requested), for the caller to stop. None when there is no such sweep.
   virtual std::optional<std::vector<std::string>> CancelSweep(std::string_view id, int64_t now_ms) = 0;
+};
 
-  // Schedules. Insert: kCreated, or kExisting / kConflict for a used idempotency key (then
-  // `stored` is the original).
+// Schedules and their runs: each slot fired exactly once, across instances.
+class ScheduleStore {
+ public:
+  virtual ~ScheduleStore() = default;
+
+  // kCreated, or kExisting / kConflict for a used idempotency key (then `stored` is the original).
   virtual InsertOutcome::Kind InsertSchedule(const ScheduleRecord& schedule, ScheduleRecord* stored) = 0;
   virtual std::optional<ScheduleRecord> GetSchedule(std::string_view id) = 0;
   virtual std::vector<ScheduleRecord> ListSchedules(std::optional<int64_t> before_seq, int limit) = 0;
@@ -304,6 +313,20 @@ class JobStore {
   // slot was; nothing changed.
   virtual FireOutcome FireSchedule(const FireRequest& request) = 0;
   virtual std::vector<ScheduleRun> ScheduleRuns(std::string_view id, int limit) = 0;  // newest first
+};
+
+// A store: one database holding the queue, the sweeps and the schedules (SQLite or PostgreSQL),
+// each part behind its own interface, with what is said of the store as a whole.
+class JobStore : public JobQueue, public SweepStore, public ScheduleStore {
+ public:
+  ~JobStore() override = default;
+
+  // True when several instances may work this store at once (PostgreSQL); then start-up
+  // recovery must wait for leases to expire instead of taking every running job back.
+  virtual bool shared() const = 0;
+  // Where the data is, for logs ("sqlite:PATH", the URL without its password).
+  virtual std::string location() const = 0;
+  virtual int schema_version() const = 0;
 };
 
 }  // namespace dlcc::jobs
