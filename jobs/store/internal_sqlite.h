@@ -98,6 +98,7 @@ inline void Execute(sqlite3* db, const char* sql) {
   if (rc != SQLITE_OK) {
     std::string text = message != nullptr ? message : "unknown error";
     sqlite3_free(message);
+    text += " (in " + std::string(sql).substr(0, 40) + ")";
     if (IsBusy(rc)) throw StoreBusy(std::string("job store: ") + text);
     throw StoreError(std::string("job store: ") + text);
   }

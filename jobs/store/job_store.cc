@@ -67,6 +67,20 @@ std::string InterruptedOnItsLastAttempt(int attempts, int max_attempts) {
                                                       " of " + std::to_string(max_attempts) + " attempts");
 }
 
+RecoveryAction RecoveryFor(int attempts, int max_attempts, bool cancel_requested) {
+  RecoveryAction action;
+  if (attempts < max_attempts && !cancel_requested) {
+    action.requeue = true;
+  } else if (cancel_requested) {
+    action.status = JobStatus::kCancelled;
+    action.error = CancelledWhenItsProcessStopped();
+  } else {
+    action.status = JobStatus::kFailed;
+    action.error = InterruptedOnItsLastAttempt(attempts, max_attempts);
+  }
+  return action;
+}
+
 std::map<JobStatus, int64_t> ZeroStatusCounts() {
   std::map<JobStatus, int64_t> counts;
   for (JobStatus s : kAllJobStatuses) counts[s] = 0;

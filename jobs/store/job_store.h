@@ -235,6 +235,16 @@ std::string SweepCancelledWhileQueued();    // a queued job of a cancelled sweep
 std::string CancelledWhenItsProcessStopped();  // a cancel requested, its process gone
 std::string InterruptedOnItsLastAttempt(int attempts, int max_attempts);
 
+// What recovery does with a running job whose process is gone, the same in every backend: back
+// in the queue while it has attempts left and no cancel was asked for; otherwise it ends,
+// cancelled (a cancel was asked for) or failed (interrupted on its last attempt), with `error`.
+struct RecoveryAction {
+  bool requeue = false;
+  JobStatus status = JobStatus::kQueued;  // when it ends
+  std::string error;                      // when it ends
+};
+RecoveryAction RecoveryFor(int attempts, int max_attempts, bool cancel_requested);
+
 // Every status with a count of 0 (counts by status list all five).
 std::map<JobStatus, int64_t> ZeroStatusCounts();
 // The record of `job` as stored with `seq` in `sweep_id` (empty: none), before anything ran.

@@ -496,16 +496,15 @@ RecoveryReport PostgresJobStore::RecoverInterrupted(int64_t now_ms, RecoveryScop
       const int attempts = row[1].as<int>(), max_attempts = row[2].as<int>();
       const bool cancel_requested = row[3].as<bool>();
       EndAttempt(tx, id, now_ms, "interrupted");
-      if (attempts < max_attempts && !cancel_requested) {
+      const RecoveryAction action = RecoveryFor(attempts, max_attempts, cancel_requested);
+      if (action.requeue) {
         tx.exec_params("UPDATE jobs SET status = 'queued', started_ms = NULL, lease_expires_ms = "
                        "NULL WHERE id = $1",
                        id);
         report.requeued.push_back(id);
       } else {
         tx.exec_params("UPDATE jobs SET status = $3, finished_ms = $2, error = $4 WHERE id = $1", id, now_ms,
-                       JobStatusName(cancel_requested ? JobStatus::kCancelled : JobStatus::kFailed),
-                       cancel_requested ? CancelledWhenItsProcessStopped()
-                                        : InterruptedOnItsLastAttempt(attempts, max_attempts));
+                       JobStatusName(action.status), action.error);
         report.failed.push_back(id);
       }
     }

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <algorithm>
 #include <filesystem>
+#include <thread>
 #include <utility>
 
 #include "jobs/store/internal_sqlite.h"
@@ -230,7 +231,18 @@ sqlite3* SqliteJobStore::Open() {
   }
   sqlite3_busy_timeout(db, options_.busy_timeout_ms);
   try {
-    Execute(db, "PRAGMA journal_mode = WAL");
+    // Switching a database that another connection is creating to WAL can be refused
+    // (SQLITE_BUSY) without SQLite asking the busy handler: wait and try again, up to the busy
+    // timeout (instances starting together on a new file hit it, 10 in 60 trials).
+    for (int waited_ms = 0;; waited_ms += 10) {
+      try {
+        Execute(db, "PRAGMA journal_mode = WAL");
+        break;
+      } catch (const StoreBusy&) {
+        if (waited_ms >= options_.busy_timeout_ms) throw;
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+    }
     Execute(db, options_.synchronous_full ? "PRAGMA synchronous = FULL" : "PRAGMA synchronous = NORMAL");
     Execute(db, "PRAGMA foreign_keys = ON");
     if (options_.checkpoint_interval_ms > 0) Execute(db, "PRAGMA wal_autocheckpoint = 0");
@@ -519,7 +531,8 @@ RecoveryReport SqliteJobStore::RecoverInterrupted(int64_t now_ms, RecoveryScope 
   for (const Interrupted& job : interrupted) {
     const std::string& id = job.id;
     EndAttempt(db, id, now_ms, "interrupted");
-    if (job.attempts < job.max_attempts && !job.cancel_requested) {
+    const RecoveryAction action = RecoveryFor(job.attempts, job.max_attempts, job.cancel_requested);
+    if (action.requeue) {
       Statement(db, "UPDATE jobs SET status = 'queued', started_ms = NULL WHERE id = ?1")
           .Bind(1, id)
           .Run();
@@ -528,9 +541,8 @@ RecoveryReport SqliteJobStore::RecoverInterrupted(int64_t now_ms, RecoveryScope 
       Statement(db, "UPDATE jobs SET status = ?3, finished_ms = ?2, error = ?4 WHERE id = ?1")
           .Bind(1, id)
           .Bind(2, now_ms)
-          .Bind(3, JobStatusName(job.cancel_requested ? JobStatus::kCancelled : JobStatus::kFailed))
-          .Bind(4, job.cancel_requested ? CancelledWhenItsProcessStopped()
-                                        : InterruptedOnItsLastAttempt(job.attempts, job.max_attempts))
+          .Bind(3, JobStatusName(action.status))
+          .Bind(4, action.error)
           .Run();
       report.failed.push_back(id);
     }
