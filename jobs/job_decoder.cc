@@ -410,7 +410,7 @@ std::optional<engine::Task> ReadPath(const Json& value, Problems* problems,
   return task;
 }
 
-// The task coordinates no active joint can move, in words ("y", "the rotation about x"): their
+// The task coordinates no active joint can move, in words ("along y", "about x"): their
 // rows of the tool Jacobian vanish at every one of a few configurations spread over the joint
 // ranges. A planar chain (every joint about y) cannot move its tool along y nor turn it about x
 // or z; a path that fixes those would fail later as "singular at t = 0" with no hint why.

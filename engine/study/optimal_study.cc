@@ -260,6 +260,8 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     study.agreement = Compare(study.starts, study.best, options.agreement_tolerance);
   };
   pick_best();
+  // The mesh study re-samples one of the job's own starts (a seeded start has no spec): this one.
+  const int best_of_job_starts = study.best;
   auto verify_best = [&] {
     enter(StudyPhase::kVerification);
     // "Verified" means within the refinement's tolerance, for the Euler optimum as for the
@@ -400,8 +402,8 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     seeded.spec.kind = StartKind::kIpoptCold;
     seeded.spec.label = "seeded from ipopt_cold";
     seeded.result = SolveIlp(model, constraints, ilp, study.ipopt->cold.trajectory, stop, {});
-    const IlpResult& got = seeded.result;
     study.starts.push_back(std::move(seeded));
+    const IlpResult& got = study.starts.back().result;
     study.timings.starts_s += seconds_since(began);
     pick_best();
     std::ostringstream said;
@@ -435,17 +437,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     enter(StudyPhase::kMeshStudy);
     // Each mesh: the best start alone, its Euler optimum verified and refined, no cross-check.
     OptimalStudyOptions mesh = options;
-    // (the best of the job's own starts: a start seeded from the cross-check has no spec to re-sample)
-    int own_best = study.best;
-    if (own_best >= static_cast<int>(options.starts.size())) {
-      own_best = 0;
-      for (size_t k = 0; k < options.starts.size(); ++k) {
-        const StartOutcome& s = study.starts[k];
-        if (!s.error && s.result.status == IlpStatus::kConverged &&
-            s.result.trajectory.m_l > study.starts[own_best].result.trajectory.m_l) own_best = static_cast<int>(k);
-      }
-    }
-    mesh.starts = {options.starts[own_best]};
+    mesh.starts = {options.starts[best_of_job_starts]};
     mesh.ipopt_crosscheck = false;
     mesh.verify = true;
     mesh.refine = true;

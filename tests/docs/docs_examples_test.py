@@ -25,10 +25,10 @@ Python 3 standard library only; about a minute on two cores.
 from __future__ import annotations
 
 import json
-import math
 import os
 import re
 import shlex
+import shutil
 import subprocess
 import sys
 import tarfile
@@ -182,11 +182,10 @@ class Sandbox:
         root.mkdir()
         self.daemon = harness.Daemon(root=root).start()
         self.url = f"http://127.0.0.1:{self.daemon.port}"
-        self.ids: Dict[str, str] = {}
 
     def close(self) -> None:
         self.daemon.close()
-        subprocess.run(["rm", "-rf", str(self.dir)], check=False)
+        shutil.rmtree(self.dir, ignore_errors=True)
 
     def localize(self, command: str) -> str:
         for host in ("localhost:8080", "127.0.0.1:8080"):
