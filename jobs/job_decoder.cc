@@ -456,7 +456,7 @@ void CheckEndpoints(const engine::Model& model, const engine::Task& task,
     const engine::ToolTarget target = task.TargetAt(s_values[e], sample.value);
     const Eigen::VectorXd* seed = (e == 0 && task.ik_seed_rad) ? &*task.ik_seed_rad : nullptr;
     engine::IkResult result = ik.SolveGlobal(target, seed);
-    if (!result.converged) {
+    if (!result.converged()) {
       std::ostringstream text;
       text.precision(6);
       text << "the tool cannot reach (" << target.position_m.x() << ", ";

@@ -27,7 +27,7 @@ JobRun RunJob(const Job& job, const engine::Executor& executor, std::stop_token 
   timings.given_path_s = SecondsSince(start);
   if (given.status == engine::GivenPathResult::Status::kPathFailed) {
     run.outcome = JobRun::Outcome::kInvalid;
-    run.problems.push_back({"/task/path", "unreachable", given.explanation});
+    run.problems.push_back({"/task/path", "unreachable", given.message});
     return run;
   }
   if (stop.stop_requested()) {

@@ -23,24 +23,12 @@ json Rows(const std::vector<Eigen::VectorXd>& rows) {
   return out;
 }
 
-const char* StatusName(engine::GivenPathResult::Status status) {
-  switch (status) {
-    case engine::GivenPathResult::Status::kOk:
-      return "ok";
-    case engine::GivenPathResult::Status::kInfeasibleWithoutPayload:
-      return "infeasible_without_payload";
-    case engine::GivenPathResult::Status::kPathFailed:
-      return "path_failed";
-  }
-  return "?";
-}
-
 }  // namespace
 
 json GivenPathToJson(const Job& job, const engine::GivenPathResult& r) {
   const engine::Model& model = job.model;
   json out;
-  out["status"] = StatusName(r.status);
+  out["status"] = engine::ToString(r.status);
   out["dlcc_kg"] = Number(r.dlcc_kg);
   out["torque_only_dlcc_kg"] = Optional(r.torque_only_dlcc_kg);
   json by_constraint = json::object();
@@ -53,7 +41,7 @@ json GivenPathToJson(const Job& job, const engine::GivenPathResult& r) {
                                         : json(nullptr)},
       {"time_s", r.limited_by.time_s},
       {"side", engine::ToString(r.limited_by.side)}};
-  out["explanation"] = r.explanation;
+  out["explanation"] = r.message;
   out["static_capacity_kg"] = Optional(r.static_capacity_kg);
   out["static_capacity"] = {{"start_kg", Optional(r.static_capacity_start_kg)},
                             {"end_kg", Optional(r.static_capacity_end_kg)}};
@@ -142,7 +130,7 @@ json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
   auto optional_bool = [](const std::optional<bool>& b) { return b ? json(*b) : json(nullptr); };
   json summary = {{"text", s.text},
                   {"dlcc_given_path_kg", Number(s.given_path_kg)},
-                  {"given_path_status", StatusName(given_path.status)},
+                  {"given_path_status", engine::ToString(given_path.status)},
                   {"headline_dlcc_kg", Number(s.headline_kg)},
                   {"headline", s.headline},
                   {"headline_kind", engine::ToString(s.headline_kind)}};
@@ -205,7 +193,7 @@ json IlpResultSummary(const engine::StartOutcome& s) {
   int second_order = 0;
   for (const engine::IlpIteration& it : r.history) second_order += it.second_order ? 1 : 0;
   out["second_order_steps"] = second_order;
-  out["explanation"] = r.explanation;
+  out["explanation"] = r.message;
   return out;
 }
 
@@ -264,8 +252,8 @@ json VerificationToJson(const Job& job, const engine::VerifyResult& v, double to
   for (const engine::Violation& w : v.worst) worst.push_back(violation(w));
   json failures = json::array();
   for (const engine::Violation& w : v.failures) failures.push_back(violation(w));
-  json out = {{"verified", v.verified},
-              {"integrated", v.integrated},
+  json out = {{"verified", v.verified()},
+              {"integrated", v.integrated()},
               {"tolerance", tolerance},
               {"failures", failures},
               {"message", v.message},
@@ -318,7 +306,7 @@ json OptimalToJson(const Job& job, const engine::OptimalStudyResult& study) {
                         : engine::ToString(study.starts.front().result.status);
     out["dlcc_kg"] = nullptr;
     out["explanation"] = study.starts.empty() ? "no starts" :
-        (study.starts.front().error ? *study.starts.front().error : study.starts.front().result.explanation);
+        (study.starts.front().error ? *study.starts.front().error : study.starts.front().result.message);
     return out;
   }
   const engine::IlpResult& best = study.starts[study.best].result;
@@ -326,7 +314,7 @@ json OptimalToJson(const Job& job, const engine::OptimalStudyResult& study) {
   out["dlcc_kg"] = best.trajectory.m_l;
   out["best_start"] = study.starts[study.best].spec.label;
   out["iterations"] = best.iterations;
-  out["explanation"] = best.explanation;
+  out["explanation"] = best.message;
   out["history"] = History(best);
   out["trajectory"] = TrajectoryToJson(job, best.trajectory);
   // Constraints left out of the LP are checked afterwards (the paper's behaviour).
@@ -370,7 +358,7 @@ json RefinedToJson(const Job& job, const engine::RefinedResult& refined,
   out["added_checks"] = refined.added_checks;
   out["hold"] = job.optimal.refine_ilp.transition.linear() ? "linear" : "zoh";
   out["time_s"] = refined.time_s;
-  out["explanation"] = r.explanation;
+  out["explanation"] = r.message;
   // The refined optimum's largest violation is the continuous verification's (the Euler check
   // of IlpResult::max_violation measures another model), named.
   if (refined.verification && !refined.verification->max_violation.empty()) {
@@ -409,7 +397,7 @@ json CrosscheckToJson(const engine::OptimalStudyResult& study) {
   json out = json::object();
   if (!study.ipopt) return out;
   auto run = [](const engine::IpoptResult& r, double relative) {
-    return json{{"dlcc_kg", r.dlcc_kg},   {"status", r.status},       {"converged", r.converged},
+    return json{{"dlcc_kg", r.dlcc_kg},   {"status", engine::ToString(r.status)}, {"converged", r.converged()},
                 {"iterations", r.iterations}, {"time_s", r.time_s}, {"relative_difference", relative},
                 {"message", r.message}};
   };

@@ -9,7 +9,8 @@ if(DLCC_BUILD_TESTS)
                               ${PROJECT_SOURCE_DIR}/engine/ilp/ilp_test.cc
                               ${PROJECT_SOURCE_DIR}/engine/ilp/second_order_test.cc
                               ${PROJECT_SOURCE_DIR}/engine/problem/rows_test.cc
-                              ${PROJECT_SOURCE_DIR}/engine/util/option_checks_test.cc)
+                              ${PROJECT_SOURCE_DIR}/engine/util/option_checks_test.cc
+                              ${PROJECT_SOURCE_DIR}/engine/util/outcome_test.cc)
   target_link_libraries(engine_tests PRIVATE dlcc_engine GTest::gtest_main
     SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
   target_compile_definitions(engine_tests PRIVATE

@@ -63,7 +63,7 @@ TEST(GivenPath, MatchesBruteForceBisectionOnEveryExample) {
     const jobs::Job& job = *decoded.job;
     const engine::GivenPathResult result =
         engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
-    ASSERT_EQ(result.status, engine::GivenPathResult::Status::kOk) << entry.path() << result.explanation;
+    ASSERT_EQ(result.status, engine::GivenPathResult::Status::kOk) << entry.path() << result.message;
 
     engine::JointTrajectory trajectory(job.model, job.task);
     std::vector<engine::JointState> states;
@@ -103,7 +103,7 @@ TEST(GivenPath, InfeasibleTrajectorySaysWhereAndWhy) {
   EXPECT_EQ(result.status, engine::GivenPathResult::Status::kInfeasibleWithoutPayload);
   EXPECT_EQ(result.dlcc_kg, 0.0);
   EXPECT_EQ(result.limited_by.constraint, ConstraintKind::kTorqueSpeed);
-  EXPECT_NE(result.explanation.find("without payload"), std::string::npos) << result.explanation;
+  EXPECT_NE(result.message.find("without payload"), std::string::npos) << result.message;
 }
 
 TEST(GivenPath, JerkLimitIsPassFail) {

@@ -438,7 +438,7 @@ TEST(HandReference, RefinedDlccOfArm2LineMatchesSingleShooting) {
   const engine::OptimalStudyResult study = engine::RunOptimalStudy(
       job.model, job.task, job.constraints, options, given.dlcc_kg, engine::ThreadExecutor(2));
   ASSERT_TRUE(study.refined && study.refined->verification);
-  ASSERT_TRUE(study.refined->verification->verified) << study.refined->verification->message;
+  ASSERT_TRUE(study.refined->verification->verified()) << study.refined->verification->message;
   const engine::DiscreteTrajectory& refined = study.refined->result.trajectory;
   const int m = refined.intervals();
 

@@ -76,7 +76,7 @@ TEST_P(IpoptCrosscheck, ColdAndWarmAgreeWithTheIlp) {
   const jobs::Job& job = problem.job;
   const engine::IlpResult ilp =
       engine::SolveIlp(job.model, job.constraints, problem.ilp, problem.start);
-  ASSERT_EQ(ilp.status, engine::IlpStatus::kConverged) << ilp.explanation;
+  ASSERT_EQ(ilp.status, engine::IlpStatus::kConverged) << ilp.message;
   const double reference = ilp.trajectory.m_l;
   std::printf("%s ILP:         %.12f kg, %d LPs (%s), %.3f s, violation %.3g\n",
               GetParam().c_str(), reference, ilp.iterations, ilp.stopped_by.c_str(), ilp.time_s,
@@ -91,8 +91,8 @@ TEST_P(IpoptCrosscheck, ColdAndWarmAgreeWithTheIlp) {
     std::printf("%s Ipopt %s:  %.12f kg, rel. diff %.3g, %d iterations, %.3f s, %s\n",
                 GetParam().c_str(), label, run->dlcc_kg, Relative(run->dlcc_kg, reference),
                 run->iterations, run->time_s, run->message.c_str());
-    EXPECT_TRUE(run->converged) << label << ": " << run->message;  // Ipopt's own tol, not "acceptable"
-    EXPECT_EQ(run->status, "converged") << label;
+    EXPECT_TRUE(run->converged()) << label << ": " << run->message;  // Ipopt's own tol, not "acceptable"
+    EXPECT_EQ(run->status, engine::IpoptStatus::kConverged) << label;
     EXPECT_LE(Relative(run->dlcc_kg, reference), kAgreement) << label << ": " << run->message;
     // Ipopt's trajectory on the discrete model, checked by CheckDiscrete (unscaled): Ipopt stops
     // at tol 1e-9 on its scaled rows; measured values are printed.
@@ -124,8 +124,8 @@ TEST(IpoptCrosscheckThreads, ConcurrentCallsAreSerialised) {
   });
   b = engine::SolveWithIpopt(job.model, job.constraints, problem.ilp, problem.start);
   other.join();
-  EXPECT_TRUE(a.converged) << a.message;
-  EXPECT_TRUE(b.converged) << b.message;
+  EXPECT_TRUE(a.converged()) << a.message;
+  EXPECT_TRUE(b.converged()) << b.message;
   EXPECT_EQ(a.dlcc_kg, b.dlcc_kg);
 }
 
@@ -135,8 +135,8 @@ TEST(IpoptCrosscheckOptions, InvalidOptionsAreReportedNotRun) {
   options.tolerance = 0.0;
   const engine::IpoptResult result = engine::SolveWithIpopt(
       problem.job.model, problem.job.constraints, problem.ilp, problem.start, options);
-  EXPECT_EQ(result.status, "invalid_options");
-  EXPECT_FALSE(result.converged);
+  EXPECT_EQ(result.status, engine::IpoptStatus::kInvalidOptions);
+  EXPECT_FALSE(result.converged());
   EXPECT_EQ(result.iterations, 0);
 }
 

@@ -74,7 +74,7 @@ TEST(Slqp, ConvergesInFewLpsWhereThePaperIlpCrawls) {
   }
   for (const engine::StartOutcome& s : slqp.starts) {
     SCOPED_TRACE(s.spec.label);
-    ASSERT_EQ(s.result.status, engine::IlpStatus::kConverged) << s.result.explanation;
+    ASSERT_EQ(s.result.status, engine::IlpStatus::kConverged) << s.result.message;
     EXPECT_LE(s.result.iterations, 30);
     // The solver's own gates (solver.tolerance 1e-8 on the defect, solver.kkt_tolerance 1e-6):
     // starts that stop at them agree to about the defect's size (6.5e-11 relative measured).
@@ -104,7 +104,7 @@ TEST(StudySummary, AnUnverifiedRefinedOptimumIsNeverTheHeadline) {
   engine::OptimalStudyResult study = engine::RunOptimalStudy(job.model, job.task, job.constraints, options,
                                                              given.dlcc_kg, engine::ThreadExecutor(2));
   ASSERT_TRUE(study.refined && study.refined->verification);
-  ASSERT_TRUE(study.refined->verification->verified) << study.refined->verification->message;
+  ASSERT_TRUE(study.refined->verification->verified()) << study.refined->verification->message;
   EXPECT_STREQ(engine::RefinedStatus(*study.refined), "converged");
   const engine::StudySummary verified = engine::Summarize(job.model, given, &study);
   EXPECT_EQ(verified.headline_kind, engine::HeadlineKind::kRefined);
@@ -123,7 +123,7 @@ TEST(StudySummary, AnUnverifiedRefinedOptimumIsNeverTheHeadline) {
   jerk.time_s = 0.5;
   jerk.value = 42.0;
   jerk.limit = 100.0;
-  v.verified = false;
+  v.status = engine::VerifyStatus::kNotVerified;
   v.failures = {jerk};
   study.refined->reached_tolerance = false;
   EXPECT_STREQ(engine::RefinedStatus(*study.refined), "tolerance_not_reached");
@@ -170,8 +170,8 @@ TEST(StudySummary, AnIpoptOptimumAboveTheStartsIsReportedAsABetterOptimum) {
   ASSERT_TRUE(study.ipopt);
   const double starts = study.starts[study.best].result.trajectory.m_l;
   const engine::StudySummary s = engine::Summarize(job.model, given, &study);
-  std::printf("starts %.9f kg, Ipopt cold %s %.9f kg, warm %s %.9f kg\n", starts, study.ipopt->cold.status.c_str(),
-              study.ipopt->cold.dlcc_kg, study.ipopt->warm.status.c_str(), study.ipopt->warm.dlcc_kg);
+  std::printf("starts %.9f kg, Ipopt cold %s %.9f kg, warm %s %.9f kg\n", starts, engine::ToString(study.ipopt->cold.status),
+              study.ipopt->cold.dlcc_kg, engine::ToString(study.ipopt->warm.status), study.ipopt->warm.dlcc_kg);
   ASSERT_TRUE(s.better_optimum_kg) << s.text;
   EXPECT_GT(*s.better_optimum_kg, starts * (1.0 + engine::kBetterOptimumRelative));
   EXPECT_NE(s.text.find("the starts found a local optimum, not the best one"), std::string::npos) << s.text;
@@ -183,7 +183,7 @@ TEST(StudySummary, AnIpoptOptimumAboveTheStartsIsReportedAsABetterOptimum) {
   const engine::OptimalStudyResult agreed = engine::RunOptimalStudy(arm2.model, arm2.task, arm2.constraints, options,
                                                                     arm2_given.dlcc_kg, engine::ThreadExecutor(2));
   const engine::StudySummary none = engine::Summarize(arm2.model, arm2_given, &agreed);
-  ASSERT_TRUE(agreed.ipopt && agreed.ipopt->cold.converged);
+  ASSERT_TRUE(agreed.ipopt && agreed.ipopt->cold.converged());
   EXPECT_FALSE(none.better_optimum_kg) << none.text;
   EXPECT_EQ(none.text.find("local optimum"), std::string::npos) << none.text;
 }
@@ -203,9 +203,9 @@ TEST(StudySummary, ACrossCheckThatBeatsTheStartsSeedsOneMoreStart) {
   const engine::StartOutcome& seeded = study.starts.back();
   EXPECT_EQ(seeded.spec.kind, engine::StartKind::kIpoptCold);
   EXPECT_EQ(seeded.spec.label, "seeded from ipopt_cold");
-  ASSERT_EQ(seeded.result.status, engine::IlpStatus::kConverged) << seeded.result.explanation;
+  ASSERT_EQ(seeded.result.status, engine::IlpStatus::kConverged) << seeded.result.message;
   EXPECT_LE(seeded.result.kkt_residual, job.optimal.ilp.kkt_tolerance);
-  ASSERT_TRUE(study.ipopt && study.ipopt->cold.converged);
+  ASSERT_TRUE(study.ipopt && study.ipopt->cold.converged());
   EXPECT_NEAR(seeded.result.trajectory.m_l, study.ipopt->cold.dlcc_kg, 1e-6 * study.ipopt->cold.dlcc_kg);
   EXPECT_EQ(study.best, static_cast<int>(study.starts.size()) - 1);
   for (size_t k = 0; k + 1 < study.starts.size(); ++k) {
@@ -294,7 +294,7 @@ TEST(Refinement, KeepsEveryConstraintOnTheDenseOutput) {
     dense.checks_per_interval = 4 * options.verify_options.checks_per_interval;
     const engine::VerifyResult again =
         engine::VerifyTrajectory(job.model, job.constraints, study.refined->result.trajectory, dense);
-    ASSERT_TRUE(again.integrated) << name << ": " << again.message;
+    ASSERT_TRUE(again.integrated()) << name << ": " << again.message;
     // The jerk series a result reports (engine::IntervalJerks) is the quantity the verification
     // holds against the limit: their worst values agree (the verification's q'' at the nodes
     // comes from the integrated state, within 1e-8 of the nodes).
@@ -364,7 +364,7 @@ TEST(Refinement, LinearHoldRefinesToTheToleranceUnderItsOwnHold) {
   const engine::OptimalStudyResult study = engine::RunOptimalStudy(
       job.model, job.task, job.constraints, options, given.dlcc_kg, engine::ThreadExecutor(1));
   ASSERT_TRUE(study.refined && study.refined->verification);
-  EXPECT_EQ(study.refined->result.status, engine::IlpStatus::kConverged) << study.refined->result.explanation;
+  EXPECT_EQ(study.refined->result.status, engine::IlpStatus::kConverged) << study.refined->result.message;
   EXPECT_TRUE(study.refined->reached_tolerance) << study.refined->verification->message;
   engine::VerifyOptions dense;
   dense.hold = engine::TorqueHold::kLinear;
@@ -374,14 +374,14 @@ TEST(Refinement, LinearHoldRefinesToTheToleranceUnderItsOwnHold) {
   dense.checks_per_interval = 40;
   const engine::DiscreteTrajectory& refined = study.refined->result.trajectory;
   const engine::VerifyResult again = engine::VerifyTrajectory(job.model, job.constraints, refined, dense);
-  ASSERT_TRUE(again.integrated) << again.message;
+  ASSERT_TRUE(again.integrated()) << again.message;
   EXPECT_LT(again.final_state_error, 1e-6) << again.message;
   // Under this hold q''' is a function inside the intervals and its rows sit at the check points;
   // between them a second-order residual remains (6.6e-5 of the jerk limit seen at 4x the points).
   EXPECT_LE(again.max_scaled_violation, 2e-4) << again.message;
   dense.hold = engine::TorqueHold::kZeroOrder;
   const engine::VerifyResult held = engine::VerifyTrajectory(job.model, job.constraints, refined, dense);
-  ASSERT_TRUE(held.integrated) << held.message;
+  ASSERT_TRUE(held.integrated()) << held.message;
   EXPECT_GT(held.final_state_error, 1e-4) << "the linear-hold optimum should miss under the held torque";
   std::printf("linear hold: refined %.6f kg (Euler %.6f kg), %d rounds, %.2f s; final-state error "
               "%.2g under its hold, %.2g under the zero-order hold\n",
@@ -397,7 +397,7 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
   ASSERT_GE(run.study.best, 0) << run.study.agreement.verdict;
   for (const auto& s : run.study.starts) {
     ASSERT_FALSE(s.error) << *s.error;
-    EXPECT_EQ(s.result.status, engine::IlpStatus::kConverged) << s.spec.label << ": " << s.result.explanation;
+    EXPECT_EQ(s.result.status, engine::IlpStatus::kConverged) << s.spec.label << ": " << s.result.message;
     EXPECT_LE(s.result.iterations, 30) << s.spec.label;
     // The rows hold to the ILP's scaled tolerance 1e-8 of their natural sizes (stall torque 17 N m,
     // jerk limit 100 rad/s^3): 1e-6 absolute.
@@ -415,13 +415,13 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
   // the ILP: the ILP stops at a scaled defect of 1e-8, Ipopt at tol 1e-9; docs/PAPER.md shows
   // 1.96e-9 and 1.44e-9 on biped10's tasks, warm and cold (ipopt_crosscheck_test.cc, kAgreement).
   ASSERT_TRUE(run.study.ipopt);
-  EXPECT_EQ(run.study.ipopt->warm.status, "converged") << run.study.ipopt->warm.message;
+  EXPECT_EQ(run.study.ipopt->warm.status, engine::IpoptStatus::kConverged) << run.study.ipopt->warm.message;
   EXPECT_LE(run.study.ipopt->warm_relative_difference, 5e-9);
-  EXPECT_EQ(run.study.ipopt->cold.status, "converged") << run.study.ipopt->cold.message;
+  EXPECT_EQ(run.study.ipopt->cold.status, engine::IpoptStatus::kConverged) << run.study.ipopt->cold.message;
   EXPECT_LE(run.study.ipopt->cold_relative_difference, 5e-9);
   std::printf("%s: Ipopt warm %.9f (%.1e), cold %.9f (%s, %.1e)\n", GetParam().c_str(),
               run.study.ipopt->warm.dlcc_kg, run.study.ipopt->warm_relative_difference,
-              run.study.ipopt->cold.dlcc_kg, run.study.ipopt->cold.status.c_str(),
+              run.study.ipopt->cold.dlcc_kg, engine::ToString(run.study.ipopt->cold.status),
               run.study.ipopt->cold_relative_difference);
   // METHOD section 7: the Euler optimum misses its target on the continuous robot; the refined
   // one (the same ILP on CVODES transitions) does not.
@@ -431,7 +431,7 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
   EXPECT_GT(run.study.verification->final_state_error, 1.0);
   ASSERT_TRUE(run.study.refined);
   EXPECT_EQ(run.study.refined->result.status, engine::IlpStatus::kConverged)
-      << run.study.refined->result.explanation;
+      << run.study.refined->result.message;
   ASSERT_TRUE(run.study.refined->verification);
   // The README: at most refine.tolerance (1e-6) in general, "9e-10 to 2e-8 on the shipped
   // examples" (measured 1.9e-8, 1.5e-8, 2.5e-9, 8.8e-10): 1e-7 on these.
@@ -443,7 +443,7 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
   adams.atol = 1e-15;
   const engine::VerifyResult again = engine::VerifyTrajectory(
       job.model, job.constraints, run.study.refined->result.trajectory, adams);
-  ASSERT_TRUE(again.integrated) << again.message;
+  ASSERT_TRUE(again.integrated()) << again.message;
   EXPECT_LT(again.final_state_error, 1e-7) << again.message;
   std::printf("%s: Euler final-state error %.3g, refined %.3g kg with final-state error %.3g\n",
               GetParam().c_str(), run.study.verification->final_state_error,

@@ -70,7 +70,7 @@ TEST(Verify, EulerOptimumMissesTheTargetInContinuousTime) {
                 best.trajectory.m_l, best.stopped_by.c_str(), best.iterations, best.max_violation);
     VerifyOptions verify;
     const VerifyResult r = VerifyTrajectory(job.model, job.constraints, best.trajectory, verify);
-    ASSERT_TRUE(r.integrated) << r.message;
+    ASSERT_TRUE(r.integrated()) << r.message;
     Print(("arm2-line Euler optimum m=" + std::to_string(grids[k]) + " zoh BDF").c_str(), r);
     std::printf("  q error [%+.4f %+.4f] rad, qd error [%+.4f %+.4f] rad/s\n",
                 r.final_q_error_rad[0], r.final_q_error_rad[1], r.final_qd_error_rad_s[0],
@@ -87,7 +87,7 @@ TEST(Verify, EulerOptimumMissesTheTargetInContinuousTime) {
     VerifyOptions adams;
     adams.method = IntegratorMethod::kAdams;
     const VerifyResult ra = VerifyTrajectory(job.model, job.constraints, best.trajectory, adams);
-    ASSERT_TRUE(ra.integrated) << ra.message;
+    ASSERT_TRUE(ra.integrated()) << ra.message;
     Print(("arm2-line Euler optimum m=" + std::to_string(grids[k]) + " zoh Adams").c_str(), ra);
     // Two integrators at rtol 1e-10 on the same profile: their end states agree to about
     // rtol x the 40 intervals' growth; 1e-6 relative to a miss of order 1 holds that.
@@ -102,7 +102,7 @@ TEST(Verify, EulerOptimumMissesTheTargetInContinuousTime) {
       shipped.rtol = 1e-12;
       shipped.atol = 1e-14;
       const VerifyResult tight = VerifyTrajectory(job.model, job.constraints, best.trajectory, shipped);
-      ASSERT_TRUE(tight.integrated) << tight.message;
+      ASSERT_TRUE(tight.integrated()) << tight.message;
       VectorXd end(4);
       end << best.trajectory.q.back() + tight.final_q_error_rad,
           best.trajectory.qd.back() + tight.final_qd_error_rad_s;

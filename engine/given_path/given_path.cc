@@ -146,6 +146,18 @@ double StaticCapacity(const Model& model, DynamicsData& data, const Eigen::Vecto
   return capacity;
 }
 
+const char* ToString(GivenPathStatus status) {
+  switch (status) {
+    case GivenPathStatus::kOk:
+      return "ok";
+    case GivenPathStatus::kInfeasibleWithoutPayload:
+      return "infeasible_without_payload";
+    case GivenPathStatus::kPathFailed:
+      return "path_failed";
+  }
+  return "?";
+}
+
 bool GivenPathOptions::IsValid(std::string* why) const {
   return OptionChecks(why).AtLeast("samples", samples, 11).Positive("refine_tolerance_s", refine_tolerance_s).ok();
 }
@@ -160,7 +172,7 @@ GivenPathResult SolveGivenPath(const Model& model, const Task& task,
   std::vector<JointState> states;
   if (auto failure = trajectory.Sample(options.samples, &states)) {
     result.status = GivenPathResult::Status::kPathFailed;
-    result.explanation = failure->message;
+    result.message = failure->message;
     result.path_failure = failure;
     return result;
   }
@@ -268,8 +280,9 @@ GivenPathResult SolveGivenPath(const Model& model, const Task& task,
     result.status = GivenPathResult::Status::kInfeasibleWithoutPayload;
     result.dlcc_kg = 0.0;
     result.limited_by = worst_violation;
-    result.explanation = Explain(model, worst_violation, true);
+    result.message = Explain(model, worst_violation, true);
   } else {
+    result.status = GivenPathResult::Status::kOk;
     result.dlcc_kg = kInf;
     for (const auto& [kind, certificate] : best_by_kind) {
       if (certificate.value < result.dlcc_kg) {
@@ -277,7 +290,7 @@ GivenPathResult SolveGivenPath(const Model& model, const Task& task,
         result.limited_by = certificate;
       }
     }
-    result.explanation = std::isfinite(result.dlcc_kg)
+    result.message = std::isfinite(result.dlcc_kg)
                              ? Explain(model, result.limited_by, false)
                              : "No enabled constraint depends on the payload: it is unbounded.";
   }

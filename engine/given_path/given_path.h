@@ -19,6 +19,7 @@
 #include "engine/path/joint_trajectory.h"
 #include "engine/path/path.h"
 #include "engine/problem/constraints.h"
+#include "engine/util/outcome.h"
 
 namespace dlcc::engine {
 
@@ -57,12 +58,17 @@ struct PathTracking {
   std::optional<double> orientation_error_rad, orientation_at_s;
 };
 
-struct GivenPathResult {
-  enum class Status { kOk, kInfeasibleWithoutPayload, kPathFailed };
-  Status status = Status::kOk;
+// kOk: dlcc_kg is the capacity (infinite when no enabled row depends on the payload);
+// kInfeasibleWithoutPayload: a row is violated even unloaded, dlcc_kg 0, limited_by says where;
+// kPathFailed: the path could not be followed (path_failure says where).
+enum class GivenPathStatus { kOk, kInfeasibleWithoutPayload, kPathFailed };
+const char* ToString(GivenPathStatus status);  // "ok", "infeasible_without_payload", "path_failed"
+
+// status and message (one sentence a user can read): util/outcome.h.
+struct GivenPathResult : Outcome<GivenPathStatus, GivenPathStatus::kPathFailed> {
+  using Status = GivenPathStatus;
   double dlcc_kg = 0.0;
   Certificate limited_by;
-  std::string explanation;                      // one sentence a user can read
   std::optional<double> torque_only_dlcc_kg;    // torque-speed rows alone
   std::optional<double> torque_speed_dlcc_kg;   // per constraint (same as torque-only)
   std::optional<double> zmp_dlcc_kg;

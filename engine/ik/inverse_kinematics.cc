@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <sstream>
 
 #include <ceres/ceres.h>
 #include <ceres/tiny_solver.h>
@@ -149,7 +150,7 @@ void InverseKinematics::Evaluate(const Eigen::VectorXd& q, const ToolTarget& tar
 void InverseKinematics::Judge(const Eigen::VectorXd& q, const ToolTarget& target, IkResult* result) {
   Evaluate(q, target, &residual_, nullptr);
   result->residual_m = residual_.norm();
-  result->wrong_branch = false;
+  bool wrong_branch = false;
   if (coordinates_.orientation != OrientationMode::kFree) {
     // The residuals are sines: they vanish again when the tool is turned by 180 degrees.
     Eigen::Vector3d p;
@@ -158,10 +159,38 @@ void InverseKinematics::Judge(const Eigen::VectorXd& q, const ToolTarget& target
     const double cosine = coordinates_.orientation == OrientationMode::kFull
                               ? 0.5 * ((target.rotation.transpose() * R).trace() - 1.0)
                               : (R * coordinates_.tool_axis).dot(target.direction);
-    result->wrong_branch = !(cosine > 0.0);
+    wrong_branch = !(cosine > 0.0);
   }
-  result->converged =
-      result->residual_m <= options_.tolerance_m && !result->wrong_branch && WithinLimits(q);
+  result->message.clear();
+  if (wrong_branch) {
+    result->status = IkStatus::kWrongBranch;
+    result->message = "The tool ended turned by more than 90 degrees from the target orientation.";
+  } else if (!(result->residual_m <= options_.tolerance_m)) {
+    result->status = IkStatus::kNotConverged;
+    std::ostringstream text;
+    text << "The tool ended " << result->residual_m << " m from the target (tolerance " << options_.tolerance_m
+         << " m).";
+    result->message = text.str();
+  } else if (!WithinLimits(q)) {
+    result->status = IkStatus::kOutsideJointLimits;
+    result->message = "The target was met outside the joint limits.";
+  } else {
+    result->status = IkStatus::kConverged;
+  }
+}
+
+const char* ToString(IkStatus status) {
+  switch (status) {
+    case IkStatus::kConverged:
+      return "converged";
+    case IkStatus::kNotConverged:
+      return "not_converged";
+    case IkStatus::kWrongBranch:
+      return "wrong_branch";
+    case IkStatus::kOutsideJointLimits:
+      return "outside_joint_limits";
+  }
+  return "?";
 }
 
 bool InverseKinematics::WithinLimits(const Eigen::VectorXd& q) const {
@@ -228,10 +257,10 @@ IkResult InverseKinematics::SolveGlobal(const ToolTarget& target,
   for (const Eigen::VectorXd& s : seeds) {
     IkResult candidate = SolveBounded(target, s);
     // A solution on the orientation's far branch is no nearer than any other miss.
-    const bool better = candidate.converged || std::isinf(best.residual_m) ||
-                        (!candidate.wrong_branch && (best.wrong_branch || candidate.residual_m < best.residual_m));
+    const bool better = candidate.converged() || std::isinf(best.residual_m) ||
+                        (!candidate.wrong_branch() && (best.wrong_branch() || candidate.residual_m < best.residual_m));
     if (better) best = candidate;
-    if (best.converged) break;
+    if (best.converged()) break;
   }
   return best;
 }
@@ -251,7 +280,7 @@ IkResult InverseKinematics::Track(const ToolTarget& target, const Eigen::VectorX
       if (!result.q.allFinite() || (result.q - seed).norm() > 1.0) break;  // diverging
     }
     Judge(result.q, target, &result);
-    if (result.converged) return result;
+    if (result.converged()) return result;
   }
   TinyToolFunction function{this, target, model_.dof()};
   ceres::TinySolver<TinyToolFunction> solver;
@@ -264,9 +293,9 @@ IkResult InverseKinematics::Track(const ToolTarget& target, const Eigen::VectorX
   solver.Solve(function, &q);
   result.q = q;
   Judge(q, target, &result);
-  if (result.converged) return result;
+  if (result.converged()) return result;
   IkResult bounded = SolveBounded(target, seed);
-  return bounded.converged ? bounded : (bounded.residual_m < result.residual_m ? bounded : result);
+  return bounded.converged() ? bounded : (bounded.residual_m < result.residual_m ? bounded : result);
 }
 
 }  // namespace dlcc::engine

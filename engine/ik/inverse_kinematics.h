@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 
 #include "engine/dynamics/dynamics.h"
+#include "engine/util/outcome.h"
 #include "engine/ik/tool_coordinates.h"
 #include "engine/model/model.h"
 
@@ -28,13 +29,19 @@ struct IkOptions {
   int max_iterations = 100;
 };
 
-struct IkResult {
-  bool converged = false;
-  Eigen::VectorXd q;        // dof entries, within the joint limits
+// kConverged: within tolerance_m of the target, on the target orientation's branch, within the
+// joint limits. kNotConverged: the residual stayed above tolerance_m. kWrongBranch: the tool turned
+// by more than 90 degrees from the target orientation (a guard: the residuals have no zero there;
+// they vanish again at 180 degrees). kOutsideJointLimits: the target met, outside the limits.
+enum class IkStatus { kConverged, kNotConverged, kWrongBranch, kOutsideJointLimits };
+const char* ToString(IkStatus status);  // "converged", "not_converged", "wrong_branch", "outside_joint_limits"
+
+// status, and a message when it is not kConverged: util/outcome.h.
+struct IkResult : Outcome<IkStatus, IkStatus::kNotConverged> {
+  bool converged() const { return status == IkStatus::kConverged; }
+  bool wrong_branch() const { return status == IkStatus::kWrongBranch; }
+  Eigen::VectorXd q;        // dof entries, within the joint limits when converged
   double residual_m = 0.0;  // distance from the target in the constrained coordinates
-  // The tool turned by more than 90 degrees from the target orientation (a guard: the residuals
-  // have no zero there): never converged.
-  bool wrong_branch = false;
 };
 
 // Two unit vectors e1, e2 across the unit `direction`, with e1 x e2 = direction; the tool-axis

@@ -98,7 +98,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     if (!Linearize(&error)) {
       result.status = IlpStatus::kLpFailure;
       result.stopped_by = "model_failure";
-      result.explanation = "The discrete model could not be evaluated: " + error + ".";
+      result.message = "The discrete model could not be evaluated: " + error + ".";
       break;
     }
     // An LP starts from the last one's basis. The first (or the first after a failed one) has
@@ -345,10 +345,10 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     default:
       text << "Stopped by " << result.stopped_by << " after " << result.iterations
            << " LPs at " << x_.m_l << " kg, scaled defect " << defect << ".";
-      if (!result.explanation.empty()) text << " " << result.explanation;
+      if (!result.message.empty()) text << " " << result.message;
       break;
   }
-  result.explanation = text.str();
+  result.message = text.str();
   return result;
 }
 
@@ -450,7 +450,7 @@ IlpResult SolveIlp(const Model& model, const ConstraintSet& constraints, const I
     IlpResult result;
     result.status = IlpStatus::kLpFailure;
     result.stopped_by = "invalid_options";
-    result.explanation = "Invalid ILP options: " + why + ".";
+    result.message = "Invalid ILP options: " + why + ".";
     result.trajectory = start;
     return result;
   }
@@ -468,7 +468,7 @@ IlpResult SolveIlp(const Model& model, const ConstraintSet& constraints, const I
     text << "Unbounded: a feasible trajectory exists (found after " << result.iterations
          << " LPs), and no constraint depends on the payload. Nothing in this problem limits it: the "
             "static bound (Eq. 34) is off, and without torque-speed or ZMP rows the torques are free.";
-    result.explanation = text.str();
+    result.message = text.str();
     return result;
   }
   IlpSolver solver(model, constraints, options, start);

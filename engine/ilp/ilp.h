@@ -34,6 +34,7 @@
 #include "engine/model/model.h"
 #include "engine/problem/constraints.h"
 #include "engine/problem/discrete_trajectory.h"
+#include "engine/util/outcome.h"
 
 namespace dlcc::engine {
 
@@ -126,10 +127,9 @@ struct IlpIteration {
   double elapsed_s = 0.0;
 };
 
-struct IlpResult {
-  IlpStatus status = IlpStatus::kLpFailure;
+// status and message (sentences for people): util/outcome.h.
+struct IlpResult : Outcome<IlpStatus, IlpStatus::kLpFailure> {
   std::string stopped_by;   // which test ended it: "step", "stationary_m_l", "iteration_limit", ...
-  std::string explanation;  // a sentence for people
   DiscreteTrajectory trajectory;
   int iterations = 0;
   std::vector<IlpIteration> history;

@@ -58,7 +58,7 @@ TEST(Ilp, ReachesTheBangBangOptimumOfARotor) {
   ASSERT_FALSE(MakeStart(model, task, StartSpec{}, 40, 0.5, &start));
   IlpOptions options;
   const IlpResult result = SolveIlp(model, constraints, options, start);
-  ASSERT_EQ(result.status, IlpStatus::kConverged) << result.explanation;
+  ASSERT_EQ(result.status, IlpStatus::kConverged) << result.message;
   const double expected = (k1 * T * T / (4.0 * theta) - J0) / (L * L);
   // The motor line's slope k1/w0 = 2e-6 N m s/rad shifts the answer by about 1e-6 relative.
   EXPECT_NEAR(result.trajectory.m_l, expected, 1e-5 * expected);
@@ -77,11 +77,11 @@ TEST(Ilp, InfeasibleTaskEndsWithAnExplanation) {
   DiscreteTrajectory start;
   ASSERT_FALSE(MakeStart(model, task, StartSpec{}, 20, 0.0, &start));
   const IlpResult result = SolveIlp(model, ConstraintSet{}, IlpOptions{}, start);
-  EXPECT_EQ(result.status, IlpStatus::kInfeasible) << result.explanation;
-  EXPECT_NE(result.explanation.find("No trajectory"), std::string::npos) << result.explanation;
+  EXPECT_EQ(result.status, IlpStatus::kInfeasible) << result.message;
+  EXPECT_NE(result.message.find("No trajectory"), std::string::npos) << result.message;
   // It says where the least violation it reached sits.
-  EXPECT_NE(result.explanation.find("The least violation reached leaves torque_speed"), std::string::npos)
-      << result.explanation;
+  EXPECT_NE(result.message.find("The least violation reached leaves torque_speed"), std::string::npos)
+      << result.message;
 }
 
 // Without the static bound and without any row that depends on the payload (joint limits only),
@@ -96,14 +96,14 @@ TEST(Ilp, NothingBoundsThePayloadEndsUnbounded) {
     IlpOptions options;
     options.method = method;
     const IlpResult result = SolveIlp(model, constraints, options, start);
-    EXPECT_EQ(result.status, IlpStatus::kUnbounded) << ToString(method) << ": " << result.explanation;
+    EXPECT_EQ(result.status, IlpStatus::kUnbounded) << ToString(method) << ": " << result.message;
     EXPECT_EQ(result.stopped_by, "unbounded");
     EXPECT_LE(result.iterations, 20);
-    EXPECT_NE(result.explanation.find("Nothing in this problem limits it"), std::string::npos) << result.explanation;
+    EXPECT_NE(result.message.find("Nothing in this problem limits it"), std::string::npos) << result.message;
     // With the static bound the same problem converges at the bound.
     options.static_bound_kg = 3.0;
     const IlpResult bounded = SolveIlp(model, constraints, options, start);
-    EXPECT_EQ(bounded.status, IlpStatus::kConverged) << bounded.explanation;
+    EXPECT_EQ(bounded.status, IlpStatus::kConverged) << bounded.message;
     EXPECT_NEAR(bounded.trajectory.m_l, 3.0, 1e-9);  // the bound is m_l's column bound: exact to round-off
   }
 }
@@ -134,8 +134,8 @@ void ExpectCoarseStartMatchesCold(const Model& model, const ConstraintSet& const
   cold.coarse_start = false;
   const IlpResult a = SolveIlp(model, constraints, options, start);
   const IlpResult b = SolveIlp(model, constraints, cold, start);
-  ASSERT_EQ(a.status, IlpStatus::kConverged) << a.explanation;
-  ASSERT_EQ(b.status, IlpStatus::kConverged) << b.explanation;
+  ASSERT_EQ(a.status, IlpStatus::kConverged) << a.message;
+  ASSERT_EQ(b.status, IlpStatus::kConverged) << b.message;
   // Two bases of one LP sequence: the same optimum to the ILP's tolerance (solver.tolerance 1e-8).
   EXPECT_NEAR(a.trajectory.m_l, b.trajectory.m_l, 1e-8 * b.trajectory.m_l);
   ASSERT_FALSE(a.history.empty());

@@ -330,6 +330,18 @@ std::string CheckInputs(const Model& model, const ConstraintSet& constraints,
 
 }  // namespace
 
+const char* ToString(VerifyStatus status) {
+  switch (status) {
+    case VerifyStatus::kVerified:
+      return "verified";
+    case VerifyStatus::kNotVerified:
+      return "not_verified";
+    case VerifyStatus::kIntegrationFailed:
+      return "integration_failed";
+  }
+  return "?";
+}
+
 std::string DescribeViolation(const Model& model, const Violation& v) {
   std::ostringstream text;
   text.precision(4);
@@ -383,7 +395,7 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
 
   Cvodes cv;
   auto fail = [&](const std::string& what) {
-    result.integrated = false;
+    result.status = VerifyStatus::kIntegrationFailed;
     result.message = what;
     result.worst = checker.Worst();
     result.time_s = elapsed();
@@ -479,7 +491,7 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
   }
   record(profile.Node(m));
 
-  result.integrated = true;
+  result.status = VerifyStatus::kNotVerified;  // integrated; the verdict below
   result.final_q_error_rad = x.head(n) - trajectory.q[m];
   result.final_qd_error_rad_s = x.tail(n) - trajectory.qd[m];
   result.final_state_error = std::max(result.final_q_error_rad.cwiseAbs().maxCoeff(),
@@ -518,20 +530,20 @@ VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constrain
   std::stable_sort(failing.begin(), failing.end(),
                    [](const auto& a, const auto& b) { return a.first > b.first; });
   for (auto& [scaled, v] : failing) result.failures.push_back(std::move(v));
-  result.verified = result.failures.empty();
+  result.status = result.failures.empty() ? VerifyStatus::kVerified : VerifyStatus::kNotVerified;
   std::ostringstream text;
   text.precision(4);
-  text << (result.verified ? "Verified" : "Not verified") << ": integrated " << m << " intervals ("
+  text << (result.verified() ? "Verified" : "Not verified") << ": integrated " << m << " intervals ("
        << (options.hold == TorqueHold::kZeroOrder ? "zero-order" : "linear") << " hold, "
        << (options.method == IntegratorMethod::kBdf ? "BDF" : "Adams") << ", " << result.steps
        << " steps); the end state misses the last node by " << result.final_state_error;
-  if (result.verified) {
+  if (result.verified()) {
     text << " and every constraint holds within " << options.tolerance << " of its natural size.";
   } else {
     text << ". " << DescribeViolation(model, result.failures.front()) << ".";
     if (result.failures.size() > 1) text << " " << result.failures.size() - 1 << " more failing.";
   }
-  if (result.verified && !result.max_violation.empty()) {
+  if (result.verified() && !result.max_violation.empty()) {
     text << " Closest to its limit: " << DescribeViolation(model, result.max_violation) << ".";
   }
   result.message = text.str();

@@ -42,6 +42,7 @@
 #include "engine/model/model.h"
 #include "engine/problem/constraints.h"
 #include "engine/problem/discrete_trajectory.h"
+#include "engine/util/outcome.h"
 
 namespace dlcc::engine {
 
@@ -76,17 +77,23 @@ struct InteriorViolation {
   Violation violation;
 };
 
-struct VerifyResult {
-  bool integrated = false;  // the integration reached T (the constraints may still be violated)
-  // The trajectory is valid in continuous time: it integrated, its end state meets the target,
-  // and every constraint holds on the dense output, each within options.tolerance (see failures).
-  bool verified = false;
+// kVerified: the trajectory is valid in continuous time: it integrated, its end state meets the
+// target, and every constraint holds on the dense output, each within options.tolerance.
+// kNotVerified: it integrated to T, but a constraint or the end state misses (failures says which).
+// kIntegrationFailed: the integration did not reach T, or could not start (message says why).
+enum class VerifyStatus { kVerified, kNotVerified, kIntegrationFailed };
+const char* ToString(VerifyStatus status);  // "verified", "not_verified", "integration_failed"
+
+// status and message (a sentence for people: the verdict and the worst failure, or why the
+// integration failed): util/outcome.h.
+struct VerifyResult : Outcome<VerifyStatus, VerifyStatus::kIntegrationFailed> {
+  // The integration reached T (the constraints may still be violated).
+  bool integrated() const { return status != VerifyStatus::kIntegrationFailed; }
+  bool verified() const { return status == VerifyStatus::kVerified; }
   // Why not verified: every constraint kind whose worst value exceeds the tolerance (scaled by
   // its natural size), and the final state when it misses, largest scaled first; empty when
   // verified or when the integration failed (message says why).
   std::vector<Violation> failures;
-  std::string message;      // a sentence for people: the verdict and the worst failure, or why
-                            // the integration failed
   // The continuous end state minus the trajectory's last node (the target), dof entries each.
   Eigen::VectorXd final_q_error_rad, final_qd_error_rad_s;
   double final_state_error = 0.0;  // max abs of both (rad and rad/s mixed, as METHOD reports)
@@ -114,7 +121,7 @@ std::string DescribeViolation(const Model& model, const Violation& violation);
 
 // Integrates `trajectory`'s torque profile (m >= 1 intervals, m + 1 nodes of model.dof() entries,
 // payload trajectory.m_l) over its duration and checks `constraints` in continuous time. Bad
-// options or an inconsistent trajectory give integrated = false with the reason in message, as
+// options or an inconsistent trajectory give status kIntegrationFailed with the reason in message, as
 // does an integration failure (then the solution and statistics up to the failure are kept).
 VerifyResult VerifyTrajectory(const Model& model, const ConstraintSet& constraints,
                               const DiscreteTrajectory& trajectory,

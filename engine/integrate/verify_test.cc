@@ -82,7 +82,7 @@ TEST(Verify, EndStateErrorOfASampledSmoothMotionShrinksAtSecondOrder) {
     const DiscreteTrajectory t = Sampled(model, motion, m, true);
     VerifyOptions options;
     const VerifyResult r = VerifyTrajectory(model, constraints, t, options);
-    ASSERT_TRUE(r.integrated) << r.message;
+    ASSERT_TRUE(r.integrated()) << r.message;
     Print(("smooth zoh m=" + std::to_string(m)).c_str(), r);
     errors[k] = r.final_state_error;
     ASSERT_EQ(r.t_s.size(), static_cast<size_t>(m * (options.checks_per_interval + 1) + 1));
@@ -134,10 +134,10 @@ TEST(Verify, AdamsAgreesWithBdfAndLinearHoldConverges) {
   tight.atol = 1e-14;
   adams.method = IntegratorMethod::kAdams;
   const VerifyResult reference = VerifyTrajectory(model, {}, zoh, tight);
-  ASSERT_TRUE(reference.integrated) << reference.message;
+  ASSERT_TRUE(reference.integrated()) << reference.message;
   for (const VerifyOptions& options : {bdf, adams}) {
     const VerifyResult r = VerifyTrajectory(model, {}, zoh, options);
-    ASSERT_TRUE(r.integrated) << r.message;
+    ASSERT_TRUE(r.integrated()) << r.message;
     const double dq = (r.final_q_error_rad - reference.final_q_error_rad).cwiseAbs().maxCoeff();
     const double dqd =
         (r.final_qd_error_rad_s - reference.final_qd_error_rad_s).cwiseAbs().maxCoeff();
@@ -153,7 +153,7 @@ TEST(Verify, AdamsAgreesWithBdfAndLinearHoldConverges) {
   for (int k = 0; k < 2; ++k) {
     const VerifyResult r =
         VerifyTrajectory(model, {}, Sampled(model, motion, k == 0 ? 100 : 400, false), linear);
-    ASSERT_TRUE(r.integrated) << r.message;
+    ASSERT_TRUE(r.integrated()) << r.message;
     errors[k] = r.final_state_error;
   }
   std::printf("linear hold, torques at the nodes: error m=100 %.3e, m=400 %.3e\n", errors[0],
@@ -175,7 +175,7 @@ TEST(Verify, JerkIsTheMotionsOwnUnderBothHolds) {
     options.hold = hold;
     const DiscreteTrajectory t = Sampled(model, motion, 400, hold == TorqueHold::kZeroOrder);
     const VerifyResult r = VerifyTrajectory(model, constraints, t, options);
-    ASSERT_TRUE(r.integrated) << r.message;
+    ASSERT_TRUE(r.integrated()) << r.message;
     const Violation* jerk = Find(r, "jerk");
     ASSERT_NE(jerk, nullptr);
     std::printf("%s hold: continuous peak jerk %.4f rad/s^3 (motion %.4f) at t = %.4f s\n",
@@ -200,16 +200,16 @@ TEST(Verify, VerifiedOnlyWhenEveryConstraintAndTheEndStateHold) {
   VerifyOptions loose;
   loose.tolerance = 1e-2;
   const VerifyResult ok = VerifyTrajectory(model, constraints, t, loose);
-  ASSERT_TRUE(ok.integrated) << ok.message;
+  ASSERT_TRUE(ok.integrated()) << ok.message;
   EXPECT_GT(ok.final_state_error, 1e-6);
   EXPECT_LT(ok.final_state_error, 1e-2);
-  EXPECT_TRUE(ok.verified) << ok.message;
+  EXPECT_TRUE(ok.verified()) << ok.message;
   EXPECT_TRUE(ok.failures.empty());
   EXPECT_EQ(ok.message.rfind("Verified", 0), 0u) << ok.message;
 
   const VerifyResult tight = VerifyTrajectory(model, constraints, t);  // tolerance 1e-6
-  ASSERT_TRUE(tight.integrated);
-  EXPECT_FALSE(tight.verified);
+  ASSERT_TRUE(tight.integrated());
+  EXPECT_FALSE(tight.verified());
   ASSERT_FALSE(tight.failures.empty());
   EXPECT_EQ(tight.failures.front().kind, ViolationKind::kFinalState);
   EXPECT_EQ(std::abs(tight.failures.front().value), tight.final_state_error);  // the same number
@@ -221,8 +221,8 @@ TEST(Verify, VerifiedOnlyWhenEveryConstraintAndTheEndStateHold) {
   ConstraintSet jerk = constraints;
   jerk.jerk_max_rad_s3 = VectorXd::Constant(2, 0.5 * largest);
   const VerifyResult broken = VerifyTrajectory(model, jerk, t, loose);
-  ASSERT_TRUE(broken.integrated);
-  EXPECT_FALSE(broken.verified);
+  ASSERT_TRUE(broken.integrated());
+  EXPECT_FALSE(broken.verified());
   ASSERT_FALSE(broken.failures.empty());
   const Violation& v = broken.failures.front();
   EXPECT_EQ(v.kind, ViolationKind::kJerk);
@@ -233,7 +233,7 @@ TEST(Verify, VerifiedOnlyWhenEveryConstraintAndTheEndStateHold) {
   EXPECT_LE(v.value + 0.5 * largest, largest * (1.0 + 1e-3));
   EXPECT_NE(DescribeViolation(model, v).find("rad/s^3"), std::string::npos);
   jerk.jerk_max_rad_s3 = VectorXd::Constant(2, 1.5 * largest);
-  EXPECT_TRUE(VerifyTrajectory(model, jerk, t, loose).verified);
+  EXPECT_TRUE(VerifyTrajectory(model, jerk, t, loose).verified());
 }
 
 TEST(Verify, BadOptionsAndInputsAreReportedNotCrashedOn) {
@@ -245,34 +245,34 @@ TEST(Verify, BadOptionsAndInputsAreReportedNotCrashedOn) {
     std::string why;
     EXPECT_FALSE(options.IsValid(&why));
     const VerifyResult r = VerifyTrajectory(model, {}, t, options);
-    EXPECT_FALSE(r.integrated);
+    EXPECT_FALSE(r.integrated());
     EXPECT_NE(r.message.find("rtol must be > 0"), std::string::npos) << r.message;
   }
   VerifyOptions options;
   options.atol = 0.0;
-  EXPECT_FALSE(VerifyTrajectory(model, {}, t, options).integrated);
+  EXPECT_FALSE(VerifyTrajectory(model, {}, t, options).integrated());
   options = {};
   options.checks_per_interval = -1;
-  EXPECT_FALSE(VerifyTrajectory(model, {}, t, options).integrated);
+  EXPECT_FALSE(VerifyTrajectory(model, {}, t, options).integrated());
   EXPECT_TRUE(VerifyOptions{}.IsValid(nullptr));
 
   DiscreteTrajectory short_nodes = t;
   short_nodes.q.pop_back();
   VerifyResult r = VerifyTrajectory(model, {}, short_nodes);
-  EXPECT_FALSE(r.integrated);
+  EXPECT_FALSE(r.integrated());
   EXPECT_NE(r.message.find("nodes"), std::string::npos) << r.message;
 
   ConstraintSet zmp;
   zmp.zmp = true;  // arm2 has no support
   r = VerifyTrajectory(model, zmp, t);
-  EXPECT_FALSE(r.integrated);
+  EXPECT_FALSE(r.integrated());
   EXPECT_NE(r.message.find("support"), std::string::npos) << r.message;
 
   // CVODES gives up (too much work): reported with its flag, statistics kept.
   options = {};
   options.max_steps_per_interval = 1;
   r = VerifyTrajectory(model, {}, t, options);
-  EXPECT_FALSE(r.integrated);
+  EXPECT_FALSE(r.integrated());
   EXPECT_NE(r.message.find("CV_TOO_MUCH_WORK"), std::string::npos) << r.message;
   EXPECT_GT(r.steps, 0);
 }
@@ -289,7 +289,7 @@ TEST(Verify, SingularMassMatrixIsReportedNotCrashedOn) {
   DiscreteTrajectory t = Sampled(*BuildPreset("arm2"), Arm2Motion(), 10, true);
   t.m_l = 0.0;
   const VerifyResult r = VerifyTrajectory(model, {}, t);
-  EXPECT_FALSE(r.integrated);
+  EXPECT_FALSE(r.integrated());
   EXPECT_NE(r.message.find("singular mass matrix"), std::string::npos) << r.message;
   std::printf("verification: %s\n", r.message.c_str());
 
@@ -307,8 +307,8 @@ TEST(Verify, SingularMassMatrixIsReportedNotCrashedOn) {
   options.max_iterations = 5;
   const IlpResult ilp = SolveIlp(model, {}, options, t);
   EXPECT_EQ(ilp.stopped_by, "model_failure");
-  EXPECT_NE(ilp.explanation.find("singular mass matrix"), std::string::npos) << ilp.explanation;
-  std::printf("refinement ILP: %s (%s)\n", ToString(ilp.status), ilp.explanation.c_str());
+  EXPECT_NE(ilp.message.find("singular mass matrix"), std::string::npos) << ilp.message;
+  std::printf("refinement ILP: %s (%s)\n", ToString(ilp.status), ilp.message.c_str());
 }
 
 }  // namespace

@@ -124,6 +124,12 @@ class ClpSolver : public LpSolver {
         solution.status = LpStatus::kNumericalFailure;
         break;
     }
+    if (solution.status != LpStatus::kOptimal) {
+      solution.message = std::string("CLP's dual simplex ended ") + ToString(solution.status) + " (status " +
+                         std::to_string(model.status()) + ", secondary status " +
+                         std::to_string(model.secondaryStatus()) + ") after " +
+                         std::to_string(solution.iterations) + " pivots.";
+    }
     if (solution.status == LpStatus::kOptimal) {
       basis_.assign(model.statusArray(), model.statusArray() + rows + cols);
       last_rows_ = rows;

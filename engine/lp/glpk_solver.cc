@@ -92,6 +92,12 @@ class GlpkSolver : public LpSolver {
     } else {
       solution.status = LpStatus::kNumericalFailure;
     }
+    solution.iterations = glp_get_it_cnt(problem);
+    if (solution.status != LpStatus::kOptimal) {
+      solution.message = std::string("GLPK's glp_simplex ended ") + ToString(solution.status) + " (return code " +
+                         std::to_string(code) + ", status " + std::to_string(status) + ") after " +
+                         std::to_string(solution.iterations) + " pivots.";
+    }
     glp_delete_prob(problem);
     return solution;
   }

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "engine/util/outcome.h"
+
 namespace dlcc::engine {
 
 struct LinearProgram {
@@ -61,8 +63,8 @@ struct LpBasis {
 // blindly, and on a large LP that can cost thousands of pivots where this costs a handful.
 void BalanceBasis(const LinearProgram& lp, const std::vector<double>& x, LpBasis* basis);
 
-struct LpSolution {
-  LpStatus status = LpStatus::kNumericalFailure;
+// status, and a message when it is not kOptimal (the backend's own codes): util/outcome.h.
+struct LpSolution : Outcome<LpStatus, LpStatus::kNumericalFailure> {
   std::vector<double> x;  // primal values, one per column (when optimal)
   double objective = 0.0;
   int iterations = 0;

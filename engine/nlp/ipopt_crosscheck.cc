@@ -531,34 +531,64 @@ class CrosscheckNlp : public Ipopt::TNLP {
 };
 
 // Our status name for Ipopt's return code.
-const char* StatusName(Ipopt::ApplicationReturnStatus status) {
+IpoptStatus FromIpopt(Ipopt::ApplicationReturnStatus status) {
   switch (status) {
     case Ipopt::Solve_Succeeded:
-      return "converged";
+      return IpoptStatus::kConverged;
     case Ipopt::Solved_To_Acceptable_Level:
-      return "acceptable";
+      return IpoptStatus::kAcceptable;
     case Ipopt::Infeasible_Problem_Detected:
-      return "infeasible";
+      return IpoptStatus::kInfeasible;
     case Ipopt::Search_Direction_Becomes_Too_Small:
-      return "tiny_step";
+      return IpoptStatus::kTinyStep;
     case Ipopt::Diverging_Iterates:
-      return "diverging";
+      return IpoptStatus::kDiverging;
     case Ipopt::Maximum_Iterations_Exceeded:
-      return "iteration_limit";
+      return IpoptStatus::kIterationLimit;
     case Ipopt::Maximum_CpuTime_Exceeded:
-      return "time_limit";
+      return IpoptStatus::kTimeLimit;
     case Ipopt::Restoration_Failed:
-      return "restoration_failed";
+      return IpoptStatus::kRestorationFailed;
     case Ipopt::Invalid_Number_Detected:
-      return "invalid_number";
+      return IpoptStatus::kInvalidNumber;
     case Ipopt::User_Requested_Stop:
-      return "cancelled";
+      return IpoptStatus::kCancelled;
     default:
-      return "failed";
+      return IpoptStatus::kFailed;
   }
 }
 
 }  // namespace
+
+const char* ToString(IpoptStatus status) {
+  switch (status) {
+    case IpoptStatus::kConverged:
+      return "converged";
+    case IpoptStatus::kAcceptable:
+      return "acceptable";
+    case IpoptStatus::kIterationLimit:
+      return "iteration_limit";
+    case IpoptStatus::kTimeLimit:
+      return "time_limit";
+    case IpoptStatus::kInfeasible:
+      return "infeasible";
+    case IpoptStatus::kTinyStep:
+      return "tiny_step";
+    case IpoptStatus::kRestorationFailed:
+      return "restoration_failed";
+    case IpoptStatus::kDiverging:
+      return "diverging";
+    case IpoptStatus::kInvalidNumber:
+      return "invalid_number";
+    case IpoptStatus::kInvalidOptions:
+      return "invalid_options";
+    case IpoptStatus::kCancelled:
+      return "cancelled";
+    case IpoptStatus::kFailed:
+      return "failed";
+  }
+  return "?";
+}
 
 bool IpoptOptions::IsValid(std::string* why) const {
   return OptionChecks(why)
@@ -578,7 +608,7 @@ IpoptResult SolveWithIpopt(const Model& model, const ConstraintSet& constraints,
   IpoptResult result;
   result.trajectory = start;
   if (std::string why; !options.IsValid(&why)) {
-    result.status = "invalid_options";
+    result.status = IpoptStatus::kInvalidOptions;
     result.message = "Ipopt was not run: " + why + ".";
     return result;
   }
@@ -595,7 +625,7 @@ IpoptResult SolveWithIpopt(const Model& model, const ConstraintSet& constraints,
     while (!lock.try_lock()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
       if (stop.stop_requested()) {
-        result.status = "cancelled";
+        result.status = IpoptStatus::kCancelled;
         result.message = "Ipopt was not run: the solve was cancelled while waiting for Ipopt.";
         return result;
       }
@@ -620,28 +650,25 @@ IpoptResult SolveWithIpopt(const Model& model, const ConstraintSet& constraints,
     Ipopt::ApplicationReturnStatus status = app->Initialize();
     if (status == Ipopt::Solve_Succeeded) status = app->OptimizeTNLP(tnlp);
     code = static_cast<int>(status);
-    result.status = StatusName(status);
-    result.converged = status == Ipopt::Solve_Succeeded;
+    result.status = FromIpopt(status);
     const Ipopt::SmartPtr<Ipopt::SolveStatistics> statistics = app->Statistics();
     if (Ipopt::IsValid(statistics)) result.iterations = statistics->IterationCount();
     have_solution = nlp->Solution(&result.trajectory);
     result.time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   } catch (const std::exception& e) {
-    result.status = "failed";
-    result.converged = false;
+    result.status = IpoptStatus::kFailed;
     result.message = std::string("Ipopt failed: ") + e.what() + ".";
     return result;
   } catch (...) {
-    result.status = "failed";
-    result.converged = false;
+    result.status = IpoptStatus::kFailed;
     result.message = "Ipopt failed with an exception that is not a std::exception.";
     return result;
   }
   result.dlcc_kg = result.trajectory.m_l;
   std::ostringstream text;
   text.precision(9);
-  text << "Ipopt ended " << result.status << " (return code " << code << ") after "
+  text << "Ipopt ended " << ToString(result.status) << " (return code " << code << ") after "
        << result.iterations << " iterations";
   if (have_solution) {
     const DiscreteCheck check = CheckDiscrete(model, constraints, result.trajectory);

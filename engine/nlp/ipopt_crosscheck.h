@@ -26,6 +26,7 @@
 #include "engine/model/model.h"
 #include "engine/problem/constraints.h"
 #include "engine/problem/discrete_trajectory.h"
+#include "engine/util/outcome.h"
 
 namespace dlcc::engine {
 
@@ -36,23 +37,32 @@ struct IpoptOptions {
   bool IsValid(std::string* why) const;
 };
 
-struct IpoptResult {
-  // "converged", "acceptable", "iteration_limit", "time_limit", "infeasible", "tiny_step",
-  // "restoration_failed", "diverging", "invalid_number", "invalid_options", "cancelled", "failed".
-  std::string status = "failed";
-  bool converged = false;  // Ipopt reached `tolerance`
+// How a solve ended: Ipopt's return codes (kConverged: it reached `tolerance`; kAcceptable: only
+// its looser acceptable level), and the ways it can end without Ipopt's word: kInvalidOptions (not
+// run), kCancelled (a stop request, honoured inside Ipopt or while waiting for the lock), kFailed
+// (an exception, or under dlccd a cross-check process that died or answered nonsense).
+enum class IpoptStatus {
+  kConverged, kAcceptable, kIterationLimit, kTimeLimit, kInfeasible, kTinyStep, kRestorationFailed,
+  kDiverging, kInvalidNumber, kInvalidOptions, kCancelled, kFailed
+};
+// "converged", "acceptable", "iteration_limit", "time_limit", "infeasible", "tiny_step",
+// "restoration_failed", "diverging", "invalid_number", "invalid_options", "cancelled", "failed".
+const char* ToString(IpoptStatus status);
+
+// status and message (a sentence for people: Ipopt's return code and the outcome): util/outcome.h.
+struct IpoptResult : Outcome<IpoptStatus, IpoptStatus::kFailed> {
+  bool converged() const { return status == IpoptStatus::kConverged; }
   double dlcc_kg = 0.0;    // m_l of the last iterate (trust it only when converged)
   int iterations = 0;
   double time_s = 0.0;     // wall clock of the solve, without waiting for the mutex
   DiscreteTrajectory trajectory;  // the last iterate; the start when Ipopt never returned one
-  std::string message;     // a sentence for people: Ipopt's return code and the outcome
 };
 
 // Solves the discrete problem of SolveIlp(model, constraints, ilp, start) with Ipopt. From `ilp`
 // only static_bound_kg, zmp_mode and jerk_mode are used (rows in kPostCheck mode are left out,
 // as in the ILP). `start` fixes the end states and is the initial point, m_l included; its end
 // states must be at rest, as for SolveIlp. A stop request ends the solve at Ipopt's next
-// iteration (or while waiting for the process-wide lock) with status "cancelled".
+// iteration (or while waiting for the process-wide lock) with status kCancelled.
 IpoptResult SolveWithIpopt(const Model& model, const ConstraintSet& constraints,
                            const IlpOptions& ilp, const DiscreteTrajectory& start,
                            const IpoptOptions& options = {}, std::stop_token stop = {});

@@ -48,7 +48,7 @@ std::optional<PathFailure> JointTrajectory::Start() {
   const ToolTarget target = task_.TargetAt(0.0, curve_.value);
   const Eigen::VectorXd* seed = task_.ik_seed_rad ? &*task_.ik_seed_rad : nullptr;
   IkResult ik = ik_.SolveGlobal(target, seed);
-  if (!ik.converged) {
+  if (!ik.converged()) {
     PathFailure failure;
     failure.t_s = 0.0;
     failure.point_m = target.position_m;
@@ -172,7 +172,7 @@ std::optional<PathFailure> JointTrajectory::GeometryAt(double s, double t_s,
   if (task_.Redundant()) return RedundantGeometryAt(s, t_s, seed, out);
   const ToolTarget target = task_.TargetAt(s, curve_.value);
   IkResult ik = ik_.Track(target, seed);
-  if (!ik.converged) {
+  if (!ik.converged()) {
     PathFailure failure;
     failure.t_s = t_s;
     failure.point_m = target.position_m;

@@ -300,7 +300,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
       refined.verification = VerifyTrajectory(model, constraints, refined.result.trajectory,
                                               refined_verify);
       const VerifyResult& verified = *refined.verification;
-      const bool end_state = verified.integrated && verified.final_state_error <= options.refine_tolerance;
+      const bool end_state = verified.integrated() && verified.final_state_error <= options.refine_tolerance;
       int added = 0;
       for (const InteriorViolation& v : verified.interior_violations) {
         if (!options.refine_add_checks || v.scaled <= options.refine_tolerance) continue;
@@ -308,8 +308,8 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
         ++added;
       }
       refined.added_checks += added;
-      refined.reached_tolerance = verified.verified;
-      if (refined.reached_tolerance || !verified.integrated) break;
+      refined.reached_tolerance = verified.verified();
+      if (refined.reached_tolerance || !verified.integrated()) break;
       if (refined.result.status != IlpStatus::kConverged) break;
       // What is left over is at a node or of the jerk, which the rows already hold to the ILP's
       // tolerance: another round of the same cannot help.
@@ -392,7 +392,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
   // optimum the starts missed: one more ILP start from Ipopt's optimum, so that the ILP reaches
   // it too and certifies it (its KKT residual), and the verification, the refinement and the
   // warm cross-check then run on the new best.
-  if (options.ipopt_seeded_start && study.ipopt && study.ipopt->cold.converged && !stop.stop_requested() &&
+  if (options.ipopt_seeded_start && study.ipopt && study.ipopt->cold.converged() && !stop.stop_requested() &&
       study.ipopt->cold.dlcc_kg > study.agreement.best_kg * (1.0 + options.agreement_tolerance)) {
     enter(StudyPhase::kSeededStart);
     const double cold_kg = study.ipopt->cold.dlcc_kg, before_kg = study.agreement.best_kg;
@@ -414,7 +414,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
            << " LPs (KKT residual " << got.kkt_residual << "), now the best; the other starts stopped at a "
            << "local optimum.";
     } else {
-      said << "it ended " << ToString(got.status) << " (" << got.explanation << "), so the best stays "
+      said << "it ended " << ToString(got.status) << " (" << got.message << "), so the best stays "
            << Kg(study.agreement.best_kg) << ".";
     }
     study.agreement.verdict += said.str();

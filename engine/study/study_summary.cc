@@ -86,7 +86,7 @@ StudySummary Summarize(const Model& model, const GivenPathResult& given_path,
   if (given_path.status == GivenPathResult::Status::kOk) {
     path_text << "On your path: " << Kg(given_path.dlcc_kg) << " (" << LimitedBy(model, given_path) << ").";
   } else {
-    path_text << "On your path: " << Kg(given_path.dlcc_kg) << ". " << given_path.explanation;
+    path_text << "On your path: " << Kg(given_path.dlcc_kg) << ". " << given_path.message;
   }
   s.headline_kind = HeadlineKind::kGivenPath;
   s.headline_kg = given_path.dlcc_kg;
@@ -98,18 +98,18 @@ StudySummary Summarize(const Model& model, const GivenPathResult& given_path,
   }
   const DiscreteTrajectory& euler = optimal->starts[optimal->best].result.trajectory;
   s.optimal_kg = euler.m_l;
-  if (optimal->verification) s.optimal_verified = optimal->verification->verified;
+  if (optimal->verification) s.optimal_verified = optimal->verification->verified();
   const RefinedResult* refined =
       optimal->refined && optimal->refined->result.status == IlpStatus::kConverged ? &*optimal->refined : nullptr;
   if (refined != nullptr) {
     s.refined_kg = refined->result.trajectory.m_l;
-    s.refined_verified = refined->verification && refined->verification->verified;
+    s.refined_verified = refined->verification && refined->verification->verified();
   }
   // The optimum shown beside the path: the refined one, else the Euler one.
   const DiscreteTrajectory& shown = refined != nullptr ? refined->result.trajectory : euler;
   const std::optional<VerifyResult>& shown_check = refined != nullptr ? refined->verification : optimal->verification;
   const bool shown_verified = refined != nullptr ? *s.refined_verified : s.optimal_verified.value_or(false);
-  if (shown_check && !shown_check->verified && !shown_check->failures.empty()) {
+  if (shown_check && !shown_check->verified() && !shown_check->failures.empty()) {
     s.optimum_failure = shown_check->failures.front();
   }
   if (path_ok && given_path.series.ee_m.size() >= 1) {
@@ -151,7 +151,7 @@ StudySummary Summarize(const Model& model, const GivenPathResult& given_path,
   if (optimal->ipopt) {
     for (const auto& [run, by] : {std::pair<const IpoptResult*, const char*>{&optimal->ipopt->cold, "cold"},
                                   {&optimal->ipopt->warm, "warm"}}) {
-      if (run->converged && run->dlcc_kg > euler.m_l * (1.0 + kBetterOptimumRelative) &&
+      if (run->converged() && run->dlcc_kg > euler.m_l * (1.0 + kBetterOptimumRelative) &&
           (!s.better_optimum_kg || run->dlcc_kg > *s.better_optimum_kg)) {
         s.better_optimum_kg = run->dlcc_kg;
         s.better_optimum_by = by;

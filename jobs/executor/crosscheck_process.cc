@@ -27,9 +27,9 @@ constexpr const char* kCrosscheckSchema = "dlcc.crosscheck/1";
 constexpr int kPollMs = 50;             // how often a waiting parent looks at the stop token
 constexpr size_t kLastWordsBytes = 2000;  // of a failed child's standard error, in its message
 
-engine::IpoptResult Failed(std::string status, std::string message) {
+engine::IpoptResult Failed(engine::IpoptStatus status, std::string message) {
   engine::IpoptResult result;
-  result.status = std::move(status);
+  result.status = status;
   result.message = std::move(message);
   return result;
 }
@@ -104,7 +104,7 @@ class ChildSolve {
     std::optional<std::vector<engine::RemoteSolve>> answer = RunOnce(stop, wall_limit_s, &failure);
     if (answer && answer->size() == solves) return *answer;
     if (answer) {
-      failure = Failed("failed", "The Ipopt cross-check process answered " + std::to_string(answer->size()) +
+      failure = Failed(engine::IpoptStatus::kFailed, "The Ipopt cross-check process answered " + std::to_string(answer->size()) +
                                      " solves, not " + std::to_string(solves) + ".");
     }
     return std::vector<engine::RemoteSolve>(solves, engine::RemoteSolve{failure, 0.0});
@@ -115,20 +115,20 @@ class ChildSolve {
   std::optional<std::vector<engine::RemoteSolve>> RunOnce(std::stop_token stop, double wall_limit_s,
                                                           engine::IpoptResult* failure) {
     if (!start_error_.empty()) {
-      *failure = Failed("failed", "The Ipopt cross-check process could not start: " + start_error_ + ".");
+      *failure = Failed(engine::IpoptStatus::kFailed, "The Ipopt cross-check process could not start: " + start_error_ + ".");
       return std::nullopt;
     }
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(wall_limit_s);
     size_t written = 0;
     while (from_child_ >= 0 || child_errors_ >= 0) {
       if (stop.stop_requested()) {
-        *failure = Failed("cancelled", "Ipopt was stopped: the solve was cancelled.");
+        *failure = Failed(engine::IpoptStatus::kCancelled, "Ipopt was stopped: the solve was cancelled.");
         return std::nullopt;
       }
       if (std::chrono::steady_clock::now() > deadline) {
         std::ostringstream message;
         message << "The Ipopt cross-check process ran longer than " << wall_limit_s << " s and was stopped.";
-        *failure = Failed("time_limit", message.str());
+        *failure = Failed(engine::IpoptStatus::kTimeLimit, message.str());
         return std::nullopt;
       }
       pollfd fds[3] = {{from_child_, POLLIN, 0}, {child_errors_, POLLIN, 0}, {to_child_, POLLOUT, 0}};
@@ -154,7 +154,7 @@ class ChildSolve {
     if (!why.empty()) message += " (" + why + ")";
     message += "; the cross-check is missing, the ILP's result stands.";
     if (!errors_.empty()) message += " Its last output: " + Tail(errors_);
-    *failure = Failed("failed", message);
+    *failure = Failed(engine::IpoptStatus::kFailed, message);
     return std::nullopt;
   }
 
@@ -188,8 +188,8 @@ class ChildSolve {
 }  // namespace
 
 nlohmann::json IpoptResultToJson(const engine::IpoptResult& r) {
-  return {{"status", r.status},
-          {"converged", r.converged},          {"dlcc_kg", ExactNumber(r.dlcc_kg)},
+  return {{"status", engine::ToString(r.status)},
+          {"converged", r.converged()},          {"dlcc_kg", ExactNumber(r.dlcc_kg)},
           {"iterations", r.iterations},        {"time_s", ExactNumber(r.time_s)},
           {"trajectory", TrajectoryToJson(r.trajectory)}, {"message", r.message}};
 }
@@ -197,8 +197,13 @@ nlohmann::json IpoptResultToJson(const engine::IpoptResult& r) {
 std::optional<engine::IpoptResult> IpoptResultFromJson(const nlohmann::json& value, std::string* error) {
   try {
     engine::IpoptResult r;
-    r.status = value.at("status").get<std::string>();
-    r.converged = value.at("converged").get<bool>();
+    const std::string status = value.at("status").get<std::string>();
+    const std::optional<engine::IpoptStatus> parsed = engine::ParseStatus<engine::IpoptStatus>(status);
+    if (!parsed) {
+      *error = "malformed Ipopt result: unknown status \"" + status + "\"";
+      return std::nullopt;
+    }
+    r.status = *parsed;
     r.dlcc_kg = ReadExactNumber(value.at("dlcc_kg"));
     r.iterations = value.at("iterations").get<int>();
     r.time_s = ReadExactNumber(value.at("time_s"));

@@ -74,11 +74,11 @@ TEST(CrosscheckProcess, TheDaemonAsChildGivesTheInProcessSolveBitForBit) {
   const engine::IpoptResult& there = solves[0].result;
   EXPECT_GT(solves[0].wall_s, 0.0);
   // The second solve starts from the first one's optimum: Ipopt stays there.
-  EXPECT_EQ(solves[1].result.status, "converged") << solves[1].result.message;
+  EXPECT_EQ(solves[1].result.status, engine::IpoptStatus::kConverged) << solves[1].result.message;
   EXPECT_NEAR(solves[1].result.dlcc_kg, here.dlcc_kg, 1e-9 * here.dlcc_kg);
-  ASSERT_TRUE(here.converged) << here.message;
+  ASSERT_TRUE(here.converged()) << here.message;
   EXPECT_EQ(there.status, here.status) << there.message;
-  EXPECT_EQ(there.converged, here.converged);
+  EXPECT_EQ(there.converged(), here.converged());
   EXPECT_EQ(there.dlcc_kg, here.dlcc_kg);  // exactly: the same solve, numbers passed exactly
   EXPECT_EQ(there.iterations, here.iterations);
   EXPECT_EQ(there.message, here.message);
@@ -93,8 +93,7 @@ TEST(CrosscheckProcess, TheDaemonAsChildGivesTheInProcessSolveBitForBit) {
 
 TEST(CrosscheckProcess, TheResultDocumentReadsBackExactly) {
   engine::IpoptResult r;
-  r.status = "converged";
-  r.converged = true;
+  r.status = engine::IpoptStatus::kConverged;
   r.dlcc_kg = 0.1 + 0.2;  // not a short decimal
   r.iterations = 17;
   r.time_s = 1.0 / 3.0;
@@ -107,12 +106,29 @@ TEST(CrosscheckProcess, TheResultDocumentReadsBackExactly) {
   std::string error;
   const std::optional<engine::IpoptResult> back = IpoptResultFromJson(nlohmann::json::parse(IpoptResultToJson(r).dump()), &error);
   ASSERT_TRUE(back) << error;
+  EXPECT_EQ(back->status, r.status);
+  EXPECT_TRUE(back->converged());
+  EXPECT_EQ(back->message, r.message);
   EXPECT_EQ(back->dlcc_kg, r.dlcc_kg);
   EXPECT_EQ(back->time_s, r.time_s);
   EXPECT_EQ(back->trajectory.q[1], r.trajectory.q[1]);
   EXPECT_EQ(back->trajectory.tau[0], r.trajectory.tau[0]);
   EXPECT_FALSE(IpoptResultFromJson(nlohmann::json::object(), &error));
   EXPECT_NE(error.find("malformed"), std::string::npos) << error;
+  // Every status crosses as its word and comes back as itself; a word no status has is refused.
+  for (int k = 0; k <= static_cast<int>(engine::IpoptStatus::kFailed); ++k) {
+    r.status = static_cast<engine::IpoptStatus>(k);
+    const std::optional<engine::IpoptResult> again =
+        IpoptResultFromJson(nlohmann::json::parse(IpoptResultToJson(r).dump()), &error);
+    ASSERT_TRUE(again) << error;
+    EXPECT_EQ(again->status, r.status) << engine::ToString(r.status);
+    EXPECT_EQ(again->converged(), k == 0);
+  }
+  nlohmann::json unknown = IpoptResultToJson(r);
+  unknown["status"] = "solved";
+  EXPECT_FALSE(IpoptResultFromJson(unknown, &error));
+  EXPECT_NE(error.find("unknown status \"solved\""), std::string::npos) << error;
+  r.status = engine::IpoptStatus::kConverged;
   // The child's whole answer.
   const std::optional<std::vector<engine::RemoteSolve>> answer =
       AnswerFromJson(nlohmann::json::parse(AnswerToJson({{r, 0.25}, {r, 1.0 / 3.0}}).dump()), &error);
@@ -129,10 +145,10 @@ TEST(CrosscheckProcess, AChildThatCrashesIsAFailedCrosscheckSayingHow) {
   const std::vector<engine::RemoteSolve> solves =
       CrosscheckInChildProcess(child.path(), ExampleDescription("arm2-line.json"), 600)({FirstStart(job), FirstStart(job)}, {});
   ASSERT_EQ(solves.size(), 2u);  // both solves of the study fail with it
-  EXPECT_EQ(solves[1].result.status, "failed");
+  EXPECT_EQ(solves[1].result.status, engine::IpoptStatus::kFailed);
   const engine::IpoptResult& r = solves[0].result;
-  EXPECT_EQ(r.status, "failed");
-  EXPECT_FALSE(r.converged);
+  EXPECT_EQ(r.status, engine::IpoptStatus::kFailed);
+  EXPECT_FALSE(r.converged());
   EXPECT_NE(r.message.find("killed by signal 11"), std::string::npos) << r.message;
   EXPECT_NE(r.message.find("MUMPS went wrong"), std::string::npos) << r.message;
   EXPECT_NE(r.message.find("the ILP's result stands"), std::string::npos) << r.message;
@@ -143,7 +159,7 @@ TEST(CrosscheckProcess, AChildThatAnswersNonsenseIsAFailedCrosscheck) {
   const Job job = testing_support::LoadExample("arm2-line.json");
   const engine::IpoptResult r =
       CrosscheckInChildProcess(child.path(), ExampleDescription("arm2-line.json"), 600)({FirstStart(job)}, {}).front().result;
-  EXPECT_EQ(r.status, "failed");
+  EXPECT_EQ(r.status, engine::IpoptStatus::kFailed);
   EXPECT_NE(r.message.find("exited with code 0 without a result (not a dlcc.crosscheck/1 document)"), std::string::npos)
       << r.message;
 }
@@ -159,7 +175,7 @@ TEST(CrosscheckProcess, AStopKillsTheChildAndLeavesNoProcess) {
   const engine::IpoptResult r = CrosscheckInChildProcess(child.path(), ExampleDescription("arm2-line.json"), 600)(
       {FirstStart(job)}, stop.get_token()).front().result;
   canceller.join();
-  EXPECT_EQ(r.status, "cancelled") << r.message;
+  EXPECT_EQ(r.status, engine::IpoptStatus::kCancelled) << r.message;
   const pid_t pid = ReadPid(child.folder() / "pid");
   ASSERT_GT(pid, 0);
   EXPECT_FALSE(ProcessExists(pid)) << "the child " << pid << " is still there";
@@ -170,7 +186,7 @@ TEST(CrosscheckProcess, AChildPastItsWallLimitIsStopped) {
   const Job job = testing_support::LoadExample("arm2-line.json");
   const engine::IpoptResult r =
       CrosscheckInChildProcess(child.path(), ExampleDescription("arm2-line.json"), 0.2)({FirstStart(job)}, {}).front().result;
-  EXPECT_EQ(r.status, "time_limit") << r.message;
+  EXPECT_EQ(r.status, engine::IpoptStatus::kTimeLimit) << r.message;
   EXPECT_NE(r.message.find("longer than 0.2 s"), std::string::npos) << r.message;
   const pid_t pid = ReadPid(child.folder() / "pid");
   ASSERT_GT(pid, 0);
@@ -181,7 +197,7 @@ TEST(CrosscheckProcess, AProgramThatIsNotThereIsAFailedCrosscheck) {
   const Job job = testing_support::LoadExample("arm2-line.json");
   const engine::IpoptResult r =
       CrosscheckInChildProcess("/nonexistent/dlccd", ExampleDescription("arm2-line.json"), 600)({FirstStart(job)}, {}).front().result;
-  EXPECT_EQ(r.status, "failed");
+  EXPECT_EQ(r.status, engine::IpoptStatus::kFailed);
   EXPECT_NE(r.message.find("could not start"), std::string::npos) << r.message;
 }
 

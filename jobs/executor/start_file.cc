@@ -7,6 +7,7 @@
 #include <limits>
 #include <stdexcept>
 #include <sstream>
+#include <string_view>
 
 namespace dlcc::jobs {
 namespace {
@@ -54,6 +55,22 @@ std::vector<Eigen::VectorXd> ReadVectors(const nlohmann::json& value) {
 // An iteration record as [iteration, m_l, step, defect, trust radius, LP status, accepted,
 // elapsed, KKT residual, second order, QP status, corrected] (the last four since SLQP; a record
 // without them reads as before). Throws on a malformed one.
+// A status: its word (engine/util/outcome.h), or in a file an older build wrote, the enum's number.
+template <typename Status>
+Status ReadStatus(const nlohmann::json& value) {
+  if (value.is_number_integer()) {
+    const int k = value.get<int>();
+    if (k < 0 || std::string_view(engine::ToString(static_cast<Status>(k))) == "?") {
+      throw std::runtime_error("status " + std::to_string(k) + " out of range");
+    }
+    return static_cast<Status>(k);
+  }
+  const std::string word = value.get<std::string>();
+  const std::optional<Status> status = engine::ParseStatus<Status>(word);
+  if (!status) throw std::runtime_error("unknown status \"" + word + "\"");
+  return *status;
+}
+
 engine::IlpIteration ReadIteration(const nlohmann::json& it) {
   engine::IlpIteration i;
   i.iteration = it.at(0).get<int>();
@@ -61,7 +78,7 @@ engine::IlpIteration ReadIteration(const nlohmann::json& it) {
   i.step = ReadNum(it.at(2));
   i.defect = ReadNum(it.at(3));
   i.trust_radius = ReadNum(it.at(4));
-  i.lp_status = static_cast<engine::LpStatus>(it.at(5).get<int>());
+  i.lp_status = ReadStatus<engine::LpStatus>(it.at(5));
   i.accepted = it.at(6).get<bool>();
   i.elapsed_s = ReadNum(it.at(7));
   if (it.size() > 8) {
@@ -98,7 +115,7 @@ engine::DiscreteTrajectory TrajectoryFromJson(const nlohmann::json& t) {
 
 nlohmann::json IterationToJson(const engine::IlpIteration& it) {
   return {it.iteration,   Num(it.m_l),          Num(it.step),     Num(it.defect),
-          Num(it.trust_radius), static_cast<int>(it.lp_status), it.accepted, Num(it.elapsed_s),
+          Num(it.trust_radius), engine::ToString(it.lp_status), it.accepted, Num(it.elapsed_s),
           Num(it.kkt_residual), it.second_order,    it.qp_status, it.corrected};
 }
 
@@ -135,9 +152,9 @@ nlohmann::json StartOutcomeToJson(const engine::StartOutcome& outcome) {
   return {{"schema", kStartSchema},
           {"label", outcome.spec.label},
           {"error", outcome.error ? nlohmann::json(*outcome.error) : nlohmann::json(nullptr)},
-          {"status", static_cast<int>(r.status)},
+          {"status", engine::ToString(r.status)},
           {"stopped_by", r.stopped_by},
-          {"explanation", r.explanation},
+          {"message", r.message},
           {"trajectory", TrajectoryToJson(r.trajectory)},
           {"iterations", r.iterations},
           {"history", history},
@@ -158,9 +175,9 @@ std::optional<engine::StartOutcome> StartOutcomeFromJson(const nlohmann::json& v
     engine::StartOutcome outcome;
     if (value.at("error").is_string()) outcome.error = value["error"].get<std::string>();
     engine::IlpResult& r = outcome.result;
-    r.status = static_cast<engine::IlpStatus>(value.at("status").get<int>());
+    r.status = ReadStatus<engine::IlpStatus>(value.at("status"));
     r.stopped_by = value.at("stopped_by").get<std::string>();
-    r.explanation = value.at("explanation").get<std::string>();
+    r.message = value.at(value.contains("message") ? "message" : "explanation").get<std::string>();  // "explanation" before the outcome shape
     r.trajectory = TrajectoryFromJson(value.at("trajectory"));
     r.iterations = value.at("iterations").get<int>();
     for (const nlohmann::json& it : value.at("history")) r.history.push_back(ReadIteration(it));

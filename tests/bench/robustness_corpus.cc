@@ -54,7 +54,7 @@ int IpoptCrosscheck(const std::vector<testing_support::CorpusCase>& corpus, int 
     const engine::IpoptCrosscheck& x = *r.study.ipopt;
     // Agrees: with the best start's payload, or with any converged start's (the same local optimum).
     auto agrees = [&](const engine::IpoptResult& ipopt) {
-      if (!ipopt.converged) return false;
+      if (!ipopt.converged()) return false;
       for (const engine::StartOutcome& s : r.study.starts) {
         if (!s.error && s.result.status == engine::IlpStatus::kConverged &&
             std::abs(ipopt.dlcc_kg - s.result.trajectory.m_l) <= 1e-6 * std::max(1.0, std::abs(s.result.trajectory.m_l))) {
@@ -64,18 +64,18 @@ int IpoptCrosscheck(const std::vector<testing_support::CorpusCase>& corpus, int 
       return false;
     };
     const double best = r.study.starts[r.study.best].result.trajectory.m_l;
-    cold_converged += x.cold.converged;
-    warm_converged += x.warm.converged;
+    cold_converged += x.cold.converged();
+    warm_converged += x.warm.converged();
     cold_agrees += agrees(x.cold);
     warm_agrees += agrees(x.warm);
-    if (x.cold.converged) {
+    if (x.cold.converged()) {
       cold_iterations.push_back(x.cold.iterations);
       cold_times.push_back(x.cold.time_s);
       differences.push_back(std::abs(x.cold.dlcc_kg - best) / std::max(1.0, best));
     }
     std::printf("%-60s ILP %.9f kg | cold %-15s %4d it %.9f kg%s | warm %-10s %3d it%s\n", c.name.c_str(), best,
-                x.cold.status.c_str(), x.cold.iterations, x.cold.dlcc_kg, agrees(x.cold) ? " agrees" : "",
-                x.warm.status.c_str(), x.warm.iterations, agrees(x.warm) ? " agrees" : "");
+                engine::ToString(x.cold.status), x.cold.iterations, x.cold.dlcc_kg, agrees(x.cold) ? " agrees" : "",
+                engine::ToString(x.warm.status), x.warm.iterations, agrees(x.warm) ? " agrees" : "");
   }
   std::printf("\n| cases with a converged ILP start | Ipopt cold converged | cold agrees (1e-6) | warm converged | warm agrees | cold iterations, median / max | cold time, median / max |\n");
   std::printf("|---|---|---|---|---|---|---|\n");
@@ -123,7 +123,9 @@ int main(int argc, char** argv) {
   }
   std::printf("\n| method | cases passing | starts | converged | infeasible | unbounded | iteration_limit | other | LPs per converged start, median / max | time per converged start, median / max | wall |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
-  for (const auto& [name, t] : tallies) {
+  for (const auto& entry : tallies) {  // not a structured binding: clang cannot capture one in a lambda
+    const std::string& name = entry.first;
+    const auto& t = entry.second;
     int other = t.starts;
     for (const char* s : {"converged", "infeasible", "unbounded", "iteration_limit"}) {
       other -= t.statuses.count(s) ? t.statuses.at(s) : 0;

@@ -42,7 +42,7 @@ TEST(RobustnessCorpus, EveryStartEndsHonestlyAndTheConvergedOnesAreClassified) {
       ++starts;
       ASSERT_FALSE(s.error) << *s.error;
       const engine::IlpResult& ilp = s.result;
-      const std::string label = s.spec.label + ": " + ilp.explanation;
+      const std::string label = s.spec.label + ": " + ilp.message;
       const std::string& outcome = a.outcomes[k];
       if (outcome != "agrees") {
         clean = false;
@@ -73,12 +73,12 @@ TEST(RobustnessCorpus, EveryStartEndsHonestlyAndTheConvergedOnesAreClassified) {
           break;
         case engine::IlpStatus::kInfeasible:
           EXPECT_EQ(outcome, "not_converged");
-          EXPECT_NE(ilp.explanation.find("No trajectory satisfies"), std::string::npos) << label;
+          EXPECT_NE(ilp.message.find("No trajectory satisfies"), std::string::npos) << label;
           break;
         case engine::IlpStatus::kUnbounded:
           EXPECT_EQ(outcome, "not_converged");
           EXPECT_FALSE(c.job.optimal.static_bound) << label;
-          EXPECT_NE(ilp.explanation.find("Nothing in this problem limits it"), std::string::npos) << label;
+          EXPECT_NE(ilp.message.find("Nothing in this problem limits it"), std::string::npos) << label;
           break;
         case engine::IlpStatus::kStalled:
           EXPECT_EQ(outcome, "not_converged");

@@ -19,7 +19,7 @@ inline const Violation* Find(const VerifyResult& r, const std::string& kind) {
 inline void Print(const char* label, const VerifyResult& r) {
   std::printf("%s: ok %d, final-state error %.3e (q %.3e rad, qd %.3e rad/s), %ld steps, %ld rhs, "
               "%ld jac, %ld err-test fails, %.3f s\n",
-              label, r.integrated, r.final_state_error,
+              label, r.integrated(), r.final_state_error,
               r.final_q_error_rad.size() ? r.final_q_error_rad.cwiseAbs().maxCoeff() : 0.0,
               r.final_qd_error_rad_s.size() ? r.final_qd_error_rad_s.cwiseAbs().maxCoeff() : 0.0,
               r.steps, r.rhs_evaluations, r.jacobian_evaluations, r.error_test_failures, r.time_s);
