@@ -81,33 +81,15 @@ struct Problem {
   }
 };
 
-void NoteException(Problem* p, const char* where) {
-  try {
-    throw;
-  } catch (const std::exception& e) {
-    p->callback_error = std::string(where) + " threw: " + e.what();
-  } catch (...) {
-    p->callback_error = std::string(where) + " threw an unknown exception";
-  }
-}
+void NoteException(Problem* p, const char* where) { internal::NoteCallbackException(where, &p->callback_error); }
 
 // X' = [q'; f(q, q', tau, m_l)]. Returns 1 (recoverable: CVODES retries with a smaller step) when
 // f is not finite, -1 after an exception.
 int Rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
   auto* p = static_cast<Problem*>(user);
   try {
-    const int n = p->n;
     p->TorqueAt(t);
-    Eigen::Map<const VectorXd> x(N_VGetArrayPointer(y), 2 * n);
-    Eigen::Map<VectorXd> dx(N_VGetArrayPointer(ydot), 2 * n);
-    ForwardDynamics(*p->model, p->data, x.head(n), x.tail(n), p->tau, p->m_l, p->qdd);
-    if (!p->qdd.allFinite()) {
-      p->callback_error = "the forward dynamics is not finite (a singular mass matrix?)";
-      return 1;
-    }
-    dx.head(n) = x.tail(n);
-    dx.tail(n) = p->qdd;
-    return 0;
+    return internal::StateDerivative(*p->model, p->data, y, p->tau, p->m_l, p->qdd, ydot, &p->callback_error);
   } catch (...) {
     NoteException(p, "right-hand side");
   }
@@ -119,13 +101,8 @@ int Jacobian(sunrealtype t, N_Vector y, N_Vector, SUNMatrix jac, void* user, N_V
              N_Vector) {
   auto* p = static_cast<Problem*>(user);
   try {
-    const int n = p->n;
     if (!p->DerivativesAt(t, N_VGetArrayPointer(y))) return 1;
-    Eigen::Map<MatrixXd> J(SUNDenseMatrix_Data(jac), 2 * n, 2 * n);  // column-major
-    J.setZero();
-    J.topRightCorner(n, n).setIdentity();
-    J.bottomLeftCorner(n, n) = p->derivatives.d_q;
-    J.bottomRightCorner(n, n) = p->derivatives.d_qd;
+    internal::StateJacobian(p->derivatives.d_q, p->derivatives.d_qd, jac);
     return 0;
   } catch (...) {
     NoteException(p, "Jacobian");

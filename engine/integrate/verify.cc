@@ -77,22 +77,10 @@ struct Problem {
 int Rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
   auto* p = static_cast<Problem*>(user);
   try {
-    const int n = p->model->dof();
-    Eigen::Map<const VectorXd> x(N_VGetArrayPointer(y), 2 * n);
-    Eigen::Map<VectorXd> dx(N_VGetArrayPointer(ydot), 2 * n);
     p->profile->At(p->interval, t, &p->tau, &p->tau_dot);
-    ForwardDynamics(*p->model, p->data, x.head(n), x.tail(n), p->tau, p->m_l, p->qdd);
-    if (!p->qdd.allFinite()) {
-      p->callback_error = "the forward dynamics is not finite (a singular mass matrix?)";
-      return 1;
-    }
-    dx.head(n) = x.tail(n);
-    dx.tail(n) = p->qdd;
-    return 0;
-  } catch (const std::exception& e) {
-    p->callback_error = std::string("right-hand side threw: ") + e.what();
+    return internal::StateDerivative(*p->model, p->data, y, p->tau, p->m_l, p->qdd, ydot, &p->callback_error);
   } catch (...) {
-    p->callback_error = "right-hand side threw an unknown exception";
+    internal::NoteCallbackException("right-hand side", &p->callback_error);
   }
   return -1;
 }
@@ -104,20 +92,14 @@ int Jacobian(sunrealtype t, N_Vector y, N_Vector, SUNMatrix jac, void* user, N_V
   try {
     const int n = p->model->dof();
     Eigen::Map<const VectorXd> x(N_VGetArrayPointer(y), 2 * n);
-    Eigen::Map<Eigen::MatrixXd> J(SUNDenseMatrix_Data(jac), 2 * n, 2 * n);  // column-major
     p->profile->At(p->interval, t, &p->tau, &p->tau_dot);
     ForwardDynamicsDerivatives(*p->model, p->data, x.head(n), x.tail(n), p->tau, p->m_l,
                                &p->jacobians);
     if (!p->jacobians.d_q.allFinite() || !p->jacobians.d_qd.allFinite()) return 1;
-    J.setZero();
-    J.topRightCorner(n, n).setIdentity();
-    J.bottomLeftCorner(n, n) = p->jacobians.d_q;
-    J.bottomRightCorner(n, n) = p->jacobians.d_qd;
+    internal::StateJacobian(p->jacobians.d_q, p->jacobians.d_qd, jac);
     return 0;
-  } catch (const std::exception& e) {
-    p->callback_error = std::string("Jacobian threw: ") + e.what();
   } catch (...) {
-    p->callback_error = "Jacobian threw an unknown exception";
+    internal::NoteCallbackException("Jacobian", &p->callback_error);
   }
   return -1;
 }
