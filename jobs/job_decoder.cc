@@ -674,6 +674,9 @@ DecodeResult DecodeJob(const nlohmann::json& description, const JobLimits& limit
   }
   job.model = std::move(*model);
   job.task = std::move(*task);
+  // The refinement runs alone once the starts are done: its intervals integrate on the threads
+  // the starts had (the result does not depend on how many).
+  job.optimal.refine_ilp.transition_threads = job.threads;
   std::string why;
   if (!job.model.IsValid(&why)) {
     result.problems.push_back({"/robot", "invalid_model", why});

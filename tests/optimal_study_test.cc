@@ -389,6 +389,53 @@ TEST(Refinement, LinearHoldRefinesToTheToleranceUnderItsOwnHold) {
               study.refined->time_s, again.final_state_error, held.final_state_error);
 }
 
+// A refinement round after the first starts its first LP from the last round's last basis
+// (IlpResult::warm_start), mapped over the check points the round added: the same optimum, in far
+// fewer pivots than the same LP cold (on the UR5 a cold one took 17,252 pivots and 3.2 s). Its
+// intervals' transitions integrate on IlpOptions::transition_threads threads, to the same bits.
+TEST(Refinement, ALaterRoundStartsFromTheLastRoundsBasisOnAnyNumberOfThreads) {
+  const jobs::Job job = Load("biped10-line.json");
+  engine::OptimalStudyOptions options = job.optimal;
+  options.ipopt_crosscheck = false;
+  const engine::GivenPathResult given =
+      engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
+  const engine::OptimalStudyResult study = engine::RunOptimalStudy(
+      job.model, job.task, job.constraints, options, given.dlcc_kg, engine::ThreadExecutor(1));
+  ASSERT_TRUE(study.refined);
+  const engine::IlpResult& last = study.refined->result;
+  ASSERT_EQ(last.status, engine::IlpStatus::kConverged) << last.message;
+  ASSERT_TRUE(last.warm_start);
+  // One more round as the study would run it, with a check point added in the middle of interval
+  // 7: cold, and from the last round's basis.
+  engine::IlpOptions round = options.refine_ilp;
+  round.static_bound_kg = study.static_bound_kg;
+  round.extra_checks.assign(options.intervals, {});
+  round.extra_checks[7] = {0.5};
+  round.initial_trust_radius = 1e-3;
+  const engine::IlpResult cold = engine::SolveIlp(job.model, job.constraints, round, last.trajectory);
+  const engine::IlpResult warm =
+      engine::SolveIlp(job.model, job.constraints, round, last.trajectory, {}, {}, last.warm_start.get());
+  ASSERT_EQ(cold.status, engine::IlpStatus::kConverged) << cold.message;
+  ASSERT_EQ(warm.status, engine::IlpStatus::kConverged) << warm.message;
+  ASSERT_FALSE(cold.history.empty());
+  ASSERT_FALSE(warm.history.empty());
+  EXPECT_NEAR(warm.trajectory.m_l, cold.trajectory.m_l, 1e-9 * cold.trajectory.m_l);
+  std::printf("first LP: %d pivots cold, %d from the last round's basis\n", cold.history.front().lp_pivots,
+              warm.history.front().lp_pivots);
+  EXPECT_LT(5 * warm.history.front().lp_pivots, cold.history.front().lp_pivots);
+  // The intervals integrated on 3 threads instead of 1: the same round, bit for bit.
+  engine::IlpOptions threaded = round;
+  threaded.transition_threads = 3;
+  const engine::IlpResult parallel =
+      engine::SolveIlp(job.model, job.constraints, threaded, last.trajectory, {}, {}, last.warm_start.get());
+  ASSERT_EQ(parallel.iterations, warm.iterations);
+  EXPECT_EQ(parallel.trajectory.m_l, warm.trajectory.m_l);
+  for (size_t j = 0; j < warm.trajectory.tau.size(); ++j) {
+    EXPECT_EQ(parallel.trajectory.tau[j], warm.trajectory.tau[j]) << j;
+    EXPECT_EQ(parallel.trajectory.q[j + 1], warm.trajectory.q[j + 1]) << j;
+  }
+}
+
 class OptimalStudy : public testing::TestWithParam<std::string> {};
 
 TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <map>
 
+#include "engine/util/demand.h"
+
 namespace dlcc::engine::ilp_internal {
 namespace {
 
@@ -21,9 +23,11 @@ BlockExtent ExtentOf(const BlockMarks& marks, size_t b, int rows, int cols) {
 // the same entry of the coarse grid point that stands for its own (below). Entries without a
 // counterpart get a basic logical, a column at its lower bound. `x` receives the coarse primal values mapped the same way, a guess of the fine
 // solution. The count of basics is only about right (BalanceBasis).
-LpBasis MapBasis(const BlockMarks& coarse_marks, const LpSolution& coarse_solution, int m_coarse,
-                 const BlockMarks& marks, int m, int rows, int cols, std::vector<double>* x) {
-  const LpBasis& coarse = coarse_solution.basis;
+// `counterpart(mark)` is the index j of the coarse block that stands for a fine block.
+template <typename Counterpart>
+LpBasis MapBasis(const BlockMarks& coarse_marks, const LpBasis& coarse, const std::vector<double>& coarse_x,
+                 const BlockMarks& marks, int rows, int cols, const Counterpart& counterpart,
+                 std::vector<double>* x) {
   std::map<std::pair<Block, int>, BlockExtent> coarse_blocks;
   for (size_t b = 0; b < coarse_marks.size(); ++b) {
     coarse_blocks[{coarse_marks[b].block, coarse_marks[b].j}] =
@@ -36,19 +40,13 @@ LpBasis MapBasis(const BlockMarks& coarse_marks, const LpSolution& coarse_soluti
   for (size_t b = 0; b < marks.size(); ++b) {
     const BlockMark& k = marks[b];
     const BlockExtent f = ExtentOf(marks, b, rows, cols);
-    // Interval j and node j + 1 (which interval j's dynamics rows reach) go together: interval j
-    // to coarse interval j / 2, but the last to the last, whose end state is fixed, and the one
-    // before it to a regular one (so coarse interval m_c - 2 serves three fine ones, four for
-    // odd m).
-    auto interval = [&](int j) { return j == m - 1 ? m_coarse - 1 : std::min(j / 2, m_coarse - 2); };
-    const int j = k.node ? (k.j == 0 ? 0 : interval(k.j - 1) + 1) : interval(k.j);
-    const auto found = coarse_blocks.find({k.block, j});
+    const auto found = coarse_blocks.find({k.block, counterpart(k)});
     if (found == coarse_blocks.end()) continue;
     const BlockExtent& c = found->second;
     for (int r = 0; r < std::min(f.rows, c.rows); ++r) basis.rows[f.first_row + r] = coarse.rows[c.first_row + r];
     for (int q = 0; q < std::min(f.cols, c.cols); ++q) {
       basis.columns[f.first_col + q] = coarse.columns[c.first_col + q];
-      (*x)[f.first_col + q] = coarse_solution.x[c.first_col + q];
+      (*x)[f.first_col + q] = coarse_x[c.first_col + q];
     }
   }
   return basis;
@@ -87,9 +85,71 @@ std::optional<LpBasis> IlpSolver::CoarseBasis(double radius, double penalty,
   const std::optional<LpBasis> start = solver.CoarseBasis(radius, penalty, lp, coarse_marks, stop);
   const LpSolution solution = solver.lp_->Solve(lp, start ? &*start : nullptr);
   if (solution.status != LpStatus::kOptimal || !solution.basis.Fits(lp)) return std::nullopt;
+  // Interval j and node j + 1 (which interval j's dynamics rows reach) go together: interval j
+  // to coarse interval j / 2, but the last to the last, whose end state is fixed, and the one
+  // before it to a regular one (so coarse interval m_c - 2 serves three fine ones, four for
+  // odd m).
+  auto interval = [&](int j) { return j == m - 1 ? m_coarse - 1 : std::min(j / 2, m_coarse - 2); };
+  auto counterpart = [&](const BlockMark& k) { return k.node ? (k.j == 0 ? 0 : interval(k.j - 1) + 1) : interval(k.j); };
   std::vector<double> x;
-  LpBasis basis = MapBasis(coarse_marks, solution, m_coarse, marks, m, fine.num_rows(), fine.num_cols(), &x);
+  LpBasis basis = MapBasis(coarse_marks, solution.basis, solution.x, marks, fine.num_rows(), fine.num_cols(),
+                           counterpart, &x);
   BalanceBasis(fine, x, &basis);
+  return basis;
+}
+
+LpBasis IlpSolver::WarmBasis(const IlpWarmStart& warm, const LinearProgram& lp, const BlockMarks& marks) const {
+  DLCC_DEMAND(warm.intervals == layout_.m);
+  std::vector<double> x;
+  LpBasis basis = MapBasis(warm.marks, warm.basis, warm.x, marks, lp.num_rows(), lp.num_cols(),
+                           [](const BlockMark& k) { return k.j; }, &x);
+  // Where interval j has check points the earlier LP did not (the refinement adds them where its
+  // verification found a violation), its per-check blocks hold the same rows and columns for every
+  // check point, in the order of the fractions: each check point takes the statuses of the earlier
+  // check point at the same fraction, a new one a basic logical (the row is not expected to bind).
+  std::map<std::pair<Block, int>, BlockExtent> earlier;
+  for (size_t b = 0; b < warm.marks.size(); ++b) {
+    earlier[{warm.marks[b].block, warm.marks[b].j}] =
+        ExtentOf(warm.marks, b, static_cast<int>(warm.basis.rows.size()), static_cast<int>(warm.basis.columns.size()));
+  }
+  for (size_t b = 0; b < marks.size(); ++b) {
+    const BlockMark& k = marks[b];
+    if ((k.block != Block::kInterior && k.block != Block::kSmoothJerk) || k.j >= static_cast<int>(warm.fractions.size()) ||
+        k.j >= static_cast<int>(interior_fractions_.size())) {
+      continue;
+    }
+    const std::vector<double>& was = warm.fractions[k.j];
+    const std::vector<double>& now = interior_fractions_[k.j];
+    const auto found = earlier.find({k.block, k.j});
+    if (was == now || found == earlier.end()) continue;
+    // The smooth jerk's block has the node first, then the check points.
+    const int lead = k.block == Block::kSmoothJerk ? 1 : 0;
+    const BlockExtent f = ExtentOf(marks, b, lp.num_rows(), lp.num_cols());
+    const BlockExtent& c = found->second;
+    const int points_now = lead + static_cast<int>(now.size()), points_was = lead + static_cast<int>(was.size());
+    if (f.rows % points_now != 0 || f.cols % points_now != 0 || c.rows % points_was != 0 || c.cols % points_was != 0 ||
+        f.rows / points_now != c.rows / points_was || f.cols / points_now != c.cols / points_was) {
+      continue;  // not laid out per check point: keep the positional copy
+    }
+    const int rows = f.rows / points_now, cols = f.cols / points_now;
+    for (int point = 0; point < points_now; ++point) {
+      int from = point < lead ? point : -1;
+      if (point >= lead) {
+        const auto same = std::find(was.begin(), was.end(), now[point - lead]);
+        if (same != was.end()) from = lead + static_cast<int>(same - was.begin());
+      }
+      for (int r = 0; r < rows; ++r) {
+        basis.rows[f.first_row + point * rows + r] =
+            from < 0 ? BasisStatus::kBasic : warm.basis.rows[c.first_row + from * rows + r];
+      }
+      for (int q = 0; q < cols; ++q) {
+        const int to = f.first_col + point * cols + q;
+        basis.columns[to] = from < 0 ? BasisStatus::kAtLower : warm.basis.columns[c.first_col + from * cols + q];
+        x[to] = from < 0 ? 0.0 : warm.x[c.first_col + from * cols + q];
+      }
+    }
+  }
+  BalanceBasis(lp, x, &basis);
   return basis;
 }
 

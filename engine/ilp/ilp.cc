@@ -54,7 +54,7 @@ bool IlpSolver::Acceptable(double defect, double m_l, double current_defect,
   return (m_l - current_m_l) / scales_.mass >= defect - current_defect;
 }
 
-IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
+IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress, const IlpWarmStart* warm) {
   const auto started = std::chrono::steady_clock::now();
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -106,17 +106,33 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress) {
     // iterate the last LP may have moved far, was tried: on the 6-joint arm it needed about as many
     // pivots as the last basis, since a coarse copy of a (chattering) LP optimum is a different
     // problem, not a smaller one.
-    const bool coarse_start = !lp_has_basis && CoarseStartApplies();
+    // The first LP of a run given an earlier run's last LP starts from that one's basis instead.
+    const bool warm_start = !lp_has_basis && warm != nullptr && lp_->UsesStartingBasis();
+    const bool coarse_start = !lp_has_basis && !warm_start && CoarseStartApplies();
     BlockMarks marks;
     CurvedRows curved;
-    const LinearProgram lp = Assemble(radius, penalty, coarse_start ? &marks : nullptr, &curved);
-    const std::optional<LpBasis> start =
-        coarse_start ? CoarseBasis(radius, penalty, lp, marks, stop) : std::nullopt;
+    const LinearProgram lp = Assemble(radius, penalty, &marks, &curved);
+    std::optional<LpBasis> start;
+    if (warm_start) {
+      start = WarmBasis(*warm, lp, marks);
+      warm = nullptr;
+    } else if (coarse_start) {
+      start = CoarseBasis(radius, penalty, lp, marks, stop);
+    }
     LpSolution solution = lp_->Solve(lp, start ? &*start : nullptr);
     // A mapped basis is only a guess: should CLP fail from it (numerically, say), the LP is
     // solved again cold before the ILP counts it as failed.
     if (start && solution.status != LpStatus::kOptimal) solution = lp_->Solve(lp, nullptr);
     lp_has_basis = solution.status == LpStatus::kOptimal;
+    if (lp_has_basis && solution.basis.Fits(lp)) {
+      auto last = std::make_shared<IlpWarmStart>();
+      last->intervals = layout_.m;
+      last->basis = solution.basis;
+      last->marks = std::move(marks);
+      last->x = solution.x;
+      last->fractions = interior_fractions_;
+      result.warm_start = std::move(last);
+    }
     IlpIteration record;
     record.iteration = iteration;
     record.lp_status = solution.status;
@@ -371,6 +387,7 @@ bool IlpOptions::IsValid(std::string* why) const {
       .Positive("initial_trust_radius", initial_trust_radius)
       .Positive("elastic_penalty", elastic_penalty)
       .InRange("interior_checks", interior_checks, 0, 100)
+      .InRange("transition_threads", transition_threads, 1, 64)
       .Rule(continuous || (interior_checks == 0 && extra_checks.empty()),
             "interior_checks and extra_checks need the continuous discrete model")
       .Rule(!transition.linear() || (continuous && assembly == Assembly::kSparse),
@@ -442,7 +459,7 @@ DiscreteCheck CheckDiscrete(const Model& model, const ConstraintSet& constraints
 
 IlpResult SolveIlp(const Model& model, const ConstraintSet& constraints, const IlpOptions& options,
                    const DiscreteTrajectory& start, std::stop_token stop,
-                   const IlpProgress& progress) {
+                   const IlpProgress& progress, const IlpWarmStart* warm) {
   DLCC_DEMAND(start.intervals() >= 2);
   DLCC_DEMAND(static_cast<int>(start.q.size()) == start.intervals() + 1);
   DLCC_DEMAND(!constraints.zmp || model.support.has_value());
@@ -454,13 +471,14 @@ IlpResult SolveIlp(const Model& model, const ConstraintSet& constraints, const I
     result.trajectory = start;
     return result;
   }
+  if (warm != nullptr && warm->intervals != start.intervals()) warm = nullptr;  // another grid's
   if (!options.static_bound_kg && !constraints.torque_speed && !constraints.zmp) {
     // No row depends on m_l and the torques are free: every payload moves along any trajectory
     // that is feasible at all. Find one with the payload held at the start's, then say so.
     IlpOptions held = options;
     held.static_bound_kg = std::max(0.0, start.m_l);
     IlpSolver solver(model, constraints, held, start);
-    IlpResult result = solver.Run(stop, progress);
+    IlpResult result = solver.Run(stop, progress, warm);
     if (result.status != IlpStatus::kConverged) return result;
     result.status = IlpStatus::kUnbounded;
     result.stopped_by = "unbounded";
@@ -472,7 +490,7 @@ IlpResult SolveIlp(const Model& model, const ConstraintSet& constraints, const I
     return result;
   }
   IlpSolver solver(model, constraints, options, start);
-  return solver.Run(stop, progress);
+  return solver.Run(stop, progress, warm);
 }
 
 }  // namespace dlcc::engine

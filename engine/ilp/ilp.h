@@ -22,6 +22,7 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <optional>
 #include <stop_token>
 #include <string>
@@ -96,6 +97,10 @@ struct IlpOptions {
   // with m, each costing about m: arm2's first LP at m = 1280 took 10574 pivots, from the
   // coarse basis 44.
   bool coarse_start = true;
+  // kContinuous only: threads that integrate the intervals' transitions (CVODES with
+  // sensitivities) at once, 1..64; the result is the same for every count. The study sets it to
+  // the job's `threads` for the refinement, which runs alone once the starts are done.
+  int transition_threads = 1;
   bool IsValid(std::string* why) const;
 };
 
@@ -127,8 +132,17 @@ struct IlpIteration {
   double elapsed_s = 0.0;
 };
 
+// The last optimal LP of an ILP run: its basis, where its blocks lie and its solution. Opaque (its
+// definition is internal to engine/ilp); SolveIlp on the same grid starts its first LP from it
+// instead of cold, mapped block by block (interval j to interval j; check points added since keep
+// the statuses of the rows they displace, and the basis is balanced, BalanceBasis).
+struct IlpWarmStart;
+
 // status and message (sentences for people): util/outcome.h.
 struct IlpResult : Outcome<IlpStatus, IlpStatus::kLpFailure> {
+  // The last optimal LP (CLP only: GLPK reports no basis), for a later run's warm start; null
+  // when no LP was optimal. Stays in the process: the Slurm start files do not carry it.
+  std::shared_ptr<const IlpWarmStart> warm_start;
   std::string stopped_by;   // which test ended it: "step", "stationary_m_l", "iteration_limit", ...
   DiscreteTrajectory trajectory;
   int iterations = 0;
@@ -144,9 +158,12 @@ using IlpProgress = std::function<void(const IlpIteration&)>;
 
 // `start` fixes the end states (its first and last node) and seeds the iteration. The end states
 // must be at rest.
+// `warm`, when given, is an earlier run's IlpResult::warm_start on the same number of intervals:
+// the first LP starts from its basis (the refinement's rounds: on the UR5 the next round's first
+// LP took 17,252 pivots and 3.2 s cold).
 IlpResult SolveIlp(const Model& model, const ConstraintSet& constraints, const IlpOptions& options,
                    const DiscreteTrajectory& start, std::stop_token stop = {},
-                   const IlpProgress& progress = {});
+                   const IlpProgress& progress = {}, const IlpWarmStart* warm = nullptr);
 
 // Constraint check of a discrete trajectory on the nonlinear Euler model: the largest violation
 // (in the constraint's unit) and where. Used after convergence and by tests.

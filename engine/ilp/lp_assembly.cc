@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
+#include <thread>
+#include <vector>
 
 #include "engine/util/demand.h"
 
@@ -32,6 +35,60 @@ std::pair<double, double> Box(double natural_lo, double natural_hi, double cente
 
 }  // namespace
 
+bool IlpSolver::LinearizeTransitions(std::string* error) {
+  const int m = layout_.m, n = layout_.n;
+  const double p = x_.step_s();
+  const bool continuous = options_.discrete_model == DiscreteModel::kContinuous;
+  const int threads = continuous ? std::min(options_.transition_threads, m) : 1;
+  while (static_cast<int>(thread_dynamics_.size()) < threads - 1) {
+    thread_dynamics_.push_back(MakeContinuousDynamics(model_, options_.transition));
+  }
+  // Interval j on thread j mod threads; each interval's transition depends on its own inputs only,
+  // so the result is the same for every thread count. The first failing interval's error is kept.
+  std::vector<std::string> errors(m);
+  std::vector<char> failed(m, 0);
+  auto intervals = [&](int thread) {
+    DiscreteDynamics& dynamics = thread == 0 ? *dynamics_ : *thread_dynamics_[thread - 1];
+    Eigen::VectorXd state(2 * n);
+    for (int j = thread; j < m; j += threads) {
+      state << x_.q[j], x_.qd[j];
+      std::vector<double> fractions = CheckFractions(options_, j);
+      bool ok = true;
+      if (fractions.empty()) {
+        ok = dynamics.Linearize(state, x_.tau[j], x_.tau[EndInterval(j, m)], x_.m_l, p, &transitions_[j], &errors[j]);
+        interior_[j].clear();
+      } else {
+        // One integration through the check points to the interval's end.
+        ok = dynamics.LinearizeThrough(state, x_.tau[j], x_.tau[EndInterval(j, m)], x_.m_l, CheckTimes(fractions, p),
+                                       &interior_[j], &errors[j]);
+        if (ok) {
+          transitions_[j] = interior_[j].back();
+          interior_[j].resize(fractions.size());
+        }
+      }
+      interior_fractions_[j] = std::move(fractions);
+      if (!ok) {
+        failed[j] = 1;
+        return;  // this thread's later intervals are not needed
+      }
+    }
+  };
+  if (threads == 1) {
+    intervals(0);
+  } else {
+    std::vector<std::jthread> helpers;
+    for (int thread = 1; thread < threads; ++thread) helpers.emplace_back(intervals, thread);
+    intervals(0);
+  }  // joined
+  for (int j = 0; j < m; ++j) {
+    if (failed[j]) {
+      *error = std::move(errors[j]);
+      return false;
+    }
+  }
+  return true;
+}
+
 bool IlpSolver::Linearize(std::string* error) {
   const int m = layout_.m, n = layout_.n;
   const double p = x_.step_s();
@@ -48,25 +105,11 @@ bool IlpSolver::Linearize(std::string* error) {
   smooth_jerk_.resize(smooth_jerk ? m : 0);
   interior_f_.resize(interior_zmp ? m : 0);
   interior_zmp_.resize(interior_zmp ? m : 0);
+  if (!LinearizeTransitions(error)) return false;
   Eigen::VectorXd state(2 * n);
   for (int j = 0; j < m; ++j) {
     state << x_.q[j], x_.qd[j];
-    const std::vector<double> fractions = CheckFractions(options_, j);
-    if (fractions.empty()) {
-      if (!dynamics_->Linearize(state, x_.tau[j], x_.tau[EndInterval(j, m)], x_.m_l, p, &transitions_[j], error)) {
-        return false;
-      }
-      interior_[j].clear();
-    } else {
-      // One integration through the check points to the interval's end.
-      if (!dynamics_->LinearizeThrough(state, x_.tau[j], x_.tau[EndInterval(j, m)], x_.m_l,
-                                       CheckTimes(fractions, p), &interior_[j], error)) {
-        return false;
-      }
-      transitions_[j] = interior_[j].back();
-      interior_[j].resize(fractions.size());
-    }
-    interior_fractions_[j] = fractions;
+    const std::vector<double>& fractions = interior_fractions_[j];
     if (smooth_jerk) {
       // [0]: the node from the right; [c + 1]: check point c.
       const Eigen::VectorXd tau_dot = (x_.tau[EndInterval(j, m)] - x_.tau[j]) / p;

@@ -293,8 +293,12 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     refined_verify.hold = refine.transition.hold;
     refined_verify.tolerance = options.refine_tolerance;
     constexpr int kMaxRounds = 4;
+    // A round after the first starts its first LP from the last round's last basis: cold, on the
+    // UR5 that LP took 17,252 pivots (3.2 s) where the round's other LPs took a few hundred.
+    std::shared_ptr<const IlpWarmStart> warm;
     for (int round = 0; round < kMaxRounds && !stop.stop_requested(); ++round) {
-      IlpResult result = SolveIlp(model, constraints, refine, *from, stop, forward);
+      IlpResult result = SolveIlp(model, constraints, refine, *from, stop, forward, warm.get());
+      warm = result.warm_start;
       refined.result = std::move(result);
       refined.rounds = round + 1;
       refined.verification = VerifyTrajectory(model, constraints, refined.result.trajectory,

@@ -3,7 +3,8 @@
 //                   defect) and the variables' scales;
 //   lp_assembly.cc  the linearisation about the iterate and the LP assembled from it (sparse or
 //                   condensed), its curvature for the second-order step, and the iterate's columns;
-//   coarse_basis.cc the first LP's starting basis from the same LP on half the grid;
+//   coarse_basis.cc the first LP's starting basis from the same LP on half the grid, or from an
+//                   earlier run's last LP (IlpWarmStart);
 //   ilp.cc          the trust-region loop: steps, the filter, the stopping tests, the result.
 #pragma once
 
@@ -144,6 +145,22 @@ struct BlockMark {
 };
 using BlockMarks = std::vector<BlockMark>;
 
+}  // namespace dlcc::engine::ilp_internal
+
+namespace dlcc::engine {
+
+struct IlpWarmStart {
+  int intervals = 0;
+  LpBasis basis;
+  ilp_internal::BlockMarks marks;
+  std::vector<double> x;  // the LP's optimal primal values
+  std::vector<std::vector<double>> fractions;  // [j]: interval j's check points (CheckFractions)
+};
+
+}  // namespace dlcc::engine
+
+namespace dlcc::engine::ilp_internal {
+
 // What SLQP needs to know of an assembled LP (sparse assembly): the primary columns' own bounds
 // (without the trust box) and the rows whose functions are curved, by node or interval j.
 struct CurvedRows {
@@ -173,10 +190,14 @@ class IlpSolver {
     layout_.m = start.intervals();
   }
 
-  IlpResult Run(std::stop_token stop, const IlpProgress& progress);
+  // `warm` (may be null; must outlive Run): the first LP starts from it.
+  IlpResult Run(std::stop_token stop, const IlpProgress& progress, const IlpWarmStart* warm = nullptr);
 
  private:
   bool Linearize(std::string* error);
+  // The transitions of every interval about the iterate (transitions_, interior_,
+  // interior_fractions_), on options_.transition_threads threads for the continuous model.
+  bool LinearizeTransitions(std::string* error);
   // The LP about the current iterate; `marks`, when given, receives its blocks (BlockMark);
   // `rows`, when given, the variables' own bounds and where the curved rows are (SLQP).
   LinearProgram Assemble(double radius, double penalty, BlockMarks* marks = nullptr,
@@ -212,6 +233,8 @@ class IlpSolver {
   // m. Sparse assembly only.
   std::optional<LpBasis> CoarseBasis(double radius, double penalty, const LinearProgram& lp,
                                      const BlockMarks& marks, std::stop_token stop) const;
+  // A starting basis for `lp` (its blocks `marks`) from an earlier run's last LP on this grid.
+  LpBasis WarmBasis(const IlpWarmStart& warm, const LinearProgram& lp, const BlockMarks& marks) const;
   bool CoarseStartApplies() const {
     const bool euler = options_.discrete_model == DiscreteModel::kExplicitEuler;
     return options_.coarse_start && lp_->UsesStartingBasis() && options_.assembly == Assembly::kSparse &&
@@ -228,6 +251,8 @@ class IlpSolver {
   PointRows rows_;             // the constraint rows (rows.h)
   std::unique_ptr<LpSolver> lp_;
   std::unique_ptr<DiscreteDynamics> dynamics_;
+  // kContinuous with transition_threads > 1: the other threads' models, made on first use.
+  std::vector<std::unique_ptr<DiscreteDynamics>> thread_dynamics_;
   SparseColumns layout_;
   Scales scales_;
   DiscreteTrajectory x_;  // current iterate
