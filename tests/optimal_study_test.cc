@@ -26,6 +26,19 @@ struct Solved {
   engine::OptimalStudyResult study;
 };
 
+// The job's own study options without the Ipopt cross-check, and its study on one thread.
+engine::OptimalStudyOptions WithoutIpopt(const jobs::Job& job) {
+  engine::OptimalStudyOptions options = job.optimal;
+  options.ipopt_crosscheck = false;
+  return options;
+}
+engine::OptimalStudyResult StudyOf(const jobs::Job& job, const engine::OptimalStudyOptions& options) {
+  const engine::GivenPathResult given =
+      engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
+  return engine::RunOptimalStudy(job.model, job.task, job.constraints, options, given.dlcc_kg,
+                                 engine::ThreadExecutor(1));
+}
+
 Solved Solve(const jobs::Job& job, engine::LpBackend backend,
              engine::Assembly assembly = engine::Assembly::kSparse) {
   Solved run;
@@ -357,12 +370,8 @@ TEST(Refinement, LinearHoldRefinesToTheToleranceUnderItsOwnHold) {
   ASSERT_TRUE(decoded.job) << decoded.problems.size();
   const jobs::Job& job = *decoded.job;
   ASSERT_TRUE(job.optimal.refine_ilp.transition.linear());
-  engine::OptimalStudyOptions options = job.optimal;
-  options.ipopt_crosscheck = false;
-  const engine::GivenPathResult given =
-      engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
-  const engine::OptimalStudyResult study = engine::RunOptimalStudy(
-      job.model, job.task, job.constraints, options, given.dlcc_kg, engine::ThreadExecutor(1));
+  const engine::OptimalStudyOptions options = WithoutIpopt(job);
+  const engine::OptimalStudyResult study = StudyOf(job, options);
   ASSERT_TRUE(study.refined && study.refined->verification);
   EXPECT_EQ(study.refined->result.status, engine::IlpStatus::kConverged) << study.refined->result.message;
   EXPECT_TRUE(study.refined->reached_tolerance) << study.refined->verification->message;
@@ -395,12 +404,8 @@ TEST(Refinement, LinearHoldRefinesToTheToleranceUnderItsOwnHold) {
 // intervals' transitions integrate on IlpOptions::transition_threads threads, to the same bits.
 TEST(Refinement, ALaterRoundStartsFromTheLastRoundsBasisOnAnyNumberOfThreads) {
   const jobs::Job job = Load("biped10-line.json");
-  engine::OptimalStudyOptions options = job.optimal;
-  options.ipopt_crosscheck = false;
-  const engine::GivenPathResult given =
-      engine::SolveGivenPath(job.model, job.task, job.constraints, job.given_path);
-  const engine::OptimalStudyResult study = engine::RunOptimalStudy(
-      job.model, job.task, job.constraints, options, given.dlcc_kg, engine::ThreadExecutor(1));
+  const engine::OptimalStudyOptions options = WithoutIpopt(job);
+  const engine::OptimalStudyResult study = StudyOf(job, options);
   ASSERT_TRUE(study.refined);
   const engine::IlpResult& last = study.refined->result;
   ASSERT_EQ(last.status, engine::IlpStatus::kConverged) << last.message;
