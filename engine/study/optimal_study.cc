@@ -1,6 +1,7 @@
 #include "engine/study/optimal_study.h"
 
 #include <chrono>
+#include <future>
 
 #include <algorithm>
 #include <atomic>
@@ -336,8 +337,6 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     study.timings.refinement_s += refined.time_s;
     study.refined = std::move(refined);
   };
-  if (options.verify && study.best >= 0 && !stop.stop_requested()) verify_best();
-  if (options.refine && study.best >= 0 && !stop.stop_requested()) refine_best();
   // Ipopt from each of `from`, here or through the backend, with each solve's wall time.
   auto solve_ipopt = [&](const std::vector<DiscreteTrajectory>& from, std::vector<IpoptResult>* solved,
                          std::vector<double>* wall_s) {
@@ -366,11 +365,17 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     const double best = study.agreement.best_kg;
     return std::abs(r.dlcc_kg - best) / std::max(1e-12, std::abs(best));
   };
-  if (options.ipopt_crosscheck && study.best >= 0 && !stop.stop_requested()) {
-    // In this process Ipopt serialises itself (one process-wide lock); a remote cross-check (a
-    // child process per study) does not wait for other studies' solves.
-    enter(StudyPhase::kCrosscheck);
+  // The cross-check needs only the first start's initial trajectory (cold) and the best start's
+  // optimum (warm), so it runs beside the verification and the refinement, on a thread of its own
+  // that waits for Ipopt (in this process Ipopt serialises itself with one process-wide lock; a
+  // remote cross-check, a child process per study, does not wait for other studies' solves). It
+  // writes only its own result, taken over once the refinement is done.
+  struct Crosscheck {
     IpoptCrosscheck check;
+    double cold_s = 0.0, warm_s = 0.0;
+  };
+  auto crosscheck = [&]() {
+    Crosscheck out;
     // Cold from the first start's initial trajectory (when it can be built), warm from the best
     // start's optimum.
     std::vector<DiscreteTrajectory> from(1);
@@ -381,16 +386,28 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     std::vector<double> wall_s;
     solve_ipopt(from, &solved, &wall_s);
     if (cold) {
-      check.cold = solved.front();
-      check.cold_relative_difference = relative(check.cold);
-      study.timings.crosscheck_cold_s = wall_s.front();
+      out.check.cold = solved.front();
+      out.check.cold_relative_difference = relative(out.check.cold);
+      out.cold_s = wall_s.front();
     } else {
-      check.cold.message = "the first start could not be built";
+      out.check.cold.message = "the first start could not be built";
     }
-    check.warm = solved.back();
-    check.warm_relative_difference = relative(check.warm);
-    study.timings.crosscheck_warm_s = wall_s.back();
-    study.ipopt = std::move(check);
+    out.check.warm = solved.back();
+    out.check.warm_relative_difference = relative(out.check.warm);
+    out.warm_s = wall_s.back();
+    return out;
+  };
+  const bool crosschecked = options.ipopt_crosscheck && study.best >= 0 && !stop.stop_requested();
+  std::future<Crosscheck> beside;
+  if (crosschecked) beside = std::async(std::launch::async, crosscheck);
+  if (options.verify && study.best >= 0 && !stop.stop_requested()) verify_best();
+  if (options.refine && study.best >= 0 && !stop.stop_requested()) refine_best();
+  if (crosschecked) {
+    enter(StudyPhase::kCrosscheck);  // waiting for what is left of it
+    Crosscheck done = beside.get();
+    study.ipopt = std::move(done.check);
+    study.timings.crosscheck_cold_s = done.cold_s;
+    study.timings.crosscheck_warm_s = done.warm_s;
   }
   // A cold cross-check that beats every start by more than the agreement tolerance found an
   // optimum the starts missed: one more ILP start from Ipopt's optimum, so that the ILP reaches

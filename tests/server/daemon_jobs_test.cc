@@ -243,7 +243,12 @@ TEST(DaemonJobs, EventStreamShowsLiveProgressUntilTheEnd) {
   EXPECT_GT(progress_events, 4);
   EXPECT_GE(max_iteration, 2);
   EXPECT_TRUE(phases.count("refinement")) << nlohmann::json(phases).dump();
-  EXPECT_TRUE(phases.count("crosscheck")) << nlohmann::json(phases).dump();
+  // The cross-check runs beside the verification and the refinement; "crosscheck" is the wait
+  // for what is left of it after the refinement, which may be nothing (then the phase can be
+  // coalesced away). That it ran, the result says.
+  const nlohmann::json result = ParseBody(client->Get("/v1/jobs/" + id + "/result"));
+  EXPECT_EQ(result["crosscheck"]["ipopt"]["cold"]["status"], "converged") << result["crosscheck"].dump();
+  EXPECT_EQ(result["crosscheck"]["ipopt"]["status"], "converged") << result["crosscheck"].dump();
   // After the end the stored job keeps the last progress.
   const nlohmann::json job = ParseBody(client->Get("/v1/jobs/" + id));
   EXPECT_EQ(job["progress"]["phase"], "succeeded");

@@ -1,6 +1,7 @@
 // Integration tests of sweeps over real HTTP against a real dlccd: a 3x4 grid whose summary
 // equals single-job runs of the same parameters and whose archive holds every job's archive; a
 // sweep with one bad generated job rejected whole; cancellation; fair sharing with single jobs.
+#include <algorithm>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -84,11 +85,11 @@ TEST(DaemonSweeps, AGridSweepEqualsSingleJobsAndArchivesEveryJob) {
       ASSERT_TRUE(row["timings"][phase].is_number()) << phase << ": " << row["timings"].dump();
       EXPECT_GT(row["timings"][phase].get<double>(), 0.0) << phase;  // every stage ran
     }
-    double stages = 0.0;
-    for (const char* phase : {"starts_s", "verification_s", "refinement_s", "crosscheck_cold_s", "crosscheck_warm_s"}) {
-      stages += row["timings"][phase].get<double>();
-    }
-    EXPECT_LE(stages, row["timings"]["optimal_s"].get<double>());
+    // The starts, then the cross-check beside the verification and the refinement.
+    auto t = [&](const char* phase) { return row["timings"][phase].get<double>(); };
+    const double stages = t("starts_s") + std::max(t("verification_s") + t("refinement_s"),
+                                                    t("crosscheck_cold_s") + t("crosscheck_warm_s"));
+    EXPECT_LE(stages, t("optimal_s"));
     EXPECT_LE(row["timings"]["optimal_s"].get<double>() + row["timings"]["given_path_s"].get<double>(),
               row["timings"]["total_s"].get<double>());
     distinct_refined.insert(row["dlcc_refined_kg"].dump());
