@@ -441,6 +441,30 @@ TEST(Refinement, ALaterRoundStartsFromTheLastRoundsBasisOnAnyNumberOfThreads) {
   }
 }
 
+// The Panda with all 7 joints between the shipped example's end poses: every start and Ipopt agree
+// at the static bound, but its open-loop dynamics amplify a node defect of 3e-9 to an end-state
+// miss of 5e-3, and the second round, asked for a defect of 1e-10, ends "infeasible" at 9e-9: a
+// numerical floor, not a problem without a trajectory. The first round's optimum stays the
+// refined result, unverified and saying so, with what the failed round said.
+TEST(Refinement, ARoundThatFailsLeavesTheLastRoundsOptimumStanding) {
+  const jobs::Job job = Load("panda-redundant-turn.json");
+  const engine::OptimalStudyResult study = StudyOf(job, WithoutIpopt(job));
+  ASSERT_GE(study.best, 0) << study.agreement.verdict;
+  EXPECT_EQ(study.agreement.agreeing, 4) << study.agreement.verdict;
+  ASSERT_TRUE(study.refined && study.refined->verification);
+  const engine::RefinedResult& refined = *study.refined;
+  std::printf("Panda refinement: %s after %d rounds, end state off by %.3g: %s\n", engine::RefinedStatus(refined),
+              refined.rounds, refined.verification->final_state_error, refined.result.message.c_str());
+  // Whatever the later rounds did, the result is a converged ILP optimum with its own verification.
+  EXPECT_EQ(refined.result.status, engine::IlpStatus::kConverged) << refined.result.message;
+  if (refined.reached_tolerance) return;  // a better engine may verify it one day
+  EXPECT_STREQ(engine::RefinedStatus(refined), "tolerance_not_reached");
+  EXPECT_FALSE(refined.verification->verified());
+  if (refined.rounds > 1 && refined.result.message.find("stands.") == std::string::npos) {
+    ADD_FAILURE() << "a later round neither converged nor said it failed: " << refined.result.message;
+  }
+}
+
 class OptimalStudy : public testing::TestWithParam<std::string> {};
 
 TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {

@@ -300,8 +300,20 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     for (int round = 0; round < kMaxRounds && !stop.stop_requested(); ++round) {
       IlpResult result = SolveIlp(model, constraints, refine, *from, stop, forward, warm.get());
       warm = result.warm_start;
-      refined.result = std::move(result);
       refined.rounds = round + 1;
+      if (round > 0 && result.status != IlpStatus::kConverged) {
+        // A later round asks more of the same problem (a tighter ILP tolerance, more check points);
+        // that it fails says nothing against the last round's optimum, which stays the result, with
+        // its verification ("tolerance_not_reached"). The Panda's second round ended "infeasible"
+        // at a scaled defect of 9e-9 against a tightened tolerance of 1e-10: a numerical floor.
+        std::ostringstream said;
+        said << " Round " << round + 1 << " (ILP tolerance " << refine.tolerance << ", " << refined.added_checks
+             << " check points added) ended " << ToString(result.status) << ": " << result.message
+             << " The optimum of round " << round << " stands.";
+        refined.result.message += said.str();
+        break;
+      }
+      refined.result = std::move(result);
       refined.verification = VerifyTrajectory(model, constraints, refined.result.trajectory,
                                               refined_verify);
       const VerifyResult& verified = *refined.verification;
