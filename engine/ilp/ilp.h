@@ -134,8 +134,9 @@ struct IlpIteration {
 
 // The last optimal LP of an ILP run: its basis, where its blocks lie and its solution. Opaque (its
 // definition is internal to engine/ilp); SolveIlp on the same grid starts its first LP from it
-// instead of cold, mapped block by block (interval j to interval j; check points added since keep
-// the statuses of the rows they displace, and the basis is balanced, BalanceBasis).
+// instead of cold, mapped block by block (interval j to interval j; a check point keeps the statuses
+// of the earlier one at the same fraction, one added since gets basic logicals; then balanced,
+// BalanceBasis).
 struct IlpWarmStart;
 
 // status and message (sentences for people): util/outcome.h.
