@@ -46,6 +46,7 @@ add_library(dlcc_engine
   nlp/ipopt_crosscheck.cc
   integrate/verify.cc
   integrate/transition.cc
+  integrate/shooting.cc
   util/allocator.cc
 )
 target_include_directories(dlcc_engine PUBLIC ${PROJECT_SOURCE_DIR})

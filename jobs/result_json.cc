@@ -368,6 +368,20 @@ json RefinedToJson(const Job& job, const engine::RefinedResult& refined,
     out["max_violation"] = nullptr;
     out["worst_constraint"] = nullptr;
   }
+  if (refined.shooting) {
+    const engine::ShootingResult& s = *refined.shooting;
+    out["shooting"] = {{"status", engine::ToString(s.status)},
+                       {"newton_steps", s.iterations},
+                       {"end_state_error_before", Number(s.initial_error)},
+                       {"end_state_error_after", Number(s.final_error)},
+                       {"end_state_error_independent", Number(s.independent_error)},
+                       {"max_torque_change_of_stall", Number(s.max_torque_change)},
+                       {"end_state_sensitivity", Number(s.sensitivity)},
+                       {"time_s", s.time_s},
+                       {"explanation", s.message}};
+  } else {
+    out["shooting"] = nullptr;
+  }
   out["history"] = History(r);
   if (!mesh_study.empty()) {
     json points = json::array();

@@ -149,6 +149,7 @@ void ReadVerification(const Json& value, Job* job, Problems* problems) {
 void ReadRefine(const Json& value, const JobLimits& limits, Job* job, Problems* problems) {
   ObjectReader r(value, "/refine", problems);
   if (auto enabled = r.Bool("enabled", false)) job->optimal.refine = *enabled;
+  if (auto shooting = r.Bool("shooting", false)) job->optimal.refine_shooting = *shooting;
   engine::IlpOptions& ilp = job->optimal.refine_ilp;
   if (auto t = r.Number("tolerance", false, Bound{0.0, true}, Bound{1.0})) {
     job->optimal.refine_tolerance = *t;

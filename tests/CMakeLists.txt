@@ -70,7 +70,8 @@ if(DLCC_BUILD_TESTS)
   gtest_discover_tests(nlp_tests PROPERTIES LABELS "golden" DISCOVERY_TIMEOUT 60)
 
   add_executable(integrate_tests ${PROJECT_SOURCE_DIR}/engine/integrate/verify_test.cc
-                                 ${PROJECT_SOURCE_DIR}/engine/integrate/transition_test.cc)
+                                 ${PROJECT_SOURCE_DIR}/engine/integrate/transition_test.cc
+                                 ${PROJECT_SOURCE_DIR}/engine/integrate/shooting_test.cc)
   # Engine tests need the engine alone; tests on the shipped examples (which jobs/ decodes) are
   # the cross-module ones above.
   target_link_libraries(integrate_tests PRIVATE dlcc_engine GTest::gtest_main)

@@ -441,11 +441,14 @@ TEST(Refinement, ALaterRoundStartsFromTheLastRoundsBasisOnAnyNumberOfThreads) {
   }
 }
 
-// The Panda with all 7 joints between the shipped example's end poses: every start and Ipopt agree
-// at the static bound, but its open-loop dynamics amplify a node defect of 3e-9 to an end-state
-// miss of 5e-3, and the second round, asked for a defect of 1e-10, ends "infeasible" at 9e-9: a
-// numerical floor, not a problem without a trajectory. The first round's optimum stays the
-// refined result, unverified and saying so, with what the failed round said.
+// The Panda with all 7 joints between the shipped example's end poses in its 1 s: every start and
+// Ipopt agree at the static bound, but its open-loop end state moves 4e8 times as much as a torque
+// change over its stall torque, so a node defect of 3e-9 ends 5e-3 off the target. The shooting
+// (integrate/shooting.h) meets the end state (3e-9, 9e-7 in the independent integration); what is
+// left is a torque-speed violation between the check points of 0.02 N m, and the second round,
+// with check points added there, ends "infeasible" at a scaled defect of 3e-8: a numerical floor,
+// not a problem without a trajectory. The first round's optimum stays the refined result,
+// unverified and saying so, with what the failed round said.
 TEST(Refinement, ARoundThatFailsLeavesTheLastRoundsOptimumStanding) {
   const jobs::Job job = Load("panda-redundant-turn.json");
   const engine::OptimalStudyResult study = StudyOf(job, WithoutIpopt(job));
@@ -463,6 +466,36 @@ TEST(Refinement, ARoundThatFailsLeavesTheLastRoundsOptimumStanding) {
   if (refined.rounds > 1 && refined.result.message.find("stands.") == std::string::npos) {
     ADD_FAILURE() << "a later round neither converged nor said it failed: " << refined.result.message;
   }
+}
+
+// The same Panda task in 0.8 s: the end state's sensitivity is 8e6 (it grows about like e^(20 T)),
+// the shooting meets the end state in each round, the second round's added check points clear the
+// violations between them, and the refined optimum is verified; the four starts and Ipopt cold and
+// warm agree. Issue 19's acceptance for a 7-joint arm.
+TEST(Refinement, ThePandaWithSevenJointsIsVerifiedWhenShootingMeetsItsEndState) {
+  jobs::Job job = Load("panda-redundant-turn.json");
+  job.task.duration_s = 0.8;
+  const engine::OptimalStudyResult study = StudyOf(job, job.optimal);
+  ASSERT_GE(study.best, 0) << study.agreement.verdict;
+  EXPECT_EQ(study.agreement.agreeing, 4) << study.agreement.verdict;
+  ASSERT_TRUE(study.ipopt);
+  EXPECT_TRUE(study.ipopt->cold.converged()) << study.ipopt->cold.message;
+  EXPECT_TRUE(study.ipopt->warm.converged()) << study.ipopt->warm.message;
+  EXPECT_LE(std::abs(study.ipopt->cold_relative_difference), 1e-6);
+  EXPECT_LE(std::abs(study.ipopt->warm_relative_difference), 1e-6);
+  ASSERT_TRUE(study.refined && study.refined->verification && study.refined->shooting);
+  const engine::RefinedResult& refined = *study.refined;
+  std::printf("Panda in 0.8 s: %s after %d rounds, %.9f kg, end state off by %.3g; shooting: %s\n",
+              engine::RefinedStatus(refined), refined.rounds, refined.result.trajectory.m_l,
+              refined.verification->final_state_error, refined.shooting->message.c_str());
+  EXPECT_TRUE(refined.reached_tolerance) << refined.verification->message;
+  EXPECT_TRUE(refined.verification->verified()) << refined.verification->message;
+  EXPECT_LE(refined.verification->final_state_error, 1e-6);
+  EXPECT_TRUE(refined.shooting->reached()) << refined.shooting->message;
+  EXPECT_LE(refined.shooting->independent_error, 1e-6);
+  EXPECT_GT(refined.shooting->sensitivity, 1e5);  // the reason it is needed here
+  // The refined payload is the starts' (the static bound), to the ILP's tolerance.
+  EXPECT_NEAR(refined.result.trajectory.m_l, study.agreement.best_kg, 1e-6 * study.agreement.best_kg);
 }
 
 class OptimalStudy : public testing::TestWithParam<std::string> {};

@@ -316,6 +316,29 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
       refined.result = std::move(result);
       refined.verification = VerifyTrajectory(model, constraints, refined.result.trajectory,
                                               refined_verify);
+      // Every node meets the continuous model (the round converged), yet the open-loop end state
+      // misses: the dynamics amplify the nodes' defects (the Panda's by about 1e6). The torques'
+      // least correction that meets the target (shooting.h) then ends the refinement, if it gets
+      // there in both integrations; a tighter ILP tolerance could not (its floor is near 1e-9).
+      if (options.refine_shooting && refined.result.status == IlpStatus::kConverged &&
+          refined.verification->integrated() &&
+          refined.verification->final_state_error > options.refine_tolerance) {
+        ShootingOptions shoot;
+        // The end state's sensitivity makes the integrator's own error count: on the Panda, BDF
+        // at rtol 1e-12 put it 3e-6 off where BDF and Adams at 1e-14 agree on 1.39e-4. Newton
+        // aims at Adams at 1e-14 (high order, fewer steps than BDF), BDF at 1e-14 checks it.
+        shoot.verify = refined_verify;
+        shoot.verify.method = IntegratorMethod::kAdams;
+        shoot.verify.rtol = 1e-14;
+        shoot.verify.atol = 1e-16;
+        shoot.transition = refine.transition;
+        shoot.threads = std::max(1, refine.transition_threads);
+        refined.shooting = ShootToTarget(model, constraints, refined.result.trajectory, shoot);
+        if (refined.shooting->reached()) {
+          refined.result.trajectory = refined.shooting->trajectory;
+          refined.verification = refined.shooting->verification;
+        }
+      }
       const VerifyResult& verified = *refined.verification;
       const bool end_state = verified.integrated() && verified.final_state_error <= options.refine_tolerance;
       int added = 0;

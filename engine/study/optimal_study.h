@@ -13,6 +13,7 @@
 #include "engine/given_path/given_path.h"
 #include "engine/ilp/ilp.h"
 #include "engine/ilp/starts.h"
+#include "engine/integrate/shooting.h"
 #include "engine/integrate/verify.h"
 #include "engine/nlp/ipopt_crosscheck.h"
 
@@ -52,6 +53,9 @@ struct OptimalStudyOptions {
   // point where it is (IlpOptions::extra_checks).
   double refine_tolerance = 1e-6;
   bool refine_add_checks = true;  // false: never add check points (the rows stay where they are)
+  // A round that converged but whose open-loop end state misses refine_tolerance gets its torques
+  // corrected by single shooting (integrate/shooting.h), the payload fixed, before another round.
+  bool refine_shooting = true;
   IlpOptions refine_ilp = [] {
     IlpOptions o;
     o.discrete_model = DiscreteModel::kContinuous;
@@ -87,6 +91,9 @@ struct RefinedResult {
   // VerifyResult::max_violation) are below refine_tolerance.
   bool reached_tolerance = false;
   int added_checks = 0;  // check points added where a round's verification found a violation
+  // The last single-shooting correction tried (refine_shooting); when it reached the target, the
+  // result's trajectory and the verification are its own.
+  std::optional<ShootingResult> shooting;
   double time_s = 0.0;   // wall clock of every round and its verification
 };
 
