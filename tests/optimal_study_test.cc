@@ -468,13 +468,12 @@ TEST(Refinement, ARoundThatFailsLeavesTheLastRoundsOptimumStanding) {
   }
 }
 
-// The same Panda task in 0.8 s: the end state's sensitivity is 8e6 (it grows about like e^(20 T)),
+// The same Panda task in 0.8 s (the shipped panda-turn-optimal.json): the end state's sensitivity is 8e6 (it grows about like e^(20 T)),
 // the shooting meets the end state in each round, the second round's added check points clear the
 // violations between them, and the refined optimum is verified; the four starts and Ipopt cold and
 // warm agree. Issue 19's acceptance for a 7-joint arm.
 TEST(Refinement, ThePandaWithSevenJointsIsVerifiedWhenShootingMeetsItsEndState) {
-  jobs::Job job = Load("panda-redundant-turn.json");
-  job.task.duration_s = 0.8;
+  const jobs::Job job = Load("panda-turn-optimal.json");
   const engine::OptimalStudyResult study = StudyOf(job, job.optimal);
   ASSERT_GE(study.best, 0) << study.agreement.verdict;
   EXPECT_EQ(study.agreement.agreeing, 4) << study.agreement.verdict;
