@@ -218,7 +218,26 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress, cons
       if (step.ok) {
         std::vector<double> x = solution.x;
         std::copy(step.x.begin(), step.x.end(), x.begin());
-        if (std::optional<Candidate> taken = take_or_correct(x, evaluate(x, false))) {
+        std::optional<Candidate> taken = take_or_correct(x, evaluate(x, false));
+        // Rejected: back along the step from the iterate, half and a quarter of it, before the
+        // LP's own step is tried. Near the optimum of a large problem the QP's step is many times
+        // the LP's box and curves the defect up quadratically; half of it gains half the payload
+        // at a quarter of the defect (the 6-joint arm at m = 160 had every third trial rejected,
+        // then crawled on the LP's box at 1e-4 kg per LP).
+        if (!taken) {
+          const std::vector<double> from = PrimaryValues();  // the first `primary` are the LP's
+          for (const double fraction : {0.5, 0.25}) {
+            std::vector<double> y = x;
+            for (int i = 0; i < primary; ++i) y[i] = from[i] + fraction * (x[i] - from[i]);
+            Candidate shorter = evaluate(y, false);
+            if (accepted(shorter)) {
+              taken = std::move(shorter);
+              record.qp_status = fraction == 0.5 ? "solved, half of it taken" : "solved, a quarter of it taken";
+              break;
+            }
+          }
+        }
+        if (taken) {
           trial = std::move(taken->trajectory);
           trial_defect = taken->defect;
           record.second_order = true;

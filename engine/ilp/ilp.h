@@ -128,7 +128,9 @@ struct IlpIteration {
   double kkt_residual = 0.0;
   bool second_order = false;  // the step taken was the QP's (kSlqp)
   bool corrected = false;     // ... after its second-order correction (kSlqp)
-  std::string qp_status;      // kSlqp: "solved", why there was no QP step, or "rejected by the filter"
+  // kSlqp: "solved", "solved, half of it taken" or "solved, a quarter of it taken" (the full step
+  // rejected, a shorter one along it accepted), why there was no QP step, or "rejected by the filter"
+  std::string qp_status;
   double elapsed_s = 0.0;
 };
 

@@ -71,7 +71,13 @@ Agreement Compare(const std::vector<StartOutcome>& starts, int best, double tole
       text.precision(3);
       text << " Start " << k + 1 << " (" << s.spec.label << ") did not converge: " << ToString(r.status)
            << " after " << r.iterations << " LPs at " << Kg(r.trajectory.m_l) << " (scaled defect "
-           << r.defect << ").";
+           << r.defect << ")";
+      if (r.status == IlpStatus::kInfeasible && reference != nullptr) {
+        // Its own message says no trajectory satisfies the constraints; another start's does.
+        text << ": it found no feasible trajectory from where it began, but start " << best + 1
+             << "'s optimum is one, so the problem is feasible";
+      }
+      text << ".";
       others << text.str();
       continue;
     }

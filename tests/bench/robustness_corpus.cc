@@ -5,8 +5,13 @@
 //
 //   build/tests/robustness_corpus [STRIDE] [THREADS]   # every STRIDE-th case (default 1: all)
 //   build/tests/robustness_corpus STRIDE THREADS ipopt # the Ipopt cross-check instead
+//   build/tests/robustness_corpus STRIDE THREADS slqp  # one method alone (ilp or slqp)
+//   build/tests/robustness_corpus 1 2 slqp "biped10-line m=40"  # only the cases named *...*
 //
-// Prints one line per case that did not pass (the property test's rule), then the table. With
+// A case passes when each of its starts converged within 30 LPs and agrees with the best (or is a
+// local optimum with a KKT residual <= 1e-6), ended unbounded, or ended infeasible while no start
+// of the case converged (a start that calls a problem infeasible that another start solved fails
+// it). Prints one line per case that did not pass and one per start of it, then the table. With
 // `ipopt`: SLQP with the study's Ipopt cross-check on (cold from the given-path start, warm from
 // the ILP's optimum, both with the exact Hessian), a line per case and a table of how often Ipopt
 // cold converged where the ILP did, and agreed to 1e-6 with the ILP's best or another converged
@@ -89,11 +94,21 @@ int IpoptCrosscheck(const std::vector<testing_support::CorpusCase>& corpus, int 
 int main(int argc, char** argv) {
   const int stride = argc > 1 ? std::max(1, std::atoi(argv[1])) : 1;
   const int threads = argc > 2 ? std::max(1, std::atoi(argv[2])) : 2;
-  const std::vector<testing_support::CorpusCase> corpus = testing_support::RobustnessCorpus(stride);
-  std::printf("%zu cases (every %d-th), %d threads\n", corpus.size(), stride, threads);
-  if (argc > 3 && std::string(argv[3]) == "ipopt") return IpoptCrosscheck(corpus, threads);
+  // The third argument, when it is a mode: `ipopt`, or one method alone (`ilp` or `slqp`).
+  const std::string mode = argc > 3 ? argv[3] : "";
+  const bool ipopt = mode == "ipopt";
+  const bool one_method = mode == "ilp" || mode == "slqp";
+  const int next = 3 + (ipopt || one_method);
+  // The argument after it: only the cases whose name contains it.
+  const std::string only = argc > next ? argv[next] : "";
+  std::vector<testing_support::CorpusCase> corpus = testing_support::RobustnessCorpus(stride);
+  std::erase_if(corpus, [&](const testing_support::CorpusCase& c) { return c.name.find(only) == std::string::npos; });
+  std::printf("%zu cases (every %d-th%s%s), %d threads\n", corpus.size(), stride, only.empty() ? "" : " named *",
+              only.empty() ? "" : (only + "*").c_str(), threads);
+  if (ipopt) return IpoptCrosscheck(corpus, threads);
   std::map<std::string, Tally> tallies;
   for (const engine::IlpMethod method : {engine::IlpMethod::kSlp, engine::IlpMethod::kSlqp}) {
+    if (one_method && mode != engine::ToString(method)) continue;
     Tally& t = tallies[engine::ToString(method)];
     for (const testing_support::CorpusCase& c : corpus) {
       const testing_support::CaseResult r = testing_support::RunCorpusCase(c, method, threads);
@@ -113,11 +128,19 @@ int main(int argc, char** argv) {
           if (outcome != "agrees" && !(outcome == "local_optimum" && s.result.kkt_residual <= 1e-6)) pass = false;
         } else if (status != "infeasible" && status != "unbounded" && status != "start_failed") {
           pass = false;
+        } else if (status == "infeasible" && r.study.best >= 0) {
+          pass = false;  // infeasible from this start, while another start found a feasible optimum
         }
       }
       if (pass) ++t.agreeing_cases;
       if (!pass) {
         std::printf("%-5s %-60s %s\n", engine::ToString(method), c.name.c_str(), r.study.agreement.verdict.c_str());
+        for (const engine::StartOutcome& s : r.study.starts) {
+          if (s.error) continue;
+          std::printf("      start %-36s %-15s %3d LPs  %.9f kg  KKT %.2e  stopped by %s\n", s.spec.label.c_str(),
+                      engine::ToString(s.result.status), s.result.iterations, s.result.trajectory.m_l,
+                      s.result.kkt_residual, s.result.stopped_by.c_str());
+        }
       }
     }
   }

@@ -74,6 +74,11 @@ TEST(RobustnessCorpus, EveryStartEndsHonestlyAndTheConvergedOnesAreClassified) {
         case engine::IlpStatus::kInfeasible:
           EXPECT_EQ(outcome, "not_converged");
           EXPECT_NE(ilp.message.find("No trajectory satisfies"), std::string::npos) << label;
+          // Its message speaks for its own search; where another start converged, the verdict
+          // says that the problem is feasible after all.
+          if (r.study.best >= 0) {
+            EXPECT_NE(a.verdict.find("so the problem is feasible"), std::string::npos) << a.verdict;
+          }
           break;
         case engine::IlpStatus::kUnbounded:
           EXPECT_EQ(outcome, "not_converged");
