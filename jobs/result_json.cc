@@ -371,7 +371,7 @@ json RefinedToJson(const Job& job, const engine::RefinedResult& refined,
   if (refined.shooting) {
     const engine::ShootingResult& s = *refined.shooting;
     out["shooting"] = {{"status", engine::ToString(s.status)},
-                       {"newton_steps", s.iterations},
+                       {"iterations", s.iterations},
                        {"end_state_error_before", Number(s.initial_error)},
                        {"end_state_error_after", Number(s.final_error)},
                        {"end_state_error_independent", Number(s.independent_error)},
