@@ -212,13 +212,20 @@ ShootingResult ShootToTarget(const Model& model, const ConstraintSet& constraint
   result.independent_error = independent.final_state_error;
   std::ostringstream text;
   text.precision(3);
-  text << result.iterations << " Newton step" << (result.iterations == 1 ? "" : "s")
-       << " on the torques (the largest change " << result.max_torque_change
-       << " of a stall torque) took the open-loop end state from " << result.initial_error << " to "
-       << result.final_error << " off the target (" << result.independent_error << " integrated again by "
-       << (other.method == IntegratorMethod::kAdams ? "Adams" : "BDF") << " at rtol " << other.rtol
-       << "); the end state moves by up to " << result.sensitivity
-       << " (rad or rad/s) per unit change of the torques over their stall torques.";
+  const char* other_name = other.method == IntegratorMethod::kAdams ? "Adams" : "BDF";
+  if (result.iterations == 0) {
+    // The verification's own integration missed; this tighter one did not: nothing to correct.
+    text << "No correction needed: integrated again more tightly, the open-loop end state is "
+         << result.final_error << " off the target (" << result.independent_error << " by " << other_name
+         << " at rtol " << other.rtol << ").";
+  } else {
+    text << result.iterations << " Newton step" << (result.iterations == 1 ? "" : "s")
+         << " on the torques (the largest change " << result.max_torque_change
+         << " of a stall torque) took the open-loop end state from " << result.initial_error << " to "
+         << result.final_error << " off the target (" << result.independent_error << " integrated again by "
+         << other_name << " at rtol " << other.rtol << "); the end state moves by up to " << result.sensitivity
+         << " (rad or rad/s) per unit change of the torques over their stall torques.";
+  }
   const double tolerance = options.verify.tolerance;
   const bool reached = result.final_error <= tolerance && result.independent_error <= tolerance;
   return finish(reached ? ShootingStatus::kReached : ShootingStatus::kNotReached, text.str());

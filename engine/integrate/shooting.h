@@ -28,6 +28,7 @@
 // j mod threads, each with its own CVODES workspace; the result is the same for every count.
 #pragma once
 
+#include <limits>
 #include <string>
 
 #include "engine/integrate/transition.h"
@@ -75,7 +76,8 @@ struct ShootingResult : Outcome<ShootingStatus, ShootingStatus::kFailed> {
   double max_torque_change = 0.0;       // the largest |delta tau| over its stall torque, in all
   // How much the end state moves per unit change of the scaled torques (the largest singular
   // value of G W): 4e8 on the Panda in 1 s, against a few hundred on a well-conditioned arm.
-  double sensitivity = 0.0;
+  // NaN when no Newton step was needed (it comes with the first one's Jacobian).
+  double sensitivity = std::numeric_limits<double>::quiet_NaN();
   double time_s = 0.0;
 };
 

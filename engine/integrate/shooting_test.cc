@@ -1,7 +1,8 @@
 // Single shooting onto the target (shooting.h) on arm2: a trajectory whose nodes are the open-loop
 // states of one torque profile, its torques then disturbed, is corrected back onto its last node,
 // as a fixed-step RK4 of its own (no CVODES) confirms; the correction is no larger than the
-// disturbance (it is the least one); a correction larger than allowed is refused, not made.
+// disturbance (it is the least one); an end state already on the target is left alone; a
+// correction larger than allowed is refused, not made.
 #include <cmath>
 #include <string>
 #include <vector>
@@ -134,6 +135,21 @@ TEST(Shooting, DisturbedTorquesAreCorrectedOntoTheTargetAsAnIndependentRk4Confir
     const VectorXd before = OpenLoopEnd(d.model, d.trajectory, 4000);
     EXPECT_GT((before - target).cwiseAbs().maxCoeff(), 1e-6);
   }
+}
+
+TEST(Shooting, AnEndStateAlreadyOnTheTargetNeedsNoCorrection) {
+  // The nodes are the torques' own open-loop states, by RK4: 1.2e-9 from CVODES' (RK4's error).
+  const Disturbed d = Arm2Disturbed(0.0);
+  ShootingOptions options = Tight();
+  options.tolerance = 1e-8;
+  const ShootingResult r = ShootToTarget(d.model, NoConstraints(), d.trajectory, options);
+  ASSERT_TRUE(r.reached()) << r.message;
+  EXPECT_EQ(r.iterations, 0);
+  EXPECT_LE(r.initial_error, options.tolerance);
+  EXPECT_EQ(r.max_torque_change, 0.0);
+  EXPECT_TRUE(std::isnan(r.sensitivity));  // never computed: reported as unknown, not as 0
+  EXPECT_NE(r.message.find("No correction needed"), std::string::npos) << r.message;
+  for (int j = 0; j < d.trajectory.intervals(); ++j) EXPECT_EQ(r.trajectory.tau[j], d.trajectory.tau[j]);
 }
 
 TEST(Shooting, ACorrectionLargerThanAllowedIsRefusedNotMade) {
