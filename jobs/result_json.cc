@@ -307,6 +307,8 @@ json OptimalToJson(const Job& job, const engine::OptimalStudyResult& study) {
     out["dlcc_kg"] = nullptr;
     out["explanation"] = study.starts.empty() ? "no starts" :
         (study.starts.front().error ? *study.starts.front().error : study.starts.front().result.message);
+    // No start converged: the first start's iterations, so that a user can see how it failed.
+    if (!study.starts.empty() && !study.starts.front().error) out["history"] = History(study.starts.front().result);
     return out;
   }
   const engine::IlpResult& best = study.starts[study.best].result;

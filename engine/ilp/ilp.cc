@@ -359,9 +359,16 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress, cons
       text << "No trajectory satisfies the constraints in " << x_.duration_s
            << " s on this grid: the dynamics cannot be closed (scaled defect " << defect
            << " after " << result.iterations << " LPs).";
-      if (!result.worst_constraint.empty()) {
+      // Where the least violation reached sits: a constraint row, or (every row holding) the
+      // dynamics themselves.
+      if (!result.worst_constraint.empty() && result.max_violation > kReportedViolation) {
         text << " The least violation reached leaves " << result.worst_constraint << " violated by "
              << result.max_violation << ".";
+      } else {
+        text << " Every constraint row holds at the last iterate (to " << kReportedViolation << ").";
+      }
+      if (options_.discrete_model == DiscreteModel::kExplicitEuler && !check.defect_where.empty()) {
+        text << " The largest Euler defect, " << check.defect << ", is in " << check.defect_where << ".";
       }
       break;
     case IlpStatus::kUnbounded:
@@ -464,8 +471,15 @@ DiscreteCheck CheckDiscrete(const Model& model, const ConstraintSet& constraints
   for (int j = 0; j < m; ++j) {
     at = " at node " + std::to_string(j);
     for (int i = 0; i < n; ++i) {
-      check.defect = std::max(check.defect, std::abs(t.qd[j + 1][i] - t.qd[j][i] - p * qdd[j][i]));
-      check.defect = std::max(check.defect, std::abs(t.q[j + 1][i] - t.q[j][i] - p * t.qd[j][i]));
+      const double speed = std::abs(t.qd[j + 1][i] - t.qd[j][i] - p * qdd[j][i]);
+      const double position = std::abs(t.q[j + 1][i] - t.q[j][i] - p * t.qd[j][i]);
+      if (std::max(speed, position) > check.defect) {
+        check.defect = std::max(speed, position);
+        std::ostringstream where;
+        where << "the " << (speed >= position ? "speed" : "position") << " of " << model.active_joint_names[i]
+              << " over interval " << j << " (t = " << j * p << " s to " << (j + 1) * p << " s)";
+        check.defect_where = where.str();
+      }
       if (constraints.jerk_max_rad_s3 && j + 2 <= m) {
         const double jerk = JerkRows::Difference(t.qd[j][i], t.qd[j + 1][i], t.qd[j + 2][i], p);
         note(ConstraintKind::kJerk, i, Side::kUpper, JerkRows::Excess(jerk, (*constraints.jerk_max_rad_s3)[i]), 0.0);

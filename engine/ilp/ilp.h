@@ -173,7 +173,8 @@ IlpResult SolveIlp(const Model& model, const ConstraintSet& constraints, const I
 struct DiscreteCheck {
   double max_violation = 0.0;
   std::string where;
-  double defect = 0.0;  // largest unscaled velocity defect, rad/s
+  double defect = 0.0;  // largest unscaled Euler defect, of a position (rad) or a speed (rad/s)
+  std::string defect_where;  // e.g. "the speed of joint2 over interval 15 (t = 0.075 s to 0.08 s)"
 };
 DiscreteCheck CheckDiscrete(const Model& model, const ConstraintSet& constraints,
                             const DiscreteTrajectory& trajectory);

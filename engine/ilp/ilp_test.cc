@@ -79,9 +79,13 @@ TEST(Ilp, InfeasibleTaskEndsWithAnExplanation) {
   const IlpResult result = SolveIlp(model, ConstraintSet{}, IlpOptions{}, start);
   EXPECT_EQ(result.status, IlpStatus::kInfeasible) << result.message;
   EXPECT_NE(result.message.find("No trajectory"), std::string::npos) << result.message;
-  // It says where the least violation it reached sits.
-  EXPECT_NE(result.message.find("The least violation reached leaves torque_speed"), std::string::npos)
+  // It says where the least violation it reached sits: every torque-speed row holds there (a
+  // violation of rounding size is not named as the culprit), the dynamics are what stays open.
+  EXPECT_EQ(result.message.find("The least violation reached leaves"), std::string::npos) << result.message;
+  EXPECT_NE(result.message.find("Every constraint row holds at the last iterate"), std::string::npos)
       << result.message;
+  EXPECT_NE(result.message.find("The largest Euler defect"), std::string::npos) << result.message;
+  EXPECT_NE(result.message.find(" over interval "), std::string::npos) << result.message;
 }
 
 // Without the static bound and without any row that depends on the payload (joint limits only),

@@ -44,6 +44,23 @@ set +e; "$dlcc" solve "$work/utf8.json" > /dev/null 2> "$work/utf8.stderr"; code
 [ "$code" -eq 2 ] && grep -q not_json "$work/utf8.stderr" && grep -q "https://dlcc.dev/problems/invalid-job" "$work/utf8.stderr" \
   && ! grep -q "internal error" "$work/utf8.stderr" && ok || { cat "$work/utf8.stderr"; bad "invalid UTF-8: exit $code"; }
 
+# A study where no start converges (the arm2 line in 0.2 s, one start): exit 0, status
+# infeasible, no DLCC, the start's iterations in `history` and an explanation that says where the
+# dynamics stay open.
+"$node" -e 'const fs=require("fs");const j=JSON.parse(fs.readFileSync(process.argv[1]));j.task.duration_s=0.2;
+  j.solver={ipopt_crosscheck:false,starts:[{type:"joint_line"}]};j.verification={enabled:false};j.refine={enabled:false};
+  process.stdout.write(JSON.stringify(j))' "$root/schemas/examples/valid/arm2-line.json" > "$work/too-fast.json"
+if "$dlcc" solve "$work/too-fast.json" --out "$work/too-fast" > /dev/null; then
+  "$node" -e 'const r=JSON.parse(require("fs").readFileSync(process.argv[1])).optimal;
+    if(r.status!=="infeasible"||r.dlcc_kg!==null||!(r.history.length>0)||!r.explanation.includes("The largest Euler defect"))
+      {console.log(JSON.stringify({status:r.status,explanation:r.explanation}));process.exit(1)}' "$work/too-fast/result.json" \
+    && ok || bad "too-fast: no history or explanation"
+  "$node" "$root/tests/schema/validate_examples.mjs" --result "$work/too-fast/result.json" > "$work/ajv2.log" 2>&1 && ok \
+    || { cat "$work/ajv2.log"; bad "too-fast result fails result.schema.json"; }
+else
+  bad "too-fast: exit $?"
+fi
+
 # An internal error (here the output folder cannot be written: a file is in its way): exit 1,
 # saying where, and nothing on stdout.
 : > "$work/in-the-way"

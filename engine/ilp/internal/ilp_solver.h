@@ -41,6 +41,9 @@ inline constexpr double kMaxSpeedScale_rad_s = 10.0;
 // A payload no robot carries: an ILP without the static bound whose accepted iterate passes it has
 // nothing bounding m_l (IlpStatus::kUnbounded).
 inline constexpr double kUnboundedPayloadKg = 1e6;
+// A constraint violation below this (N m, rad, m, rad/s^3) is rounding: an infeasible start's
+// message does not name it as where the least violation sits.
+inline constexpr double kReportedViolation = 1e-9;
 // From this many intervals on, an LP without a basis to start from starts from a coarser grid's
 // (CoarseBasis); below, it is solved cold. The continuous model's coarse copy costs CVODES
 // integrations with sensitivities, more than the cold LP saves at m = 40 (the biped's
