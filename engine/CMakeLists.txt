@@ -19,6 +19,7 @@ dlcc_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/model/presets/biped10.urdf dlcc::eng
 
 add_library(dlcc_engine
   model/model.cc
+  model/joint_motion.cc
   model/planar_chain.cc
   model/urdf.cc
   model/presets.cc

@@ -55,7 +55,7 @@ void MassMatrixFromPositions(const Model& model, const T& m_l, ScalarWorkspace<T
   for (int j = 0; j < n; ++j) {
     ws.unit.setZero();
     ws.unit[j] = T(1.0);
-    Motion(model, ws.zero.data(), ws.unit.data(), false, ws.recursion);
+    Motion(model, ws.zero.data(), ws.unit.data(), false, /*driven=*/false, ws.recursion);
     Forces(model, m_l, true, ws.recursion, ws.column.data());
     ws.M.col(j) = ws.column;
   }
@@ -67,7 +67,7 @@ void MassMatrixFromPositions(const Model& model, const T& m_l, ScalarWorkspace<T
 template <typename T>
 void ForwardDynamicsInWorkspace(const Model& model, const T& m_l, ScalarWorkspace<T>& ws) {
   Positions(model, ws.q.data(), ws.recursion);
-  Motion(model, ws.qd.data(), static_cast<const T*>(nullptr), true, ws.recursion);
+  Motion(model, ws.qd.data(), static_cast<const T*>(nullptr), true, /*driven=*/true, ws.recursion);
   Forces(model, m_l, true, ws.recursion, ws.bias.data());
   MassMatrixFromPositions(model, m_l, ws);
   ws.llt.compute(ws.M);
@@ -81,7 +81,22 @@ using internal::Jet;
 using internal::kChunk;
 
 DynamicsData::DynamicsData(const Model& model)
-    : impl_(std::make_unique<internal::DynamicsWorkspaces>(model)) {}
+    : impl_(std::make_unique<internal::DynamicsWorkspaces>(model)) {
+  SetTime(model, 0.0);
+}
+
+void DynamicsData::SetTime(const Model& model, double t_s) {
+  time_s_ = t_s;
+  auto& real = impl_->real.recursion;
+  auto& jet = impl_->jet.recursion;
+  DLCC_DEMAND(real.driven_q.size() == model.driven.size());
+  for (size_t k = 0; k < model.driven.size(); ++k) {
+    const DrivenState s = model.driven[k].motion.At(t_s);
+    real.driven_q[k] = jet.driven_q[k] = s.q;
+    real.driven_qd[k] = jet.driven_qd[k] = s.qd;
+    real.driven_qdd[k] = jet.driven_qdd[k] = s.qdd;
+  }
+}
 DynamicsData::~DynamicsData() = default;
 DynamicsData::DynamicsData(DynamicsData&&) noexcept = default;
 DynamicsData& DynamicsData::operator=(DynamicsData&&) noexcept = default;
@@ -96,7 +111,7 @@ void InverseDynamics(const Model& model, DynamicsData& data, const Ref<const Vec
                      Ref<VectorXd> tau) {
   auto& r = data.workspaces().real.recursion;
   internal::Positions(model, q.data(), r);
-  internal::Motion(model, qd.data(), qdd.data(), true, r);
+  internal::Motion(model, qd.data(), qdd.data(), true, /*driven=*/true, r);
   internal::Forces(model, m_l, true, r, tau.data());
 }
 
@@ -105,7 +120,7 @@ void InverseDynamicsSplit(const Model& model, DynamicsData& data, const Ref<cons
                           Ref<VectorXd> tau_0, Ref<VectorXd> tau_p) {
   auto& r = data.workspaces().real.recursion;
   internal::Positions(model, q.data(), r);
-  internal::Motion(model, qd.data(), qdd.data(), true, r);
+  internal::Motion(model, qd.data(), qdd.data(), true, /*driven=*/true, r);
   internal::Forces(model, 0.0, true, r, tau_0.data());
   internal::Forces(model, 1.0, false, r, tau_p.data());
 }
@@ -167,7 +182,7 @@ void ForwardDynamicsDerivatives(const Model& model, DynamicsData& data,
       }
     }
     internal::Positions(model, ws.q.data(), ws.recursion);
-    internal::Motion(model, ws.qd.data(), ws.qdd.data(), true, ws.recursion);
+    internal::Motion(model, ws.qd.data(), ws.qdd.data(), true, /*driven=*/true, ws.recursion);
     internal::Forces(model, m_l_jet, true, ws.recursion, ws.tau.data());
     for (int d = 0; d < kChunk && first + d < inputs; ++d) {
       for (int row = 0; row < n; ++row) d_id(row, first + d) = ws.tau[row].v[d];
@@ -214,7 +229,7 @@ void ComputeToolKinematics(const Model& model, DynamicsData& data, const Ref<con
                            ToolKinematics* out) {
   auto& r = data.workspaces().real.recursion;
   internal::Positions(model, q.data(), r);
-  internal::Motion(model, qd.data(), qdd.data(), false, r);
+  internal::Motion(model, qd.data(), qdd.data(), false, /*driven=*/true, r);
   ToolMotion(model, r, &out->position_m, &out->velocity_m_s, &out->acceleration_m_s2);
   if (out->jacobian.cols() != model.dof()) out->jacobian.resize(3, model.dof());
   if (out->angular_jacobian.cols() != model.dof()) out->angular_jacobian.resize(3, model.dof());
@@ -251,7 +266,7 @@ ZmpTerms ComputeZmp(const Model& model, DynamicsData& data, const Ref<const Vect
   DLCC_DEMAND(model.support.has_value());
   auto& r = data.workspaces().real.recursion;
   internal::Positions(model, q.data(), r);
-  internal::Motion(model, qd.data(), qdd.data(), true, r);
+  internal::Motion(model, qd.data(), qdd.data(), true, /*driven=*/true, r);
   double terms[4];
   internal::Zmp(model, r, terms);
   return ZmpTerms{terms[0], terms[1], terms[2], terms[3]};
@@ -268,8 +283,14 @@ double ZmpUndividedExcess(const ZmpTerms& z, double m_l, double lower, double up
 }
 
 double RestWeight(const Model& model, DynamicsData& data) {
+  DLCC_DEMAND(model.support.has_value());
   const VectorXd zero = VectorXd::Zero(model.dof());
-  const double weight = ComputeZmp(model, data, zero, zero, zero).denominator_0;
+  auto& r = data.workspaces().real.recursion;
+  internal::Positions(model, zero.data(), r);
+  internal::Motion(model, zero.data(), zero.data(), true, /*driven=*/false, r);
+  double terms[4];
+  internal::Zmp(model, r, terms);
+  const double weight = terms[2];
   DLCC_DEMAND(weight > 0.0);
   return weight;
 }
@@ -302,7 +323,7 @@ void ComputeZmpDerivatives(const Model& model, DynamicsData& data, const Ref<con
       }
     }
     internal::Positions(model, ws.q.data(), ws.recursion);
-    internal::Motion(model, ws.qd.data(), ws.qdd.data(), true, ws.recursion);
+    internal::Motion(model, ws.qd.data(), ws.qdd.data(), true, /*driven=*/true, ws.recursion);
     internal::Zmp(model, ws.recursion, terms);
     for (int d = 0; d < kChunk && first + d < inputs; ++d) {
       out->numerator_0[first + d] = terms[0].v[d];
@@ -318,7 +339,7 @@ double MechanicalEnergy(const Model& model, DynamicsData& data, const Ref<const 
                         const Ref<const VectorXd>& qd, double m_l) {
   auto& r = data.workspaces().real.recursion;
   internal::Positions(model, q.data(), r);
-  internal::Motion(model, qd.data(), static_cast<const double*>(nullptr), false, r);
+  internal::Motion(model, qd.data(), static_cast<const double*>(nullptr), false, /*driven=*/true, r);
   double energy = 0.0;
   auto point = [&](double mass, int i, const Eigen::Vector3d& offset) {
     const Eigen::Vector3d x = r.world_p[i] + r.world_R[i] * offset;

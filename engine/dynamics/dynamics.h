@@ -35,8 +35,16 @@ class DynamicsData {
 
   internal::DynamicsWorkspaces& workspaces() { return *impl_; }
 
+  // The time at which every call on this workspace evaluates the model's driven joints
+  // (Model::driven: their angles, rates and accelerations), 0 until set. Whoever evaluates the
+  // dynamics at a time (a node, a check point, an integrator's step) sets it first. A model
+  // without driven joints does not depend on it.
+  void SetTime(const Model& model, double t_s);
+  double time_s() const { return time_s_; }
+
  private:
   std::unique_ptr<internal::DynamicsWorkspaces> impl_;
+  double time_s_ = 0.0;
 };
 
 using Eigen::MatrixXd;
@@ -121,7 +129,8 @@ struct ZmpTerms {
 std::array<double, 2> ZmpExcessBySide(const ZmpTerms& z, double m_l, double lower, double upper, double weight);
 // The larger of the two.
 double ZmpUndividedExcess(const ZmpTerms& z, double m_l, double lower, double upper, double weight);
-// The robot's weight at rest without the payload (N): the scale of the undivided ZMP bounds.
+// The robot's weight at rest without the payload (N): the scale of the undivided ZMP bounds
+// (driven joints standing still, at their angles at the data's time: the weight does not depend on them).
 double RestWeight(const Model& model, DynamicsData& data);
 ZmpTerms ComputeZmp(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,
                     const Ref<const VectorXd>& qd, const Ref<const VectorXd>& qdd);

@@ -57,6 +57,10 @@ struct UrdfSpec {
   std::string xml;
   std::vector<std::string> active_joints;
   std::map<std::string, double> posture_rad;  // held joints; unlisted ones are held at 0
+  // Held revolute joints that follow a prescribed motion instead (driven joints, model.h); one
+  // that never moves (JointMotion::IsConstant) is frozen at its angle like a posture, so the model
+  // is exactly the one with that posture. A joint has a posture or a motion, not both.
+  std::map<std::string, JointMotion> motions;
   std::string tool_link;
   Eigen::Vector3d tool_offset_m = Eigen::Vector3d::Zero();
   double tip_mass_kg = 0.0;
@@ -78,7 +82,7 @@ enum class ModelErrorKind {
 
 struct ModelError {
   ModelErrorKind kind;
-  std::string where;  // "active_joints/0", "posture_rad/knee", "tool/link", "motors/j1", "xml"
+  std::string where;  // "active_joints/0", "posture_rad/knee", "motions/knee", "tool/link", "motors/j1", "xml"
   std::string message;
 };
 

@@ -32,8 +32,11 @@ bool Model::IsValid(std::string* why) const {
       return fail("joint " + b.joint_name + " has a non-unit axis");
     }
     if (b.inertia.mass_kg < 0.0) return fail("body " + b.name + " has negative mass");
-    if ((b.dof >= 0) != (b.joint_type == JointType::kRevolute)) {
-      return fail("joint " + b.joint_name + ": only active revolute joints carry a dof");
+    if ((b.dof >= 0 || b.driven >= 0) != (b.joint_type == JointType::kRevolute) || (b.dof >= 0 && b.driven >= 0)) {
+      return fail("joint " + b.joint_name + ": a revolute joint is either active (a dof) or driven");
+    }
+    if (b.driven >= 0 && (b.driven >= static_cast<int>(driven.size()) || driven[b.driven].body != i)) {
+      return fail("driven joint table inconsistent");
     }
   }
   for (int k = 0; k < n; ++k) {
@@ -45,6 +48,13 @@ bool Model::IsValid(std::string* why) const {
       return fail("motor of " + active_joint_names[k] + " is not positive");
     }
     if (!(q_lower_rad[k] < q_upper_rad[k])) return fail("limits of " + active_joint_names[k]);
+  }
+  for (const DrivenJoint& d : driven) {
+    if (d.body < 0 || d.body >= static_cast<int>(bodies.size()) || bodies[d.body].driven < 0 ||
+        &driven[bodies[d.body].driven] != &d) {
+      return fail("driven joint table inconsistent");
+    }
+    if (std::string motion; !d.motion.IsValid(&motion)) return fail("motion of " + d.name + ": " + motion);
   }
   if (tool.body < 0 || tool.body >= static_cast<int>(bodies.size())) return fail("no tool body");
   const Eigen::Matrix3d& J = tool.payload.inertia_per_kg_m2;

@@ -8,7 +8,10 @@
 //
 // Degrees of freedom: the *active* joints are the ones the task moves (q has one entry per active
 // joint, in `active_joint_names` order). Every other joint was frozen at its held posture when the
-// model was built, so it is a fixed joint here, but its body still counts in the ZMP.
+// model was built, so it is a fixed joint here, but its body still counts in the ZMP. A held
+// joint may instead be *driven*: it follows a prescribed motion in time (a walking biped's legs,
+// joint_motion.h), so it is revolute without a dof, and every dynamics call evaluates it at the
+// time its DynamicsData was set to (dynamics.h).
 #pragma once
 
 #include <optional>
@@ -16,6 +19,8 @@
 #include <vector>
 
 #include <Eigen/Core>
+
+#include "engine/model/joint_motion.h"
 
 namespace dlcc::engine {
 
@@ -46,7 +51,8 @@ struct Body {
   Eigen::Vector3d parent_p_joint = Eigen::Vector3d::Zero();
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  // unit, body frame; revolute joints only
   Inertia inertia;
-  int dof = -1;  // index into q for active joints, -1 otherwise
+  int dof = -1;     // index into q for active joints, -1 otherwise
+  int driven = -1;  // index into Model::driven for driven joints, -1 otherwise
   // Reflected rotor inertia G^2 J_rotor of an active joint's drive (kg m^2): its torque adds
   // armature * q'' at the joint. Its angular momentum is left out of the ZMP.
   double armature_kgm2 = 0.0;
@@ -89,6 +95,13 @@ struct ToolPoint {
   PayloadBody payload;
 };
 
+// A held joint that follows a prescribed motion (revolute, no dof).
+struct DrivenJoint {
+  std::string name;
+  int body = -1;  // index into Model::bodies
+  JointMotion motion;
+};
+
 struct Model {
   std::string name;
   std::vector<Body> bodies;  // parents before children
@@ -97,6 +110,7 @@ struct Model {
   std::vector<int> dof_body;                    // body index of each dof
   std::vector<Motor> motors;                    // one per dof
   std::vector<double> q_lower_rad, q_upper_rad; // one per dof; -inf/+inf when unlimited
+  std::vector<DrivenJoint> driven;              // held joints with a prescribed motion
   std::optional<Support> support;
   Eigen::Vector3d gravity_m_s2 = Eigen::Vector3d(0.0, 0.0, -9.81);
 

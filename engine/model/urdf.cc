@@ -116,6 +116,24 @@ ModelOrErrors BuildFromUrdf(const UrdfSpec& spec) {
                         "joint '" + name + "' is fixed; it has no posture"});
     }
   }
+  for (const auto& [name, motion] : spec.motions) {
+    auto joint = urdf->getJoint(name);
+    std::string why;
+    if (!joint) {
+      errors.push_back({ModelErrorKind::kUnknownJoint, "motions/" + name, "the URDF has no joint '" + name + "'"});
+    } else if (active.count(name) != 0) {
+      errors.push_back({ModelErrorKind::kUnknownJoint, "motions/" + name,
+                        "joint '" + name + "' is active; a prescribed motion is only for held joints"});
+    } else if (spec.posture_rad.count(name) != 0) {
+      errors.push_back({ModelErrorKind::kUnknownJoint, "motions/" + name,
+                        "joint '" + name + "' has a posture too; give it one or the other"});
+    } else if (!IsRevolute(*joint)) {
+      errors.push_back({ModelErrorKind::kNotRevolute, "motions/" + name,
+                        "joint '" + name + "' is not revolute; only a revolute joint can be driven"});
+    } else if (!motion.IsValid(&why)) {
+      errors.push_back({ModelErrorKind::kInvalidUrdf, "motions/" + name, "the motion of '" + name + "': " + why});
+    }
+  }
   for (const auto& [name, motor] : spec.motors) {
     if (active.count(name) == 0) {
       errors.push_back({ModelErrorKind::kUnknownJoint, "motors/" + name,
@@ -188,10 +206,19 @@ ModelOrErrors BuildFromUrdf(const UrdfSpec& spec) {
           model.q_upper_rad[k] = joint.limits->upper;
         }
       } else {
-        // Held joint: freeze it at its posture.
+        // Held joint: driven by its motion, or frozen at its posture (or at a motion that never
+        // moves).
         const auto posture = spec.posture_rad.find(joint.name);
-        const double value = posture == spec.posture_rad.end() ? 0.0 : posture->second;
-        if (IsRevolute(joint)) {
+        const auto motion = spec.motions.find(joint.name);
+        const bool driven = motion != spec.motions.end() && !motion->second.IsConstant();
+        double value = posture == spec.posture_rad.end() ? 0.0 : posture->second;
+        if (motion != spec.motions.end() && !driven) value = motion->second.At(0.0).q;
+        if (driven && IsRevolute(joint)) {
+          body.joint_type = JointType::kRevolute;
+          body.axis = axis;
+          body.driven = static_cast<int>(model.driven.size());
+          model.driven.push_back({joint.name, static_cast<int>(model.bodies.size()), motion->second});
+        } else if (IsRevolute(joint)) {
           body.parent_R_joint = body.parent_R_joint * AxisAngle(axis, value);
         } else if (joint.type == urdf::Joint::PRISMATIC) {
           body.parent_p_joint += body.parent_R_joint * axis * value;

@@ -28,6 +28,8 @@ struct Recursion {
   std::vector<Vec3<T>> world_p;   // body origin in the world
   std::vector<Vec3<T>> w, v, wd, a, f, n;
   std::vector<T> joint_qdd;  // q'' per dof of the last Motion() (0 when it had none)
+  // The driven joints' state at the time the DynamicsData was set to (Model::driven order).
+  std::vector<double> driven_q, driven_qd, driven_qdd;
   std::vector<char> moving;  // the body is in the subtree of an active joint
   // Rodrigues terms pre-multiplied by the joint's fixed rotation: parent_R_body(q) =
   // joint_R + sin(q) joint_R K + (1 - cos(q)) joint_R K^2, with K the axis' cross matrix.
@@ -46,6 +48,9 @@ struct Recursion {
     n.resize(count);
     moving.resize(count);
     joint_qdd.resize(model.dof());
+    driven_q.assign(model.driven.size(), 0.0);
+    driven_qd.assign(model.driven.size(), 0.0);
+    driven_qdd.assign(model.driven.size(), 0.0);
     joint_RK.resize(count);
     joint_RK2.resize(count);
     for (size_t i = 0; i < count; ++i) {
@@ -59,15 +64,17 @@ struct Recursion {
   }
 };
 
-// Orientations and positions of every body for joint angles q (dof entries).
+// Orientations and positions of every body for joint angles q (dof entries) and the driven
+// joints' angles in r.
 template <typename T>
 void Positions(const Model& model, const T* q, Recursion<T>& r) {
   for (size_t i = 0; i < model.bodies.size(); ++i) {
     const Body& b = model.bodies[i];
-    if (b.dof >= 0) {
+    if (b.dof >= 0 || b.driven >= 0) {
       using std::cos;
       using std::sin;
-      const T s = sin(q[b.dof]), c = T(1.0) - cos(q[b.dof]);
+      const T angle = b.dof >= 0 ? q[b.dof] : T(r.driven_q[b.driven]);
+      const T s = sin(angle), c = T(1.0) - cos(angle);
       for (int row = 0; row < 3; ++row) {
         for (int col = 0; col < 3; ++col) {
           r.parent_R[i](row, col) = T(b.parent_R_joint(row, col)) + s * r.joint_RK[i](row, col) +
@@ -87,9 +94,11 @@ void Positions(const Model& model, const T* q, Recursion<T>& r) {
   }
 }
 
-// Velocities and accelerations; qd, qdd have dof entries (qdd may be null for zero).
+// Velocities and accelerations; qd, qdd have dof entries (qdd may be null for zero). `driven`:
+// the driven joints move as r says (their rates and accelerations), else they stand still at
+// their angles (the mass matrix's unit-acceleration passes).
 template <typename T>
-void Motion(const Model& model, const T* qd, const T* qdd, bool gravity, Recursion<T>& r) {
+void Motion(const Model& model, const T* qd, const T* qdd, bool gravity, bool driven, Recursion<T>& r) {
   const Vec3<T> base_a = gravity ? Vec3<T>((-model.gravity_m_s2).template cast<T>())
                                  : Vec3<T>(Vec3<T>::Zero());
   for (size_t i = 0; i < model.bodies.size(); ++i) {
@@ -115,6 +124,11 @@ void Motion(const Model& model, const T* qd, const T* qdd, bool gravity, Recursi
       r.wd[i] += r.w[i].cross(spin);
       if (qdd != nullptr) r.wd[i] += axis * qdd[b.dof];
       r.joint_qdd[b.dof] = qdd != nullptr ? qdd[b.dof] : T(0.0);
+      r.w[i] += spin;
+    } else if (b.driven >= 0 && driven) {
+      const Vec3<T> axis = b.axis.template cast<T>();
+      const Vec3<T> spin = axis * T(r.driven_qd[b.driven]);
+      r.wd[i] += r.w[i].cross(spin) + axis * T(r.driven_qdd[b.driven]);
       r.w[i] += spin;
     }
   }
