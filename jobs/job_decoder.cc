@@ -2,6 +2,7 @@
 // (sizes that must agree, ordered limits, reachable endpoints) is checked here too.
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "engine/dynamics/dynamics.h"
@@ -183,7 +184,94 @@ std::string ModelErrorCode(engine::ModelErrorKind kind) {
   return "invalid_urdf";
 }
 
+// robot.motions: {joint name: motion}, each motion exactly one of
+//   {"constant_rad": q}, {"fourier": {"period_s", "mean_rad", "cos_rad": [...], "sin_rad": [...]}},
+//   {"samples": {"t_s": [...], "q_rad": [...]}} (natural cubic spline; times increasing).
+std::map<std::string, engine::JointMotion> ReadMotions(const Json& value, const std::string& pointer,
+                                                       Problems* problems) {
+  std::map<std::string, engine::JointMotion> motions;
+  if (!value.is_object()) {
+    problems->Add(pointer, "type", "must be an object {joint name: motion}, got " + internal::TypeName(value));
+    return motions;
+  }
+  if (value.size() > kMaxLinks) {
+    problems->Add(pointer, "size", "may prescribe at most " + std::to_string(kMaxLinks) + " joints, got " +
+                                       std::to_string(value.size()));
+    return motions;
+  }
+  for (auto it = value.begin(); it != value.end(); ++it) {
+    const std::string at = JoinPointer(pointer, it.key());
+    ObjectReader m(it.value(), at, problems);
+    if (!m.ok()) continue;
+    const int kinds = static_cast<int>(m.Has("constant_rad")) + static_cast<int>(m.Has("fourier")) +
+                      static_cast<int>(m.Has("samples"));
+    if (kinds != 1) {
+      problems->Add(at, "exclusive", "must give exactly one of constant_rad, fourier, samples; got " +
+                                         std::to_string(kinds));
+      continue;
+    }
+    const size_t before = problems->size();
+    if (auto angle = m.Number("constant_rad", false, Bound{-100.0}, Bound{100.0})) {
+      motions.emplace(it.key(), engine::JointMotion::Constant(*angle));
+    } else if (const Json* fourier = m.Get("fourier", false)) {
+      ObjectReader f(*fourier, m.PointerTo("fourier"), problems);
+      const auto period = f.Number("period_s", true, Bound{0.0, true}, Bound{1e4});
+      const auto mean = f.Number("mean_rad", true, Bound{-100.0}, Bound{100.0});
+      const auto cos = f.Numbers("cos_rad", false, 0, 64, Bound{-100.0}, Bound{100.0});
+      const auto sin = f.Numbers("sin_rad", false, 0, 64, Bound{-100.0}, Bound{100.0});
+      f.Finish();
+      if (period && mean && problems->size() == before) {
+        motions.emplace(it.key(), engine::JointMotion::Fourier(*period, *mean, cos.value_or(std::vector<double>{}),
+                                                               sin.value_or(std::vector<double>{})));
+      }
+    } else if (const Json* samples = m.Get("samples", false)) {
+      ObjectReader g(*samples, m.PointerTo("samples"), problems);
+      const auto t = g.Numbers("t_s", true, 2, 10000, Bound{0.0}, Bound{1e4});
+      const auto q = g.Numbers("q_rad", true, 2, 10000, Bound{-100.0}, Bound{100.0});
+      g.Finish();
+      if (t) {
+        for (size_t k = 1; k < t->size(); ++k) {
+          if (!((*t)[k] > (*t)[k - 1])) {
+            problems->Add(JoinPointer(g.PointerTo("t_s"), k), "order",
+                          "the sample times must increase, got " + std::to_string((*t)[k]) + " after " +
+                              std::to_string((*t)[k - 1]));
+            break;
+          }
+        }
+      }
+      if (t && q && t->size() != q->size()) {
+        problems->Add(g.PointerTo("q_rad"), "size_mismatch",
+                      "must have one angle per sample time (" + std::to_string(t->size()) + "), got " +
+                          std::to_string(q->size()));
+      }
+      if (t && q && problems->size() == before) motions.emplace(it.key(), engine::JointMotion::Samples(*t, *q));
+    }
+    m.Finish();
+  }
+  return motions;
+}
+
+// The model's errors (ModelError::where, "motions/knee") as problems under `pointer`; errors about
+// the motions go under `motions_pointer` (robot.motions sits beside the model's source).
+void AddModelErrors(const std::vector<engine::ModelError>& errors, const std::string& pointer,
+                    const std::string& motions_pointer, Problems* problems) {
+  for (const engine::ModelError& e : errors) {
+    const bool motion = e.where.rfind("motions/", 0) == 0;
+    std::string where = motion ? motions_pointer : pointer;
+    const std::string rest = motion ? e.where.substr(std::string("motions/").size()) : e.where;
+    size_t start = 0;
+    while (start <= rest.size()) {
+      const size_t slash = rest.find('/', start);
+      const size_t end = slash == std::string::npos ? rest.size() : slash;
+      where = JoinPointer(where, rest.substr(start, end - start));
+      start = end + 1;
+    }
+    problems->Add(where, ModelErrorCode(e.kind), e.message);
+  }
+}
+
 std::optional<engine::Model> ReadUrdf(const Json& value, const std::string& pointer,
+                                      const std::map<std::string, engine::JointMotion>& motions,
                                       Problems* problems, std::vector<std::string>* motor_sources) {
   ObjectReader r(value, pointer, problems);
   if (!r.ok()) return std::nullopt;
@@ -252,19 +340,10 @@ std::optional<engine::Model> ReadUrdf(const Json& value, const std::string& poin
   }
   r.Finish();
   if (problems->size() != before) return std::nullopt;
+  spec.motions = motions;
   engine::ModelOrErrors built = engine::BuildFromUrdf(spec);
   if (auto* errors = std::get_if<std::vector<engine::ModelError>>(&built)) {
-    for (const engine::ModelError& e : *errors) {
-      std::string where = pointer;
-      size_t start = 0;
-      while (start <= e.where.size()) {
-        const size_t slash = e.where.find('/', start);
-        const size_t end = slash == std::string::npos ? e.where.size() : slash;
-        where = JoinPointer(where, e.where.substr(start, end - start));
-        start = end + 1;
-      }
-      problems->Add(where, ModelErrorCode(e.kind), e.message);
-    }
+    AddModelErrors(*errors, pointer, "/robot/motions", problems);
     return std::nullopt;
   }
   for (const std::string& joint : spec.active_joints) {
@@ -286,18 +365,39 @@ std::optional<engine::Model> ReadRobot(const Json& value, Problems* problems, st
     return std::nullopt;
   }
   std::optional<engine::Model> model;
+  std::map<std::string, engine::JointMotion> motions;
+  const size_t before = problems->size();
+  if (const Json* m = r.Get("motions", false)) motions = ReadMotions(*m, r.PointerTo("motions"), problems);
+  if (problems->size() != before) {
+    r.Finish();
+    return std::nullopt;
+  }
   if (r.Has("preset")) {
     if (auto name = r.Enum("preset", true, engine::PresetNames())) {
-      model = engine::BuildPreset(*name);
+      if (motions.empty()) {
+        model = engine::BuildPreset(*name);
+      } else {
+        engine::ModelOrErrors built = engine::BuildPresetWithMotions(*name, motions);
+        if (auto* errors = std::get_if<std::vector<engine::ModelError>>(&built)) {
+          AddModelErrors(*errors, "/robot/preset", "/robot/motions", problems);
+        } else {
+          model = std::get<engine::Model>(std::move(built));
+        }
+      }
       *label = *name;
-      motor_sources->assign(model->dof(), "preset");
+      if (model) motor_sources->assign(model->dof(), "preset");
     }
   } else if (const Json* chain = r.Get("planar_chain", false)) {
-    model = ReadPlanarChain(*chain, r.PointerTo("planar_chain"), problems);
+    if (!motions.empty()) {
+      problems->Add("/robot/motions", "unsupported",
+                    "a planar chain holds no joint a motion could drive: every link is active");
+    } else {
+      model = ReadPlanarChain(*chain, r.PointerTo("planar_chain"), problems);
+      if (model) motor_sources->assign(model->dof(), "job");
+    }
     *label = "planar_chain";
-    if (model) motor_sources->assign(model->dof(), "job");
   } else if (const Json* urdf = r.Get("urdf", false)) {
-    model = ReadUrdf(*urdf, r.PointerTo("urdf"), problems, motor_sources);
+    model = ReadUrdf(*urdf, r.PointerTo("urdf"), motions, problems, motor_sources);
     *label = "urdf";
   }
   r.Finish();
@@ -602,6 +702,15 @@ DecodeResult DecodeJob(const nlohmann::json& description, const JobLimits& limit
             jerk_json->is_array() ? Eigen::Map<Eigen::VectorXd>(jerk->data(), n).eval()
                                   : Eigen::VectorXd::Constant(n, jerk->front());
       }
+    }
+    // Under the linear hold q''' is a function inside the intervals, computed from the dynamics'
+    // state derivatives; with driven joints it would also need their explicit rate in time.
+    if (job.constraints.jerk_max_rad_s3 && !model->driven.empty() &&
+        (job.optimal.verify_options.hold == engine::TorqueHold::kLinear ||
+         job.optimal.refine_ilp.transition.hold == engine::TorqueHold::kLinear)) {
+      problems.Add("/constraints/jerk_max_rad_s3", "unsupported",
+                   "jerk limits under the linear torque hold (verification.hold or refine.hold \"linear\") are "
+                   "not supported with prescribed joint motions (robot.motions) yet; use the \"zoh\" hold");
     }
     for (size_t k = 0; k < job.optimal.starts.size(); ++k) {
       const engine::StartSpec& start = job.optimal.starts[k];

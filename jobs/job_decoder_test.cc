@@ -3,6 +3,7 @@
 // tests/schema/validate_examples.mjs checks the same files with ajv against the JSON Schema.
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -201,6 +202,56 @@ TEST(JobDecoder, MotorsDefaultToTheUrdfLimitsAndGearsScaleToTheJoint) {
   EXPECT_EQ(model.motors[1].no_load_speed_rad_s, 3.5);
   EXPECT_EQ(model.bodies[model.dof_body[1]].armature_kgm2, 0.0);
   EXPECT_EQ(result.job->motor_sources, (std::vector<std::string>{"job", "urdf_limit"}));
+}
+
+// robot.motions: a moving joint becomes a driven joint of the model, a motion that never moves is
+// a posture (no driven joint), a preset's posture gives way to a motion, and the combinations dlcc
+// does not compute are refused where they are stated.
+TEST(JobDecoder, MotionsDriveHeldJointsAndRefuseWhatIsNotComputed) {
+  const nlohmann::json base = nlohmann::json::parse(Read(fs::path(DLCC_EXAMPLES_DIR) / "valid/biped10-line.json"));
+  nlohmann::json walking = base;
+  walking["robot"]["motions"] = {
+      {"l_knee", {{"fourier", {{"period_s", 2.0}, {"mean_rad", 0.0}, {"sin_rad", {0.02}}}}}},
+      {"l_shoulder", {{"samples", {{"t_s", {0.0, 0.5, 1.0}}, {"q_rad", {-1.5, -1.4, -1.5}}}}}},
+      {"r_hip", {{"constant_rad", 0.1}}}};
+  DecodeResult result = DecodeJob(walking);
+  ASSERT_TRUE(result.job) << Describe(result.problems);
+  const engine::Model& model = result.job->model;
+  ASSERT_EQ(model.driven.size(), 2u);
+  std::set<std::string> driven;
+  for (const engine::DrivenJoint& d : model.driven) driven.insert(d.name);
+  EXPECT_EQ(driven, (std::set<std::string>{"l_knee", "l_shoulder"}));
+  EXPECT_EQ(model.dof(), 2);
+
+  auto problems_of = [](const nlohmann::json& job) {
+    DecodeResult r = DecodeJob(job);
+    EXPECT_FALSE(r.job);
+    std::set<std::string> found;
+    for (const Problem& p : r.problems) found.insert(p.pointer + " " + p.code);
+    return found;
+  };
+  // Jerk limits under the linear hold need the legs' rate in time: refused.
+  nlohmann::json linear = walking;
+  linear["verification"] = {{"hold", "linear"}};
+  EXPECT_TRUE(problems_of(linear).count("/constraints/jerk_max_rad_s3 unsupported"));
+  nlohmann::json refine_linear = walking;
+  refine_linear["refine"] = {{"hold", "linear"}};
+  EXPECT_TRUE(problems_of(refine_linear).count("/constraints/jerk_max_rad_s3 unsupported"));
+  // Without jerk limits the linear hold is fine.
+  linear["constraints"].erase("jerk_max_rad_s3");
+  EXPECT_TRUE(DecodeJob(linear).job) << Describe(DecodeJob(linear).problems);
+  // No held joint to drive on a planar chain or on arm2.
+  nlohmann::json chain = nlohmann::json::parse(Read(fs::path(DLCC_EXAMPLES_DIR) / "valid/planar-chain-arm.json"));
+  chain["robot"]["motions"] = {{"j1", {{"constant_rad", 0.0}}}};
+  EXPECT_TRUE(problems_of(chain).count("/robot/motions unsupported"));
+  nlohmann::json arm2 = nlohmann::json::parse(Read(fs::path(DLCC_EXAMPLES_DIR) / "valid/arm2-line.json"));
+  arm2["robot"]["motions"] = {{"shoulder", {{"constant_rad", 0.0}}}};
+  EXPECT_TRUE(problems_of(arm2).count("/robot/motions/shoulder unknown_joint"));
+  // A fixed joint cannot be driven; a motion that is not an object is a type problem.
+  nlohmann::json fixed = base;
+  fixed["robot"]["motions"] = {{"r_tool", {{"constant_rad", 0.0}}}, {"l_hip", 3}};
+  const std::set<std::string> found = problems_of(fixed);
+  EXPECT_TRUE(found.count("/robot/motions/l_hip type")) << found.size();
 }
 
 TEST(JobDecoder, PointerEscapesTildeAndSlash) {

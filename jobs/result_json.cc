@@ -122,6 +122,11 @@ json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
                   {"active_joints", job.model.active_joint_names},
                   {"dof", job.model.dof()},
                   {"motors", motors}};
+  if (!job.model.driven.empty()) {
+    json driven = json::array();
+    for (const engine::DrivenJoint& d : job.model.driven) driven.push_back(d.name);
+    out["robot"]["driven_joints"] = driven;
+  }
   out["payload"] = PayloadToJson(job.model);
   out["given_path"] = GivenPathToJson(job, given_path);
   // The summary (engine/study/study_summary.h): the user's path first, then the optimum with its

@@ -32,6 +32,7 @@ std::optional<Violation> Check(const jobs::Job& job, engine::DynamicsData& data,
   const int n = model.dof();
   Eigen::VectorXd tau(n);
   for (const engine::JointState& s : states) {
+    data.SetTime(model, s.t_s);  // where driven joints (robot.motions) are then
     if (job.constraints.torque_speed) {
       engine::InverseDynamics(model, data, s.q, s.qd, s.qdd, m, tau);
       for (int j = 0; j < n; ++j) {

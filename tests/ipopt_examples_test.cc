@@ -53,8 +53,8 @@ Problem Prepare(const std::string& name) {
     line.kind = engine::StartKind::kJointLine;
     EXPECT_FALSE(engine::MakeStart(job.model, job.task, line, 2, 0.0, &ends));
     engine::DynamicsData data(job.model);
-    problem.ilp.static_bound_kg = std::min(engine::StaticCapacity(job.model, data, ends.q.front()),
-                                           engine::StaticCapacity(job.model, data, ends.q.back()));
+    problem.ilp.static_bound_kg = std::min(engine::StaticCapacity(job.model, data, ends.q.front(), 0.0),
+                                           engine::StaticCapacity(job.model, data, ends.q.back(), job.task.duration_s));
   }
   engine::StartSpec spec;
   spec.kind = engine::StartKind::kGivenPath;

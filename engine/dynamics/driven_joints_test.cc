@@ -16,6 +16,7 @@
 
 #include "engine/dynamics/dynamics.h"
 #include "engine/dynamics/internal/recursion.h"
+#include "engine/integrate/transition.h"
 #include "engine/model/builders.h"
 
 namespace dlcc::engine {
@@ -311,6 +312,45 @@ TEST(DrivenJoints, AFrozenGaitIsTheStandingModelBitForBit) {
     EXPECT_EQ(za.denominator_0, zb.denominator_0);
     EXPECT_EQ(za.denominator_p, zb.denominator_p);
   }
+}
+
+// CVODES over an interval that starts at t0 evaluates the legs at t0 + t: it matches a classical
+// Runge-Kutta integration of the forward dynamics at small steps, at their own times.
+TEST(DrivenJoints, TheIntegratorEvaluatesTheLegsAtTheIntervalsOwnTime) {
+  const Model model = Build(Biped10Spec(LegMotions()));
+  DynamicsData data(model);
+  const Eigen::VectorXd tau = Eigen::Vector2d(1.2, 0.4);
+  const double m_l = 0.3, t0 = 0.41, h = 0.05;
+  Eigen::VectorXd x(4);
+  x << 0.4, 0.9, 0.3, -0.2;
+  auto derivative = [&](double t, const Eigen::VectorXd& state) {
+    data.SetTime(model, t);
+    Eigen::VectorXd qdd(2), out(4);
+    ForwardDynamics(model, data, state.head(2), state.tail(2), tau, m_l, qdd);
+    out << state.tail(2), qdd;
+    return out;
+  };
+  Eigen::VectorXd rk = x;
+  const int steps = 2000;
+  for (int k = 0; k < steps; ++k) {
+    const double t = t0 + k * h / steps, d = h / steps;
+    const Eigen::VectorXd k1 = derivative(t, rk), k2 = derivative(t + d / 2, rk + d / 2 * k1),
+                          k3 = derivative(t + d / 2, rk + d / 2 * k2), k4 = derivative(t + d, rk + d * k3);
+    rk += d / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+  }
+  TransitionOptions options;
+  options.rtol = 1e-10;
+  options.atol = 1e-12;
+  ContinuousTransition transition(model, options);
+  transition.SetStartTime(t0);
+  Transition out;
+  std::string error;
+  ASSERT_TRUE(transition.Step(x, tau, m_l, h, false, &out, &error)) << error;
+  EXPECT_LT((out.next - rk).norm(), 1e-8) << out.next.transpose() << " vs " << rk.transpose();
+  // From t = 0 instead the legs are elsewhere: another end state.
+  transition.SetStartTime(0.0);
+  ASSERT_TRUE(transition.Step(x, tau, m_l, h, false, &out, &error)) << error;
+  EXPECT_GT((out.next - rk).norm(), 1e-5);
 }
 
 TEST(DrivenJoints, BadMotionsPointAtTheirJoint) {

@@ -91,6 +91,7 @@ void EvaluateRows(const Model& model, DynamicsData& data, const ConstraintSet& c
                   const JointState& state, std::vector<ConstraintRow>* rows) {
   const int n = model.dof();
   rows->clear();
+  data.SetTime(model, state.t_s);
   if (constraints.torque_speed) {
     Eigen::VectorXd tau_0(n), tau_p(n);
     InverseDynamicsSplit(model, data, state.q, state.qd, state.qdd, tau_0, tau_p);
@@ -130,8 +131,9 @@ void EvaluateRows(const Model& model, DynamicsData& data, const ConstraintSet& c
   }
 }
 
-double StaticCapacity(const Model& model, DynamicsData& data, const Eigen::VectorXd& q) {
+double StaticCapacity(const Model& model, DynamicsData& data, const Eigen::VectorXd& q, double t_s) {
   JointState rest;
+  rest.t_s = t_s;
   rest.q = q;
   rest.qd = rest.qdd = rest.qddd = Eigen::VectorXd::Zero(model.dof());
   ConstraintSet torque_only;
@@ -296,8 +298,8 @@ GivenPathResult SolveGivenPath(const Model& model, const Task& task,
   }
 
   if (constraints.torque_speed) {
-    result.static_capacity_start_kg = StaticCapacity(model, data, states.front().q);
-    result.static_capacity_end_kg = StaticCapacity(model, data, states.back().q);
+    result.static_capacity_start_kg = StaticCapacity(model, data, states.front().q, states.front().t_s);
+    result.static_capacity_end_kg = StaticCapacity(model, data, states.back().q, states.back().t_s);
     result.static_capacity_kg =
         std::min(*result.static_capacity_start_kg, *result.static_capacity_end_kg);
   }
@@ -306,6 +308,7 @@ GivenPathResult SolveGivenPath(const Model& model, const Task& task,
   const double m = std::isfinite(result.dlcc_kg) ? result.dlcc_kg : 0.0;
   GivenPathSeries& s = result.series;
   ToolKinematics tool(n);
+  DynamicsData task_frame(model);
   Eigen::VectorXd tau_0(n), tau_p(n);
   for (const JointState& state : states) {
     s.t_s.push_back(state.t_s);
@@ -313,6 +316,7 @@ GivenPathResult SolveGivenPath(const Model& model, const Task& task,
     s.qd.push_back(state.qd);
     s.qdd.push_back(state.qdd);
     s.qddd.push_back(state.qddd);
+    data.SetTime(model, state.t_s);
     InverseDynamicsSplit(model, data, state.q, state.qd, state.qdd, tau_0, tau_p);
     s.tau_Nm.push_back(tau_0 + m * tau_p);
     Eigen::VectorXd lower(n), upper(n);
@@ -330,6 +334,12 @@ GivenPathResult SolveGivenPath(const Model& model, const Task& task,
     ComputeToolKinematics(model, data, state.q, state.qd, state.qdd, &tool);
     s.ee_m.push_back(tool.position_m);
     if (task.space == Task::Space::kCartesian) {
+      // The task's path is fixed to the robot as it stands at t = 0 (driven joints at their
+      // angles then, joint_trajectory.h), so the tool is tracked in that frame.
+      if (!model.driven.empty()) {
+        task_frame.SetTime(model, 0.0);
+        ComputeToolKinematics(model, task_frame, state.q, state.qd, state.qdd, &tool);
+      }
       const double path_s = EvaluateTimeLaw(task.time_law, state.t_s, task.duration_s).s;
       CurveSample point;
       task.path.Evaluate(path_s, &point);

@@ -96,10 +96,12 @@ struct ConstraintRow {
   Side side;
   double a, b, c;
 };
+// (At state.t_s: it sets data's time.)
 void EvaluateRows(const Model& model, DynamicsData& data, const ConstraintSet& constraints,
                   const JointState& state, std::vector<ConstraintRow>* rows);
 
-// Largest payload the robot holds at rest in configuration q (torque rows only).
-double StaticCapacity(const Model& model, DynamicsData& data, const Eigen::VectorXd& q);
+// Largest payload the robot holds at rest in configuration q (torque rows only), at time t_s of
+// the task: the active joints stand still, driven joints (model.h) move as prescribed then.
+double StaticCapacity(const Model& model, DynamicsData& data, const Eigen::VectorXd& q, double t_s);
 
 }  // namespace dlcc::engine

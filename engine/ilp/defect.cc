@@ -54,15 +54,16 @@ double Infeasibility(const Model& model, const PointRows& rows, const Constraint
   std::vector<Eigen::VectorXd> qdd(m + 1, Eigen::VectorXd(n));
   for (int j = 0; j <= m; ++j) {
     const int interval = std::min(j, m - 1);
+    data.SetTime(model, j * p);
     ForwardDynamics(model, data, t.q[j], t.qd[j], t.tau[interval], t.m_l, qdd[j]);
   }
   for (int j = 0; j < m; ++j) {
     state << t.q[j], t.qd[j];
     const std::vector<double> fractions = CheckFractions(options, j);
     if (fractions.empty()) {
-      if (!dynamics.Next(state, t.tau[j], t.tau[EndInterval(j, m)], t.m_l, p, &next, &error)) return kInf;
+      if (!dynamics.Next(state, t.tau[j], t.tau[EndInterval(j, m)], t.m_l, j * p, p, &next, &error)) return kInf;
     } else {
-      if (!dynamics.NextThrough(state, t.tau[j], t.tau[EndInterval(j, m)], t.m_l, CheckTimes(fractions, p),
+      if (!dynamics.NextThrough(state, t.tau[j], t.tau[EndInterval(j, m)], t.m_l, j * p, CheckTimes(fractions, p),
                                 &checks, &error)) {
         return kInf;
       }
@@ -78,9 +79,11 @@ double Infeasibility(const Model& model, const PointRows& rows, const Constraint
       }
     }
     const Eigen::VectorXd tau_dot = (t.tau[EndInterval(j, m)] - t.tau[j]) / p;
+    data.SetTime(model, j * p);
     point(at_node, state, t.tau[j], tau_dot, qdd[j]);
     for (size_t c = 0; c < fractions.size(); ++c) {
       const Eigen::VectorXd& at = checks[c];
+      data.SetTime(model, (j + fractions[c]) * p);
       const Eigen::VectorXd tau = TorqueAt(options, t, j, fractions[c]);
       if (at_check.zmp) ForwardDynamics(model, data, at.head(n), at.tail(n), tau, t.m_l, point_qdd);
       point(at_check, at, tau, tau_dot, point_qdd);

@@ -6,22 +6,22 @@ namespace dlcc::engine {
 
 bool DiscreteDynamics::NextThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
                                    const Eigen::VectorXd& tau_end, double m_l,
-                                   const std::vector<double>& p,
+                                   double t0_s, const std::vector<double>& p,
                                    std::vector<Eigen::VectorXd>* next, std::string* error) {
   next->resize(p.size());
   for (size_t k = 0; k < p.size(); ++k) {
-    if (!Next(x, tau, tau_end, m_l, p[k], &(*next)[k], error)) return false;
+    if (!Next(x, tau, tau_end, m_l, t0_s, p[k], &(*next)[k], error)) return false;
   }
   return true;
 }
 
 bool DiscreteDynamics::LinearizeThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
                                         const Eigen::VectorXd& tau_end, double m_l,
-                                        const std::vector<double>& p,
+                                        double t0_s, const std::vector<double>& p,
                                         std::vector<LinearTransition>* out, std::string* error) {
   out->resize(p.size());
   for (size_t k = 0; k < p.size(); ++k) {
-    if (!Linearize(x, tau, tau_end, m_l, p[k], &(*out)[k], error)) return false;
+    if (!Linearize(x, tau, tau_end, m_l, t0_s, p[k], &(*out)[k], error)) return false;
   }
   return true;
 }
@@ -35,8 +35,9 @@ class EulerDynamics : public DiscreteDynamics {
       : model_(model), data_(model), f_(model.dof()), jacobians_(model.dof()) {}
 
   bool Next(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, const Eigen::VectorXd& /*tau_end*/,
-            double m_l, double p, Eigen::VectorXd* next, std::string* /*error*/) override {
+            double m_l, double t0_s, double p, Eigen::VectorXd* next, std::string* /*error*/) override {
     const int n = model_.dof();
+    data_.SetTime(model_, t0_s);
     ForwardDynamics(model_, data_, x.head(n), x.tail(n), tau, m_l, f_);
     next->resize(2 * n);
     next->head(n) = x.head(n) + p * x.tail(n);
@@ -45,9 +46,10 @@ class EulerDynamics : public DiscreteDynamics {
   }
 
   bool Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
-                 const Eigen::VectorXd& /*tau_end*/, double m_l, double p, LinearTransition* out,
+                 const Eigen::VectorXd& /*tau_end*/, double m_l, double t0_s, double p, LinearTransition* out,
                  std::string* /*error*/) override {
     const int n = model_.dof();
+    data_.SetTime(model_, t0_s);
     ForwardDynamicsDerivatives(model_, data_, x.head(n), x.tail(n), tau, m_l, &jacobians_);
     const ForwardDynamicsJacobians& f = jacobians_;
     out->next.resize(2 * n);
@@ -80,24 +82,27 @@ class ContinuousDynamics : public DiscreteDynamics {
       : transition_(model, options) {}
 
   bool Next(const Eigen::VectorXd& x, const Eigen::VectorXd& tau, const Eigen::VectorXd& tau_end,
-            double m_l, double p, Eigen::VectorXd* next, std::string* error) override {
+            double m_l, double t0_s, double p, Eigen::VectorXd* next, std::string* error) override {
+    transition_.SetStartTime(t0_s);
     if (!transition_.StepThrough(x, tau, tau_end, p, m_l, {p}, false, &through_, error)) return false;
     *next = through_[0].next;
     return true;
   }
 
   bool Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
-                 const Eigen::VectorXd& tau_end, double m_l, double p, LinearTransition* out,
+                 const Eigen::VectorXd& tau_end, double m_l, double t0_s, double p, LinearTransition* out,
                  std::string* error) override {
+    transition_.SetStartTime(t0_s);
     if (!transition_.StepThrough(x, tau, tau_end, p, m_l, {p}, true, &through_, error)) return false;
     Copy(through_[0], out);
     return true;
   }
 
   bool NextThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
-                   const Eigen::VectorXd& tau_end, double m_l, const std::vector<double>& p,
+                   const Eigen::VectorXd& tau_end, double m_l, double t0_s, const std::vector<double>& p,
                    std::vector<Eigen::VectorXd>* next, std::string* error) override {
     if (p.empty()) return NoTimes(error);
+    transition_.SetStartTime(t0_s);
     if (!transition_.StepThrough(x, tau, tau_end, p.back(), m_l, p, false, &through_, error)) {
       return false;
     }
@@ -107,9 +112,10 @@ class ContinuousDynamics : public DiscreteDynamics {
   }
 
   bool LinearizeThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
-                        const Eigen::VectorXd& tau_end, double m_l, const std::vector<double>& p,
+                        const Eigen::VectorXd& tau_end, double m_l, double t0_s, const std::vector<double>& p,
                         std::vector<LinearTransition>* out, std::string* error) override {
     if (p.empty()) return NoTimes(error);
+    transition_.SetStartTime(t0_s);
     if (!transition_.StepThrough(x, tau, tau_end, p.back(), m_l, p, true, &through_, error)) {
       return false;
     }

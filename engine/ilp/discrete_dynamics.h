@@ -30,21 +30,22 @@ class DiscreteDynamics {
   virtual ~DiscreteDynamics() = default;
   // X = [q; q'] over one interval of p seconds under the torque tau (held), or ramping from tau
   // to tau_end (the continuous model under the linear hold; the others ignore tau_end); false
-  // (with *error) when it cannot be computed.
+  // (with *error) when it cannot be computed. The interval starts at t0_s in the trajectory's
+  // time, where the model's driven joints (model.h) are evaluated.
   virtual bool Next(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
-                    const Eigen::VectorXd& tau_end, double m_l, double p, Eigen::VectorXd* next,
+                    const Eigen::VectorXd& tau_end, double m_l, double t0_s, double p, Eigen::VectorXd* next,
                     std::string* error) = 0;
   virtual bool Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
-                         const Eigen::VectorXd& tau_end, double m_l, double p,
+                         const Eigen::VectorXd& tau_end, double m_l, double t0_s, double p,
                          LinearTransition* out, std::string* error) = 0;
   // The same at the times 0 < p[0] < ... < p.back() of one interval p.back() long (its check
   // points), one entry each; the continuous model integrates once through all of them.
   virtual bool NextThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
-                           const Eigen::VectorXd& tau_end, double m_l, const std::vector<double>& p,
+                           const Eigen::VectorXd& tau_end, double m_l, double t0_s, const std::vector<double>& p,
                            std::vector<Eigen::VectorXd>* next, std::string* error);
   virtual bool LinearizeThrough(const Eigen::VectorXd& x, const Eigen::VectorXd& tau,
                                 const Eigen::VectorXd& tau_end, double m_l,
-                                const std::vector<double>& p, std::vector<LinearTransition>* out,
+                                double t0_s, const std::vector<double>& p, std::vector<LinearTransition>* out,
                                 std::string* error);
 };
 

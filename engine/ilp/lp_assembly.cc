@@ -55,11 +55,11 @@ bool IlpSolver::LinearizeTransitions(std::string* error) {
       std::vector<double> fractions = CheckFractions(options_, j);
       bool ok = true;
       if (fractions.empty()) {
-        ok = dynamics.Linearize(state, x_.tau[j], x_.tau[EndInterval(j, m)], x_.m_l, p, &transitions_[j], &errors[j]);
+        ok = dynamics.Linearize(state, x_.tau[j], x_.tau[EndInterval(j, m)], x_.m_l, j * p, p, &transitions_[j], &errors[j]);
         interior_[j].clear();
       } else {
         // One integration through the check points to the interval's end.
-        ok = dynamics.LinearizeThrough(state, x_.tau[j], x_.tau[EndInterval(j, m)], x_.m_l, CheckTimes(fractions, p),
+        ok = dynamics.LinearizeThrough(state, x_.tau[j], x_.tau[EndInterval(j, m)], x_.m_l, j * p, CheckTimes(fractions, p),
                                        &interior_[j], &errors[j]);
         if (ok) {
           transitions_[j] = interior_[j].back();
@@ -114,13 +114,16 @@ bool IlpSolver::Linearize(std::string* error) {
       // [0]: the node from the right; [c + 1]: check point c.
       const Eigen::VectorXd tau_dot = (x_.tau[EndInterval(j, m)] - x_.tau[j]) / p;
       smooth_jerk_[j].clear();
+      data_.SetTime(model_, j * p);
       smooth_jerk_[j].push_back(LinearizeSmoothJerk(model_, data_, state, x_.tau[j], tau_dot, x_.m_l));
       for (size_t c = 0; c < fractions.size(); ++c) {
+        data_.SetTime(model_, (j + fractions[c]) * p);
         smooth_jerk_[j].push_back(LinearizeSmoothJerk(model_, data_, interior_[j][c].next,
                                                       TorqueAt(options_, x_, j, fractions[c]),
                                                       tau_dot, x_.m_l));
       }
     }
+    data_.SetTime(model_, j * p);
     if (accelerations > 0) {
       ForwardDynamicsDerivatives(model_, data_, x_.q[j], x_.qd[j], x_.tau[j], x_.m_l, &f_[j]);
     }
@@ -130,6 +133,7 @@ bool IlpSolver::Linearize(std::string* error) {
       interior_zmp_[j].resize(fractions.size());
       for (size_t c = 0; c < fractions.size(); ++c) {
         const Eigen::VectorXd& at = interior_[j][c].next;
+        data_.SetTime(model_, (j + fractions[c]) * p);
         ForwardDynamicsDerivatives(model_, data_, at.head(n), at.tail(n),
                                    TorqueAt(options_, x_, j, fractions[c]), x_.m_l, &interior_f_[j][c]);
         ComputeZmpDerivatives(model_, data_, at.head(n), at.tail(n), interior_f_[j][c].qdd,
@@ -138,6 +142,7 @@ bool IlpSolver::Linearize(std::string* error) {
     }
   }
   if (node_jerk) {
+    data_.SetTime(model_, m * p);
     ForwardDynamicsDerivatives(model_, data_, x_.q[m], x_.qd[m], x_.tau[m - 1], x_.m_l, &f_[m]);
   }
   if (options_.assembly != Assembly::kCondensed) return true;
@@ -447,9 +452,11 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* mar
         add_bounded(j, j, nullptr, g, -kInf, 0.0, zmp.Size());
       }
     }
-    // The final node is at rest: the ZMP there is the COM, affine in m_l alone, a + m_l b <= 0.
+    // The final node is at rest (the arm; driven joints move as prescribed at T): the ZMP there is
+    // affine in m_l alone, a + m_l b <= 0.
     mark(Block::kZmpAtRest, 0, false);
     const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
+    data_.SetTime(model_, x_.duration_s);
     const ZmpTerms rest = ComputeZmp(model_, data_, x_.q[m], zero, zero);
     for (int side = 0; side < 2; ++side) {
       const std::array<double, 2> affine = ZmpRows::AffineInPayload(*model_.support, rest, side);
@@ -556,6 +563,7 @@ Eigen::SparseMatrix<double> IlpSolver::Curvature(const LpSolution& solution, con
     };
     Eigen::VectorXd at(dim);
     at << x_.q[j], x_.qd[j], x_.tau[j], x_.m_l;
+    data_.SetTime(model_, j * p);
     Eigen::MatrixXd hessian(dim, dim);
     for (int k = 0; k < dim; ++k) {
       const double h = 1e-5 * std::max(1.0, std::abs(at[k]));

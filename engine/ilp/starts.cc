@@ -128,6 +128,7 @@ std::optional<PathFailure> MakeStart(const Model& model, const Task& task, const
   for (int j = 0; j <= intervals; ++j) {
     out->q[j] = nodes[j].q;
     out->qd[j] = nodes[j].qd;
+    data.SetTime(model, j * out->step_s());
     if (j < intervals) InverseDynamics(model, data, nodes[j].q, nodes[j].qd, nodes[j].qdd, m_l_guess, out->tau[j]);
   }
   // The ends are exactly at rest.

@@ -44,6 +44,7 @@ bool EndStateJacobian(const Model& model, const DiscreteTrajectory& t, const std
     std::vector<Transition> out;
     for (int j = thread; j < m; j += threads) {
       const VectorXd& tau_end = linear && j + 1 < m ? t.tau[j + 1] : t.tau[j];
+      transition.SetStartTime(j * p);
       if (!transition.StepThrough(x[j], t.tau[j], tau_end, p, t.m_l, {p}, true, &out, &errors[thread])) {
         errors[thread] = "interval " + std::to_string(j) + ": " + errors[thread];
         return;

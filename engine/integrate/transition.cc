@@ -37,6 +37,10 @@ struct Problem {
   bool linear = false;
   double ramp_s = 1.0;  // the interval's length (linear hold)
   double m_l = 0.0;
+  // The interval's start in the trajectory's time (s): the driven joints (model.h) are evaluated
+  // at t0_s + t.
+  double t0_s = 0.0;
+  bool driven = false;  // the model has driven joints: the dynamics depend on time
   // The state and time `derivatives` belong to; valid only when derivatives_valid.
   VectorXd derivatives_at;
   double derivatives_t = 0.0;
@@ -53,6 +57,7 @@ struct Problem {
         ramp(VectorXd::Zero(m.dof())),
         tau(m.dof()),
         qdd(m.dof()),
+        driven(!m.driven.empty()),
         derivatives_at(2 * m.dof()) {}
 
   // tau at time t.
@@ -64,10 +69,11 @@ struct Problem {
   // staggered sensitivity corrector calls the sensitivity RHS repeatedly at one corrected state.
   // Returns false when a derivative is not finite.
   bool DerivativesAt(double t, const double* x) {
-    if (!derivatives_valid || (linear && t != derivatives_t) ||
+    if (!derivatives_valid || ((linear || driven) && t != derivatives_t) ||
         std::memcmp(derivatives_at.data(), x, sizeof(double) * 2 * n) != 0) {
       derivatives_valid = false;
       TorqueAt(t);
+      data.SetTime(*model, t0_s + t);
       derivatives_t = t;
       Eigen::Map<const VectorXd> state(x, 2 * n);
       ForwardDynamicsDerivatives(*model, data, state.head(n), state.tail(n), tau, m_l,
@@ -89,6 +95,7 @@ int Rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
   auto* p = static_cast<Problem*>(user);
   try {
     p->TorqueAt(t);
+    p->data.SetTime(*p->model, p->t0_s + t);
     return internal::StateDerivative(*p->model, p->data, y, p->tau, p->m_l, p->qdd, ydot, &p->callback_error);
   } catch (...) {
     NoteException(p, "right-hand side");
@@ -252,6 +259,11 @@ ContinuousTransition::ContinuousTransition(ContinuousTransition&&) noexcept = de
 ContinuousTransition& ContinuousTransition::operator=(ContinuousTransition&&) noexcept = default;
 
 long ContinuousTransition::last_steps() const { return impl_->last_steps; }
+
+void ContinuousTransition::SetStartTime(double t0_s) {
+  impl_->problem.t0_s = t0_s;
+  impl_->problem.derivatives_valid = false;
+}
 
 bool ContinuousTransition::Step(const VectorXd& x, const VectorXd& tau, double m_l, double h,
                                 bool jacobians, Transition* out, std::string* error) {

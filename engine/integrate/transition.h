@@ -80,6 +80,10 @@ class ContinuousTransition {
                    const std::vector<double>& h, bool jacobians, std::vector<Transition>* out,
                    std::string* error);
 
+  // The time in the trajectory (s) at which the next integrations start, 0 until set: a model
+  // with driven joints (model.h) is evaluated at that time plus the integrator's.
+  void SetStartTime(double t0_s);
+
   // CVODES steps taken by the last successful or failed Step.
   long last_steps() const;
 

@@ -78,6 +78,7 @@ int Rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
   auto* p = static_cast<Problem*>(user);
   try {
     p->profile->At(p->interval, t, &p->tau, &p->tau_dot);
+    p->data.SetTime(*p->model, t);
     return internal::StateDerivative(*p->model, p->data, y, p->tau, p->m_l, p->qdd, ydot, &p->callback_error);
   } catch (...) {
     internal::NoteCallbackException("right-hand side", &p->callback_error);
@@ -93,6 +94,7 @@ int Jacobian(sunrealtype t, N_Vector y, N_Vector, SUNMatrix jac, void* user, N_V
     const int n = p->model->dof();
     Eigen::Map<const VectorXd> x(N_VGetArrayPointer(y), 2 * n);
     p->profile->At(p->interval, t, &p->tau, &p->tau_dot);
+    p->data.SetTime(*p->model, t);
     ForwardDynamicsDerivatives(*p->model, p->data, x.head(n), x.tail(n), p->tau, p->m_l,
                                &p->jacobians);
     if (!p->jacobians.d_q.allFinite() || !p->jacobians.d_qd.allFinite()) return 1;
@@ -218,6 +220,7 @@ class Checker {
  private:
   void Evaluate(double t, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& qd,
                 const VectorXd& tau, const VectorXd& tau_dot) {
+    data_.SetTime(model_, t);
     if (applies_[Index(ConstraintKind::kJerk)]) {
       ForwardDynamicsDerivatives(model_, data_, q, qd, tau, m_l_, &jacobians_);
       qdd_ = jacobians_.qdd;

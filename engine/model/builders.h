@@ -94,6 +94,9 @@ ModelOrErrors BuildFromUrdf(const UrdfSpec& spec);
 // Assumptions in engine/model/presets/ASSUMPTIONS.md.
 std::vector<std::string> PresetNames();
 std::optional<Model> BuildPreset(std::string_view name);
+// A preset with some of its held joints driven by prescribed motions (model.h, UrdfSpec::motions);
+// a motion replaces the preset's posture for that joint. Errors point at "motions/<joint>".
+ModelOrErrors BuildPresetWithMotions(std::string_view name, const std::map<std::string, JointMotion>& motions);
 // The URDF text a preset is built from (empty for presets that are not URDF-based).
 std::string_view PresetUrdf(std::string_view name);
 

@@ -46,7 +46,7 @@ Model BuildArm2() {
   return BuildPlanarChain(spec);
 }
 
-Model BuildBiped10() {
+UrdfSpec Biped10Spec() {
   UrdfSpec spec;
   spec.name = "biped10";
   spec.xml = internal::kBiped10Urdf;
@@ -56,7 +56,11 @@ Model BuildBiped10() {
   spec.tip_mass_kg = kEndEffector_kg;
   spec.motors = {{"r_shoulder", kArmMotor}, {"r_elbow", kArmMotor}};
   spec.support = PaperFoot();
-  ModelOrErrors built = BuildFromUrdf(spec);
+  return spec;
+}
+
+Model BuildBiped10() {
+  ModelOrErrors built = BuildFromUrdf(Biped10Spec());
   DLCC_DEMAND(std::holds_alternative<Model>(built));
   return std::get<Model>(std::move(built));
 }
@@ -69,6 +73,25 @@ std::optional<Model> BuildPreset(std::string_view name) {
   if (name == "arm2") return BuildArm2();
   if (name == "biped10") return BuildBiped10();
   return std::nullopt;
+}
+
+ModelOrErrors BuildPresetWithMotions(std::string_view name, const std::map<std::string, JointMotion>& motions) {
+  if (name == "biped10") {
+    UrdfSpec spec = Biped10Spec();
+    for (const auto& [joint, motion] : motions) spec.posture_rad.erase(joint);
+    spec.motions = motions;
+    return BuildFromUrdf(spec);
+  }
+  std::vector<ModelError> errors;
+  for (const auto& [joint, motion] : motions) {
+    errors.push_back({ModelErrorKind::kUnknownJoint, "motions/" + joint,
+                      "the preset " + std::string(name) + " holds no joint: every joint is active"});
+  }
+  if (errors.empty()) {
+    if (std::optional<Model> model = BuildPreset(name)) return *std::move(model);
+    errors.push_back({ModelErrorKind::kInvalidUrdf, "", "no preset " + std::string(name)});
+  }
+  return errors;
 }
 
 std::string_view PresetUrdf(std::string_view name) {

@@ -72,8 +72,10 @@ class CrosscheckNlp : public Ipopt::TNLP {
     if (zmp_) {
       zmp_values_.resize(layout_.m);
       zmp_derivatives_.resize(layout_.m);
-      // The final node is at rest: the ZMP there is the COM, affine in m_l alone.
+      // The final node is at rest (the arm; driven joints move as prescribed at T): the ZMP there
+      // is affine in m_l alone.
       const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
+      data_.SetTime(model, start.duration_s);
       rest_ = ComputeZmp(model, data_, start.q[layout_.m], zero, zero);
       zmp_rows_.emplace(model, data_);
     }
@@ -299,6 +301,7 @@ class CrosscheckNlp : public Ipopt::TNLP {
     if (have_derivatives_ || (have_values_ && !derivatives)) return;
     const double m_l = x[layout_.Mass()];
     for (int j = 0; j < layout_.m; ++j) {
+      data_.SetTime(model_, j * p_);
       if (derivatives) {
         ForwardDynamicsDerivatives(model_, data_, Q(x, j), Qd(x, j), Tau(x, j), m_l, &jacobians_[j]);
         qdd_[j] = jacobians_[j].qdd;

@@ -3,6 +3,8 @@
 //   J q_s = P_s,   J q_ss = P_ss - (dJ/ds) q_s,   q_sss by a central difference of q_ss,
 // then the chain rule through the time law s(t). Sample() differences q_ss between neighbouring
 // samples instead where they are far enough apart, which saves two IK solves per sample. Joint-space tasks are differentiated exactly.
+// A model with driven joints (model.h) is solved with them at their angles at t = 0: the path is
+// fixed to the robot as it stands then, so it moves with the body the arm is mounted on.
 // Not thread-safe (owns an IK solver and a dynamics workspace); the Model may be shared.
 #pragma once
 

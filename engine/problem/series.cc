@@ -11,6 +11,7 @@ std::vector<Eigen::VectorXd> NodeAccelerations(const Model& model, const Discret
   DynamicsData data(model);
   std::vector<Eigen::VectorXd> qdd(t.intervals(), Eigen::VectorXd(model.dof()));
   for (int j = 0; j < t.intervals(); ++j) {
+    data.SetTime(model, j * t.step_s());
     ForwardDynamics(model, data, t.q[j], t.qd[j], t.tau[j], t.m_l, qdd[j]);
   }
   return qdd;
@@ -21,6 +22,7 @@ std::vector<Eigen::VectorXd> IntervalJerks(const Model& model, const DiscreteTra
   std::vector<Eigen::VectorXd> qdd = NodeAccelerations(model, t);
   DynamicsData data(model);
   Eigen::VectorXd end(n);
+  data.SetTime(model, t.duration_s);
   ForwardDynamics(model, data, t.q[m], t.qd[m], t.tau[m - 1], t.m_l, end);
   qdd.push_back(end);
   std::vector<Eigen::VectorXd> jerk(m, Eigen::VectorXd(n));
@@ -56,6 +58,7 @@ TrajectorySeries SampleTrajectory(const Model& model, const DiscreteTrajectory& 
     s.zmp_lower_m = model.support->LowerX();
     s.zmp_upper_m = model.support->UpperX();
     for (int j = 0; j < m; ++j) {
+      data.SetTime(model, j * t.step_s());
       const ZmpTerms z = ComputeZmp(model, data, t.q[j], t.qd[j], s.qdd[j]);
       const double force = z.D(t.m_l);
       s.ground_force_N.push_back(force);
@@ -65,6 +68,7 @@ TrajectorySeries SampleTrajectory(const Model& model, const DiscreteTrajectory& 
   Eigen::Vector3d position;
   Eigen::MatrixXd jacobian(3, n);
   for (int j = 0; j <= m; ++j) {
+    data.SetTime(model, j * t.step_s());
     ComputeToolJacobian(model, data, t.q[j], &position, jacobian);
     s.ee_m.push_back(position);
   }

@@ -155,8 +155,8 @@ IlpOptions StartIlpOptions(const Model& model, const Task& task, const Constrain
     line.kind = StartKind::kJointLine;
     if (!MakeStart(model, task, line, 2, 0.0, &ends)) {
       DynamicsData data(model);
-      ilp.static_bound_kg = std::min(StaticCapacity(model, data, ends.q.front()),
-                                     StaticCapacity(model, data, ends.q.back()));
+      ilp.static_bound_kg = std::min(StaticCapacity(model, data, ends.q.front(), 0.0),
+                                     StaticCapacity(model, data, ends.q.back(), task.duration_s));
     }
   }
   return ilp;

@@ -51,8 +51,8 @@ void RunIlp(benchmark::State& state, const char* example, engine::Assembly assem
   options.assembly = assembly;
   // The static bound of Eq. (34), as the study and dlcc solve use it.
   engine::DynamicsData data(job.model);
-  options.static_bound_kg = std::min(engine::StaticCapacity(job.model, data, start.q.front()),
-                                     engine::StaticCapacity(job.model, data, start.q.back()));
+  options.static_bound_kg = std::min(engine::StaticCapacity(job.model, data, start.q.front(), 0.0),
+                                     engine::StaticCapacity(job.model, data, start.q.back(), start.duration_s));
   int iterations = 0;
   double m_l = 0.0;
   for (auto _ : state) {

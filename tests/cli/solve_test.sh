@@ -61,6 +61,33 @@ else
   bad "too-fast: exit $?"
 fi
 
+# Driven joints (robot.motions): a gait that never moves (constant values, a Fourier series
+# without terms, samples all equal) gives the standing result bit for bit, every number but the
+# clocks'; the swaying example's starts agree, Ipopt agrees, and the result lists the driven joints.
+"$node" -e 'const fs=require("fs");const j=JSON.parse(fs.readFileSync(process.argv[1]));
+  j.robot.motions={l_knee:{constant_rad:0},r_hip:{fourier:{period_s:1,mean_rad:0}},r_knee:{samples:{t_s:[0,1],q_rad:[0,0]}}};
+  process.stdout.write(JSON.stringify(j))' "$root/schemas/examples/valid/biped10-line.json" > "$work/frozen.json"
+if "$dlcc" solve "$work/frozen.json" > "$work/frozen.result.json" \
+   && "$dlcc" solve "$root/schemas/examples/valid/biped10-line.json" > "$work/standing.result.json"; then
+  "$node" -e 'const fs=require("fs");
+    const clock=(k)=>k==="timings"||k==="job_name"||k.endsWith("time_s")||k.endsWith("elapsed_s");
+    const strip=(v)=>Array.isArray(v)?v.map(strip):v&&typeof v==="object"?Object.fromEntries(Object.entries(v).filter(([k])=>!clock(k)).map(([k,x])=>[k,strip(x)])):v;
+    const a=JSON.stringify(strip(JSON.parse(fs.readFileSync(process.argv[1])))),b=JSON.stringify(strip(JSON.parse(fs.readFileSync(process.argv[2]))));
+    if(a!==b||a.length<10000){let i=0;while(a[i]===b[i])i++;console.log(a.length,b.length,a.slice(i-80,i+80));process.exit(1)}' \
+    "$work/frozen.result.json" "$work/standing.result.json" && ok || bad "a frozen gait differs from standing"
+else
+  bad "frozen gait: exit $?"
+fi
+if "$dlcc" solve "$root/schemas/examples/valid/biped10-line-legs-swaying.json" --no-series > "$work/sway.json"; then
+  "$node" -e 'const r=JSON.parse(require("fs").readFileSync(process.argv[1]));const o=r.optimal,c=r.crosscheck.ipopt;
+    if(r.robot.driven_joints.length!==5||o.status!=="converged"||o.agreement.agreeing!==o.agreement.total||
+       c.status!=="converged"||!(Math.abs(c.dlcc_kg-o.dlcc_kg)<=1e-6*o.dlcc_kg)||!(r.given_path.dlcc_kg>0))
+      {console.log(JSON.stringify({robot:r.robot,status:o.status,agreement:o.agreement,ipopt:c}));process.exit(1)}' "$work/sway.json" \
+    && ok || bad "the swaying biped: not converged, not agreed or not cross-checked"
+else
+  bad "swaying biped: exit $?"
+fi
+
 # An internal error (here the output folder cannot be written: a file is in its way): exit 1,
 # saying where, and nothing on stdout.
 : > "$work/in-the-way"
