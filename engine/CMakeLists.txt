@@ -25,6 +25,7 @@ add_library(dlcc_engine
   model/presets.cc
   ${biped10_cc}
   dynamics/dynamics.cc
+  dynamics/support_schedule.cc
   ik/inverse_kinematics.cc
   path/path.cc
   path/joint_trajectory.cc

@@ -6,6 +6,7 @@
 #include <set>
 
 #include "engine/dynamics/dynamics.h"
+#include "engine/dynamics/support_schedule.h"
 #include "engine/ik/inverse_kinematics.h"
 #include "engine/model/builders.h"
 #include "jobs/job.h"
@@ -352,6 +353,57 @@ std::optional<engine::Model> ReadUrdf(const Json& value, const std::string& poin
   return std::get<engine::Model>(std::move(built));
 }
 
+// robot.support_phases: [{"until_s", "stance": "left" | "right" | "double"}, ...], placed into the
+// model's support (engine/dynamics/support_schedule.h). That the last phase lasts the task
+// through is a cross-field rule (DecodeJob).
+void ReadSupportPhases(const Json& value, const std::string& pointer, engine::Model* model, Problems* problems) {
+  if (!value.is_array()) {
+    problems->Add(pointer, "type", "must be an array of phases, got " + internal::TypeName(value));
+    return;
+  }
+  if (value.empty() || value.size() > 64) {
+    problems->Add(pointer, "size", "must have 1 to 64 phases, got " + std::to_string(value.size()));
+    return;
+  }
+  if (!model->support) {
+    problems->Add(pointer, "no_support", "the robot has no support (foot) for a schedule to place");
+    return;
+  }
+  if (model->support->other_foot_body < 0) {
+    problems->Add(pointer, "unsupported",
+                  "a support schedule needs a biped's second foot; of the robots dlcc builds only the biped10 "
+                  "preset names one");
+    return;
+  }
+  const size_t before = problems->size();
+  std::vector<engine::SupportPhaseSpec> specs;
+  for (size_t k = 0; k < value.size(); ++k) {
+    ObjectReader p(value[k], JoinPointer(pointer, k), problems);
+    if (!p.ok()) continue;
+    engine::SupportPhaseSpec spec;
+    if (auto until = p.Number("until_s", true, kPositive, Bound{kMaxDuration_s * 10})) {
+      spec.until_s = *until;
+      if (!specs.empty() && !(spec.until_s > specs.back().until_s)) {
+        problems->Add(p.PointerTo("until_s"), "order",
+                      "phases must end in increasing order, got " + std::to_string(spec.until_s) + " s after " +
+                          std::to_string(specs.back().until_s) + " s");
+      }
+    }
+    if (auto stance = p.Enum("stance", true, {"left", "right", "double"})) {
+      spec.stance = *stance == "left" ? engine::Stance::kLeft : *stance == "right" ? engine::Stance::kRight
+                                                                                    : engine::Stance::kDouble;
+    }
+    p.Finish();
+    specs.push_back(spec);
+  }
+  if (problems->size() != before) return;
+  if (auto error = engine::PlaceSupportPhases(model, specs)) {
+    const std::string at = error->phase < 0 ? pointer : JoinPointer(pointer, static_cast<size_t>(error->phase));
+    const bool right = error->phase >= 0 && specs[error->phase].stance == engine::Stance::kRight;
+    problems->Add(right ? JoinPointer(at, "stance") : at, right ? "unsupported" : "inconsistent", error->message);
+  }
+}
+
 std::optional<engine::Model> ReadRobot(const Json& value, Problems* problems, std::string* label,
                                        std::vector<std::string>* motor_sources) {
   ObjectReader r(value, "/robot", problems);
@@ -399,6 +451,10 @@ std::optional<engine::Model> ReadRobot(const Json& value, Problems* problems, st
   } else if (const Json* urdf = r.Get("urdf", false)) {
     model = ReadUrdf(*urdf, r.PointerTo("urdf"), motions, problems, motor_sources);
     *label = "urdf";
+  }
+  if (const Json* phases = r.Get("support_phases", false)) {
+    if (model) ReadSupportPhases(*phases, r.PointerTo("support_phases"), &*model, problems);
+    if (problems->size() != before) model.reset();
   }
   r.Finish();
   return model;
@@ -729,6 +785,14 @@ DecodeResult DecodeJob(const nlohmann::json& description, const JobLimits& limit
       } else if (task) {
         task->ik_seed_rad = Eigen::Map<Eigen::VectorXd>(ik_seed->data(), n);
       }
+    }
+    if (task && model->support && !model->support->phases.empty() &&
+        model->support->phases.back().until_s < task->duration_s) {
+      const size_t last = model->support->phases.size() - 1;
+      problems.Add(JoinPointer(JoinPointer("/robot/support_phases", last), "until_s"), "out_of_range",
+                   "the last phase must last the task through: end at or after duration_s (" +
+                       std::to_string(task->duration_s) + " s), got " +
+                       std::to_string(model->support->phases.back().until_s) + " s");
     }
     std::vector<std::string> fixed;
     if (task && task->space == engine::Task::Space::kCartesian && problems.empty()) {

@@ -247,6 +247,16 @@ TEST(JobDecoder, MotionsDriveHeldJointsAndRefuseWhatIsNotComputed) {
   nlohmann::json arm2 = nlohmann::json::parse(Read(fs::path(DLCC_EXAMPLES_DIR) / "valid/arm2-line.json"));
   arm2["robot"]["motions"] = {{"shoulder", {{"constant_rad", 0.0}}}};
   EXPECT_TRUE(problems_of(arm2).count("/robot/motions/shoulder unknown_joint"));
+  // A support schedule needs a second foot: biped10 has one, a planar chain on a foot does not.
+  nlohmann::json chain_phases = nlohmann::json::parse(Read(fs::path(DLCC_EXAMPLES_DIR) / "valid/planar-chain-arm.json"));
+  chain_phases["robot"]["support_phases"] = {{{"until_s", 5.0}, {"stance", "left"}}};
+  EXPECT_TRUE(problems_of(chain_phases).count("/robot/support_phases unsupported"));
+  nlohmann::json biped_phases = base;
+  biped_phases["robot"]["support_phases"] = {{{"until_s", 0.4}, {"stance", "left"}}, {{"until_s", 1.0}, {"stance", "double"}}};
+  DecodeResult placed = DecodeJob(biped_phases);
+  ASSERT_TRUE(placed.job) << Describe(placed.problems);
+  ASSERT_EQ(placed.job->model.support->phases.size(), 2u);
+  EXPECT_EQ(placed.job->model.support->phases[1].stance, engine::Stance::kDouble);
   // A fixed joint cannot be driven; a motion that is not an object is a type problem.
   nlohmann::json fixed = base;
   fixed["robot"]["motions"] = {{"r_tool", {{"constant_rad", 0.0}}}, {"l_hip", 3}};

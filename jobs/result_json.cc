@@ -127,6 +127,14 @@ json ResultToJson(const Job& job, const engine::GivenPathResult& given_path,
     for (const engine::DrivenJoint& d : job.model.driven) driven.push_back(d.name);
     out["robot"]["driven_joints"] = driven;
   }
+  if (job.model.support && !job.model.support->phases.empty()) {
+    json phases = json::array();
+    for (const engine::SupportPhase& p : job.model.support->phases) {
+      phases.push_back({{"until_s", p.until_s}, {"stance", engine::ToString(p.stance)},
+                        {"lower_x_m", p.lower_x_m}, {"upper_x_m", p.upper_x_m}});
+    }
+    out["robot"]["support_phases"] = phases;
+  }
   out["payload"] = PayloadToJson(job.model);
   out["given_path"] = GivenPathToJson(job, given_path);
   // The summary (engine/study/study_summary.h): the user's path first, then the optimum with its

@@ -5,6 +5,7 @@ if(DLCC_BUILD_TESTS)
 
   add_executable(engine_tests ${PROJECT_SOURCE_DIR}/engine/dynamics/dynamics_test.cc
                               ${PROJECT_SOURCE_DIR}/engine/dynamics/driven_joints_test.cc
+                              ${PROJECT_SOURCE_DIR}/engine/dynamics/support_schedule_test.cc
                               ${PROJECT_SOURCE_DIR}/engine/path/path_test.cc
                               ${PROJECT_SOURCE_DIR}/engine/lp/lp_test.cc
                               ${PROJECT_SOURCE_DIR}/engine/ilp/ilp_test.cc

@@ -46,8 +46,9 @@ std::optional<Violation> Check(const jobs::Job& job, engine::DynamicsData& data,
     }
     if (job.constraints.zmp) {
       const double x = engine::ComputeZmp(model, data, s.q, s.qd, s.qdd).X(m);
-      if (x > model.support->UpperX()) return Violation{ConstraintKind::kZmp, -1, engine::Side::kUpper};
-      if (x < model.support->LowerX()) return Violation{ConstraintKind::kZmp, -1, engine::Side::kLower};
+      // The extent of the support phase the time falls in (robot.support_phases), else the foot's.
+      if (x > model.support->UpperX(s.t_s)) return Violation{ConstraintKind::kZmp, -1, engine::Side::kUpper};
+      if (x < model.support->LowerX(s.t_s)) return Violation{ConstraintKind::kZmp, -1, engine::Side::kLower};
     }
   }
   return std::nullopt;

@@ -269,7 +269,10 @@ ZmpTerms ComputeZmp(const Model& model, DynamicsData& data, const Ref<const Vect
   internal::Motion(model, qd.data(), qdd.data(), true, /*driven=*/true, r);
   double terms[4];
   internal::Zmp(model, r, terms);
-  return ZmpTerms{terms[0], terms[1], terms[2], terms[3]};
+  ZmpTerms z{terms[0], terms[1], terms[2], terms[3]};
+  z.lower_x_m = model.support->LowerX(data.time_s());
+  z.upper_x_m = model.support->UpperX(data.time_s());
+  return z;
 }
 
 std::array<double, 2> ZmpExcessBySide(const ZmpTerms& z, double m_l, double lower, double upper, double weight) {
@@ -333,6 +336,8 @@ void ComputeZmpDerivatives(const Model& model, DynamicsData& data, const Ref<con
     }
   }
   out->value = ZmpTerms{terms[0].a, terms[1].a, terms[2].a, terms[3].a};
+  out->value.lower_x_m = model.support->LowerX(data.time_s());
+  out->value.upper_x_m = model.support->UpperX(data.time_s());
 }
 
 double MechanicalEnergy(const Model& model, DynamicsData& data, const Ref<const VectorXd>& q,

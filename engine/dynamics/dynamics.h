@@ -117,6 +117,8 @@ void ComputeToolFrameJacobian(const Model& model, DynamicsData& data, const Ref<
 struct ZmpTerms {
   double numerator_0 = 0.0, numerator_p = 0.0;
   double denominator_0 = 0.0, denominator_p = 0.0;
+  // The support's sagittal extent at the time the terms were computed at (its phase's, Support).
+  double lower_x_m = 0.0, upper_x_m = 0.0;
   double N(double m_l) const { return numerator_0 + m_l * numerator_p; }
   double D(double m_l) const { return denominator_0 + m_l * denominator_p; }
   double X(double m_l) const { return N(m_l) / D(m_l); }

@@ -44,10 +44,25 @@ std::string Number(double value) {
   return text.str();
 }
 
+// With a support schedule, which edge of which feet a ZMP bound is at time t: " (the front toe,
+// in double support)"; empty without a schedule.
+std::string SupportEdge(const Model& model, Side side, double t_s) {
+  if (!model.support || model.support->phases.empty()) return "";
+  const SupportPhase& phase = model.support->phases[model.support->PhaseAt(t_s)];
+  const bool upper = side == Side::kUpper;
+  if (phase.stance == Stance::kDouble) {
+    return upper ? " (the front toe, in double support)" : " (the rear heel, in double support)";
+  }
+  return std::string(" (the ") + (upper ? "toe" : "heel") + " of the " + ToString(phase.stance) +
+         " foot, in single support)";
+}
+
 std::string Explain(const Model& model, const Certificate& c, bool infeasible) {
   std::ostringstream text;
   const std::string side = c.side == Side::kUpper ? "upper" : "lower";
-  const std::string joint = c.joint >= 0 ? " of joint " + JointName(model, c.joint) : "";
+  const std::string joint = c.joint >= 0 ? " of joint " + JointName(model, c.joint)
+                            : c.constraint == ConstraintKind::kZmp ? SupportEdge(model, c.side, c.time_s)
+                                                                    : "";
   const std::string at = " at t = " + Number(c.time_s) + " s";
   if (infeasible) {
     text << "The trajectory violates the " << side << " " << ToString(c.constraint) << " bound"
@@ -106,7 +121,7 @@ void EvaluateRows(const Model& model, DynamicsData& data, const ConstraintSet& c
     const ZmpTerms z = ComputeZmp(model, data, state.q, state.qd, state.qdd);
     // N <= x_toe D and x_heel D <= N, multiplied through by the denominator D (rows.h ZmpRows).
     for (int side = 0; side < 2; ++side) {
-      const std::array<double, 2> affine = ZmpRows::AffineInPayload(*model.support, z, side);
+      const std::array<double, 2> affine = ZmpRows::AffineInPayload(z, side);
       rows->push_back({ConstraintKind::kZmp, -1, side == 0 ? Side::kUpper : Side::kLower, affine[0], affine[1], 0.0});
     }
   }
@@ -328,8 +343,8 @@ GivenPathResult SolveGivenPath(const Model& model, const Task& task,
     s.tau_upper_Nm.push_back(upper);
     if (model.support) {
       s.zmp_x_m.push_back(ComputeZmp(model, data, state.q, state.qd, state.qdd).X(m));
-      s.zmp_lower_m.push_back(model.support->LowerX());
-      s.zmp_upper_m.push_back(model.support->UpperX());
+      s.zmp_lower_m.push_back(model.support->LowerX(state.t_s));
+      s.zmp_upper_m.push_back(model.support->UpperX(state.t_s));
     }
     ComputeToolKinematics(model, data, state.q, state.qd, state.qdd, &tool);
     s.ee_m.push_back(tool.position_m);

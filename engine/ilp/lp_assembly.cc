@@ -459,7 +459,7 @@ LinearProgram IlpSolver::Assemble(double radius, double penalty, BlockMarks* mar
     data_.SetTime(model_, x_.duration_s);
     const ZmpTerms rest = ComputeZmp(model_, data_, x_.q[m], zero, zero);
     for (int side = 0; side < 2; ++side) {
-      const std::array<double, 2> affine = ZmpRows::AffineInPayload(*model_.support, rest, side);
+      const std::array<double, 2> affine = ZmpRows::AffineInPayload(rest, side);
       const int row = lp.AddRow(-kInf, -affine[0] / zmp.weight());
       lp.Add(row, layout_.Mass(), affine[1] / zmp.weight());
       add_slacks(row, zmp.Size());

@@ -13,6 +13,18 @@ Eigen::Matrix3d AxisAngle(const Eigen::Vector3d& axis, double angle_rad) {
   return Eigen::AngleAxisd(angle_rad, axis).toRotationMatrix();
 }
 
+const char* ToString(Stance stance) {
+  switch (stance) {
+    case Stance::kLeft:
+      return "left";
+    case Stance::kRight:
+      return "right";
+    case Stance::kDouble:
+      return "double";
+  }
+  return "?";
+}
+
 bool Model::IsValid(std::string* why) const {
   auto fail = [why](const std::string& message) {
     if (why != nullptr) *why = message;
@@ -55,6 +67,20 @@ bool Model::IsValid(std::string* why) const {
       return fail("driven joint table inconsistent");
     }
     if (std::string motion; !d.motion.IsValid(&motion)) return fail("motion of " + d.name + ": " + motion);
+  }
+  if (support) {
+    const Support& f = *support;
+    if (f.other_foot_body >= static_cast<int>(bodies.size())) return fail("the other foot is no body");
+    for (size_t k = 0; k < f.phases.size(); ++k) {
+      const SupportPhase& p = f.phases[k];
+      if (!std::isfinite(p.until_s) || (k > 0 && !(p.until_s > f.phases[k - 1].until_s))) {
+        return fail("support phase " + std::to_string(k) + " does not end after the one before");
+      }
+      if (!(p.lower_x_m < p.upper_x_m)) return fail("support phase " + std::to_string(k) + " has no extent");
+      if (p.stance != Stance::kLeft && f.other_foot_body < 0) {
+        return fail("support phase " + std::to_string(k) + " stands on a foot the model does not have");
+      }
+    }
   }
   if (tool.body < 0 || tool.body >= static_cast<int>(bodies.size())) return fail("no tool body");
   const Eigen::Matrix3d& J = tool.payload.inertia_per_kg_m2;

@@ -64,16 +64,46 @@ struct PointMass {
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
 };
 
+// Which feet stand in a phase of a support schedule: the stance foot (the root of the model, "left"
+// on biped10), the other foot ("right"), or both.
+enum class Stance { kLeft, kRight, kDouble };
+const char* ToString(Stance stance);
+
+// One phase of a support schedule: it lasts until until_s (from the previous phase's end, or 0),
+// and the ZMP must stay in [lower_x_m, upper_x_m] then (the standing feet's sagittal extent, with
+// the feet where the model puts them at the phase's start).
+struct SupportPhase {
+  double until_s = 0.0;
+  Stance stance = Stance::kLeft;
+  double lower_x_m = 0.0, upper_x_m = 0.0;
+};
+
 // What stands under the robot for the ZMP (METHOD section 3): the support polygon's sagittal
-// extent [ankle_x - heel, ankle_x + toe] on the ground plane z = ground_z.
+// extent [ankle_x - heel, ankle_x + toe] on the ground plane z = ground_z. With a schedule of
+// phases (a walking biped), the extent at time t is its phase's.
 struct Support {
   double ankle_x_m = 0.0;
   double ground_z_m = 0.0;
   double heel_m = 0.0;
   double toe_m = 0.0;
   std::vector<PointMass> static_masses;
+  // The other foot (a biped's, for double support): its body, whose origin is its ankle point,
+  // with the same heel and toe; -1 when there is none.
+  int other_foot_body = -1;
+  std::vector<SupportPhase> phases;  // increasing until_s; empty: the stance foot throughout
   double LowerX() const { return ankle_x_m - heel_m; }
   double UpperX() const { return ankle_x_m + toe_m; }
+  // The phase holding t (phase k holds t <= until_s, the last one also everything after it), -1
+  // without phases.
+  int PhaseAt(double t_s) const {
+    if (phases.empty()) return -1;
+    for (size_t k = 0; k < phases.size(); ++k) {
+      if (t_s <= phases[k].until_s) return static_cast<int>(k);
+    }
+    return static_cast<int>(phases.size()) - 1;
+  }
+  double LowerX(double t_s) const { const int k = PhaseAt(t_s); return k < 0 ? LowerX() : phases[k].lower_x_m; }
+  double UpperX(double t_s) const { const int k = PhaseAt(t_s); return k < 0 ? UpperX() : phases[k].upper_x_m; }
 };
 
 // The payload m_l as a rigid body fixed to the tool body: its centre of mass sits at the tool

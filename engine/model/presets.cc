@@ -59,10 +59,20 @@ UrdfSpec Biped10Spec() {
   return spec;
 }
 
+// The right foot is the other foot of the support (double support, Support::other_foot_body).
+void MarkOtherFoot(Model* model) {
+  for (size_t i = 0; i < model->bodies.size(); ++i) {
+    if (model->bodies[i].name == "r_foot") model->support->other_foot_body = static_cast<int>(i);
+  }
+  DLCC_DEMAND(model->support->other_foot_body >= 0);
+}
+
 Model BuildBiped10() {
   ModelOrErrors built = BuildFromUrdf(Biped10Spec());
   DLCC_DEMAND(std::holds_alternative<Model>(built));
-  return std::get<Model>(std::move(built));
+  Model model = std::get<Model>(std::move(built));
+  MarkOtherFoot(&model);
+  return model;
 }
 
 }  // namespace
@@ -80,7 +90,9 @@ ModelOrErrors BuildPresetWithMotions(std::string_view name, const std::map<std::
     UrdfSpec spec = Biped10Spec();
     for (const auto& [joint, motion] : motions) spec.posture_rad.erase(joint);
     spec.motions = motions;
-    return BuildFromUrdf(spec);
+    ModelOrErrors built = BuildFromUrdf(spec);
+    if (auto* model = std::get_if<Model>(&built)) MarkOtherFoot(model);
+    return built;
   }
   std::vector<ModelError> errors;
   for (const auto& [joint, motion] : motions) {

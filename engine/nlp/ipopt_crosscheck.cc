@@ -489,7 +489,7 @@ class CrosscheckNlp : public Ipopt::TNLP {
       }
       for (int side = 0; side < 2; ++side) {
         emit(row++, layout_.Mass(),
-             ZmpRows::AffineInPayload(*model_.support, rest_, side)[1] / zmp_rows_->weight());
+             ZmpRows::AffineInPayload(rest_, side)[1] / zmp_rows_->weight());
       }
     }
     if (jerk_) {

@@ -29,14 +29,14 @@ ZmpRows::ZmpRows(const Model& model, DynamicsData& data) {
 }
 
 std::array<double, 2> ZmpRows::Excess(const ZmpTerms& z, double m_l) const {
-  return ZmpExcessBySide(z, m_l, support_.LowerX(), support_.UpperX(), weight_);
+  return ZmpExcessBySide(z, m_l, z.lower_x_m, z.upper_x_m, weight_);
 }
 
 void ZmpRows::Linearize(const ZmpDerivatives& z, const ForwardDynamicsJacobians& f, double m_l, int side,
                         Linearized* out) const {
   const int n = static_cast<int>(f.qdd.size());
   const double sign = side == 0 ? 1.0 : -1.0;
-  const double bound = Bound(side);
+  const double bound = Bound(z.value, side);
   const double g = sign * (z.value.N(m_l) - bound * z.value.D(m_l));
   // The gradient of the undivided side in (q, q', q''), then through q'' = f.
   const Eigen::RowVectorXd grad =
@@ -51,8 +51,8 @@ void ZmpRows::Linearize(const ZmpDerivatives& z, const ForwardDynamicsJacobians&
   out->d_m = (sign * (z.value.numerator_p - bound * z.value.denominator_p) + g_qdd.dot(f.d_m_l)) / weight_;
 }
 
-std::array<double, 2> ZmpRows::AffineInPayload(const Support& support, const ZmpTerms& z, int side) {
-  const double upper = support.UpperX(), lower = support.LowerX();
+std::array<double, 2> ZmpRows::AffineInPayload(const ZmpTerms& z, int side) {
+  const double upper = z.upper_x_m, lower = z.lower_x_m;
   if (side == 0) return {z.numerator_0 - upper * z.denominator_0, z.numerator_p - upper * z.denominator_p};
   return {lower * z.denominator_0 - z.numerator_0, lower * z.denominator_p - z.numerator_p};
 }

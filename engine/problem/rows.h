@@ -82,10 +82,11 @@ class ZmpRows {
   void Linearize(const ZmpDerivatives& z, const ForwardDynamicsJacobians& f, double m_l, int side,
                  Linearized* out) const;
   // A side undivided as a + m_l b (<= 0), without the division by W: the given path's form.
-  static std::array<double, 2> AffineInPayload(const Support& support, const ZmpTerms& z, int side);
+  // Every side is against the support's extent the terms carry (their time's phase).
+  static std::array<double, 2> AffineInPayload(const ZmpTerms& z, int side);
   double weight() const { return weight_; }
   double Size() const { return support_.toe_m + support_.heel_m; }
-  double Bound(int side) const { return side == 0 ? support_.UpperX() : support_.LowerX(); }
+  static double Bound(const ZmpTerms& z, int side) { return side == 0 ? z.upper_x_m : z.lower_x_m; }
 
  private:
   Support support_;
@@ -183,9 +184,10 @@ void PointRows::Evaluate(const Kinds& kinds, DynamicsData& data, const Eigen::Re
     }
   }
   if (kinds.zmp) {
-    const std::array<double, 2> excess = zmp_->Excess(ComputeZmp(model_, data, q, qd, qdd), m_l);
-    emit(ConstraintKind::kZmp, -1, Side::kUpper, excess[0], zmp_->Bound(0));
-    emit(ConstraintKind::kZmp, -1, Side::kLower, excess[1], zmp_->Bound(1));
+    const ZmpTerms z = ComputeZmp(model_, data, q, qd, qdd);
+    const std::array<double, 2> excess = zmp_->Excess(z, m_l);
+    emit(ConstraintKind::kZmp, -1, Side::kUpper, excess[0], ZmpRows::Bound(z, 0));
+    emit(ConstraintKind::kZmp, -1, Side::kLower, excess[1], ZmpRows::Bound(z, 1));
   }
 }
 

@@ -96,7 +96,7 @@ TEST(ZmpRows, AffineFormOverTheWeightIsTheExcess) {
   ForwardDynamics(model, data, p.q, p.qd, p.tau, p.m_l, qdd);
   const ZmpTerms z = ComputeZmp(model, data, p.q, p.qd, qdd);
   for (int side = 0; side < 2; ++side) {
-    const std::array<double, 2> affine = ZmpRows::AffineInPayload(*model.support, z, side);
+    const std::array<double, 2> affine = ZmpRows::AffineInPayload(z, side);
     EXPECT_NEAR((affine[0] + p.m_l * affine[1]) / rows.weight(), rows.Excess(z, p.m_l)[side], 1e-13);
   }
   // The two sides sum to (lower - upper) D / W: their sum is positive exactly where D < 0.

@@ -34,7 +34,7 @@ const invalidDir = join(schemaDir, "examples", "invalid");
 const kCodes = new Set([
   "not_json", "type", "required", "unknown_key", "out_of_range", "enum", "size", "size_mismatch",
   "order", "exclusive", "unknown_joint", "invalid_urdf", "no_support", "unreachable", "not_physical",
-  "over_limit", "unsupported",
+  "over_limit", "unsupported", "inconsistent",
 ]);
 
 // ajv keyword -> the decoder's code for the same problem.
