@@ -468,7 +468,8 @@ std::string TrajectoryCsv(const Job& job, const engine::DiscreteTrajectory& t) {
       if (j < m) csv << s.ground_force_N[j];
       csv << ",";
       if (j < m && std::isfinite(s.zmp_x_m[j])) csv << s.zmp_x_m[j];
-      csv << "," << s.zmp_lower_m << "," << s.zmp_upper_m;
+      // The extent of the node's support phase (robot.support_phases), else the stance foot's.
+      csv << "," << job.model.support->LowerX(s.t_s[j]) << "," << job.model.support->UpperX(s.t_s[j]);
     }
     csv << "," << s.ee_m[j].x() << "," << s.ee_m[j].y() << "," << s.ee_m[j].z() << "\n";
   }

@@ -88,6 +88,20 @@ else
   bad "swaying biped: exit $?"
 fi
 
+# A support schedule (the split-stance example): the optimal trajectory's CSV bounds every node
+# by its own phase (the left toe until 0.2 s, the right toe after), and the certificate names the
+# edge of the feet.
+if "$dlcc" solve "$root/schemas/examples/valid/biped10-line-split-stance.json" --out "$work/split" > /dev/null; then
+  "$node" -e 'const fs=require("fs");const rows=fs.readFileSync(process.argv[1],"utf8").trim().split("\n").map((l)=>l.split(","));
+    const col=rows[0].indexOf("zmp_upper_m"),t=rows[0].indexOf("t_s");const at=(s)=>Number(rows.find((r,i)=>i>0&&Math.abs(Number(r[t])-s)<1e-9)[col]);
+    const r=JSON.parse(fs.readFileSync(process.argv[2]));
+    if(!(Math.abs(at(0)-0.072)<1e-12&&Math.abs(at(0.2)-0.072)<1e-12&&at(0.225)>0.17&&at(1)>0.17)||!r.given_path.explanation.includes("the front toe, in double support"))
+      {console.log(at(0),at(0.2),at(0.225),at(1),r.given_path.explanation);process.exit(1)}' "$work/split/optimal_trajectory.csv" "$work/split/result.json" \
+    && ok || bad "split stance: the CSV bounds or the certificate miss the support phases"
+else
+  bad "split stance: exit $?"
+fi
+
 # An internal error (here the output folder cannot be written: a file is in its way): exit 1,
 # saying where, and nothing on stdout.
 : > "$work/in-the-way"

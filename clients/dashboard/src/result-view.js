@@ -306,10 +306,17 @@ export function renderFigures(result, ctx = {}) {
   if (gs.q_rad) groups.push({ title: 'Joint angles (Fig. 7)', figs: perJoint('joint-angles', 'Joint angle', null, threeWay('joint-angles', 'q_rad', 'rad', 'q')) });
   if (gs.qd_rad_s) groups.push({ title: 'Joint velocities (Fig. 8)', figs: perJoint('joint-velocities', 'Joint velocity', null, threeWay('joint-velocities', 'qd_rad_s', 'rad/s', 'q̇')) });
 
-  // Fig. 9: ZMP with its support bounds.
+  // Fig. 9: ZMP with its support bounds; with a support schedule (robot.support_phases) the
+  // bounds move with the phases, whose starts are marked along the time axis.
   if (gs.zmp_x_m?.length) {
     const figs = [];
-    plot(figs, 'zmp', 'Zero-moment point (Fig. 9)', 'ZMP x coordinate with the support bounds (ankle − heel, ankle + toe).', (box) => {
+    const phases = Array.isArray(result.robot?.support_phases) ? result.robot.support_phases : [];
+    const stanceText = (p) => (p.stance === 'double' ? 'double support' : `single support (${p.stance} foot)`);
+    const phaseMarkers = phases.map((p, k) => ({ x: k === 0 ? 0 : phases[k - 1].until_s, label: `${stanceText(p)} from here` }));
+    const caption = phases.length
+      ? `ZMP x coordinate with the support bounds of each phase (${phases.map(stanceText).join(', then ')}; in double support from the rear heel to the front toe); the phases' starts are marked.`
+      : 'ZMP x coordinate with the support bounds (ankle − heel, ankle + toe).';
+    plot(figs, 'zmp', 'Zero-moment point (Fig. 9)', caption, (box) => {
       const series = [
         { label: SOURCE.given.label, x: gs.t_s, y: gs.zmp_x_m, color: SOURCE.given.color, width: 2 },
       ];
@@ -317,7 +324,7 @@ export function renderFigures(result, ctx = {}) {
       if (rt?.zmp_x_m) series.push({ label: SOURCE.refined.label, ...heldOver(rt, rt.zmp_x_m), color: SOURCE.refined.color, width: 1.8, stepped: true, dash: [7, 5] });
       if (gs.zmp_lower_m) series.push({ label: 'lower bound', x: gs.t_s, y: gs.zmp_lower_m, color: GREY, dash: [4, 4], width: 1.5 });
       if (gs.zmp_upper_m) series.push({ label: 'upper bound', x: gs.t_s, y: gs.zmp_upper_m, color: GREY, dash: [10, 4], width: 1.5 });
-      return lineChart(box, series, { xLabel: 'time (s)', yLabel: 'ZMP x (m)', yRange: padRange, markers: markersFor('zmp') });
+      return lineChart(box, series, { xLabel: 'time (s)', yLabel: 'ZMP x (m)', yRange: padRange, markers: [...markersFor('zmp'), ...phaseMarkers] });
     });
     groups.push({ title: null, figs });
   }

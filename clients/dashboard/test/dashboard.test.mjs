@@ -493,6 +493,29 @@ async function reportSample(daemon) {
   return { json: await (await fetch(`${daemon}/v1/jobs/${id}/result`)).text(), from: `job ${id}` };
 }
 
+// A support schedule (the split-stance example: the left foot until 0.2 s, then both): the ZMP
+// figure's bounds move with the phases, each phase's start is marked, the caption names them.
+async function testSupportPhases(daemon) {
+  const job = await (await fetch(`${daemon}/v1/examples/biped10-line-split-stance`)).text();
+  const res = await fetch(`${daemon}/v1/jobs`, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: job });
+  const { id } = await res.json();
+  await waitFor(async () => (await (await fetch(`${daemon}/v1/jobs/${id}`)).json()).status === 'succeeded', 'the split-stance job', 180000);
+  const result = await (await fetch(`${daemon}/v1/jobs/${id}/result`)).text();
+  const template = readFileSync(join(dist, 'report.html.in'), 'utf8');
+  const dir = mkdtempSync(join(tmpdir(), 'dlcc-phases-'));
+  cleanups.push(() => rmSync(dir, { recursive: true, force: true }));
+  const file = join(dir, 'report.html');
+  writeFileSync(file, template.replace(PLACEHOLDER, () => PLACEHOLDER.replace('@DLCC_DATA@', result.replace(/<\//g, '<\\/'))));
+  const page = await openReport(file, ['zmp'], 'support phases report');
+  const markers = await page.getAttribute('figure[data-plot="zmp"] .chart', 'data-markers');
+  check(markers && markers.includes('single support (left foot) from here@0') && markers.includes('double support from here@0.2'),
+        'support phases: the ZMP figure marks each phase start', markers);
+  const caption = await page.textContent('figure[data-plot="zmp"] figcaption');
+  check(caption.includes('single support (left foot), then double support'), 'support phases: the ZMP caption names the phases', caption);
+  const bounds = JSON.parse(result).given_path.series.zmp_upper_m;
+  check(bounds[0] < 0.08 && bounds[bounds.length - 1] > 0.17, 'support phases: the upper bound moves from the left toe to the right toe', [bounds[0], bounds[bounds.length - 1]]);
+}
+
 // The envelope form of the report data: the job adds the jerk limit from its constraints, the
 // history CSV every start's iterations. And the bare template says it has no data.
 async function testReportEnvelope(daemon, jobId) {
@@ -721,6 +744,7 @@ async function main() {
   await testArchiveReport(daemon.base, server, jobId);
   await testReport(daemon.base);
   await testReportEnvelope(daemon.base, jobId);
+  await testSupportPhases(daemon.base);
   await testUnverified(daemon.base, server);
   await testAuth(resolve(binary));
 }
