@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Solves the paper's two tasks (schemas/examples/valid/biped10-line.json and biped10-circle.json)
-# and writes docs/PAPER.md: the paper's numbers beside ours, and why they differ.
+# Solves the paper's two tasks (schemas/examples/valid/biped10-line.json and biped10-circle.json),
+# standing and walking (biped10-line-walking.json, biped10-circle-walking.json), and writes
+# docs/PAPER.md: the paper's numbers beside ours, and why they differ.
 #
 #   docs/make_paper.sh [DLCC_BINARY]     # default: build/clients/cli/dlcc under the repo root
 #
@@ -16,7 +17,7 @@ command -v node > /dev/null || { echo "make_paper.sh: node is required" >&2; exi
 
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-for task in biped10-line biped10-circle; do
+for task in biped10-line biped10-circle biped10-line-walking biped10-circle-walking; do
   # --no-series keeps stdout short; the result.json that --out writes has every series.
   "$dlcc" solve "$root/schemas/examples/valid/$task.json" --no-series --out "$tmp/$task" > /dev/null
 done
@@ -26,13 +27,18 @@ date=$(date -u '+%Y-%m-%d %H:%M UTC')
 
 jobs="$root/schemas/examples/valid"
 node - "$tmp/biped10-line/result.json" "$tmp/biped10-circle/result.json" "$jobs/biped10-line.json" \
-  "$jobs/biped10-circle.json" "$root/docs/PAPER.md" "$date" "$commit" << 'EOF'
+  "$jobs/biped10-circle.json" "$root/docs/PAPER.md" "$date" "$commit" \
+  "$tmp/biped10-line-walking/result.json" "$tmp/biped10-circle-walking/result.json" \
+  "$jobs/biped10-line-walking.json" "$jobs/biped10-circle-walking.json" << 'EOF'
 "use strict";
 const fs = require("fs");
-const [lineFile, circleFile, lineJobFile, circleJobFile, outFile, date, commit] = process.argv.slice(2);
+const [lineFile, circleFile, lineJobFile, circleJobFile, outFile, date, commit,
+       walkLineFile, walkCircleFile, walkLineJobFile, walkCircleJobFile] = process.argv.slice(2);
 const read = (file) => JSON.parse(fs.readFileSync(file, "utf8"));
 const line = read(lineFile), circle = read(circleFile);
 const lineJob = read(lineJobFile), circleJob = read(circleJobFile);
+const walkLine = read(walkLineFile), walkCircle = read(walkCircleFile);
+const walkLineJob = read(walkLineJobFile), walkCircleJob = read(walkCircleJobFile);
 
 // Four significant digits; "-" for a missing value.
 const sig = (x) => {
@@ -83,13 +89,18 @@ function facts(r, job) {
     f.peakTau = peak;
     if (t.zmp_x_m) {
       // null: the ground would have to pull there (no ZMP on the ground), which is not "active".
-      f.zmpActive = t.zmp_x_m.filter((x) => x !== null && Math.min(t.zmp_upper_m - x, x - t.zmp_lower_m) <= kActive).length;
+      // Each node's own bounds (a support schedule moves them), else the stance foot's.
+      const lower = (j) => (t.zmp_lower_by_node_m ? t.zmp_lower_by_node_m[j] : t.zmp_lower_m);
+      const upper = (j) => (t.zmp_upper_by_node_m ? t.zmp_upper_by_node_m[j] : t.zmp_upper_m);
+      f.zmpActive = t.zmp_x_m.filter((x, j) => x !== null && Math.min(upper(j) - x, x - lower(j)) <= kActive).length;
     }
     if (jerk !== undefined) {
       const limit = (i) => (Array.isArray(jerk) ? jerk[i] : jerk);
       f.jerkActive = t.qddd_rad_s3.filter((row) => row.some((x, i) => limit(i) - Math.abs(x) <= kActive)).length;
     }
   }
+  f.explanation = g.explanation;
+  f.refinedStatus = r.refined ? r.refined.status : null;
   f.refined = r.refined ? r.refined.dlcc_kg : null;
   f.refinedError = r.refined ? r.refined.final_state_error : null;
   // Against the Euler optimum, %; and the refined optimum's worst kind on the dense output.
@@ -104,19 +115,23 @@ function facts(r, job) {
   return f;
 }
 const L = facts(line, lineJob), C = facts(circle, circleJob);
+const WL = facts(walkLine, walkLineJob), WC = facts(walkCircle, walkCircleJob);
 
+// Each row: the quantity, then the paper's line, ours standing and walking, and the same for the circle.
+const row = (name, paperLine, paperCircle, value) =>
+  [name, paperLine, value(L), value(WL), paperCircle, value(C), value(WC)];
 const rows = [
-  ["DLCC I (all constraints), kg", "0.837", sig(L.dlcc1), "0.51", sig(C.dlcc1)],
-  ["torque-only DLCC I, kg", "1.233", sig(L.torqueOnly), "0.814", sig(C.torqueOnly)],
-  ["DLCC II (optimal), kg", "1.52", sig(L.dlcc2), "0.901", sig(C.dlcc2)],
-  ["ILP iterations (best start)", "10", L.iterations ?? "-", "8", C.iterations ?? "-"],
-  ["gain DLCC II over DLCC I, %", "+82%", pct(L.gain), "+78%", pct(C.gain)],
-  ["peak optimal torque max abs(tau), N m", "17.5", sig(L.peakTau), "16.88", sig(C.peakTau)],
-  ["Euler optimum on the continuous robot: final-state error", "-", sig(L.eulerError), "-", sig(C.eulerError)],
-  ["refined DLCC II (continuous model), kg", "-", sig(L.refined), "-", sig(C.refined)],
-  ["refined optimum: final-state error", "-", sig(L.refinedError), "-", sig(C.refinedError)],
-  ["Ipopt cross-check (warm), relative difference", "-", L.warm ? sig(L.warm.relative_difference) : "-",
-   "-", C.warm ? sig(C.warm.relative_difference) : "-"],
+  row("DLCC I (all constraints), kg", "0.837", "0.51", (f) => sig(f.dlcc1)),
+  row("torque-only DLCC I, kg", "1.233", "0.814", (f) => sig(f.torqueOnly)),
+  row("DLCC II (optimal), kg", "1.52", "0.901", (f) => sig(f.dlcc2)),
+  row("ILP iterations (best start)", "10", "8", (f) => f.iterations ?? "-"),
+  row("gain DLCC II over DLCC I, %", "+82%", "+78%", (f) => pct(f.gain)),
+  row("peak optimal torque max abs(tau), N m", "17.5", "16.88", (f) => sig(f.peakTau)),
+  row("Euler optimum on the continuous robot: final-state error", "-", "-", (f) => sig(f.eulerError)),
+  row("refined DLCC II (continuous model), kg", "-", "-", (f) => sig(f.refined)),
+  row("refined optimum: final-state error", "-", "-", (f) => sig(f.refinedError)),
+  row("Ipopt cross-check (warm), relative difference", "-", "-", (f) => (f.warm ? sig(f.warm.relative_difference) : "-")),
+  row("Ipopt cold, relative difference", "-", "-", (f) => (f.cold ? sig(f.cold.relative_difference) : "-")),
 ];
 
 const both = (a, b, unit = "") => `${a} / ${b}${unit}`;
@@ -144,7 +159,8 @@ const sentences = [
   `**DLCC II** (${both(sig(L.dlcc2), sig(C.dlcc2), " kg")} against ${both("1.52", "0.901", " kg")}): besides the ` +
   `scaled geometry and the small foot, the paper does not state its time law (we use ${L.timeLaw}), its jerk ` +
   `limit (we use ${L.jerk ?? "none"} rad/s^3) or its number of set points (we use ${L.setPoints ?? "-"}), and the paper's robot walks ` +
-  "during the task while ours stands still.",
+  "during the task with a gait it does not give: ours stands still in the standing columns and walks two steps of our own " +
+  "gait in the walking columns (below).",
   `**ILP iterations** (${both(L.iterations ?? "-", C.iterations ?? "-")} against ${both("10", "8")}): ours is the ` +
   "full-space (sparse) LP with a trust region and a filter-like step acceptance (METHOD.md section 5), " +
   `stopped by the test "${L.stoppedBy ?? "-"}" / "${C.stoppedBy ?? "-"}" on a different problem, so the counts ` +
@@ -188,8 +204,20 @@ const jobText = (job, r, name) => {
     `${o.lp ?? "-"} LP${r.crosscheck ? ", Ipopt cross-check" : ""}).`;
 };
 
-const table = ["| quantity | paper line | dlcc line | paper circle | dlcc circle |", "|---|---:|---:|---:|---:|"]
+const table = ["| quantity | paper line | dlcc line, standing | dlcc line, walking | paper circle | dlcc circle, standing | dlcc circle, walking |",
+               "|---|---:|---:|---:|---:|---:|---:|"]
   .concat(rows.map((r) => `| ${r.join(" | ")} |`));
+
+// The longest and shortest support of a schedule (robot.support_phases), m.
+const spans = (r) => (r.robot?.support_phases ?? []).map((p) => p.upper_x_m - p.lower_x_m);
+const longest = (r) => Math.max(...spans(r)), shortest = (r) => Math.min(...spans(r));
+// The walking columns in words.
+const walkingText = (f, s, name) =>
+  `**${name}**: DLCC I ${sig(f.dlcc1)} kg (standing ${sig(s.dlcc1)} kg): ${f.explanation} ` +
+  `DLCC II ${sig(f.dlcc2)} kg (standing ${sig(s.dlcc2)} kg): ${f.verdict} The optimum rides ${activeOf(f)}. ` +
+  `Ipopt warm ends ${f.warm ? f.warm.status : "-"}, cold ${coldText(f)}. Refined on the continuous model: ` +
+  `${sig(f.refined)} kg (${f.refinedStatus ?? "not run"}), final-state error ${sig(f.refinedError)}, ` +
+  `closest constraint on the dense output ${worstText(f.refinedWorst)}.`;
 
 const md = `# dlcc beside the paper
 
@@ -207,15 +235,38 @@ ${table.join("\n")}
 
 ${sentences.map((s) => "* " + s).join("\n")}
 
+## Walking
+
+The walking columns solve the same tasks while the robot walks two steps: our gait (the paper gives
+none), stated in [\`ASSUMPTIONS.md\`](../engine/model/presets/ASSUMPTIONS.md) under "Walking" and
+generated by \`schemas/examples/generators/biped10_walk.py\`. The robot stands on both feet, then on
+the left while the right foot steps 0.06 m, on both, on the right while the left foot steps, and on
+both again. The support phases bound the ZMP by the feet that stand, and the arm's base moves with
+the legs (METHOD.md, "A change of stance").
+
+${[walkingText(WL, L, "Line"), walkingText(WC, C, "Circle")].map((s) => "* " + s).join("\n")}
+* **Why walking can carry more than standing.** The gait is ours, and it was made to carry:
+  its pelvis leans back against the arm's reach, by 0.04 m over the task, and the robot stands on
+  both feet for 30% of the time, on a support ${sig(longest(walkLine))} m long instead of the one foot's ${sig(shortest(walkLine))} m.
+  The standing robot does neither, and its payload is set by its ZMP at the toe. A gait that does
+  not counterbalance the arm carries less: with the pelvis walking at a constant speed over each
+  ankle (steps of 0.06 to 0.10 m, lifted 0.02 m; tried while choosing the gait), the given path is
+  infeasible even unloaded, its ZMP past the right toe early in the second step, where the
+  swinging leg's inertia (0.0983 kg m^2 per leg link, Table 1 as printed) moves the ZMP by about
+  0.04 m.
+
 ## Agreement of the starts
 
-* line: ${L.verdict} Best start: ${L.bestStart ?? "none"} (status ${L.status}).
-* circle: ${C.verdict} Best start: ${C.bestStart ?? "none"} (status ${C.status}).
+* line, standing: ${L.verdict} Best start: ${L.bestStart ?? "none"} (status ${L.status}).
+* line, walking: ${WL.verdict} Best start: ${WL.bestStart ?? "none"} (status ${WL.status}).
+* circle, standing: ${C.verdict} Best start: ${C.bestStart ?? "none"} (status ${C.status}).
+* circle, walking: ${WC.verdict} Best start: ${WC.bestStart ?? "none"} (status ${WC.status}).
 
 ## Jobs
 
 * line: [\`schemas/examples/valid/biped10-line.json\`](../schemas/examples/valid/biped10-line.json)
 * circle: [\`schemas/examples/valid/biped10-circle.json\`](../schemas/examples/valid/biped10-circle.json)
+* walking: [\`schemas/examples/valid/biped10-line-walking.json\`](../schemas/examples/valid/biped10-line-walking.json), [\`biped10-circle-walking.json\`](../schemas/examples/valid/biped10-circle-walking.json)
 
 ${jobText(lineJob, line, "line")}
 ${jobText(circleJob, circle, "circle")}

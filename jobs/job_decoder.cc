@@ -399,8 +399,7 @@ void ReadSupportPhases(const Json& value, const std::string& pointer, engine::Mo
   if (problems->size() != before) return;
   if (auto error = engine::PlaceSupportPhases(model, specs)) {
     const std::string at = error->phase < 0 ? pointer : JoinPointer(pointer, static_cast<size_t>(error->phase));
-    const bool right = error->phase >= 0 && specs[error->phase].stance == engine::Stance::kRight;
-    problems->Add(right ? JoinPointer(at, "stance") : at, right ? "unsupported" : "inconsistent", error->message);
+    problems->Add(at, "inconsistent", error->message);
   }
 }
 

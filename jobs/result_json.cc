@@ -252,6 +252,8 @@ json TrajectoryToJson(const Job& job, const engine::DiscreteTrajectory& t) {
     out["ground_force_N"] = s.ground_force_N;
     out["zmp_lower_m"] = s.zmp_lower_m;
     out["zmp_upper_m"] = s.zmp_upper_m;
+    out["zmp_lower_by_node_m"] = s.zmp_lower_by_node_m;
+    out["zmp_upper_by_node_m"] = s.zmp_upper_by_node_m;
   }
   json ee = json::array();
   for (const Eigen::Vector3d& position : s.ee_m) ee.push_back({position.x(), position.y(), position.z()});
@@ -468,8 +470,11 @@ std::string TrajectoryCsv(const Job& job, const engine::DiscreteTrajectory& t) {
       if (j < m) csv << s.ground_force_N[j];
       csv << ",";
       if (j < m && std::isfinite(s.zmp_x_m[j])) csv << s.zmp_x_m[j];
-      // The extent of the node's support phase (robot.support_phases), else the stance foot's.
-      csv << "," << job.model.support->LowerX(s.t_s[j]) << "," << job.model.support->UpperX(s.t_s[j]);
+      // The extent of the node's support phase (robot.support_phases), else the stance foot's
+      // (the last node's from the model: it starts no interval).
+      const double t_j = s.t_s[j];
+      csv << "," << (j < m ? s.zmp_lower_by_node_m[j] : job.model.support->LowerX(t_j)) << ","
+          << (j < m ? s.zmp_upper_by_node_m[j] : job.model.support->UpperX(t_j));
     }
     csv << "," << s.ee_m[j].x() << "," << s.ee_m[j].y() << "," << s.ee_m[j].z() << "\n";
   }

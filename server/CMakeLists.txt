@@ -3,7 +3,13 @@
 # The shipped example jobs, compiled in (GET /v1/examples). One line per file, no globbing.
 set(DLCC_EXAMPLES
   arm2-circle arm2-line arm2-line-explicit-start arm2-line-rigid-payload arm2-line-solver-options
-  biped10-circle biped10-line biped10-line-legs-swaying biped10-line-split-stance joint-path
+  biped10-circle
+  biped10-circle-walking
+  biped10-line
+  biped10-line-legs-swaying
+  biped10-line-split-stance
+  biped10-line-walking
+  joint-path
   panda-redundant-turn
   panda-turn-optimal planar-chain-arm
   planar-chain-waypoints

@@ -574,7 +574,8 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
 
 INSTANTIATE_TEST_SUITE_P(Examples, OptimalStudy,
                          testing::Values("arm2-line.json", "arm2-circle.json", "biped10-line.json",
-                                         "biped10-circle.json"),
+                                         "biped10-circle.json", "biped10-line-walking.json",
+                                         "biped10-circle-walking.json"),
                          [](const auto& info) {
                            std::string name = info.param.substr(0, info.param.size() - 5);
                            std::replace(name.begin(), name.end(), '-', '_');

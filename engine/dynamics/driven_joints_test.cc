@@ -16,6 +16,7 @@
 
 #include "engine/dynamics/dynamics.h"
 #include "engine/dynamics/internal/recursion.h"
+#include "engine/dynamics/support_schedule.h"
 #include "engine/integrate/transition.h"
 #include "engine/model/builders.h"
 
@@ -66,6 +67,11 @@ std::map<std::string, JointMotion> LegMotions() {
           {"spine", JointMotion::Fourier(0.6, 0.02, {}, {0.05})}};
 }
 
+// A walking case: the robot reaches a split stance at t = 0.3 s (the right foot flat on the
+// ground 0.0998 m ahead, SupportSchedule's), then stands on the right foot while the left leg
+// (the root's) swings, so the base frame moves. Spline samples, not a gait: every joint moves.
+Model WalkingOnTheRightFoot();
+
 // The arm's own motion, in closed form.
 struct ArmMotion {
   Eigen::Vector2d q0{0.4, 0.9}, amplitude{0.6, -0.5}, rate{2.1, 3.3}, phase{0.3, -0.7};
@@ -90,12 +96,29 @@ struct Pose {
   std::vector<Eigen::Vector3d> p;
 };
 
+// With a support schedule the base frame stands where its phase anchors it, or (right stance)
+// wherever keeps the right foot at its anchor: placed here from the positions alone.
 Pose PoseAt(const Model& model, const ArmMotion& arm, double t) {
-  internal::Recursion<double> r(model);
+  internal::Recursion<double> r(model);  // the base at the identity
   for (size_t k = 0; k < model.driven.size(); ++k) r.driven_q[k] = model.driven[k].motion.At(t).q;
   const Eigen::VectorXd q = arm.q(t);
   internal::Positions(model, q.data(), r);
-  return {r.world_R, r.world_p};
+  Pose pose{r.world_R, r.world_p};
+  const int phase = model.support ? model.support->PhaseAt(t) : -1;
+  if (phase < 0) return pose;
+  const SupportPhase& held = model.support->phases[phase];
+  Eigen::Matrix3d R_base = held.anchor_R;
+  Eigen::Vector3d p_base = held.anchor_p;
+  if (held.stance == Stance::kRight) {
+    const int foot = model.support->other_foot_body;
+    R_base = held.anchor_R * pose.R[foot].transpose();
+    p_base = held.anchor_p - R_base * pose.p[foot];
+  }
+  for (size_t i = 0; i < pose.R.size(); ++i) {
+    pose.R[i] = R_base * pose.R[i];
+    pose.p[i] = p_base + R_base * pose.p[i];
+  }
+  return pose;
 }
 
 // Fourth-order central differences in time of a quantity f(t) (a vector).
@@ -161,6 +184,39 @@ bool InSubtree(const Model& model, int body, int root) {
   return false;
 }
 
+Model WalkingOnTheRightFoot() {
+  const std::vector<double> t = {0.0, 0.3, 0.6, 0.9, 1.2, 1.5};
+  std::map<std::string, JointMotion> motions = {
+      {"l_ankle", JointMotion::Samples(t, {0.05, -0.1, -0.2, -0.05, 0.1, 0.0})},
+      {"l_knee", JointMotion::Samples(t, {0.1, 0.0, 0.3, 0.5, 0.2, 0.1})},
+      {"l_hip", JointMotion::Samples(t, {-0.1, 0.1, 0.0, -0.2, -0.1, 0.05})},
+      {"r_hip", JointMotion::Samples(t, {0.0, 0.1, 0.12, 0.05, 0.0, 0.1})},
+      {"r_knee", JointMotion::Samples(t, {0.2, 0.0, -0.1, -0.3, -0.1, 0.0})},
+      {"r_ankle", JointMotion::Samples(t, {0.0, -0.1, 0.0, 0.1, 0.05, 0.0})},
+      {"spine", JointMotion::Fourier(0.6, 0.02, {}, {0.05})}};
+  Model model = Build(Biped10Spec(motions));
+  for (size_t i = 0; i < model.bodies.size(); ++i) {
+    if (model.bodies[i].name == "r_foot") model.support->other_foot_body = static_cast<int>(i);
+  }
+  const auto error = PlaceSupportPhases(&model, {{0.3, Stance::kLeft}, {1.5, Stance::kRight}});
+  EXPECT_FALSE(error) << error->message;
+  return model;
+}
+
+// The models of the momentum tests, each with times inside one phase (the differences span
+// +-2 steps): legs that move the root's subtree, and a right stance that moves the root itself.
+struct MomentumCase {
+  const char* name;
+  Model model;
+  std::vector<double> times;
+};
+std::vector<MomentumCase> MomentumCases() {
+  std::vector<MomentumCase> cases;
+  cases.push_back({"legs moving", Build(Biped10Spec(LegMotions())), {0.05, 0.37, 0.71, 1.13}});
+  cases.push_back({"on the right foot", WalkingOnTheRightFoot(), {0.41, 0.77, 1.13, 1.42}});
+  return cases;
+}
+
 TEST(DrivenJoints, TheModelKeepsTheLegsAsDrivenJoints) {
   const Model model = Build(Biped10Spec(LegMotions()));
   std::string why;
@@ -175,12 +231,14 @@ TEST(DrivenJoints, TheModelKeepsTheLegsAsDrivenJoints) {
 
 // The ZMP of METHOD section 3 from whole-body momentum: positions only, differenced in time.
 TEST(DrivenJoints, ZmpMatchesDifferencesOfWholeBodyMomentum) {
-  const Model model = Build(Biped10Spec(LegMotions()));
+ for (const MomentumCase& c : MomentumCases()) {
+  SCOPED_TRACE(c.name);
+  const Model& model = c.model;
   DynamicsData data(model);
   const ArmMotion arm;
   const double ground = model.support->ground_z_m;
   const Eigen::Vector3d g = model.gravity_m_s2;
-  for (double t : {0.05, 0.37, 0.71, 1.13}) {
+  for (double t : c.times) {
     for (double m_l : {0.0, 1.3}) {
       data.SetTime(model, t);
       const ZmpTerms z = ComputeZmp(model, data, arm.q(t), arm.qd(t), arm.qdd(t));
@@ -210,16 +268,54 @@ TEST(DrivenJoints, ZmpMatchesDifferencesOfWholeBodyMomentum) {
       }
     }
   }
+ }
+}
+
+// In right stance the base moves so that the right foot stands still where it was put down: its
+// world pose stays the phase's anchor, its velocity and acceleration vanish (the dynamics' own
+// passes), and the left foot lifts; the extent of the phase is the right foot's.
+TEST(DrivenJoints, ARightStanceHoldsTheRightFootAndMovesTheRoot) {
+  const Model model = WalkingOnTheRightFoot();
+  const int foot = model.support->other_foot_body;
+  const SupportPhase& right = model.support->phases[1];
+  EXPECT_NEAR(right.anchor_p.x(), std::sin(0.1), 1e-12);
+  EXPECT_NEAR(right.lower_x_m, std::sin(0.1) - model.support->heel_m, 1e-12);
+  EXPECT_NEAR(right.upper_x_m, std::sin(0.1) + model.support->toe_m, 1e-12);
+  const ArmMotion arm;
+  internal::Recursion<double> rec(model);
+  double root_moved = 0.0;
+  for (double t : {0.31, 0.45, 0.8, 1.2, 1.5}) {
+    for (size_t k = 0; k < model.driven.size(); ++k) {
+      const DrivenState s = model.driven[k].motion.At(t);
+      rec.driven_q[k] = s.q;
+      rec.driven_qd[k] = s.qd;
+      rec.driven_qdd[k] = s.qdd;
+    }
+    internal::BaseMotion(model, t, rec);
+    const Eigen::VectorXd q = arm.q(t), qd = arm.qd(t), qdd = arm.qdd(t);
+    internal::Positions(model, q.data(), rec);
+    internal::Motion(model, qd.data(), qdd.data(), /*gravity=*/false, /*driven=*/true, rec);
+    EXPECT_LT((rec.world_p[foot] - right.anchor_p).norm(), 1e-12) << "t = " << t;
+    EXPECT_LT((rec.world_R[foot] - right.anchor_R).norm(), 1e-12) << "t = " << t;
+    EXPECT_LT(rec.v[foot].norm(), 1e-12) << "t = " << t;
+    EXPECT_LT(rec.w[foot].norm(), 1e-12) << "t = " << t;
+    EXPECT_LT(rec.a[foot].norm(), 1e-10) << "t = " << t;
+    EXPECT_LT(rec.wd[foot].norm(), 1e-10) << "t = " << t;
+    root_moved = std::max(root_moved, rec.world_p[0].norm());
+  }
+  EXPECT_GT(root_moved, 0.05);  // the left foot swung
 }
 
 // The active joints' torques: the moment about each joint's axis of the rate of the outboard
 // bodies' momentum and of their weight, from positions only.
 TEST(DrivenJoints, ActiveTorquesMatchDifferencesOfOutboardMomentum) {
-  const Model model = Build(Biped10Spec(LegMotions()));
+ for (const MomentumCase& c : MomentumCases()) {
+  SCOPED_TRACE(c.name);
+  const Model& model = c.model;
   DynamicsData data(model);
   const ArmMotion arm;
   const Eigen::Vector3d g = model.gravity_m_s2;
-  for (double t : {0.11, 0.52, 0.98}) {
+  for (double t : c.times) {
     const double m_l = 0.7;
     data.SetTime(model, t);
     Eigen::VectorXd tau(2);
@@ -241,6 +337,7 @@ TEST(DrivenJoints, ActiveTorquesMatchDifferencesOfOutboardMomentum) {
       EXPECT_NEAR(tau[k], axis.dot(moment), 1e-6 * std::max(1.0, std::abs(tau[k]))) << "joint " << k << " t = " << t;
     }
   }
+ }
 }
 
 // The same robot with the driven joints made active, their motion given as q, q', q'': the arm's

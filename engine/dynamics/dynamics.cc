@@ -96,6 +96,16 @@ void DynamicsData::SetTime(const Model& model, double t_s) {
     real.driven_qd[k] = jet.driven_qd[k] = s.qd;
     real.driven_qdd[k] = jet.driven_qdd[k] = s.qdd;
   }
+  // Where the base is (a right stance moves it): computed on the real workspace, copied to the Jets'.
+  if (model.support && model.support->LiftsRoot()) {
+    internal::BaseMotion(model, t_s, real);
+    jet.base_R = real.base_R;
+    jet.base_p = real.base_p;
+    jet.base_w = real.base_w;
+    jet.base_v = real.base_v;
+    jet.base_wd = real.base_wd;
+    jet.base_a = real.base_a;
+  }
 }
 DynamicsData::~DynamicsData() = default;
 DynamicsData::DynamicsData(DynamicsData&&) noexcept = default;

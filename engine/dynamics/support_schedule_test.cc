@@ -63,16 +63,55 @@ TEST(SupportSchedule, SchedulesThatCannotStandAreRefusedWithTheirPhase) {
   EXPECT_EQ(error->phase, 1);
   EXPECT_NE(error->message.find("above the ground"), std::string::npos) << error->message;
   EXPECT_TRUE(swinging.support->phases.empty());
-  // Single support on the right foot would need the dynamics rooted there.
-  Model standing = Biped({});
-  error = PlaceSupportPhases(&standing, {{0.4, Stance::kLeft}, {1.0, Stance::kRight}});
+  // The right foot cannot take the robot's weight in the air (0.5 (1 - cos 0.2) = 0.00997 m up).
+  Model lifted = Biped({{"r_hip", JointMotion::Constant(0.2)}});
+  error = PlaceSupportPhases(&lifted, {{0.4, Stance::kLeft}, {1.0, Stance::kRight}});
   ASSERT_TRUE(error);
   EXPECT_EQ(error->phase, 1);
-  EXPECT_NE(error->message.find("re-rooting"), std::string::npos) << error->message;
+  EXPECT_NE(error->message.find("right foot is to carry the robot"), std::string::npos) << error->message;
+  EXPECT_NE(error->message.find("0.00997 m above"), std::string::npos) << error->message;
+  // Nor can the left foot after a right stance in which the left knee bent (the left foot, the
+  // root, lifts with the shank).
+  Model bending = Biped({{"l_knee", JointMotion::Samples({0.0, 0.5, 1.0}, {0.0, 0.4, 0.4})}});
+  error = PlaceSupportPhases(&bending, {{0.5, Stance::kRight}, {1.0, Stance::kLeft}});
+  ASSERT_TRUE(error);
+  EXPECT_EQ(error->phase, 1);
+  EXPECT_NE(error->message.find("left foot is to carry the robot"), std::string::npos) << error->message;
   // Phases must end in order.
+  Model standing = Biped({});
   error = PlaceSupportPhases(&standing, {{0.6, Stance::kLeft}, {0.6, Stance::kDouble}});
   ASSERT_TRUE(error);
   EXPECT_EQ(error->phase, 1);
+}
+
+// Each phase is placed from the one before: left, right and left again in the split stance
+// (the gait never moves, so the root comes down where it stood), each stance foot's own extent.
+TEST(SupportSchedule, APhasePlacesTheRobotWhereThePreviousOneLeftIt) {
+  Model model = Biped(SplitStance());
+  const double heel = model.support->heel_m, toe = model.support->toe_m;
+  ASSERT_FALSE(PlaceSupportPhases(&model, {{0.2, Stance::kLeft}, {0.6, Stance::kRight}, {1.0, Stance::kLeft}}));
+  std::string why;
+  EXPECT_TRUE(model.IsValid(&why)) << why;
+  const auto& phases = model.support->phases;
+  ASSERT_EQ(phases.size(), 3u);
+  EXPECT_NEAR(phases[1].anchor_p.x(), std::sin(0.1), 1e-12);
+  EXPECT_NEAR(phases[1].anchor_p.z(), 0.0, 1e-12);
+  EXPECT_NEAR(phases[1].lower_x_m, std::sin(0.1) - heel, 1e-12);
+  EXPECT_NEAR(phases[1].upper_x_m, std::sin(0.1) + toe, 1e-12);
+  EXPECT_LT((phases[2].anchor_R - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_LT(phases[2].anchor_p.norm(), 1e-12);
+  EXPECT_NEAR(phases[2].upper_x_m, toe, 1e-12);
+  // With the gait standing still, standing on either foot is the same robot in the world: the
+  // ZMP terms agree (the base at the identity throughout, computed through the right foot).
+  DynamicsData data(model);
+  const Eigen::VectorXd q = Eigen::Vector2d(-0.3, 2.6), qd = Eigen::Vector2d(0.4, -1.1), qdd = Eigen::Vector2d(2.0, 3.0);
+  data.SetTime(model, 0.1);
+  const ZmpTerms left = ComputeZmp(model, data, q, qd, qdd);
+  data.SetTime(model, 0.4);
+  const ZmpTerms right = ComputeZmp(model, data, q, qd, qdd);
+  EXPECT_NEAR(left.numerator_0, right.numerator_0, 1e-12);
+  EXPECT_NEAR(left.denominator_0, right.denominator_0, 1e-12);
+  EXPECT_NEAR(right.upper_x_m, std::sin(0.1) + toe, 1e-12);
 }
 
 }  // namespace

@@ -470,6 +470,7 @@ DiscreteCheck CheckDiscrete(const Model& model, const ConstraintSet& constraints
   };
   for (int j = 0; j < m; ++j) {
     at = " at node " + std::to_string(j);
+    data.SetTime(model, j * p);  // the node's time: driven joints and the support phase
     for (int i = 0; i < n; ++i) {
       const double speed = std::abs(t.qd[j + 1][i] - t.qd[j][i] - p * qdd[j][i]);
       const double position = std::abs(t.q[j + 1][i] - t.q[j][i] - p * t.qd[j][i]);

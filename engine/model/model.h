@@ -64,8 +64,8 @@ struct PointMass {
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
 };
 
-// Which feet stand in a phase of a support schedule: the stance foot (the root of the model, "left"
-// on biped10), the other foot ("right"), or both.
+// Which feet stand in a phase of a support schedule: the root foot of the model ("left" on
+// biped10), the other foot ("right"; the root foot then moves with the gait), or both.
 enum class Stance { kLeft, kRight, kDouble };
 const char* ToString(Stance stance);
 
@@ -76,6 +76,12 @@ struct SupportPhase {
   double until_s = 0.0;
   Stance stance = Stance::kLeft;
   double lower_x_m = 0.0, upper_x_m = 0.0;
+  // Where the phase holds the robot in the world: in left and double support the base frame's
+  // pose (the root foot where it stands), in right stance the other foot's (where it stood when
+  // the phase began), from which the base's motion follows (dynamics/internal/recursion.h
+  // BaseMotion). The identity until a right stance has moved the root foot.
+  Eigen::Matrix3d anchor_R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d anchor_p = Eigen::Vector3d::Zero();
 };
 
 // What stands under the robot for the ZMP (METHOD section 3): the support polygon's sagittal
@@ -101,6 +107,13 @@ struct Support {
       if (t_s <= phases[k].until_s) return static_cast<int>(k);
     }
     return static_cast<int>(phases.size()) - 1;
+  }
+  // Some phase stands on the other foot alone, so the root foot (the base frame) moves.
+  bool LiftsRoot() const {
+    for (const SupportPhase& phase : phases) {
+      if (phase.stance == Stance::kRight) return true;
+    }
+    return false;
   }
   double LowerX(double t_s) const { const int k = PhaseAt(t_s); return k < 0 ? LowerX() : phases[k].lower_x_m; }
   double UpperX(double t_s) const { const int k = PhaseAt(t_s); return k < 0 ? UpperX() : phases[k].upper_x_m; }

@@ -561,6 +561,9 @@ IpoptStatus FromIpopt(Ipopt::ApplicationReturnStatus status) {
   }
 }
 
+// A violation and an Euler defect this small make a point feasible (the ILP's reporting threshold).
+constexpr double kFeasiblePoint = 1e-9;
+
 }  // namespace
 
 const char* ToString(IpoptStatus status) {
@@ -679,6 +682,14 @@ IpoptResult SolveWithIpopt(const Model& model, const ConstraintSet& constraints,
          << " rad/s, largest violation " << check.max_violation;
     if (!check.where.empty()) text << " (" << check.where << ")";
     text << ".";
+    // Ipopt's "locally infeasible" at a point that is feasible: its restoration phase stopped
+    // where the problem has no interior (a zero payload on a schedule whose ZMP rows all bind),
+    // which proves nothing about the problem.
+    if (result.status == IpoptStatus::kInfeasible && check.max_violation <= kFeasiblePoint && check.defect <= kFeasiblePoint) {
+      text << " That last point satisfies every constraint and the Euler dynamics to " << kFeasiblePoint
+           << ": Ipopt stopped at a feasible point it could not move from (no interior there), not at a "
+              "proof that the problem is infeasible.";
+    }
   } else {
     text << " without an iterate.";
   }

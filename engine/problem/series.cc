@@ -59,6 +59,8 @@ TrajectorySeries SampleTrajectory(const Model& model, const DiscreteTrajectory& 
     s.zmp_upper_m = model.support->UpperX();
     for (int j = 0; j < m; ++j) {
       data.SetTime(model, j * t.step_s());
+      s.zmp_lower_by_node_m.push_back(model.support->LowerX(j * t.step_s()));
+      s.zmp_upper_by_node_m.push_back(model.support->UpperX(j * t.step_s()));
       const ZmpTerms z = ComputeZmp(model, data, t.q[j], t.qd[j], s.qdd[j]);
       const double force = z.D(t.m_l);
       s.ground_force_N.push_back(force);

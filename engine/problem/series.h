@@ -38,7 +38,9 @@ struct TrajectorySeries {
   // denominator) and the ZMP x = N / D (m), NaN where D <= 0 (the foot would have to pull: the
   // ratio is no point on the ground there, and the undivided rows count it as a violation).
   std::vector<double> ground_force_N, zmp_x_m;
-  double zmp_lower_m = 0.0, zmp_upper_m = 0.0;
+  double zmp_lower_m = 0.0, zmp_upper_m = 0.0;  // the stance foot's (without a schedule, every node's)
+  // The support's extent at the intervals' starts: each node's phase's (Support::LowerX(t)).
+  std::vector<double> zmp_lower_by_node_m, zmp_upper_by_node_m;
   std::vector<Eigen::Vector3d> ee_m;        // the tool point at the nodes (m, world frame)
 };
 

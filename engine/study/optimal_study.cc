@@ -402,9 +402,11 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
       }
     }
   };
+  // Relative to the best payload, or to 1 g where that is smaller: near a zero payload a relative
+  // difference means nothing (a 0 kg optimum against Ipopt's 5.6e-12 kg read as 5.6).
   auto relative = [&study](const IpoptResult& r) {
     const double best = study.agreement.best_kg;
-    return std::abs(r.dlcc_kg - best) / std::max(1e-12, std::abs(best));
+    return std::abs(r.dlcc_kg - best) / std::max(kCrosscheckScale_kg, std::abs(best));
   };
   // The cross-check needs only the first start's initial trajectory (cold) and the best start's
   // optimum (warm), so it runs beside the verification and the refinement, on a thread of its own

@@ -98,7 +98,9 @@ struct RefinedResult {
 };
 
 // The same discrete problem solved by Ipopt: cold from the first start, warm from the ILP's
-// best optimum; relative differences are to the ILP's best m_l.
+// best optimum; relative differences are to the ILP's best m_l, or to kCrosscheckScale_kg where
+// that is smaller (a payload near zero).
+inline constexpr double kCrosscheckScale_kg = 1e-3;
 struct IpoptCrosscheck {
   IpoptResult cold, warm;
   double cold_relative_difference = 0.0, warm_relative_difference = 0.0;

@@ -145,10 +145,13 @@ function hideIdleX(u) {
 
 // Vertical lines at given x values, each with a short label at the top (e.g. the time at which
 // the certificate says the payload is limited): opts.markers [{x, label, color}].
+// A label that would run into one already drawn goes one line lower (a walking biped's phases
+// start 0.1 s apart on a 1 s axis).
 function markerHook(markers) {
   return (u) => {
     const ctx = u.ctx;
     const dpr = window.devicePixelRatio || 1;
+    const drawn = [];  // [left, right, line] of every label so far, canvas pixels
     for (const m of markers) {
       const x = u.valToPos(m.x, 'x', true);
       if (!Number.isFinite(x) || x < u.bbox.left - 1 || x > u.bbox.left + u.bbox.width + 1) continue;
@@ -165,8 +168,12 @@ function markerHook(markers) {
       ctx.font = `${11 * dpr}px system-ui, sans-serif`;
       const w = ctx.measureText(m.label).width;
       const right = x + 4 * dpr + w <= u.bbox.left + u.bbox.width;
-      ctx.textAlign = right ? 'left' : 'right';
-      ctx.fillText(m.label, right ? x + 4 * dpr : x - 4 * dpr, u.bbox.top + 12 * dpr);
+      const from = right ? x + 4 * dpr : x - 4 * dpr - w;
+      let line = 0;
+      while (drawn.some(([a, b, l]) => l === line && from < b + 4 * dpr && from + w > a - 4 * dpr)) line++;
+      drawn.push([from, from + w, line]);
+      ctx.textAlign = 'left';
+      ctx.fillText(m.label, from, u.bbox.top + (12 + 13 * line) * dpr);
       ctx.restore();
     }
   };

@@ -312,9 +312,10 @@ export function renderFigures(result, ctx = {}) {
     const figs = [];
     const phases = Array.isArray(result.robot?.support_phases) ? result.robot.support_phases : [];
     const stanceText = (p) => (p.stance === 'double' ? 'double support' : `single support (${p.stance} foot)`);
-    const phaseMarkers = phases.map((p, k) => ({ x: k === 0 ? 0 : phases[k - 1].until_s, label: `${stanceText(p)} from here` }));
+    const stanceShort = (p) => (p.stance === 'double' ? 'both feet' : `${p.stance} foot`);
+    const phaseMarkers = phases.map((p, k) => ({ x: k === 0 ? 0 : phases[k - 1].until_s, label: stanceShort(p) }));
     const caption = phases.length
-      ? `ZMP x coordinate with the support bounds of each phase (${phases.map(stanceText).join(', then ')}; in double support from the rear heel to the front toe); the phases' starts are marked.`
+      ? `ZMP x coordinate with the support bounds of each phase (${phases.map(stanceText).join(', then ')}; in double support from the rear heel to the front toe); each phase's start is marked with the feet that stand.`
       : 'ZMP x coordinate with the support bounds (ankle − heel, ankle + toe).';
     plot(figs, 'zmp', 'Zero-moment point (Fig. 9)', caption, (box) => {
       const series = [

@@ -508,7 +508,7 @@ async function testSupportPhases(daemon) {
   writeFileSync(file, template.replace(PLACEHOLDER, () => PLACEHOLDER.replace('@DLCC_DATA@', result.replace(/<\//g, '<\\/'))));
   const page = await openReport(file, ['zmp'], 'support phases report');
   const markers = await page.getAttribute('figure[data-plot="zmp"] .chart', 'data-markers');
-  check(markers && markers.includes('single support (left foot) from here@0') && markers.includes('double support from here@0.2'),
+  check(markers && markers.includes('left foot@0') && markers.includes('both feet@0.2'),
         'support phases: the ZMP figure marks each phase start', markers);
   const caption = await page.textContent('figure[data-plot="zmp"] figcaption');
   check(caption.includes('single support (left foot), then double support'), 'support phases: the ZMP caption names the phases', caption);

@@ -31,6 +31,15 @@ struct Recursion {
   // The driven joints' state at the time the DynamicsData was set to (Model::driven order).
   std::vector<double> driven_q, driven_qd, driven_qdd;
   std::vector<char> moving;  // the body is in the subtree of an active joint
+  std::vector<T> rest;       // dof zeros (a posture or rate the base's motion does not depend on)
+  // The base frame (the root body's parent) in the world, and its motion in base coordinates:
+  // the identity standing still, unless the stance of a support schedule lifts the root foot
+  // (BaseMotion below). Functions of time only, set with the driven joints' state. The velocities
+  // and the (true) acceleration act only in a pass with the driven joints moving; the pose always.
+  Eigen::Matrix3d base_R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d base_p = Eigen::Vector3d::Zero();
+  Eigen::Vector3d base_w = Eigen::Vector3d::Zero(), base_v = Eigen::Vector3d::Zero();
+  Eigen::Vector3d base_wd = Eigen::Vector3d::Zero(), base_a = Eigen::Vector3d::Zero();
   // Rodrigues terms pre-multiplied by the joint's fixed rotation: parent_R_body(q) =
   // joint_R + sin(q) joint_R K + (1 - cos(q)) joint_R K^2, with K the axis' cross matrix.
   std::vector<Eigen::Matrix3d> joint_RK, joint_RK2;
@@ -47,6 +56,7 @@ struct Recursion {
     f.resize(count);
     n.resize(count);
     moving.resize(count);
+    rest.assign(model.dof(), T(0.0));
     joint_qdd.resize(model.dof());
     driven_q.assign(model.driven.size(), 0.0);
     driven_qd.assign(model.driven.size(), 0.0);
@@ -85,8 +95,8 @@ void Positions(const Model& model, const T* q, Recursion<T>& r) {
       r.parent_R[i] = b.parent_R_joint.template cast<T>();
     }
     if (b.parent < 0) {
-      r.world_R[i] = r.parent_R[i];
-      r.world_p[i] = b.parent_p_joint.template cast<T>();
+      r.world_R[i] = r.base_R.template cast<T>() * r.parent_R[i];
+      r.world_p[i] = (r.base_p + r.base_R * b.parent_p_joint).template cast<T>();
     } else {
       r.world_R[i] = r.world_R[b.parent] * r.parent_R[i];
       r.world_p[i] = r.world_p[b.parent] + r.world_R[b.parent] * b.parent_p_joint.template cast<T>();
@@ -99,17 +109,27 @@ void Positions(const Model& model, const T* q, Recursion<T>& r) {
 // their angles (the mass matrix's unit-acceleration passes).
 template <typename T>
 void Motion(const Model& model, const T* qd, const T* qdd, bool gravity, bool driven, Recursion<T>& r) {
-  const Vec3<T> base_a = gravity ? Vec3<T>((-model.gravity_m_s2).template cast<T>())
-                                 : Vec3<T>(Vec3<T>::Zero());
+  // The base frame's motion in its own coordinates; gravity enters as the base accelerating
+  // upwards (R_base^T (-g)), so every `a` is gravity-offset.
+  Eigen::Vector3d base_w = Eigen::Vector3d::Zero(), base_v = Eigen::Vector3d::Zero();
+  Eigen::Vector3d base_wd = Eigen::Vector3d::Zero(), base_a = Eigen::Vector3d::Zero();
+  if (driven) {
+    base_w = r.base_w;
+    base_v = r.base_v;
+    base_wd = r.base_wd;
+    base_a = r.base_a;
+  }
+  if (gravity) base_a -= r.base_R.transpose() * model.gravity_m_s2;
   for (size_t i = 0; i < model.bodies.size(); ++i) {
     const Body& b = model.bodies[i];
     const Mat3<T> Rt = r.parent_R[i].transpose();
     const Vec3<T> p = b.parent_p_joint.template cast<T>();
     if (b.parent < 0) {
-      r.w[i].setZero();
-      r.v[i].setZero();
-      r.wd[i].setZero();
-      r.a[i] = Rt * base_a;
+      const Eigen::Vector3d pd = b.parent_p_joint;
+      r.w[i] = Rt * base_w.cast<T>();
+      r.v[i] = Rt * (base_v + base_w.cross(pd)).cast<T>();
+      r.wd[i] = Rt * base_wd.cast<T>();
+      r.a[i] = Rt * (base_a + base_wd.cross(pd) + base_w.cross(base_w.cross(pd))).cast<T>();
     } else {
       const Vec3<T>& wp = r.w[b.parent];
       const Vec3<T>& wdp = r.wd[b.parent];
@@ -138,6 +158,49 @@ void Motion(const Model& model, const T* qd, const T* qdd, bool gravity, bool dr
 template <typename T>
 Vec3<T> PointAcceleration(const Recursion<T>& r, int i, const Vec3<T>& offset) {
   return r.a[i] + r.wd[i].cross(offset) + r.w[i].cross(r.w[i].cross(offset));
+}
+
+// The base frame's pose and motion at time t under the model's support schedule, into r (whose
+// driven joints' state must be t's; its per-body state is overwritten). While the root foot
+// stands (left or double support) the base is held where its phase anchors it. In right stance
+// the base moves so that the other foot stays where it stood when the phase began: with the base
+// at the identity and still, the other foot has the pose (R_f, p_f) and moves at w_f, v_f, wd_f,
+// a_f relative to it (base coordinates); holding it at the phase's anchor (R_F, p_F) needs
+//   R_B = R_F R_f^T,  p_B = p_F - R_B p_f,
+//   w_B = -w_f,  v_B = w_f x p_f - v_f,  wd_B = -wd_f,
+//   a_B = wd_f x p_f - w_f x (w_f x p_f) + 2 w_f x v_f - a_f            (base coordinates),
+// from differentiating p_B + R_B p_f = p_F and w_B + R_B w_f = 0 twice. The root then moves as
+// the gait's joints say, whatever they do: the whole robot's motion in the world is the same as
+// with the dynamics rooted at the right foot (METHOD, "A support schedule").
+inline void BaseMotion(const Model& model, double t_s, Recursion<double>& r) {
+  r.base_R.setIdentity();
+  r.base_p.setZero();
+  r.base_w.setZero();
+  r.base_v.setZero();
+  r.base_wd.setZero();
+  r.base_a.setZero();
+  if (!model.support) return;
+  const int k = model.support->PhaseAt(t_s);
+  if (k < 0) return;
+  const SupportPhase& phase = model.support->phases[k];
+  if (phase.stance != Stance::kRight) {
+    r.base_R = phase.anchor_R;
+    r.base_p = phase.anchor_p;
+    return;
+  }
+  const int foot = model.support->other_foot_body;
+  Positions(model, r.rest.data(), r);
+  Motion(model, r.rest.data(), r.rest.data(), /*gravity=*/false, /*driven=*/true, r);
+  const Eigen::Matrix3d R_f = r.world_R[foot];
+  const Eigen::Vector3d p_f = r.world_p[foot];
+  const Eigen::Vector3d w_f = R_f * r.w[foot], v_f = R_f * r.v[foot];
+  const Eigen::Vector3d wd_f = R_f * r.wd[foot], a_f = R_f * r.a[foot];
+  r.base_R = phase.anchor_R * R_f.transpose();
+  r.base_p = phase.anchor_p - r.base_R * p_f;
+  r.base_w = -w_f;
+  r.base_v = w_f.cross(p_f) - v_f;
+  r.base_wd = -wd_f;
+  r.base_a = wd_f.cross(p_f) - w_f.cross(w_f.cross(p_f)) + 2.0 * w_f.cross(v_f) - a_f;
 }
 
 // Backward pass after Motion(): joint torques for payload m_l; tau has dof entries.
