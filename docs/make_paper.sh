@@ -250,10 +250,10 @@ ${[walkingText(WL, L, "Line"), walkingText(WC, C, "Circle")].map((s) => "* " + s
   both feet for 30% of the time, on a support ${sig(longest(walkLine))} m long instead of the one foot's ${sig(shortest(walkLine))} m.
   The standing robot does neither, and its payload is set by its ZMP at the toe. A gait that does
   not counterbalance the arm carries less: with the pelvis walking at a constant speed over each
-  ankle (steps of 0.06 to 0.10 m, lifted 0.02 m; tried while choosing the gait), the given path is
-  infeasible even unloaded, its ZMP past the right toe early in the second step, where the
-  swinging leg's inertia (0.0983 kg m^2 per leg link, Table 1 as printed) moves the ZMP by about
-  0.04 m.
+  ankle (steps of 0.06 to 0.10 m, lifted 0.02 m, 0 to 0.03 m behind the ankles; ten gaits tried
+  while choosing this one, not rerun here), the line's given path is infeasible even unloaded, its
+  ZMP past the right toe early in the second step, where the swinging leg's inertia (0.0983 kg m^2
+  per leg link, Table 1 as printed) moves the ZMP by about 0.04 m, and DLCC II is 0.28 to 0.60 kg.
 
 ## Agreement of the starts
 

@@ -536,15 +536,16 @@ TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {
   // METHOD section 7: the Euler optimum misses its target on the continuous robot; the refined
   // one (the same ILP on CVODES transitions) does not.
   ASSERT_TRUE(run.study.verification);
-  // The README: "1.5 to 4.3 rad and rad/s on the shipped examples" (measured 4.31, 1.50, 3.49,
-  // 4.01): the discretisation error the refinement exists for, not a rounding residue.
+  // The README: "1.5 to 8.8 rad and rad/s on the shipped examples" (measured 4.31, 1.50, 3.49,
+  // 4.01, walking 8.42, 8.76): the discretisation error the refinement exists for, not a rounding
+  // residue.
   EXPECT_GT(run.study.verification->final_state_error, 1.0);
   ASSERT_TRUE(run.study.refined);
   EXPECT_EQ(run.study.refined->result.status, engine::IlpStatus::kConverged)
       << run.study.refined->result.message;
   ASSERT_TRUE(run.study.refined->verification);
   // The README: at most refine.tolerance (1e-6) in general, "9e-10 to 2e-8 on the shipped
-  // examples" (measured 1.9e-8, 1.5e-8, 2.5e-9, 8.8e-10): 1e-7 on these.
+  // examples" (measured 1.9e-8, 1.5e-8, 2.5e-9, 8.8e-10, walking 4.5e-9, 8.2e-9): 1e-7 on these.
   EXPECT_LT(run.study.refined->verification->final_state_error, 1e-7);
   // An independent re-integration of the refined profile, tighter and with the other method.
   engine::VerifyOptions adams;

@@ -102,6 +102,18 @@ else
   bad "split stance: exit $?"
 fi
 
+# The walking biped (biped10-line-walking, solved above with every example): each node's ZMP
+# bounds follow the feet that stand (both feet at first, the right foot alone at 0.6 s, both again
+# at 0.95 s with the left foot 0.06 m ahead), the certificate names the right toe in single
+# support, the four starts agree, Ipopt cold converges, the refinement converges.
+"$node" -e 'const r=JSON.parse(require("fs").readFileSync(process.argv[1]));const t=r.optimal.trajectory;
+  const lo=t.zmp_lower_by_node_m,hi=t.zmp_upper_by_node_m,near=(a,b)=>Math.abs(a-b)<1e-9;
+  const ok=near(lo[0],-0.08)&&near(hi[0],0.072)&&near(lo[24],-0.02)&&near(hi[24],0.102)&&near(hi[38],0.132)&&
+    r.robot.support_phases.some((p)=>p.stance==="right")&&r.given_path.explanation.includes("the toe of the right foot, in single support")&&
+    r.optimal.agreement.agreeing===4&&r.crosscheck.ipopt.cold.status==="converged"&&r.refined.status==="converged";
+  if(!ok){console.log(lo[0],hi[0],lo[24],hi[24],hi[38],r.given_path.explanation,r.optimal.agreement.verdict,r.crosscheck.ipopt.cold.status,r.refined.status);process.exit(1)}' \
+  "$work/biped10-line-walking/result.json" && ok || bad "walking biped: node bounds, certificate, agreement, Ipopt or refinement"
+
 # An internal error (here the output folder cannot be written: a file is in its way): exit 1,
 # saying where, and nothing on stdout.
 : > "$work/in-the-way"

@@ -258,7 +258,7 @@ def readme_setup(test: unittest.TestCase, block: Block) -> None:
                   "deploy/paper_table.sh", "build/server/dlccd")
 
 
-@check("README.md", "biped10-line         0.2050", "run", order=1)
+@check("README.md", "biped10-line-walking       0.4173", "run", order=1)
 def readme_paper_table(test: unittest.TestCase, block: Block) -> None:
     # deploy/paper_table.sh, which the quickstart prints, gives these lines exactly.
     out = run_ok(test, block, f"DLCC_PAPER_OUT={shlex.quote(str(sandbox().dir / 'out'))} deploy/paper_table.sh")
