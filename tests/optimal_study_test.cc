@@ -499,6 +499,29 @@ TEST(Refinement, ThePandaWithSevenJointsIsVerifiedWhenShootingMeetsItsEndState) 
   EXPECT_NEAR(refined.result.trajectory.m_l, study.agreement.best_kg, 1e-6 * study.agreement.best_kg);
 }
 
+// arm2's line in 0.75 s under its jerk limit: no start finds a feasible trajectory. Each ends
+// infeasible, none at the iteration limit (on CLP they crept at a defect of 0.014 to 50 LPs before
+// the stall test), and Ipopt, run cold from the first start although no start converged, ends
+// infeasible too: the verdict says both.
+TEST(OptimalStudyInfeasible, StartsStuckAwayFromFeasibilityStopAndIpoptGivesASecondOpinion) {
+  jobs::Job job = Load("arm2-line.json");
+  job.task.duration_s = 0.75;
+  const engine::OptimalStudyResult study = StudyOf(job, job.optimal);
+  EXPECT_LT(study.best, 0) << study.agreement.verdict;
+  for (const auto& s : study.starts) {
+    EXPECT_EQ(s.result.status, engine::IlpStatus::kInfeasible) << s.spec.label << ": " << s.result.message;
+    EXPECT_LE(s.result.iterations, 40) << s.spec.label;
+    if (s.result.stopped_by == "defect_stalled") {
+      EXPECT_NE(s.result.message.find("No feasible trajectory found from this start"), std::string::npos)
+          << s.result.message;
+    }
+  }
+  EXPECT_NE(study.agreement.verdict.find("Ipopt, started cold from the first start, ended infeasible too"),
+            std::string::npos)
+      << study.agreement.verdict;
+  EXPECT_FALSE(study.ipopt);  // no optimum to warm-start from: no cross-check in the result
+}
+
 class OptimalStudy : public testing::TestWithParam<std::string> {};
 
 TEST_P(OptimalStudy, StartsConvergeAgreeAndBeatTheGivenPath) {

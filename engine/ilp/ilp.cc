@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <sstream>
 
 #include "engine/ilp/internal/ilp_solver.h"
@@ -77,12 +78,33 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress, cons
   // the defect it was to close: the 6-joint arm at m = 160 ran into the iteration limit so, its m_l
   // certified for the last 8 LPs).
   bool restoring = false;
+  // The defect and m_l as each of the last LPs began, and the trial step each LP took.
+  struct Progress {
+    double defect, m_l, step;
+  };
+  std::deque<Progress> recent;
+  double last_step = kInf;  // the last LP's trial step (none yet)
+  auto stalled = [&] {
+    if (static_cast<int>(recent.size()) < kStallWindow + 1 || defect <= kStallDefect) return false;
+    double longest = 0.0;
+    for (size_t k = 1; k < recent.size(); ++k) longest = std::max(longest, recent[k].step);
+    return defect > 0.9 * recent.front().defect && longest <= kStallStep &&
+           std::abs(x_.m_l - recent.front().m_l) <= kStallPayload * std::max(1.0, std::abs(x_.m_l));
+  };
   for (int iteration = 1;; ++iteration) {
     if (stop.stop_requested()) {
       result.status = IlpStatus::kCancelled;
       result.stopped_by = "cancelled";
       break;
     }
+    recent.push_back({defect, x_.m_l, last_step});
+    if (static_cast<int>(recent.size()) > kStallWindow + 1) recent.pop_front();
+    if (stalled()) {
+      result.status = IlpStatus::kInfeasible;
+      result.stopped_by = "defect_stalled";
+      break;
+    }
+    last_step = 0.0;  // an LP that fails moves nothing
     if (iteration > options_.max_iterations) {
       result.status = IlpStatus::kIterationLimit;
       result.stopped_by = "iteration_limit";
@@ -257,6 +279,7 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress, cons
       record.corrected = taken->corrected;
     }
     const double step = Step(trial, x_);
+    last_step = step;
     record.m_l = trial.m_l;
     record.step = step;
     record.defect = trial_defect;
@@ -356,9 +379,16 @@ IlpResult IlpSolver::Run(std::stop_token stop, const IlpProgress& progress, cons
            << result.stopped_by << "), scaled infeasibility " << defect << ".";
       break;
     case IlpStatus::kInfeasible:
-      text << "No trajectory satisfies the constraints in " << x_.duration_s
-           << " s on this grid: the dynamics cannot be closed (scaled defect " << defect
-           << " after " << result.iterations << " LPs).";
+      if (result.stopped_by == "defect_stalled") {
+        text << "No feasible trajectory found from this start in " << x_.duration_s
+             << " s on this grid: for the last " << kStallWindow << " LPs the scaled defect has stayed near "
+             << defect << " and the payload near " << x_.m_l << " kg (after " << result.iterations
+             << " LPs; the search is stuck away from feasibility, as at a local minimum of the violation).";
+      } else {
+        text << "No trajectory satisfies the constraints in " << x_.duration_s
+             << " s on this grid: the dynamics cannot be closed (scaled defect " << defect << " after "
+             << result.iterations << " LPs).";
+      }
       // Where the least violation reached sits: a constraint row, or (every row holding) the
       // dynamics themselves.
       if (!result.worst_constraint.empty() && result.max_violation > kReportedViolation) {

@@ -78,7 +78,12 @@ TEST(Ilp, InfeasibleTaskEndsWithAnExplanation) {
   ASSERT_FALSE(MakeStart(model, task, StartSpec{}, 20, 0.0, &start));
   const IlpResult result = SolveIlp(model, ConstraintSet{}, IlpOptions{}, start);
   EXPECT_EQ(result.status, IlpStatus::kInfeasible) << result.message;
-  EXPECT_NE(result.message.find("No trajectory"), std::string::npos) << result.message;
+  // Stopped by the trust region's collapse, the largest penalty, or (here, since 2026-12-25) the
+  // stall test: the defect of 1.43 stays put while nothing moves.
+  EXPECT_NE(result.stopped_by == "defect_stalled" ? result.message.find("No feasible trajectory found from this start")
+                                                  : result.message.find("No trajectory"),
+            std::string::npos)
+      << result.message;
   // It says where the least violation it reached sits: every torque-speed row holds there (a
   // violation of rounding size is not named as the culprit), the dynamics are what stays open.
   EXPECT_EQ(result.message.find("The least violation reached leaves"), std::string::npos) << result.message;

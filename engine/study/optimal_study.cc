@@ -452,36 +452,68 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
     study.timings.crosscheck_cold_s = done.cold_s;
     study.timings.crosscheck_warm_s = done.warm_s;
   }
-  // A cold cross-check that beats every start by more than the agreement tolerance found an
-  // optimum the starts missed: one more ILP start from Ipopt's optimum, so that the ILP reaches
-  // it too and certifies it (its KKT residual), and the verification, the refinement and the
-  // warm cross-check then run on the new best.
-  if (options.ipopt_seeded_start && study.ipopt && study.ipopt->cold.converged() && !stop.stop_requested() &&
-      study.ipopt->cold.dlcc_kg > study.agreement.best_kg * (1.0 + options.agreement_tolerance)) {
+  // No start converged: Ipopt cold alone, from the first start, as a second opinion. Where it
+  // converges, a start is seeded from its optimum (below); where it fails too, the verdict says so.
+  std::optional<IpoptResult> cold_alone;
+  if (options.ipopt_crosscheck && study.best < 0 && !stop.stop_requested()) {
+    enter(StudyPhase::kCrosscheck);
+    std::vector<DiscreteTrajectory> from(1);
+    if (!MakeStart(model, task, options.starts.front(), options.intervals, m_l_guess, &from.front())) {
+      std::vector<IpoptResult> solved;
+      std::vector<double> wall_s;
+      solve_ipopt(from, &solved, &wall_s);
+      cold_alone = solved.front();
+      study.timings.crosscheck_cold_s = wall_s.front();
+      if (!cold_alone->converged() || !options.ipopt_seeded_start) {
+        study.agreement.verdict += " Ipopt, started cold from the first start, ended " +
+                                   std::string(ToString(cold_alone->status)) + " too: " + cold_alone->message;
+      }
+    }
+  }
+  const IpoptResult* cold = study.ipopt ? &study.ipopt->cold : cold_alone ? &*cold_alone : nullptr;
+  // A cold cross-check that beats every start by more than the agreement tolerance (or converged
+  // where no start did) found an optimum the starts missed: one more ILP start from Ipopt's
+  // optimum, so that the ILP reaches it too and certifies it (its KKT residual), and the
+  // verification, the refinement and the warm cross-check then run on the new best.
+  if (options.ipopt_seeded_start && cold != nullptr && cold->converged() && !stop.stop_requested() &&
+      (study.best < 0 || cold->dlcc_kg > study.agreement.best_kg * (1.0 + options.agreement_tolerance))) {
     enter(StudyPhase::kSeededStart);
-    const double cold_kg = study.ipopt->cold.dlcc_kg, before_kg = study.agreement.best_kg;
+    const double cold_kg = cold->dlcc_kg, before_kg = study.agreement.best_kg;
+    const bool none_before = study.best < 0;
     const int defaults = static_cast<int>(study.starts.size());
     const Clock::time_point began = Clock::now();
     StartOutcome seeded;
     seeded.spec.kind = StartKind::kIpoptCold;
     seeded.spec.label = "seeded from ipopt_cold";
-    seeded.result = SolveIlp(model, constraints, ilp, study.ipopt->cold.trajectory, stop, {});
+    seeded.result = SolveIlp(model, constraints, ilp, cold->trajectory, stop, {});
     study.starts.push_back(std::move(seeded));
     const IlpResult& got = study.starts.back().result;
     study.timings.starts_s += seconds_since(began);
+    const std::string before_verdict = study.agreement.verdict;
     pick_best();
     std::ostringstream said;
-    said << " The Ipopt cross-check's cold start reached " << Kg(cold_kg) << ", above every start's "
-         << Kg(before_kg) << ", so a start was seeded from it: ";
+    if (none_before) {
+      said << " Ipopt, started cold from the first start, converged to " << Kg(cold_kg)
+           << ", so a start was seeded from its optimum: ";
+    } else {
+      said << " The Ipopt cross-check's cold start reached " << Kg(cold_kg) << ", above every start's "
+           << Kg(before_kg) << ", so a start was seeded from it: ";
+    }
     if (study.best == defaults) {
       said << "it converged to " << Kg(got.trajectory.m_l) << " in " << got.iterations
-           << " LPs (KKT residual " << got.kkt_residual << "), now the best; the other starts stopped at a "
-           << "local optimum.";
+           << " LPs (KKT residual " << got.kkt_residual << "), now the best; "
+           << (none_before ? "the other starts found no feasible trajectory from where they began."
+                           : "the other starts stopped at a local optimum.");
     } else {
-      said << "it ended " << ToString(got.status) << " (" << got.message << "), so the best stays "
-           << Kg(study.agreement.best_kg) << ".";
+      said << "it ended " << ToString(got.status) << " (" << got.message << "), so "
+           << (none_before ? std::string("no start converged.") : "the best stays " + Kg(study.agreement.best_kg) + ".");
     }
+    if (none_before && study.best != defaults) study.agreement.verdict = before_verdict;
     study.agreement.verdict += said.str();
+    if (study.best == defaults && !study.ipopt) {
+      study.ipopt = IpoptCrosscheck{};
+      study.ipopt->cold = *cold_alone;
+    }
     if (study.best == defaults) {
       if (options.verify) verify_best();
       if (options.refine && !stop.stop_requested()) refine_best();
@@ -497,7 +529,7 @@ OptimalStudyResult RunOptimalStudy(const Model& model, const Task& task,
       study.ipopt->cold_relative_difference = relative(study.ipopt->cold);
     }
   }
-  if (!options.mesh_study.empty() && study.refined && !stop.stop_requested()) {
+  if (!options.mesh_study.empty() && study.refined && best_of_job_starts >= 0 && !stop.stop_requested()) {
     enter(StudyPhase::kMeshStudy);
     // Each mesh: the best start alone, its Euler optimum verified and refined, no cross-check.
     OptimalStudyOptions mesh = options;

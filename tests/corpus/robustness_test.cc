@@ -73,7 +73,10 @@ TEST(RobustnessCorpus, EveryStartEndsHonestlyAndTheConvergedOnesAreClassified) {
           break;
         case engine::IlpStatus::kInfeasible:
           EXPECT_EQ(outcome, "not_converged");
-          EXPECT_NE(ilp.message.find("No trajectory satisfies"), std::string::npos) << label;
+          EXPECT_NE(ilp.stopped_by == "defect_stalled" ? ilp.message.find("No feasible trajectory found from this start")
+                                                       : ilp.message.find("No trajectory satisfies"),
+                    std::string::npos)
+              << label;
           // Its message speaks for its own search; where another start converged, the verdict
           // says that the problem is feasible after all.
           if (r.study.best >= 0) {

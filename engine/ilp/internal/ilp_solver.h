@@ -37,6 +37,17 @@ inline constexpr double kMinTrustRadius = 1e-12;
 // box's 2-norm already reaches sqrt(columns) times its radius, and the QP's model is second order.
 inline constexpr double kQpRadiusFactor = 10.0;
 inline constexpr double kMaxPenalty = 1e10;
+// A start is stuck away from feasibility when, over the last kStallWindow LPs, its defect (above
+// kStallDefect) has not fallen by a tenth, its payload has not moved by kStallPayload of itself
+// and no LP's trial step was longer than kStallStep (scaled): the trust region holds it in
+// place and nothing progresses (arm2's line in 0.75 s with the jerk limit, where Ipopt too ends
+// locally infeasible, crept at a defect of 0.014 in steps of 1e-6 to 1e-4 to the 50-LP limit).
+// A start that converges slowly moves: biped10's line on GLPK, its defect between 6e-6 and 1e-4
+// for 10 LPs while it climbs by 1e-4 kg per LP in steps of 0.01 to 0.1.
+inline constexpr int kStallWindow = 10;
+inline constexpr double kStallDefect = 1e-6;
+inline constexpr double kStallPayload = 1e-3;
+inline constexpr double kStallStep = 1e-3;
 inline constexpr double kMaxSpeedScale_rad_s = 10.0;
 // A payload no robot carries: an ILP without the static bound whose accepted iterate passes it has
 // nothing bounding m_l (IlpStatus::kUnbounded).
