@@ -75,11 +75,15 @@ std::optional<Drive> ReadMotor(const Json& value, const std::string& pointer, Pr
   return Drive{engine::Motor{G * *stall, *speed / G}, G * G * rotor.value_or(0.0)};
 }
 
+// `urdf`: a URDF robot's support, which may name its other foot's link (other_foot_link).
 std::optional<engine::SupportSpec> ReadSupport(const Json& value, const std::string& pointer,
-                                               Problems* problems) {
+                                               Problems* problems, bool urdf = false) {
   ObjectReader r(value, pointer, problems);
   engine::SupportSpec support;
   const size_t before = problems->size();
+  if (urdf) {
+    if (auto link = r.String("other_foot_link", false, 256)) support.other_foot_link = *link;
+  }
   if (auto ankle = ReadXZ(r, "ankle_m", true, problems)) support.ankle_m = *ankle;
   if (auto heel = r.Number("heel_m", true, kPositive)) support.heel_m = *heel;
   if (auto toe = r.Number("toe_m", true, kPositive)) support.toe_m = *toe;
@@ -337,7 +341,7 @@ std::optional<engine::Model> ReadUrdf(const Json& value, const std::string& poin
   }
   if (auto limits = r.Bool("use_urdf_limits", false)) spec.use_urdf_limits = *limits;
   if (const Json* support = r.Get("support", false)) {
-    spec.support = ReadSupport(*support, r.PointerTo("support"), problems);
+    spec.support = ReadSupport(*support, r.PointerTo("support"), problems, /*urdf=*/true);
   }
   r.Finish();
   if (problems->size() != before) return std::nullopt;
@@ -371,8 +375,8 @@ void ReadSupportPhases(const Json& value, const std::string& pointer, engine::Mo
   }
   if (model->support->other_foot_body < 0) {
     problems->Add(pointer, "unsupported",
-                  "a support schedule needs a biped's second foot; of the robots dlcc builds only the biped10 "
-                  "preset names one");
+                  "a support schedule needs a biped's second foot: the biped10 preset has one, a URDF robot names "
+                  "it in support.other_foot_link, a planar chain has none");
     return;
   }
   const size_t before = problems->size();

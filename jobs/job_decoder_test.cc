@@ -1,6 +1,7 @@
 // The decoder against the shared example catalogue (schemas/examples): every valid example
 // decodes; every invalid one yields its declared {pointer, code}; nothing crashes on garbage.
 // tests/schema/validate_examples.mjs checks the same files with ajv against the JSON Schema.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -8,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "engine/model/builders.h"
 #include "jobs/job.h"
 
 namespace dlcc::jobs {
@@ -262,6 +264,53 @@ TEST(JobDecoder, MotionsDriveHeldJointsAndRefuseWhatIsNotComputed) {
   fixed["robot"]["motions"] = {{"r_tool", {{"constant_rad", 0.0}}}, {"l_hip", 3}};
   const std::set<std::string> found = problems_of(fixed);
   EXPECT_TRUE(found.count("/robot/motions/l_hip type")) << found.size();
+}
+
+// A URDF biped names its other foot in support.other_foot_link: then a support schedule stands on
+// it as on the preset's, and a link the URDF does not have is pointed at.
+TEST(JobDecoder, AUrdfBipedNamesItsOtherFootForASupportSchedule) {
+  nlohmann::json job = nlohmann::json::parse(Read(fs::path(DLCC_EXAMPLES_DIR) / "valid/biped10-line-split-stance.json"));
+  const nlohmann::json preset_robot = job["robot"];
+  job["robot"] = {{"urdf",
+                   {{"xml", std::string(engine::PresetUrdf("biped10"))},
+                    {"active_joints", {"r_shoulder", "r_elbow"}},
+                    {"posture_rad", {{"l_shoulder", -1.5707963267948966}}},
+                    {"tool", {{"link", "r_hand"}, {"offset_m", {0.0, 0.0, 0.0}}}},
+                    {"tip_mass_kg", 0.11},
+                    {"support", {{"ankle_m", {0.0, 0.0}}, {"heel_m", 0.05}, {"toe_m", 0.072}, {"other_foot_link", "r_foot"}}}}},
+                  {"motions", preset_robot["motions"]},
+                  {"support_phases", {{{"until_s", 0.2}, {"stance", "left"}}, {{"until_s", 0.6}, {"stance", "right"}},
+                                      {{"until_s", 1.0}, {"stance", "double"}}}}};
+  DecodeResult result = DecodeJob(job);
+  ASSERT_TRUE(result.job) << Describe(result.problems);
+  const engine::Support& support = *result.job->model.support;
+  ASSERT_EQ(support.phases.size(), 3u);
+  EXPECT_NEAR(support.phases[1].lower_x_m, std::sin(0.1) - 0.05, 1e-12);  // the right foot's heel
+  EXPECT_NEAR(support.phases[2].upper_x_m, std::sin(0.1) + 0.072, 1e-12);  // the front toe
+  // The same phases on the preset place the same extents.
+  nlohmann::json preset = job;
+  preset["robot"] = preset_robot;
+  preset["robot"]["support_phases"] = job["robot"]["support_phases"];
+  DecodeResult same = DecodeJob(preset);
+  ASSERT_TRUE(same.job) << Describe(same.problems);
+  for (size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(same.job->model.support->phases[k].lower_x_m, support.phases[k].lower_x_m) << k;
+    EXPECT_EQ(same.job->model.support->phases[k].upper_x_m, support.phases[k].upper_x_m) << k;
+  }
+  // A misspelt link, and a URDF support without the key: each pointed at.
+  nlohmann::json misspelt = job;
+  misspelt["robot"]["urdf"]["support"]["other_foot_link"] = "r_fot";
+  DecodeResult bad = DecodeJob(misspelt);
+  ASSERT_FALSE(bad.job);
+  ASSERT_FALSE(bad.problems.empty());
+  EXPECT_EQ(bad.problems.front().pointer, "/robot/urdf/support/other_foot_link") << Describe(bad.problems);
+  EXPECT_EQ(bad.problems.front().code, "unknown_joint");
+  nlohmann::json one_foot = job;
+  one_foot["robot"]["urdf"]["support"].erase("other_foot_link");
+  DecodeResult none = DecodeJob(one_foot);
+  ASSERT_FALSE(none.job);
+  EXPECT_EQ(none.problems.front().pointer, "/robot/support_phases") << Describe(none.problems);
+  EXPECT_EQ(none.problems.front().code, "unsupported");
 }
 
 TEST(JobDecoder, PointerEscapesTildeAndSlash) {

@@ -28,6 +28,9 @@ struct SupportSpec {
   double heel_m = 0.0;                               // support behind the ankle, along -x
   double toe_m = 0.0;                                // support in front of the ankle, along +x
   std::vector<StaticMassSpec> static_masses;
+  // URDF only: the link of a biped's other foot (Support::other_foot_body, for a support
+  // schedule's right and double phases), whose origin is its ankle point; empty: none.
+  std::string other_foot_link;
 };
 
 struct PlanarLinkSpec {

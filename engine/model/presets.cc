@@ -56,22 +56,15 @@ UrdfSpec Biped10Spec() {
   spec.tip_mass_kg = kEndEffector_kg;
   spec.motors = {{"r_shoulder", kArmMotor}, {"r_elbow", kArmMotor}};
   spec.support = PaperFoot();
+  spec.support->other_foot_link = "r_foot";  // the other foot of a support schedule
   return spec;
-}
-
-// The right foot is the other foot of the support (double support, Support::other_foot_body).
-void MarkOtherFoot(Model* model) {
-  for (size_t i = 0; i < model->bodies.size(); ++i) {
-    if (model->bodies[i].name == "r_foot") model->support->other_foot_body = static_cast<int>(i);
-  }
-  DLCC_DEMAND(model->support->other_foot_body >= 0);
 }
 
 Model BuildBiped10() {
   ModelOrErrors built = BuildFromUrdf(Biped10Spec());
   DLCC_DEMAND(std::holds_alternative<Model>(built));
   Model model = std::get<Model>(std::move(built));
-  MarkOtherFoot(&model);
+  DLCC_DEMAND(model.support->other_foot_body >= 0);
   return model;
 }
 
@@ -90,9 +83,7 @@ ModelOrErrors BuildPresetWithMotions(std::string_view name, const std::map<std::
     UrdfSpec spec = Biped10Spec();
     for (const auto& [joint, motion] : motions) spec.posture_rad.erase(joint);
     spec.motions = motions;
-    ModelOrErrors built = BuildFromUrdf(spec);
-    if (auto* model = std::get_if<Model>(&built)) MarkOtherFoot(model);
-    return built;
+    return BuildFromUrdf(spec);
   }
   std::vector<ModelError> errors;
   for (const auto& [joint, motion] : motions) {

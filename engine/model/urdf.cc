@@ -265,10 +265,21 @@ ModelOrErrors BuildFromUrdf(const UrdfSpec& spec) {
       errors.push_back({ModelErrorKind::kUnknownJoint, "posture_rad/" + name, "joint '" + name + unconnected});
     }
   }
+  int other_foot = -1;
+  if (spec.support && !spec.support->other_foot_link.empty()) {
+    for (size_t i = 0; i < model.bodies.size(); ++i) {
+      if (model.bodies[i].name == spec.support->other_foot_link) other_foot = static_cast<int>(i);
+    }
+    if (other_foot < 0) {
+      errors.push_back({ModelErrorKind::kUnknownLink, "support/other_foot_link",
+                        "link '" + spec.support->other_foot_link + unconnected});
+    }
+  }
   if (!errors.empty()) return errors;
   model.tool.offset_m = spec.tool_offset_m;
   model.tool.tip_mass_kg = spec.tip_mass_kg;
   model.support = internal::MakeSupport(spec.support);
+  if (model.support) model.support->other_foot_body = other_foot;
   return model;
 }
 
